@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(semfield VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SEMFIELD_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SEMFIELD_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(SEMFIELD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+set(SEMFIELD_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined")
+# x86-64-v3 = AVX2 + FMA + BMI2 (Haswell / Zen 1 and later): the hash-grid gathers and the
+# MLP are written for 256-bit vectors. Set to "" for a portable build.
+set(SEMFIELD_ARCH "x86-64-v3" CACHE STRING "Value of -march (empty: compiler default)")
+
+list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
+include(SemfieldFlags)
+include(SemfieldDependencies)
+
+add_subdirectory(src/semfield)
+add_subdirectory(apps/semfield)
+if(SEMFIELD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SEMFIELD_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(SEMFIELD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,18 @@
+#pragma once
+// Each subcommand registers its options on the CLI11 app and returns the action that runs
+// it once parsing has bound them.
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace semfield::cli {
+
+struct Command {
+  CLI::App* subcommand;
+  std::function<int()> run;  // returns the process exit status
+};
+
+Command AddPlanCommand(CLI::App& app);
+Command AddInfoCommand(CLI::App& app);
+
+}  // namespace semfield::cli

@@ -1,0 +1,39 @@
+// semfield command line: parse, bind to the library's Options, run, report.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "commands.h"
+#include "semfield/core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"semfield: 3D surface reconstruction of SEM specimens from multi-detector images"};
+  app.require_subcommand(1);
+  bool verbose = false;
+  app.add_flag("-v,--verbose", verbose, "Debug logging");
+  std::vector<semfield::cli::Command> commands = {
+      semfield::cli::AddPlanCommand(app),
+
+  };
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
+  spdlog::set_pattern("[%H:%M:%S] %^%l%$ %v");
+  try {
+    for (const auto& command : commands) {
+      if (command.subcommand->parsed()) return command.run();
+    }
+  } catch (const semfield::InputError& e) {
+    std::fprintf(stderr, "semfield: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "semfield: internal error: %s\n", e.what());
+    return 3;
+  }
+  return 1;
+}

@@ -1,0 +1,15 @@
+find_package(benchmark REQUIRED)
+
+# semfield_add_benchmark(NAME SOURCES ... [DEPS ...])
+function(semfield_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE semfield ${ARG_DEPS} benchmark::benchmark)
+endfunction()
+
+set(SEMFIELD_BENCH_MODULES core io field physics sim render train mesh eval)
+foreach(module IN LISTS SEMFIELD_BENCH_MODULES)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
+    add_subdirectory(${module})
+  endif()
+endforeach()

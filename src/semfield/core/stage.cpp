@@ -1,0 +1,70 @@
+#include "semfield/core/stage.h"
+
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Geometry>
+
+#include "semfield/core/error.h"
+
+namespace semfield {
+
+std::string_view ToString(TiltAxis axis) {
+  switch (axis) {
+    case TiltAxis::kNone:
+      return "none";
+    case TiltAxis::kX:
+      return "x";
+    case TiltAxis::kY:
+      return "y";
+  }
+  throw std::logic_error("unknown TiltAxis");
+}
+
+void StagePlanOptions::Check() const {
+  auto finite = [](double v) { return std::isfinite(v); };
+  if (!finite(tilt_min_deg) || !finite(tilt_max_deg) || tilt_min_deg > tilt_max_deg)
+    ThrowSettingError("stage.tilt_min_deg", "must be finite and not above tilt_max_deg");
+  if (tilt_min_deg < -90 || tilt_max_deg > 90)
+    ThrowSettingError("stage.tilt_max_deg", "tilts must lie within [-90, 90] degrees");
+  if (!finite(tilt_step_deg) || !(tilt_step_deg > 0))
+    ThrowSettingError("stage.tilt_step_deg", "must be positive");
+  if (!rotation_centre.allFinite())
+    ThrowSettingError("stage.rotation_centre", "must be finite");
+  if (!finite(distance) || !(distance > 0))
+    ThrowSettingError("stage.distance", "must be positive");
+}
+
+Eigen::Matrix3d UntiltedRotation() { return Eigen::Vector3d(1, -1, -1).asDiagonal(); }
+
+std::vector<StagePose> PlanStagePoses(const StagePlanOptions& options) {
+  options.Check();
+  // Count steps from tilt_min so that rounding never drops the last tilt.
+  const int steps =
+      static_cast<int>(std::floor((options.tilt_max_deg - options.tilt_min_deg) /
+                                      options.tilt_step_deg +
+                                  1e-9));
+  std::vector<StagePose> poses;
+  for (TiltAxis axis : {TiltAxis::kX, TiltAxis::kY}) {
+    const Eigen::Vector3d rotation_axis =
+        axis == TiltAxis::kX ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+    for (int k = 0; k <= steps; ++k) {
+      const double tilt = options.tilt_min_deg + k * options.tilt_step_deg;
+      const bool untilted = std::abs(tilt) < 1e-9;
+      if (untilted && axis == TiltAxis::kY) continue;
+      StagePose pose;
+      pose.view = static_cast<int>(poses.size()) + 1;
+      pose.axis = untilted ? TiltAxis::kNone : axis;
+      pose.tilt_deg = untilted ? 0.0 : tilt;
+      const Eigen::Matrix3d stage =
+          Eigen::AngleAxisd(pose.tilt_deg * std::numbers::pi / 180.0, rotation_axis)
+              .toRotationMatrix();
+      pose.R = UntiltedRotation() * stage;
+      pose.t = -pose.R * options.rotation_centre + Eigen::Vector3d(0, 0, options.distance);
+      poses.push_back(pose);
+    }
+  }
+  return poses;
+}
+
+}  // namespace semfield
