@@ -1,6 +1,8 @@
 # Compiler flags shared by every target of the project.
 add_library(semfield_flags INTERFACE)
-target_compile_options(semfield_flags INTERFACE -Wall -Wextra -Wno-unused-parameter)
+target_compile_options(semfield_flags INTERFACE -Wall -Wextra -Wno-unused-parameter
+  # GCC 12 reports false -Wrestrict positives inside std::string at -O3 (GCC bug 105329).
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 if(SEMFIELD_ARCH)
   target_compile_options(semfield_flags INTERFACE -march=${SEMFIELD_ARCH})
 endif()

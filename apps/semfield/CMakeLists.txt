@@ -1,3 +1,3 @@
-add_executable(semfield_cli main.cpp cmd_plan.cpp)
+add_executable(semfield_cli main.cpp cmd_plan.cpp cmd_info.cpp)
 set_target_properties(semfield_cli PROPERTIES OUTPUT_NAME semfield)
-target_link_libraries(semfield_cli PRIVATE semfield CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+target_link_libraries(semfield_cli PRIVATE semfield CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json fmt::fmt)

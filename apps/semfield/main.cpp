@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", verbose, "Debug logging");
   std::vector<semfield::cli::Command> commands = {
       semfield::cli::AddPlanCommand(app),
+      semfield::cli::AddInfoCommand(app),
 
   };
   try {

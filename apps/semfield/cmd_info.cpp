@@ -1,0 +1,64 @@
+// `semfield info DATASET`: validate a dataset and print what it holds (SPEC §2, §3).
+#include <cstdio>
+
+#include <fmt/format.h>
+
+#include "commands.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/dataset_report.h"
+
+namespace semfield::cli {
+namespace {
+
+int RunInfo(const std::string& path) {
+  const Dataset dataset = ReadDataset(path);
+  const DatasetReport report = InspectDataset(dataset);
+  const Manifest& m = dataset.manifest;
+  fmt::print("dataset      {}{}\n", path, m.name.empty() ? "" : "  (" + m.name + ")");
+  fmt::print("views        {} ({} with BSE, {} depth-only)\n", dataset.views.size(),
+             report.bse_views, dataset.views.size() - report.bse_views);
+  fmt::print("image size   {} x {} px\n", dataset.Width(), dataset.Height());
+  fmt::print("projection   {}", ToString(m.projection));
+  if (m.projection == Projection::kOrthographic)
+    fmt::print(", pixel {:.6g} scene units", dataset.views.front().camera.PixelSizeX());
+  if (m.pixel_size_um) fmt::print(" = {:.6g} µm", *m.pixel_size_um);
+  fmt::print("\n");
+  fmt::print("scale        {}\n", m.um_per_unit ? fmt::format("{:.6g} µm per scene unit", *m.um_per_unit)
+                                                : std::string("unknown"));
+  fmt::print("detector     {}-BSE, segment azimuths", ToString(m.detector));
+  for (size_t q = 0; q < m.segment_azimuths_deg.size(); ++q)
+    fmt::print(" Q{}={:g}°", q + 1, m.segment_azimuths_deg[q]);
+  fmt::print("\n");
+  fmt::print("specimen     {}\n", ToString(m.specimen));
+  fmt::print("SE images    {}\n", m.se_images ? "yes" : "no");
+  fmt::print("truth        {}\n", m.truth ? *m.truth : "none");
+  const SceneBox& b = report.scene_box;
+  fmt::print("scene box    [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] ({})\n", b.lo.x(),
+             b.hi.x(), b.lo.y(), b.hi.y(), b.lo.z(), b.hi.z(),
+             report.scene_box_from_manifest ? "from scene.yaml" : "from coarse depth");
+  fmt::print("\nview  BSE  SE  tilt°   depth%  conf   clipped%\n");
+  for (const ViewReport& v : report.views) {
+    fmt::print("{:03d}   {:3}  {:2}  {:5.1f}  {:6.1f}  {:.3f}  {:6.2f}\n", v.index, v.has_bse ? "yes" : "no",
+               v.has_se ? "y" : "n", v.tilt_deg, 100 * v.depth_coverage, v.mean_confidence,
+               100 * v.saturated_fraction);
+  }
+  if (report.warnings.empty()) {
+    fmt::print("\nnothing suspicious\n");
+  } else {
+    fmt::print("\n{} warning(s):\n", report.warnings.size());
+    for (const std::string& w : report.warnings) fmt::print("  - {}\n", w);
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command AddInfoCommand(CLI::App& app) {
+  auto path = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand("info", "Validate a dataset and print what it holds");
+  cmd->add_option("dataset", *path, "Dataset folder (camera/, Q1..Q4/, optional scene.yaml)")
+      ->required();
+  return {cmd, [path] { return RunInfo(*path); }};
+}
+
+}  // namespace semfield::cli

@@ -1,0 +1,61 @@
+#pragma once
+// A dataset in the layout of the published NFH-SEM data (SPEC §2):
+//   camera/001.npz … NNN.npz   intrinsic_mat (3×3), extrinsic_mat (3×4 world-to-camera),
+//                              depth_map (H×W z-depth of the coarse geometry, NaN = none),
+//                              conf_map (H×W, 0..1)
+//   Q1/001.png … Q4/NNN.png    8-bit grey BSE segment images (no Q4 for 3Q)
+//   SE/NNN.png                 optional secondary-electron images
+//   scene.yaml                 optional manifest (semfield's addition)
+// A view whose npz exists but whose Q1 image does not is a depth-only ("virtual") view.
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+#include "semfield/core/camera.h"
+#include "semfield/core/image.h"
+#include "semfield/core/scene_box.h"
+#include "semfield/io/manifest.h"
+
+namespace semfield {
+
+struct View {
+  int index = 0;  // 1-based, the NNN of the file names
+  Camera camera;
+  FloatImage depth;       // z-depth of the coarse geometry, NaN where there is none
+  FloatImage confidence;  // 0..1, same size as depth
+  std::vector<ByteImage> segments;  // Q1..QK as stored; empty for a depth-only view
+  std::optional<ByteImage> se;
+
+  bool HasBse() const { return !segments.empty(); }
+};
+
+struct Dataset {
+  std::filesystem::path root;
+  Manifest manifest;
+  std::vector<View> views;  // views[i].index == i + 1
+
+  int SegmentCount() const { return semfield::SegmentCount(manifest.detector); }
+  int Width() const { return views.empty() ? 0 : views.front().camera.width(); }
+  int Height() const { return views.empty() ? 0 : views.front().camera.height(); }
+};
+
+// Reads and validates everything (SPEC §2: every file is untrusted). Any problem is an
+// InputError naming the file: missing folders, numbering gaps, truncated or corrupt npz,
+// arrays of the wrong dtype/shape, non-finite matrices, all-NaN depth, confidence outside
+// [0, 1], images whose size differs from the depth map's, missing segment images.
+Dataset ReadDataset(const std::filesystem::path& root);
+
+// Writes the layout above (and scene.yaml), each file atomically. Reading the result gives
+// back the same arrays bit for bit.
+void WriteDataset(const Dataset& dataset, const std::filesystem::path& root);
+
+// Name of view `index`'s files without extension: "001" (wider past 999 views).
+std::string ViewFileStem(int index);
+
+// SPEC §2 depth conversion: z-depth → distance along the pixel-centre ray, NaN kept NaN.
+FloatImage RayDistanceDepth(const Camera& camera, const FloatImage& z_depth);
+
+// Scene box of SPEC §3: the manifest's override if present, else from the coarse depth.
+SceneBox DatasetSceneBox(const Dataset& dataset, const SceneBoxOptions& options = {});
+
+}  // namespace semfield

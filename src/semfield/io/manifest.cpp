@@ -1,0 +1,172 @@
+#include "semfield/io/manifest.h"
+
+#include <cmath>
+#include <set>
+
+#include <yaml-cpp/yaml.h>
+
+#include "semfield/core/error.h"
+#include "semfield/io/atomic_file.h"
+
+namespace semfield {
+
+std::string_view ToString(DetectorType type) { return type == DetectorType::k4Q ? "4Q" : "3Q"; }
+
+std::string_view ToString(SpecimenClass specimen) {
+  switch (specimen) {
+    case SpecimenClass::kTPL:
+      return "TPL";
+    case SpecimenClass::kPollen:
+      return "pollen";
+    case SpecimenClass::kSiC:
+      return "SiC";
+    case SpecimenClass::kOther:
+      return "other";
+  }
+  throw std::logic_error("unknown SpecimenClass");
+}
+
+DetectorType ParseDetectorType(std::string_view text) {
+  if (text == "4Q") return DetectorType::k4Q;
+  if (text == "3Q") return DetectorType::k3Q;
+  throw InputError("unknown detector type '" + std::string(text) + "' (valid: 4Q, 3Q)");
+}
+
+SpecimenClass ParseSpecimenClass(std::string_view text) {
+  for (SpecimenClass s :
+       {SpecimenClass::kTPL, SpecimenClass::kPollen, SpecimenClass::kSiC, SpecimenClass::kOther})
+    if (text == ToString(s)) return s;
+  throw InputError("unknown specimen class '" + std::string(text) +
+                   "' (valid: TPL, pollen, SiC, other)");
+}
+
+int SegmentCount(DetectorType type) { return type == DetectorType::k4Q ? 4 : 3; }
+
+std::vector<double> DefaultSegmentAzimuthsDeg(DetectorType type) {
+  if (type == DetectorType::k4Q) return {-65.0, 205.0, 115.0, 25.0};
+  return {90.0, 210.0, 330.0};
+}
+
+void Manifest::Check() const {
+  auto positive = [](const std::optional<double>& v) { return !v || (*v > 0 && std::isfinite(*v)); };
+  if (!positive(pixel_size_um)) ThrowSettingError("pixel_size_um", "must be positive");
+  if (!positive(um_per_unit)) ThrowSettingError("um_per_unit", "must be positive");
+  if (static_cast<int>(segment_azimuths_deg.size()) != SegmentCount(detector)) {
+    ThrowSettingError("segment_azimuths_deg",
+                      "has " + std::to_string(segment_azimuths_deg.size()) + " angles, detector " +
+                          std::string(ToString(detector)) + " has " +
+                          std::to_string(SegmentCount(detector)) + " segments");
+  }
+  for (double a : segment_azimuths_deg)
+    if (!std::isfinite(a)) ThrowSettingError("segment_azimuths_deg", "angles must be finite");
+  if (scene_box) scene_box->Check();
+}
+
+std::optional<std::filesystem::path> FindManifest(const std::filesystem::path& dataset) {
+  for (const char* name : {"scene.yaml", "scene.json"})
+    if (std::filesystem::exists(dataset / name)) return dataset / name;
+  return std::nullopt;
+}
+
+namespace {
+
+Eigen::Vector3d ReadVector3(const YAML::Node& node, const std::string& key) {
+  if (!node.IsSequence() || node.size() != 3) ThrowSettingError(key, "must be a list of 3 numbers");
+  return {node[0].as<double>(), node[1].as<double>(), node[2].as<double>()};
+}
+
+}  // namespace
+
+Manifest ReadManifest(const std::filesystem::path& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path.string());
+  } catch (const YAML::Exception& e) {
+    ThrowFileError(path, std::string("cannot parse: ") + e.what());
+  }
+  if (!root.IsMap()) ThrowFileError(path, "must hold a mapping of keys");
+  static const std::set<std::string> kKeys = {
+      "format", "name", "projection", "pixel_size_um", "um_per_unit", "detector",
+      "segment_azimuths_deg", "specimen_class", "se_images", "truth", "scene_box"};
+  Manifest m;
+  try {
+    for (const auto& entry : root) {
+      const std::string key = entry.first.as<std::string>();
+      if (!kKeys.count(key)) {
+        std::string valid;
+        for (const auto& k : kKeys) valid += (valid.empty() ? "" : ", ") + k;
+        ThrowSettingError(key, "unknown key (valid: " + valid + ")");
+      }
+    }
+    auto key_error = [&](const char* key, auto&& read) {
+      try {
+        read();
+      } catch (const YAML::Exception& e) {
+        ThrowSettingError(key, std::string("bad value: ") + e.what());
+      }
+    };
+    if (root["name"]) key_error("name", [&] { m.name = root["name"].as<std::string>(); });
+    if (root["projection"])
+      m.projection = ParseProjection(root["projection"].as<std::string>());
+    if (root["pixel_size_um"])
+      key_error("pixel_size_um", [&] { m.pixel_size_um = root["pixel_size_um"].as<double>(); });
+    if (root["um_per_unit"])
+      key_error("um_per_unit", [&] { m.um_per_unit = root["um_per_unit"].as<double>(); });
+    if (root["detector"]) {
+      m.detector = ParseDetectorType(root["detector"].as<std::string>());
+      m.segment_azimuths_deg = DefaultSegmentAzimuthsDeg(m.detector);
+    }
+    if (root["segment_azimuths_deg"]) {
+      key_error("segment_azimuths_deg", [&] {
+        m.segment_azimuths_deg = root["segment_azimuths_deg"].as<std::vector<double>>();
+      });
+    }
+    if (root["specimen_class"])
+      m.specimen = ParseSpecimenClass(root["specimen_class"].as<std::string>());
+    if (root["se_images"]) key_error("se_images", [&] { m.se_images = root["se_images"].as<bool>(); });
+    if (root["truth"]) key_error("truth", [&] { m.truth = root["truth"].as<std::string>(); });
+    if (const YAML::Node box = root["scene_box"]) {
+      key_error("scene_box", [&] {
+        m.scene_box = SceneBox{ReadVector3(box["lo"], "scene_box.lo"),
+                               ReadVector3(box["hi"], "scene_box.hi")};
+      });
+    }
+    m.Check();
+  } catch (const InputError& e) {
+    ThrowFileError(path, e.what());
+  } catch (const YAML::Exception& e) {
+    ThrowFileError(path, e.what());
+  }
+  return m;
+}
+
+void WriteManifest(const std::filesystem::path& path, const Manifest& m) {
+  m.Check();
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  out << YAML::Key << "format" << YAML::Value << "semfield-scene/1";
+  if (!m.name.empty()) out << YAML::Key << "name" << YAML::Value << m.name;
+  out << YAML::Key << "projection" << YAML::Value << std::string(ToString(m.projection));
+  if (m.pixel_size_um) out << YAML::Key << "pixel_size_um" << YAML::Value << *m.pixel_size_um;
+  if (m.um_per_unit) out << YAML::Key << "um_per_unit" << YAML::Value << *m.um_per_unit;
+  out << YAML::Key << "detector" << YAML::Value << std::string(ToString(m.detector));
+  out << YAML::Key << "segment_azimuths_deg" << YAML::Value << YAML::Flow
+      << m.segment_azimuths_deg;
+  out << YAML::Key << "specimen_class" << YAML::Value << std::string(ToString(m.specimen));
+  out << YAML::Key << "se_images" << YAML::Value << m.se_images;
+  if (m.truth) out << YAML::Key << "truth" << YAML::Value << *m.truth;
+  if (m.scene_box) {
+    const auto& b = *m.scene_box;
+    out << YAML::Key << "scene_box" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "lo" << YAML::Value << YAML::Flow
+        << std::vector<double>{b.lo.x(), b.lo.y(), b.lo.z()};
+    out << YAML::Key << "hi" << YAML::Value << YAML::Flow
+        << std::vector<double>{b.hi.x(), b.hi.y(), b.hi.z()};
+    out << YAML::EndMap;
+  }
+  out << YAML::EndMap;
+  WriteTextAtomically(path, std::string(out.c_str()) + "\n");
+}
+
+}  // namespace semfield

@@ -1,0 +1,51 @@
+#pragma once
+// The optional scene manifest `scene.yaml` / `scene.json` of SPEC §2. Without one, the
+// NFH-SEM defaults apply (pinhole cameras from Metashape, 4Q-BSE at the ZEISS angles).
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "semfield/core/camera.h"
+#include "semfield/core/scene_box.h"
+
+namespace semfield {
+
+enum class DetectorType { k4Q, k3Q };
+enum class SpecimenClass { kTPL, kPollen, kSiC, kOther };
+
+std::string_view ToString(DetectorType type);
+std::string_view ToString(SpecimenClass specimen);
+DetectorType ParseDetectorType(std::string_view text);      // "4Q" | "3Q"
+SpecimenClass ParseSpecimenClass(std::string_view text);    // "TPL" | "pollen" | "SiC" | "other"
+
+int SegmentCount(DetectorType type);
+// SPEC §1 defaults, degrees, counter-clockwise from image x with image y up:
+// 4Q: Q1 −65°, Q2 205°, Q3 115°, Q4 25°; 3Q: 90°, 210°, 330°.
+std::vector<double> DefaultSegmentAzimuthsDeg(DetectorType type);
+
+struct Manifest {
+  std::string name;
+  Projection projection = Projection::kPinhole;
+  std::optional<double> pixel_size_um;  // µm per pixel (orthographic datasets)
+  std::optional<double> um_per_unit;    // µm per scene unit; unknown for Metashape units
+  DetectorType detector = DetectorType::k4Q;
+  std::vector<double> segment_azimuths_deg = DefaultSegmentAzimuthsDeg(DetectorType::k4Q);
+  SpecimenClass specimen = SpecimenClass::kOther;
+  bool se_images = false;              // SE/NNN.png present
+  std::optional<std::string> truth;    // folder with ground truth, relative to the dataset
+  std::optional<SceneBox> scene_box;   // user override of the computed box, scene units
+
+  void Check() const;  // InputError naming the key
+};
+
+// scene.yaml, else scene.json, in `dataset`; nullopt when neither exists.
+std::optional<std::filesystem::path> FindManifest(const std::filesystem::path& dataset);
+
+// Unknown keys and bad values are InputErrors naming the file and the key. JSON is read
+// with the same parser (JSON documents are YAML).
+Manifest ReadManifest(const std::filesystem::path& path);
+void WriteManifest(const std::filesystem::path& path, const Manifest& manifest);  // YAML, atomic
+
+}  // namespace semfield

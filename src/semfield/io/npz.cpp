@@ -1,0 +1,118 @@
+#include "semfield/io/npz.h"
+
+#include <memory>
+#include <vector>
+
+#include <zip.h>
+
+#include "semfield/core/error.h"
+#include "semfield/io/atomic_file.h"
+
+namespace semfield {
+namespace {
+
+struct ZipCloser {
+  void operator()(zip_t* z) const { zip_discard(z); }
+};
+struct ZipFileCloser {
+  void operator()(zip_file_t* f) const { zip_fclose(f); }
+};
+
+std::string ZipErrorString(int code) {
+  zip_error_t error;
+  zip_error_init_with_code(&error, code);
+  std::string s = zip_error_strerror(&error);
+  zip_error_fini(&error);
+  return s;
+}
+
+}  // namespace
+
+NpzArchive ParseNpz(std::span<const std::byte> bytes, const std::string& what) {
+  zip_error_t error;
+  zip_error_init(&error);
+  zip_source_t* source = zip_source_buffer_create(bytes.data(), bytes.size(), 0, &error);
+  if (!source) throw std::bad_alloc();
+  std::unique_ptr<zip_t, ZipCloser> zip(zip_open_from_source(source, ZIP_RDONLY | ZIP_CHECKCONS, &error));
+  if (!zip) {
+    zip_source_free(source);
+    const std::string message = zip_error_strerror(&error);
+    zip_error_fini(&error);
+    throw InputError(what + ": not a readable npz (zip) archive: " + message);
+  }
+  zip_error_fini(&error);
+  auto fail = [&](const std::string& problem) { throw InputError(what + ": " + problem); };
+  NpzArchive archive;
+  const zip_int64_t entries = zip_get_num_entries(zip.get(), 0);
+  for (zip_int64_t i = 0; i < entries; ++i) {
+    zip_stat_t stat;
+    if (zip_stat_index(zip.get(), i, 0, &stat) != 0 || !(stat.valid & ZIP_STAT_SIZE) ||
+        !(stat.valid & ZIP_STAT_NAME)) {
+      fail("corrupt zip entry " + std::to_string(i));
+    }
+    std::string name = stat.name;
+    if (name.size() < 4 || name.substr(name.size() - 4) != ".npy")
+      fail("entry '" + name + "' is not an .npy array");
+    // A forged size field must not make us allocate more than deflate could produce.
+    constexpr zip_uint64_t kMaxRatio = 1100;
+    if (stat.size > kMaxRatio * bytes.size() + (1u << 16))
+      fail("entry '" + name + "' claims an impossible size (corrupt archive)");
+    std::unique_ptr<zip_file_t, ZipFileCloser> file(zip_fopen_index(zip.get(), i, 0));
+    if (!file) fail("cannot open entry '" + name + "': " + zip_strerror(zip.get()));
+    std::vector<std::byte> data(stat.size);
+    zip_uint64_t done = 0;
+    while (done < stat.size) {
+      const zip_int64_t got = zip_fread(file.get(), data.data() + done, stat.size - done);
+      if (got <= 0) fail("entry '" + name + "' is truncated or corrupt: " + zip_file_strerror(file.get()));
+      done += static_cast<zip_uint64_t>(got);
+    }
+    name.resize(name.size() - 4);
+    if (archive.count(name)) fail("entry '" + name + ".npy' appears twice");
+    archive.emplace(name, ParseNpy(data, what + ":" + name));
+  }
+  return archive;
+}
+
+NpzArchive ReadNpz(const std::filesystem::path& path) {
+  if (!std::filesystem::exists(path)) ThrowFileError(path, "file does not exist");
+  return ParseNpz(ReadFileBytes(path), path.string());
+}
+
+void WriteNpz(const std::filesystem::path& path, const NpzArchive& archive) {
+  WriteAtomically(path, [&](const std::filesystem::path& temporary) {
+    int code = 0;
+    std::unique_ptr<zip_t, ZipCloser> zip(
+        zip_open(temporary.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &code));
+    if (!zip) ThrowFileError(path, "cannot create archive: " + ZipErrorString(code));
+    // libzip reads the buffers at zip_close, so they must live until then.
+    std::vector<std::vector<std::byte>> buffers;
+    buffers.reserve(archive.size());
+    for (const auto& [name, array] : archive) {
+      buffers.push_back(SerializeNpy(array));
+      zip_source_t* source =
+          zip_source_buffer(zip.get(), buffers.back().data(), buffers.back().size(), 0);
+      const std::string entry = name + ".npy";
+      const zip_int64_t index =
+          source ? zip_file_add(zip.get(), entry.c_str(), source, ZIP_FL_OVERWRITE) : -1;
+      if (index < 0) {
+        if (source) zip_source_free(source);
+        ThrowFileError(path, "cannot add '" + entry + "': " + zip_strerror(zip.get()));
+      }
+      zip_set_file_compression(zip.get(), index, ZIP_CM_DEFLATE, 1);
+    }
+    if (zip_close(zip.get()) != 0)
+      ThrowFileError(path, std::string("cannot write archive: ") + zip_strerror(zip.get()));
+    zip.release();  // zip_close freed it
+  });
+}
+
+const NpyArray& RequireArray(const NpzArchive& archive, const std::string& name,
+                             const std::filesystem::path& path) {
+  const auto it = archive.find(name);
+  if (it != archive.end()) return it->second;
+  std::string have;
+  for (const auto& [key, value] : archive) have += (have.empty() ? "" : ", ") + key;
+  ThrowFileError(path, "no array '" + name + "' (has: " + (have.empty() ? "none" : have) + ")");
+}
+
+}  // namespace semfield

@@ -1,0 +1,27 @@
+#pragma once
+// .npz archives (a zip of .npy files, as numpy.savez writes them), through libzip.
+#include <filesystem>
+#include <map>
+#include <span>
+#include <string>
+
+#include "semfield/io/npy.h"
+
+namespace semfield {
+
+using NpzArchive = std::map<std::string, NpyArray>;  // key = array name without ".npy"
+
+// Throws InputError naming the file for a missing, truncated or corrupt archive (CRC and
+// consistency are checked) and for any malformed array inside it.
+NpzArchive ReadNpz(const std::filesystem::path& path);
+// The same from bytes in memory; `what` names the source in messages.
+NpzArchive ParseNpz(std::span<const std::byte> bytes, const std::string& what);
+
+// Written atomically (temporary name, then rename), deflate-compressed.
+void WriteNpz(const std::filesystem::path& path, const NpzArchive& archive);
+
+// The named array, or InputError "<file>: no array '<name>' (has: a, b, ...)".
+const NpyArray& RequireArray(const NpzArchive& archive, const std::string& name,
+                             const std::filesystem::path& path);
+
+}  // namespace semfield

@@ -1,0 +1,72 @@
+#include "semfield/io/manifest.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "semfield/core/error.h"
+#include "support/temp_dir.h"
+
+namespace semfield {
+namespace {
+
+TEST(Manifest, RoundTrip) {
+  testing::TempDir dir;
+  Manifest m;
+  m.name = "terrace";
+  m.projection = Projection::kOrthographic;
+  m.pixel_size_um = 0.0625;
+  m.um_per_unit = 1.0;
+  m.detector = DetectorType::k3Q;
+  m.segment_azimuths_deg = {80, 200, 320};
+  m.specimen = SpecimenClass::kPollen;
+  m.se_images = true;
+  m.truth = "truth";
+  m.scene_box = SceneBox{{-1, -2, -3}, {1, 2, 0.1}};
+  WriteManifest(dir / "scene.yaml", m);
+  const Manifest r = ReadManifest(dir / "scene.yaml");
+  EXPECT_EQ(r.name, m.name);
+  EXPECT_EQ(r.projection, m.projection);
+  EXPECT_EQ(r.pixel_size_um, m.pixel_size_um);
+  EXPECT_EQ(r.detector, m.detector);
+  EXPECT_EQ(r.segment_azimuths_deg, m.segment_azimuths_deg);
+  EXPECT_EQ(r.specimen, m.specimen);
+  EXPECT_EQ(r.truth, m.truth);
+  ASSERT_TRUE(r.scene_box);
+  EXPECT_EQ(r.scene_box->hi, m.scene_box->hi);
+}
+
+TEST(Manifest, JsonIsAccepted) {
+  testing::TempDir dir;
+  std::ofstream(dir / "scene.json") << R"({"projection": "pinhole", "detector": "3Q", "um_per_unit": 2.5})";
+  const Manifest m = ReadManifest(dir / "scene.json");
+  EXPECT_EQ(m.detector, DetectorType::k3Q);
+  EXPECT_EQ(m.segment_azimuths_deg.size(), 3u);
+  EXPECT_EQ(m.um_per_unit, 2.5);
+}
+
+std::string Error(const std::string& text) {
+  testing::TempDir dir;
+  std::ofstream(dir / "scene.yaml") << text;
+  try {
+    ReadManifest(dir / "scene.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Manifest, BadValuesNameTheKey) {
+  EXPECT_NE(Error("projection: fisheye\n").find("fisheye"), std::string::npos);
+  EXPECT_NE(Error("colour: red\n").find("'colour'"), std::string::npos);
+  EXPECT_NE(Error("detector: 4Q\nsegment_azimuths_deg: [1, 2]\n").find("segment_azimuths_deg"),
+            std::string::npos);
+  EXPECT_NE(Error("um_per_unit: -1\n").find("um_per_unit"), std::string::npos);
+  EXPECT_NE(Error("um_per_unit: lots\n").find("um_per_unit"), std::string::npos);
+  EXPECT_NE(Error("scene_box: {lo: [0, 0], hi: [1, 1, 1]}\n").find("scene_box"), std::string::npos);
+  EXPECT_NE(Error("[unbalanced\n").find("scene.yaml"), std::string::npos);
+  EXPECT_NE(Error("specimen_class: rock\n").find("TPL, pollen, SiC, other"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace semfield
