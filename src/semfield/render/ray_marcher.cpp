@@ -1,0 +1,73 @@
+#include "semfield/render/ray_marcher.h"
+
+#include <cmath>
+
+
+#include "semfield/core/error.h"
+
+namespace semfield {
+namespace {
+
+// SplitMix64: a counter-based generator, so ray r's offset depends only on (seed, r).
+std::uint64_t Mix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+}  // namespace
+
+void MarchOptions::Check() const {
+  if (!(step > 0) || !std::isfinite(step)) ThrowSettingError("render.step", "must be positive");
+}
+
+void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGrid* grid,
+               const MarchOptions& options, std::uint64_t seed, RaySampleBatch& out) {
+  options.Check();
+  const std::int64_t n = static_cast<std::int64_t>(rays.size());
+  std::vector<std::vector<float>> per_ray_t(n);
+  std::vector<std::vector<float>> per_ray_dt(n);
+#pragma omp parallel for schedule(dynamic, 16)
+  for (std::int64_t r = 0; r < n; ++r) {
+    const Ray& ray = rays[r];
+    const auto span = box.Intersect(ray);
+    if (!span) continue;
+    const double offset =
+        options.stratified ? static_cast<double>(Mix(seed ^ Mix(r)) >> 11) * 0x1.0p-53 : 0.5;
+    auto& ts = per_ray_t[r];
+    auto& dts = per_ray_dt[r];
+    for (double start = span->first + (offset - 0.5) * options.step; start < span->second;
+         start += options.step) {
+      // Interval [start, start + Δ] clipped to the box; the first one begins at the box.
+      const double lo = std::max(start, span->first);
+      const double hi = std::min(start + options.step, span->second);
+      if (hi <= lo) continue;
+      const double mid = 0.5 * (lo + hi);
+      if (grid && !grid->Occupied(ray.At(mid))) continue;
+      ts.push_back(static_cast<float>(mid));
+      dts.push_back(static_cast<float>(hi - lo));
+    }
+  }
+  out.ray_begin.assign(n + 1, 0);
+  for (std::int64_t r = 0; r < n; ++r) out.ray_begin[r + 1] = out.ray_begin[r] + per_ray_t[r].size();
+  const std::size_t total = out.ray_begin[n];
+  out.t.resize(total);
+  out.step.resize(total);
+  out.position.resize(3 * total);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t r = 0; r < n; ++r) {
+    const std::int64_t begin = out.ray_begin[r];
+    for (std::size_t k = 0; k < per_ray_t[r].size(); ++k) {
+      const std::int64_t i = begin + k;
+      out.t[i] = per_ray_t[r][k];
+      out.step[i] = per_ray_dt[r][k];
+      const Eigen::Vector3d p = rays[r].At(out.t[i]);
+      out.position[3 * i] = static_cast<float>(p.x());
+      out.position[3 * i + 1] = static_cast<float>(p.y());
+      out.position[3 * i + 2] = static_cast<float>(p.z());
+    }
+  }
+}
+
+}  // namespace semfield

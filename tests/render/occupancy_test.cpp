@@ -1,0 +1,42 @@
+#include "semfield/render/occupancy_grid.h"
+
+#include <gtest/gtest.h>
+
+namespace semfield {
+namespace {
+
+// SDF of a sphere of radius 2 at the origin.
+void Sphere(const float* p, std::size_t n, float* f) {
+  for (std::size_t i = 0; i < n; ++i)
+    f[i] = std::sqrt(p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2]) - 2.0f;
+}
+
+TEST(OccupancyGrid, KeepsEveryCellTheSurfaceCrossesAndDropsFarOnes) {
+  const SceneBox box{Eigen::Vector3d::Constant(-5), Eigen::Vector3d::Constant(5)};
+  OccupancyOptions options;
+  options.resolution = 32;
+  OccupancyGrid grid(box, options);
+  std::mt19937_64 rng(1);
+  for (double s : {20.0, 5000.0}) {  // early training and a very sharp field
+    for (int update = 0; update < 200; ++update) grid.Update(Sphere, s, 0.0474, rng);
+    // Points on the sphere: their cells must be occupied.
+    std::mt19937 prng(2);
+    std::normal_distribution<double> n(0, 1);
+    for (int i = 0; i < 2000; ++i) {
+      const Eigen::Vector3d p = 2.0 * Eigen::Vector3d(n(prng), n(prng), n(prng)).normalized();
+      ASSERT_TRUE(grid.Occupied(p)) << "s=" << s << " lost the surface at " << p.transpose();
+    }
+    EXPECT_FALSE(grid.Occupied({0, 0, 0}));   // deep inside
+    EXPECT_FALSE(grid.Occupied({4.5, 4.5, 4.5}));  // far outside
+  }
+  // A shell of cells around r = 2: far less than the whole box.
+  EXPECT_LT(grid.OccupiedFraction(), 0.15);
+}
+
+TEST(OccupancyGrid, StartsFullyOccupied) {
+  OccupancyGrid grid({Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()}, {});
+  EXPECT_EQ(grid.OccupiedFraction(), 1.0);
+}
+
+}  // namespace
+}  // namespace semfield

@@ -1,0 +1,73 @@
+#include "semfield/render/ray_marcher.h"
+
+#include <gtest/gtest.h>
+
+namespace semfield {
+namespace {
+
+const SceneBox kBox{Eigen::Vector3d::Constant(-5), Eigen::Vector3d::Constant(5)};
+
+TEST(RayMarcher, SamplesCoverTheChordAtStepLength) {
+  std::vector<Ray> rays = {{{0, 0, -20}, {0, 0, 1}},
+                           {{-20, 0.5, 0.5}, Eigen::Vector3d(1, 0.01, 0.02).normalized()},
+                           {{9, 9, 9}, {0, 0, 1}}};  // misses
+  RaySampleBatch batch;
+  MarchOptions options;
+  MarchRays(rays, kBox, nullptr, options, 7, batch);
+  ASSERT_EQ(batch.RayCount(), 3u);
+  for (int r = 0; r < 2; ++r) {
+    const auto chord = kBox.Intersect(rays[r]);
+    double covered = 0;
+    for (auto i = batch.ray_begin[r]; i < batch.ray_begin[r + 1]; ++i) {
+      covered += batch.step[i];
+      EXPECT_GE(batch.t[i], chord->first);
+      EXPECT_LE(batch.t[i], chord->second);
+      const Eigen::Vector3d p(batch.position[3 * i], batch.position[3 * i + 1], batch.position[3 * i + 2]);
+      EXPECT_TRUE(kBox.Contains(p));
+      // Interior intervals are whole steps; the first and last are clipped by the box.
+      if (i > batch.ray_begin[r] + 1 && i + 1 < batch.ray_begin[r + 1]) EXPECT_NEAR(batch.t[i] - batch.t[i - 1], options.step, 1e-5);
+    }
+    // Up to half a step at the entry may be skipped by the jitter.
+    EXPECT_NEAR(covered, chord->second - chord->first, 0.5 * options.step + 1e-4);
+  }
+  EXPECT_EQ(batch.ray_begin[3] - batch.ray_begin[2], 0);
+}
+
+TEST(RayMarcher, StratifiedOffsetsAreSeededAndVaried) {
+  const std::vector<Ray> rays(64, Ray{{0, 0, -20}, {0, 0, 1}});
+  RaySampleBatch a, b, c;
+  MarchRays(rays, kBox, nullptr, {}, 1, a);
+  MarchRays(rays, kBox, nullptr, {}, 1, b);
+  MarchRays(rays, kBox, nullptr, {}, 2, c);
+  EXPECT_EQ(a.t, b.t);
+  EXPECT_NE(a.t, c.t);
+  // Offsets of the 64 identical rays spread over the step.
+  double lo = 1e9, hi = -1e9;
+  for (std::size_t r = 0; r < 64; ++r) {
+    const double second = a.t[a.ray_begin[r] + 1];
+    lo = std::min(lo, second);
+    hi = std::max(hi, second);
+  }
+  EXPECT_GT(hi - lo, 0.8 * MarchOptions{}.step);
+}
+
+TEST(RayMarcher, SkipsEmptyCells) {
+  OccupancyOptions options;
+  options.resolution = 16;
+  OccupancyGrid grid(kBox, options);
+  std::mt19937_64 rng(3);
+  // Plane z = 1: only cells near it survive.
+  auto plane = [](const float* p, std::size_t n, float* f) {
+    for (std::size_t i = 0; i < n; ++i) f[i] = p[3 * i + 2] - 1.0f;
+  };
+  for (int i = 0; i < 50; ++i) grid.Update(plane, 200.0, 0.0474, rng);
+  const std::vector<Ray> rays = {{{0.3, 0.2, -20}, {0, 0, 1}}};
+  RaySampleBatch batch;
+  MarchRays(rays, kBox, &grid, {}, 5, batch);
+  ASSERT_GT(batch.SampleCount(), 0u);
+  for (std::size_t i = 0; i < batch.SampleCount(); ++i) EXPECT_NEAR(batch.position[3 * i + 2], 1.0, 1.3);
+  EXPECT_LT(batch.SampleCount(), 60u);  // of the 211 without skipping
+}
+
+}  // namespace
+}  // namespace semfield
