@@ -5,6 +5,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -49,9 +50,15 @@ TriangleMesh ReadObj(const fs::path& path) {
     if (!(fields >> tag)) continue;
     const std::string where = "line " + std::to_string(line_number);
     if (tag == "v") {
+      // strtod, unlike stream extraction, reads "nan" and "inf": CheckMesh then names them.
       Eigen::Vector3d v;
-      if (!(fields >> v.x() >> v.y() >> v.z()))
-        ThrowFileError(path, where + ": vertex needs three numbers");
+      for (int a = 0; a < 3; ++a) {
+        std::string number;
+        char* end = nullptr;
+        if (fields >> number) v[a] = std::strtod(number.c_str(), &end);
+        if (number.empty() || end != number.c_str() + number.size())
+          ThrowFileError(path, where + ": vertex needs three numbers");
+      }
       mesh.vertices.push_back(v);
     } else if (tag == "f") {
       std::vector<int> polygon;

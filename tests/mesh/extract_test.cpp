@@ -1,0 +1,65 @@
+#include "semfield/mesh/extract.h"
+
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "semfield/mesh/mesh_ops.h"
+
+namespace semfield {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// Sphere of radius r at c, negative inside.
+SdfFunction Sphere(Eigen::Vector3d c, double r) {
+  return [=](const float* p, std::size_t n, float* f) {
+    for (std::size_t i = 0; i < n; ++i)
+      f[i] = static_cast<float>((Eigen::Vector3d(p[3 * i], p[3 * i + 1], p[3 * i + 2]) - c).norm() - r);
+  };
+}
+
+TEST(ExtractSurface, SphereHasItsAreaVolumeAndOutwardOrientation) {
+  const SceneBox box{Eigen::Vector3d::Constant(-5), Eigen::Vector3d::Constant(5)};
+  ExtractionOptions options;
+  options.resolution = 256;
+  ExtractionStats stats;
+  const TriangleMesh mesh = ExtractSurface(Sphere({0.5, -0.3, 0.2}, 2.0), box, options, &stats);
+  ASSERT_FALSE(mesh.Empty());
+  EXPECT_NEAR(SurfaceArea(mesh), 4 * kPi * 4, 0.01 * 4 * kPi * 4);
+  EXPECT_NEAR(SignedVolume(mesh), 4.0 / 3 * kPi * 8, 0.01 * 4.0 / 3 * kPi * 8);  // > 0: outward
+  for (const Eigen::Vector3d& v : mesh.vertices)
+    EXPECT_NEAR((v - Eigen::Vector3d(0.5, -0.3, 0.2)).norm(), 2.0, 0.01);
+  // The fine box hugs the sphere: the 64³ coarse cells are 0.156 wide, plus 10 %.
+  EXPECT_NEAR(stats.fine_box.hi.x(), 2.5 + 0.156 + 0.1 * 4.3, 0.2);
+  // Only a shell of blocks is evaluated.
+  EXPECT_LT(stats.fine_points, stats.dense_points / 2);
+}
+
+TEST(ExtractSurface, SparseEvaluationGivesTheDenseMesh) {
+  // A band so wide that every block is evaluated must give the same vertices.
+  const SceneBox box{Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(1)};
+  ExtractionOptions sparse;
+  sparse.resolution = 192;
+  ExtractionOptions dense = sparse;
+  dense.band = 1000;
+  const auto f = Sphere({0.1, 0, 0}, 0.6);
+  ExtractionStats s1, s2;
+  const TriangleMesh a = ExtractSurface(f, box, sparse, &s1);
+  const TriangleMesh b = ExtractSurface(f, box, dense, &s2);
+  EXPECT_EQ(s2.fine_points >= s2.dense_points, true);
+  EXPECT_LT(s1.fine_points, s2.fine_points);
+  ASSERT_GT(a.vertices.size(), 100u);
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  ASSERT_EQ(a.triangles.size(), b.triangles.size());
+  EXPECT_NEAR(SurfaceArea(a), SurfaceArea(b), 1e-9 * SurfaceArea(b));
+}
+
+TEST(ExtractSurface, NoSignChangeGivesAnEmptyMesh) {
+  const SceneBox box{Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(1)};
+  EXPECT_TRUE(ExtractSurface(Sphere({0, 0, 0}, 10), box, {}).Empty());
+}
+
+}  // namespace
+}  // namespace semfield
