@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
-# The main job on the built-in demo specimen: install dependencies, build, simulate a
-# TPL terrace print with ground truth, and validate/describe the dataset. (Until
-# `semfield reconstruct` exists this is where the demo stops; see README.md.)
+# The main job on the built-in demo specimen: install dependencies, build, simulate a TPL
+# terrace print with ground truth (37 views, 256×192 px, 4Q-BSE), reconstruct it with
+# NFH-SEM, and leave the mesh and pictures in demo/.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 out="${1:-$root/demo}"
 "$root/scripts/install-deps.sh"
 "$root/scripts/build.sh"
 semfield="${SEMFIELD_BUILD_DIR:-$root/build}/apps/semfield/semfield"
-"$semfield" simulate --specimen terrace --width 256 --height 192 -o "$out/terrace"
+"$semfield" simulate --specimen terrace --size 256 192 -o "$out/terrace"
 "$semfield" info "$out/terrace"
-echo "demo: dataset in $out/terrace (BSE segments in Q1..Q4/, SE/, ground truth in truth/)"
+# SPEC defaults (3000 steps, ...) with a quarter of the default sample budget per step,
+# so that the demo finishes in minutes on two cores.
+"$semfield" reconstruct "$out/terrace" -o "$out/reconstruction" render.target_samples=65536
+echo "demo: mesh in $out/reconstruction/mesh.ply (µm: mesh_um.ply), per-view maps in"
+echo "      $out/reconstruction/views/, learned detector model in bse_parameters.json"

@@ -14,5 +14,8 @@ struct Command {
 
 Command AddPlanCommand(CLI::App& app);
 Command AddInfoCommand(CLI::App& app);
+Command AddReconstructCommand(CLI::App& app);
+Command AddEvalCommand(CLI::App& app);
+Command AddSimulateCommand(CLI::App& app);
 
 }  // namespace semfield::cli

@@ -16,6 +16,9 @@ int main(int argc, char** argv) {
   std::vector<semfield::cli::Command> commands = {
       semfield::cli::AddPlanCommand(app),
       semfield::cli::AddInfoCommand(app),
+      semfield::cli::AddReconstructCommand(app),
+      semfield::cli::AddEvalCommand(app),
+      semfield::cli::AddSimulateCommand(app),
 
   };
   try {

@@ -1,11 +1,20 @@
 #include <array>
+#include <chrono>
+#include <csignal>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <thread>
+
+#include <fcntl.h>
+#include <spawn.h>
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include "sample_dataset.h"
+#include "semfield/io/npz.h"
 #include "support/temp_dir.h"
 
 namespace semfield {
@@ -57,6 +66,102 @@ TEST(Cli, PlanPrintsThirtySevenPoses) {
   ASSERT_EQ(json.status, 0);
   EXPECT_NE(json.output.find("\"tilt_deg\": -45.0"), std::string::npos) << json.output;
   EXPECT_NE(RunSemfield("plan --tilt-step 0").status, 0);
+}
+
+std::string Slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A tiny simulated dataset shared by the reconstruct tests.
+class CliReconstruct : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    const Result r = RunSemfield("simulate --specimen terrace --size 48 36 --tilt-min -15 --tilt-max 15 "
+                                 "--tilt-step 15 --shadow-rays 4 --no-se -o " + (dir_->path() / "data").string());
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static std::string Data() { return (dir_->path() / "data").string(); }
+  static inline const std::string kSmall =
+      " train.steps=40 train.bse_start_step=10 train.shadow_mask_start_step=20 field.log2_table_size=12"
+      " render.target_samples=8192 occupancy.resolution=32 extract.resolution=64 train.log_every=5"
+      " output.view_map_stride=4";
+  static testing::TempDir* dir_;
+};
+testing::TempDir* CliReconstruct::dir_ = nullptr;
+
+TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
+  const std::filesystem::path straight = dir_->path() / "straight";
+  const Result a = RunSemfield("reconstruct " + Data() + " -o " + straight.string() + kSmall);
+  ASSERT_EQ(a.status, 0) << a.output;
+  for (const char* file : {"mesh.ply", "mesh.obj", "mesh_um.ply", "bse_parameters.json", "bse_curves.csv",
+                           "loss_history.csv", "config.yaml", "views/001.npz", "views/003_normal.png"})
+    EXPECT_TRUE(std::filesystem::exists(straight / file)) << file;
+
+  // The same run, stopped with Ctrl-C (SIGINT) once it is stepping, then resumed.
+  const std::filesystem::path resumed = dir_->path() / "resumed";
+  const std::string log = (dir_->path() / "interrupted.log").string();
+  std::vector<std::string> words = {SEMFIELD_CLI, "reconstruct", Data(), "-o", resumed.string()};
+  std::istringstream settings(kSmall);
+  for (std::string w; settings >> w;) words.push_back(w);
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t io;
+  posix_spawn_file_actions_init(&io);
+  posix_spawn_file_actions_addopen(&io, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&io, 1, 2);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, SEMFIELD_CLI, &io, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&io);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (Slurp(log).find("step    10/40") == std::string::npos && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130) << Slurp(log);
+  EXPECT_NE(Slurp(log).find("continue with --resume"), std::string::npos) << Slurp(log);
+  ASSERT_FALSE(std::filesystem::exists(resumed / "mesh.ply"));
+
+  const Result b = RunSemfield("reconstruct " + Data() + " -o " + resumed.string() + kSmall + " --resume");
+  ASSERT_EQ(b.status, 0) << b.output;
+  EXPECT_NE(b.output.find("resumed from"), std::string::npos);
+  EXPECT_TRUE(Slurp(resumed / "mesh.ply") == Slurp(straight / "mesh.ply"));
+  EXPECT_EQ(Slurp(resumed / "bse_parameters.json"), Slurp(straight / "bse_parameters.json"));
+  // npz archives carry file times: compare the arrays.
+  const NpzArchive maps_a = ReadNpz(resumed / "views/002.npz"), maps_b = ReadNpz(straight / "views/002.npz");
+  ASSERT_EQ(maps_a.size(), maps_b.size());
+  for (const auto& [name, array] : maps_a) EXPECT_TRUE(array.data == maps_b.at(name).data) << name;
+  // The loss history continues where the checkpoint left it: one row per step.
+  const std::string history = Slurp(resumed / "loss_history.csv");
+  EXPECT_EQ(std::count(history.begin(), history.end(), '\n'), 41);
+}
+
+TEST_F(CliReconstruct, BadSettingsAndDatasetsAreClearErrors) {
+  const std::string out = (dir_->path() / "bad").string();
+  auto expect_error = [&](const std::string& args, const std::string& mention) {
+    const Result r = RunSemfield(args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(mention), std::string::npos) << args << "\n" << r.output;
+  };
+  expect_error("reconstruct " + Data() + " -o " + out + " train.stepz=10", "train.stepz");
+  expect_error("reconstruct " + Data() + " -o " + out + " train.steps=0", "train.steps");
+  expect_error("reconstruct " + Data() + " -o " + out + " loss.bse=lots", "loss.bse");
+  expect_error("reconstruct " + Data() + " -o " + out + " train.gradient_mode=magic", "full, simplified, single-view");
+  expect_error("reconstruct " + Data() + " -o " + out + " just-a-word", "key=value");
+  expect_error("reconstruct " + (dir_->path() / "nowhere").string() + " -o " + out, "does not exist");
+  std::ofstream(dir_->path() / "bad.yaml") << "train:\n  steps: 10\n  speed: fast\n";
+  expect_error("reconstruct " + Data() + " -o " + out + " --config " + (dir_->path() / "bad.yaml").string(),
+               "train.speed");
+  std::ofstream(dir_->path() / "good.yaml") << "train:\n  steps: 3\nloss:\n  bse: 0\n";
+  expect_error("reconstruct " + Data() + " -o " + out + " --resume --config " + (dir_->path() / "good.yaml").string(),
+               "checkpoint");
 }
 
 }  // namespace

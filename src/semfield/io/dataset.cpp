@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <exception>
 #include <map>
 
 #include <spdlog/spdlog.h>
@@ -177,20 +178,37 @@ void WriteDataset(const Dataset& dataset, const fs::path& root) {
       throw std::logic_error("WriteDataset: views must be numbered 1..N in order");
     if (view.HasBse() && static_cast<int>(view.segments.size()) != dataset.SegmentCount())
       throw std::logic_error("WriteDataset: view has the wrong number of segment images");
-    const std::string stem = ViewFileStem(view.index);
-    NpzArchive archive;
-    archive["intrinsic_mat"] = FromMatrix(view.camera.K());
-    archive["extrinsic_mat"] = FromMatrix(view.camera.Extrinsic());
-    archive["depth_map"] = FromFloatImage(view.depth);
-    archive["conf_map"] = FromFloatImage(view.confidence);
-    WriteNpz(root / "camera" / (stem + ".npz"), archive);
-    for (size_t q = 0; q < view.segments.size(); ++q)
-      WriteGreyImage(root / ("Q" + std::to_string(q + 1)) / (stem + ".png"), view.segments[q]);
-    if (view.se) WriteGreyImage(root / "SE" / (stem + ".png"), *view.se);
   }
+  // Folders first, so that the parallel writers below never race to create one.
+  fs::create_directories(root / "camera");
+  for (int q = 1; q <= dataset.SegmentCount(); ++q) fs::create_directories(root / ("Q" + std::to_string(q)));
+  const bool se = std::any_of(dataset.views.begin(), dataset.views.end(), [](const View& v) { return v.se.has_value(); });
+  if (se) fs::create_directories(root / "SE");
+  // Compression dominates: views are written in parallel, each to its own files. The first
+  // error is rethrown after the loop (exceptions must not leave an OpenMP region).
+  std::exception_ptr error;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::int64_t i = 0; i < static_cast<std::int64_t>(dataset.views.size()); ++i) {
+    try {
+      const View& view = dataset.views[i];
+      const std::string stem = ViewFileStem(view.index);
+      NpzArchive archive;
+      archive["intrinsic_mat"] = FromMatrix(view.camera.K());
+      archive["extrinsic_mat"] = FromMatrix(view.camera.Extrinsic());
+      archive["depth_map"] = FromFloatImage(view.depth);
+      archive["conf_map"] = FromFloatImage(view.confidence);
+      WriteNpz(root / "camera" / (stem + ".npz"), archive);
+      for (size_t q = 0; q < view.segments.size(); ++q)
+        WriteGreyImage(root / ("Q" + std::to_string(q + 1)) / (stem + ".png"), view.segments[q]);
+      if (view.se) WriteGreyImage(root / "SE" / (stem + ".png"), *view.se);
+    } catch (...) {
+#pragma omp critical(semfield_write_dataset)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
   Manifest manifest = dataset.manifest;
-  manifest.se_images = std::any_of(dataset.views.begin(), dataset.views.end(),
-                                   [](const View& v) { return v.se.has_value(); });
+  manifest.se_images = se;
   WriteManifest(root / "scene.yaml", manifest);
 }
 

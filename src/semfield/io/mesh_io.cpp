@@ -67,7 +67,8 @@ TriangleMesh ReadObj(const fs::path& path) {
         // "i", "i/t", "i//n", "i/t/n"; negative indices count back from the last vertex.
         int index = 0;
         const auto [end, ec] = std::from_chars(corner.data(), corner.data() + corner.size(), index);
-        if (ec != std::errc() || index == 0 || (end != corner.data() + corner.size() && *end != '/'))
+        if (ec != std::errc() || index == 0 ||
+            (end != corner.data() + corner.size() && *end != '/'))
           ThrowFileError(path, where + ": bad face index '" + corner + "'");
         polygon.push_back(index > 0 ? index - 1 : static_cast<int>(mesh.vertices.size()) + index);
       }
@@ -93,7 +94,8 @@ struct VertexKeyHash {
 class StlBuilder {
  public:
   int Vertex(const std::array<float, 3>& p) {
-    const auto [it, inserted] = index_.try_emplace(VertexKey{p}, static_cast<int>(mesh.vertices.size()));
+    const auto [it, inserted] =
+        index_.try_emplace(VertexKey{p}, static_cast<int>(mesh.vertices.size()));
     if (inserted) mesh.vertices.emplace_back(p[0], p[1], p[2]);
     return it->second;
   }
@@ -127,8 +129,9 @@ TriangleMesh ReadStl(const fs::path& path) {
   }
   const std::string text = Text(bytes);
   if (text.compare(0, 5, "solid") != 0)
-    ThrowFileError(path, "neither ASCII STL (no 'solid') nor binary STL (size does not match "
-                         "the triangle count)");
+    ThrowFileError(path,
+                   "neither ASCII STL (no 'solid') nor binary STL (size does not match "
+                   "the triangle count)");
   std::istringstream in(text);
   std::string word;
   std::vector<int> polygon;
@@ -138,7 +141,8 @@ TriangleMesh ReadStl(const fs::path& path) {
       if (!(in >> p[0] >> p[1] >> p[2])) ThrowFileError(path, "vertex needs three numbers");
       polygon.push_back(builder.Vertex(p));
     } else if (word == "endfacet") {
-      AddPolygon(builder.mesh, polygon, path, "facet " + std::to_string(builder.mesh.triangles.size()));
+      AddPolygon(builder.mesh, polygon, path,
+                 "facet " + std::to_string(builder.mesh.triangles.size()));
       polygon.clear();
     }
   }
@@ -149,11 +153,11 @@ enum class PlyType { kInt8, kUInt8, kInt16, kUInt16, kInt32, kUInt32, kFloat32, 
 
 PlyType ParsePlyType(const std::string& name, const fs::path& path) {
   static const std::map<std::string, PlyType> types = {
-      {"char", PlyType::kInt8},     {"int8", PlyType::kInt8},       {"uchar", PlyType::kUInt8},
-      {"uint8", PlyType::kUInt8},   {"short", PlyType::kInt16},     {"int16", PlyType::kInt16},
-      {"ushort", PlyType::kUInt16}, {"uint16", PlyType::kUInt16},   {"int", PlyType::kInt32},
-      {"int32", PlyType::kInt32},   {"uint", PlyType::kUInt32},     {"uint32", PlyType::kUInt32},
-      {"float", PlyType::kFloat32}, {"float32", PlyType::kFloat32}, {"double", PlyType::kFloat64},
+      {"char", PlyType::kInt8},      {"int8", PlyType::kInt8},       {"uchar", PlyType::kUInt8},
+      {"uint8", PlyType::kUInt8},    {"short", PlyType::kInt16},     {"int16", PlyType::kInt16},
+      {"ushort", PlyType::kUInt16},  {"uint16", PlyType::kUInt16},   {"int", PlyType::kInt32},
+      {"int32", PlyType::kInt32},    {"uint", PlyType::kUInt32},     {"uint32", PlyType::kUInt32},
+      {"float", PlyType::kFloat32},  {"float32", PlyType::kFloat32}, {"double", PlyType::kFloat64},
       {"float64", PlyType::kFloat64}};
   const auto it = types.find(name);
   if (it == types.end()) ThrowFileError(path, "unknown PLY type '" + name + "'");
@@ -191,14 +195,22 @@ class PlyReader {
     const std::byte* p = bytes_.data() + offset_;
     offset_ += size;
     switch (type) {
-      case PlyType::kInt8: return Load<std::int8_t>(p);
-      case PlyType::kUInt8: return Load<std::uint8_t>(p);
-      case PlyType::kInt16: return Load<std::int16_t>(p);
-      case PlyType::kUInt16: return Load<std::uint16_t>(p);
-      case PlyType::kInt32: return Load<std::int32_t>(p);
-      case PlyType::kUInt32: return Load<std::uint32_t>(p);
-      case PlyType::kFloat32: return Load<float>(p);
-      case PlyType::kFloat64: return Load<double>(p);
+      case PlyType::kInt8:
+        return Load<std::int8_t>(p);
+      case PlyType::kUInt8:
+        return Load<std::uint8_t>(p);
+      case PlyType::kInt16:
+        return Load<std::int16_t>(p);
+      case PlyType::kUInt16:
+        return Load<std::uint16_t>(p);
+      case PlyType::kInt32:
+        return Load<std::int32_t>(p);
+      case PlyType::kUInt32:
+        return Load<std::uint32_t>(p);
+      case PlyType::kFloat32:
+        return Load<float>(p);
+      case PlyType::kFloat64:
+        return Load<double>(p);
     }
     throw std::logic_error("unknown PlyType");
   }
@@ -244,9 +256,11 @@ TriangleMesh ReadPly(const fs::path& path) {
     if (keyword == "format") {
       std::string format;
       fields >> format;
-      if (format == "binary_little_endian") binary = true;
+      if (format == "binary_little_endian")
+        binary = true;
       else if (format != "ascii")
-        ThrowFileError(path, "PLY format '" + format + "' not supported (ascii, binary_little_endian)");
+        ThrowFileError(path,
+                       "PLY format '" + format + "' not supported (ascii, binary_little_endian)");
     } else if (keyword == "element") {
       PlyElement element;
       if (!(fields >> element.name >> element.count) || element.count < 0)
@@ -381,10 +395,14 @@ void RequireManifoldEdges(const TriangleMesh& mesh, const std::string& what) {
 TriangleMesh ReadMesh(const fs::path& path) {
   const std::string extension = Lower(path.extension().string());
   TriangleMesh mesh;
-  if (extension == ".obj") mesh = ReadObj(path);
-  else if (extension == ".stl") mesh = ReadStl(path);
-  else if (extension == ".ply") mesh = ReadPly(path);
-  else ThrowFileError(path, "unknown mesh format '" + extension + "' (valid: .obj, .stl, .ply)");
+  if (extension == ".obj")
+    mesh = ReadObj(path);
+  else if (extension == ".stl")
+    mesh = ReadStl(path);
+  else if (extension == ".ply")
+    mesh = ReadPly(path);
+  else
+    ThrowFileError(path, "unknown mesh format '" + extension + "' (valid: .obj, .stl, .ply)");
   CheckMesh(mesh, path.string());
   return mesh;
 }

@@ -1,0 +1,148 @@
+// `semfield eval RESULT --truth DATASET`: the metrics of SPEC §10 for a reconstruction of a
+// simulated dataset.
+#include <cstring>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "semfield/core/error.h"
+#include "semfield/eval/bse_metrics.h"
+#include "semfield/eval/surface_metrics.h"
+#include "semfield/io/atomic_file.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/mesh_io.h"
+#include "semfield/io/npz.h"
+
+namespace semfield::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvalArgs {
+  std::string result, truth, mesh = "mesh.ply", output;
+  SurfaceMetricOptions surface;
+};
+
+BseParameters ReadBseParameters(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) ThrowFileError(path, "cannot open");
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    BseParameters p;
+    p.c = j.at("c").get<std::vector<double>>();
+    p.d = j.at("d").get<std::vector<double>>();
+    p.e = j.at("e").get<std::vector<double>>();
+    const auto poly = j.at("p").get<std::vector<double>>();
+    if (poly.size() != 4) ThrowFileError(path, "'p' must hold 4 numbers");
+    for (int k = 0; k < 4; ++k) p.p[k] = poly[k];
+    p.Check();
+    return p;
+  } catch (const nlohmann::json::exception& e) {
+    ThrowFileError(path, std::string("malformed: ") + e.what());
+  } catch (const InputError& e) {
+    ThrowFileError(path, e.what());
+  }
+}
+
+// The (K, H, W) float32 shadow_map of an npz as K images.
+std::vector<FloatImage> ShadowMaps(const fs::path& path) {
+  const NpzArchive archive = ReadNpz(path);
+  const NpyArray& a = RequireArray(archive, "shadow_map", path);
+  if (a.type != NpyType::kFloat32 || a.shape.size() != 3 || a.fortran_order)
+    ThrowFileError(path, "shadow_map must be a C-order float32 (K, H, W) array, is " + a.ShapeString());
+  std::vector<FloatImage> maps(a.shape[0], FloatImage(a.shape[1], a.shape[2]));
+  for (std::size_t k = 0; k < maps.size(); ++k)
+    std::memcpy(maps[k].data(), a.data.data() + k * maps[k].size() * sizeof(float), maps[k].size() * sizeof(float));
+  return maps;
+}
+
+nlohmann::json SurfaceJson(const SurfaceMetrics& m) {
+  return {{"chamfer", m.chamfer},          {"accuracy", m.accuracy},
+          {"completeness", m.completeness}, {"precision", m.precision},
+          {"recall", m.recall},             {"fscore", m.fscore},
+          {"normal_error_mean_deg", m.normal_error_mean_deg},
+          {"normal_error_median_deg", m.normal_error_median_deg}};
+}
+
+int RunEval(const EvalArgs& args) {
+  const fs::path result = args.result, truth_root = args.truth;
+  const Dataset dataset = ReadDataset(truth_root);
+  if (!dataset.manifest.truth) ThrowFileError(truth_root / "scene.yaml", "names no truth folder (not a simulated dataset)");
+  const fs::path truth = truth_root / *dataset.manifest.truth;
+  const double um = dataset.manifest.um_per_unit.value_or(1.0);
+  // What some view sees is what a reconstruction can recover: hidden faces (a specimen's
+  // underside embedded in the substrate) would count as missing surface.
+  const fs::path truth_mesh_path = fs::exists(truth / "visible_mesh.ply") ? truth / "visible_mesh.ply" : truth / "mesh.ply";
+  const TriangleMesh truth_mesh = ReadMesh(truth_mesh_path);
+  const TriangleMesh reconstruction = ReadMesh(result / args.mesh);
+  SurfaceMetricOptions options = args.surface;
+  options.fscore_threshold /= um;  // the option is in µm, the meshes in scene units
+  const SurfaceMetrics surface = CompareSurfaces(reconstruction, truth_mesh, options);
+  auto in_um = [&](SurfaceMetrics m) {
+    m.chamfer *= um, m.accuracy *= um, m.completeness *= um;
+    return m;
+  };
+  nlohmann::json out = {{"reconstruction", SurfaceJson(in_um(surface))},
+                        {"definitions",
+                         {{"units", "µm"},
+                          {"truth_mesh", truth_mesh_path.string()},
+                          {"samples_per_surface", options.samples},
+                          {"fscore_threshold_um", args.surface.fscore_threshold},
+                          {"region_of_interest_scene_units",
+                           {{"lo", {surface.region.lo.x(), surface.region.lo.y(), surface.region.lo.z()}},
+                            {"hi", {surface.region.hi.x(), surface.region.hi.y(), surface.region.hi.z()}}}},
+                          {"E_BSE_angles", 600}}}};
+  if (fs::exists(truth / "coarse_mesh.ply")) {
+    options.region = surface.region;
+    out["coarse_geometry"] = SurfaceJson(in_um(CompareSurfaces(ReadMesh(truth / "coarse_mesh.ply"), truth_mesh, options)));
+  }
+  std::string summary = fmt::format("Chamfer {:.4f} µm, normal error {:.2f}° (median {:.2f}°), F-score {:.3f}",
+                                    surface.chamfer * um, surface.normal_error_mean_deg,
+                                    surface.normal_error_median_deg, surface.fscore);
+  if (fs::exists(result / "bse_parameters.json")) {
+    const BseForwardModel model(dataset.manifest.segment_azimuths_deg);
+    const double e = BseModelError(model, ReadBseParameters(truth / "bse_parameters.json"),
+                                   ReadBseParameters(result / "bse_parameters.json"));
+    out["E_BSE"] = e;
+    summary += fmt::format(", E_BSE {:.4f}", e);
+  }
+  if (fs::exists(result / "views")) {
+    std::vector<std::vector<FloatImage>> true_maps, estimated;
+    for (const View& view : dataset.views) {
+      if (!view.HasBse()) continue;
+      const std::string name = ViewFileStem(view.index) + ".npz";
+      true_maps.push_back(ShadowMaps(truth / name));
+      estimated.push_back(ShadowMaps(result / "views" / name));
+      if (estimated.back().front().rows() != true_maps.back().front().rows())
+        ThrowFileError(result / "views" / name, "view maps are not at full resolution (output.view_map_stride must be 1)");
+    }
+    const double s = ShadowScore(true_maps, estimated);
+    out["S_shadow"] = s;
+    summary += fmt::format(", S_shadow {:.2f}", s);
+  }
+  out["summary"] = summary;
+  WriteTextAtomically(args.output.empty() ? result / "metrics.json" : fs::path(args.output), out.dump(2) + "\n");
+  fmt::print("{}\n", summary);
+  if (out.contains("coarse_geometry"))
+    fmt::print("coarse geometry: Chamfer {:.4f} µm, normal error {:.2f}°\n", out["coarse_geometry"]["chamfer"].get<double>(),
+               out["coarse_geometry"]["normal_error_mean_deg"].get<double>());
+  return 0;
+}
+
+}  // namespace
+
+Command AddEvalCommand(CLI::App& app) {
+  auto args = std::make_shared<EvalArgs>();
+  CLI::App* cmd = app.add_subcommand("eval", "Score a reconstruction against a simulated dataset's truth (SPEC §10)");
+  cmd->add_option("result", args->result, "Output folder of semfield reconstruct")->required();
+  cmd->add_option("--truth", args->truth, "The simulated dataset (with truth/)")->required();
+  cmd->add_option("--mesh", args->mesh, "Mesh file inside RESULT")->capture_default_str();
+  cmd->add_option("--samples", args->surface.samples, "Area-uniform samples per surface")->capture_default_str();
+  cmd->add_option("--fscore-threshold", args->surface.fscore_threshold, "F-score distance, µm")->capture_default_str();
+  cmd->add_option("-o,--output", args->output, "Metrics JSON (default RESULT/metrics.json)");
+  return {cmd, [args] { return RunEval(*args); }};
+}
+
+}  // namespace semfield::cli

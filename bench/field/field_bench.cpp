@@ -1,0 +1,216 @@
+// Throughput of the field engine (SPEC §12), and the machine's random-access throughput
+// into a table of the hash grid's size, the roofline of the encoding.
+//
+//   field_bench --benchmark_counters_tabular=true
+//
+// Points are uniform in the box (the worst case for caches: no two points share corners).
+#include <omp.h>
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "semfield/field/adam.h"
+#include "semfield/field/sdf_field.h"
+
+namespace semfield {
+namespace {
+
+const SceneBox kBox{{-5.0, -5.0, -5.0}, {5.0, 5.0, 5.0}};
+
+struct Setup {
+  ParameterStore store;
+  SdfField field;
+  std::vector<float> points, f, grad, dl_df, dl_dgrad;
+
+  explicit Setup(size_t n) : field(FieldOptions{}, kBox, store) {
+    std::mt19937_64 rng(1);
+    std::uniform_real_distribution<float> u(-5.0f, 5.0f);
+    std::normal_distribution<float> normal;
+    points.resize(3 * n);
+    for (float& p : points) p = u(rng);
+    // Trained-looking parameters: the encoding weights of the initialisation are zero.
+    for (float& v : store.values(field.mlp_group())) v += 0.1f * normal(rng);
+    f.resize(n);
+    grad.resize(3 * n);
+    dl_df.resize(n);
+    dl_dgrad.resize(3 * n);
+    for (float& v : dl_df) v = normal(rng);
+    for (float& v : dl_dgrad) v = normal(rng);
+  }
+};
+
+Setup& SetupFor(size_t n) {
+  static std::vector<std::unique_ptr<Setup>> setups;
+  for (auto& s : setups)
+    if (s->points.size() == 3 * n) return *s;
+  setups.push_back(std::make_unique<Setup>(n));
+  return *setups.back();
+}
+
+void Report(benchmark::State& state, size_t n) {
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+  state.counters["threads"] = omp_get_max_threads();
+}
+
+// (1) f alone.
+void BM_Forward(benchmark::State& state) {
+  const size_t n = state.range(0);
+  Setup& s = SetupFor(n);
+  for (auto _ : state) s.field.Forward(s.points.data(), n, s.f.data());
+  Report(state, n);
+}
+
+// (2) f and ∇ₓf.
+void BM_ForwardWithGradient(benchmark::State& state) {
+  const size_t n = state.range(0);
+  Setup& s = SetupFor(n);
+  for (auto _ : state) s.field.ForwardWithGradient(s.points.data(), n, s.f.data(), s.grad.data());
+  Report(state, n);
+}
+
+// (2) + (3): a training pass, f and ∇ₓf keeping the batch's encoding, then the second-order
+// backward, plus zeroing the gradients (touched rows only) as a training step does.
+void BM_TrainingPass(benchmark::State& state) {
+  const size_t n = state.range(0);
+  Setup& s = SetupFor(n);
+  for (auto _ : state) {
+    s.field.ForwardForTraining(s.points.data(), n, s.f.data(), s.grad.data());
+    s.field.Backward(s.points.data(), n, s.dl_df.data(), s.dl_dgrad.data());
+    s.store.ZeroGradients();
+  }
+  Report(state, n);
+}
+
+// The same pass with ForwardWithGradient, whose Backward reads the table again.
+void BM_TrainingPassRereading(benchmark::State& state) {
+  const size_t n = state.range(0);
+  Setup& s = SetupFor(n);
+  for (auto _ : state) {
+    s.field.ForwardWithGradient(s.points.data(), n, s.f.data(), s.grad.data());
+    s.field.Backward(s.points.data(), n, s.dl_df.data(), s.dl_dgrad.data());
+    s.store.ZeroGradients();
+  }
+  Report(state, n);
+}
+
+// (3) alone.
+void BM_Backward(benchmark::State& state) {
+  const size_t n = state.range(0);
+  Setup& s = SetupFor(n);
+  for (auto _ : state) {
+    s.field.Backward(s.points.data(), n, s.dl_df.data(), s.dl_dgrad.data());
+    s.store.ZeroGradients();
+  }
+  Report(state, n);
+}
+
+// The optimiser step after a batch of n points (lazy rows: only those the batch touched).
+void BM_AdamStep(benchmark::State& state) {
+  const size_t n = state.range(0);
+  Setup& s = SetupFor(n);
+  AdamW adam;
+  for (auto _ : state) {
+    state.PauseTiming();
+    s.field.Backward(s.points.data(), n, s.dl_df.data(), s.dl_dgrad.data());
+    state.ResumeTiming();
+    adam.Step(s.store);
+    state.PauseTiming();
+    s.store.ZeroGradients();
+    state.ResumeTiming();
+  }
+  Report(state, n);
+}
+
+// Roofline: independent random 8-byte reads (a row of 2 floats) from a 56 MB table, the
+// size of the hash grid, and the same reads restricted to one 4 MB level at a time. The
+// index stream is a cheap hash so that it costs no memory traffic of its own.
+std::vector<float>& Table() {
+  static std::vector<float> table(2 * 7000000, 1.0f);
+  return table;
+}
+
+inline uint32_t Mix(uint64_t i) {
+  i *= 0x9E3779B97F4A7C15ull;
+  return static_cast<uint32_t>(i >> 32);
+}
+
+void BM_Gather(benchmark::State& state) {
+  const uint32_t rows = static_cast<uint32_t>(state.range(0));
+  const std::vector<float>& table = Table();
+  const int64_t per_thread = 1 << 22;
+  for (auto _ : state) {
+    float total = 0;
+#pragma omp parallel reduction(+ : total)
+    {
+      const uint64_t base = static_cast<uint64_t>(omp_get_thread_num()) << 40;
+      float sum = 0;
+      for (int64_t i = 0; i < per_thread; ++i) {
+        const uint32_t r = static_cast<uint32_t>((uint64_t(Mix(base + i)) * rows) >> 32);
+        sum += table[2 * r] + table[2 * r + 1];
+      }
+      total += sum;
+    }
+    benchmark::DoNotOptimize(total);
+  }
+  state.SetItemsProcessed(state.iterations() * per_thread * omp_get_max_threads());
+  state.counters["table_MB"] = rows * 8.0 / 1e6;
+}
+
+// Random read-modify-write of 8-byte rows, as the backward scatter does.
+void BM_Scatter(benchmark::State& state) {
+  const uint32_t rows = static_cast<uint32_t>(state.range(0));
+  std::vector<float>& table = Table();
+  const int64_t per_thread = 1 << 22;
+  for (auto _ : state) {
+#pragma omp parallel
+    {
+      const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+      // Each thread owns a slice of the rows, as each owns whole levels in the field.
+      const uint32_t slice = rows / threads;
+      const uint64_t base = static_cast<uint64_t>(t) << 40;
+      for (int64_t i = 0; i < per_thread; ++i) {
+        const uint32_t r =
+            t * slice + static_cast<uint32_t>((uint64_t(Mix(base + i)) * slice) >> 32);
+        table[2 * r] += 1e-7f;
+        table[2 * r + 1] += 1e-7f;
+      }
+    }
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * per_thread * omp_get_max_threads());
+  state.counters["table_MB"] = rows * 8.0 / 1e6;
+}
+
+BENCHMARK(BM_Forward)->Arg(1 << 16)->Arg(1 << 18)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ForwardWithGradient)
+    ->Arg(1 << 16)
+    ->Arg(1 << 18)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_TrainingPass)
+    ->Arg(1 << 16)
+    ->Arg(1 << 18)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_TrainingPassRereading)
+    ->Arg(1 << 16)
+    ->Arg(1 << 18)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Backward)->Arg(1 << 16)->Arg(1 << 18)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_AdamStep)->Arg(1 << 18)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Gather)
+    ->Arg(7000000)
+    ->Arg(1 << 19)
+    ->Arg(40000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Scatter)->Arg(7000000)->Arg(1 << 20)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace semfield
+
+BENCHMARK_MAIN();

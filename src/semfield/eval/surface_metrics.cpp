@@ -1,0 +1,159 @@
+#include "semfield/eval/surface_metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include <Eigen/Geometry>
+#include <nanoflann.hpp>
+
+#include "semfield/core/error.h"
+
+namespace semfield {
+namespace {
+
+struct Cloud {
+  const std::vector<Eigen::Vector3d>* points;
+  std::size_t kdtree_get_point_count() const { return points->size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*points)[i][d]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3, std::uint32_t>;
+
+// For each query, the index of and distance to its nearest point of the tree.
+void Nearest(const KdTree& tree, const std::vector<Eigen::Vector3d>& queries, std::vector<std::uint32_t>& index,
+             std::vector<double>& distance) {
+  index.resize(queries.size());
+  distance.resize(queries.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < static_cast<std::int64_t>(queries.size()); ++i) {
+    double d2 = 0;
+    tree.knnSearch(queries[i].data(), 1, &index[i], &d2);
+    distance[i] = std::sqrt(d2);
+  }
+}
+
+bool Meets(const TriangleMesh& m, const Eigen::Vector3i& t, const SceneBox& box) {
+  const Eigen::Vector3d lo = m.vertices[t[0]].cwiseMin(m.vertices[t[1]]).cwiseMin(m.vertices[t[2]]);
+  const Eigen::Vector3d hi = m.vertices[t[0]].cwiseMax(m.vertices[t[1]]).cwiseMax(m.vertices[t[2]]);
+  return (lo.array() <= box.hi.array()).all() && (hi.array() >= box.lo.array()).all();
+}
+
+}  // namespace
+
+void SurfaceMetricOptions::Check() const {
+  if (samples < 1) ThrowSettingError("eval.samples", "must be positive");
+  if (!(fscore_threshold > 0)) ThrowSettingError("eval.fscore_threshold", "must be positive");
+  if (region) region->Check();
+}
+
+SceneBox RegionOfInterest(const TriangleMesh& truth) {
+  if (truth.triangles.empty()) throw InputError("region of interest: the truth mesh is empty");
+  // The substrate is the plane of the largest upward-facing area (a substrate slab's bottom
+  // face points down, so it does not compete).
+  std::vector<std::pair<double, double>> up;  // (height, area) of upward triangles
+  for (const Eigen::Vector3i& t : truth.triangles) {
+    const Eigen::Vector3d& a = truth.vertices[t[0]];
+    const Eigen::Vector3d n = (truth.vertices[t[1]] - a).cross(truth.vertices[t[2]] - a);
+    if (n.z() > 0.999 * n.norm()) up.emplace_back(a.z(), 0.5 * n.norm());
+  }
+  if (up.empty()) throw InputError("region of interest: the truth mesh has no substrate plane (no upward face)");
+  std::sort(up.begin(), up.end());
+  double substrate = up.front().first, best = 0;
+  for (std::size_t i = 0; i < up.size();) {
+    std::size_t j = i;
+    double area = 0;
+    for (; j < up.size() && up[j].first - up[i].first < 1e-9 * (1 + std::abs(up[i].first)); ++j) area += up[j].second;
+    if (area > best) best = area, substrate = up[i].first;
+    i = j;
+  }
+  SceneBox box{Eigen::Vector3d::Constant(INFINITY), Eigen::Vector3d::Constant(-INFINITY)};
+  const double eps = 1e-9 * (1 + std::abs(substrate));
+  for (const auto& v : truth.vertices) {
+    if (v.z() <= substrate + eps) continue;
+    box.lo = box.lo.cwiseMin(v);
+    box.hi = box.hi.cwiseMax(v);
+  }
+  if (!(box.hi.z() > substrate)) throw InputError("region of interest: the truth mesh has no specimen above its substrate");
+  const Eigen::Vector3d size = box.hi - box.lo;
+  const double height = box.hi.z() - substrate;
+  box.lo.head<2>() -= 0.1 * size.head<2>();
+  box.hi.head<2>() += 0.1 * size.head<2>();
+  box.lo.z() = substrate - 0.1 * height;
+  box.hi.z() += 0.1 * height;
+  return box;
+}
+
+SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, int count, std::uint64_t seed) {
+  std::vector<std::size_t> candidates;
+  std::vector<double> cumulative;
+  double total = 0;
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const Eigen::Vector3i& t = mesh.triangles[i];
+    if (!Meets(mesh, t, region)) continue;
+    const double area = 0.5 * (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]).norm();
+    if (!(area > 0)) continue;
+    total += area;
+    candidates.push_back(i);
+    cumulative.push_back(total);
+  }
+  SurfaceSamples out;
+  if (candidates.empty()) return out;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  // Rejection against the box; give up on a surface that barely meets it.
+  for (std::int64_t tries = 0; static_cast<int>(out.points.size()) < count && tries < 50ll * count; ++tries) {
+    const std::size_t k = std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * total) - cumulative.begin();
+    const Eigen::Vector3i& t = mesh.triangles[candidates[std::min(k, candidates.size() - 1)]];
+    double a = u(rng), b = u(rng);
+    if (a + b > 1) a = 1 - a, b = 1 - b;
+    const Eigen::Vector3d& p0 = mesh.vertices[t[0]];
+    const Eigen::Vector3d p = p0 + a * (mesh.vertices[t[1]] - p0) + b * (mesh.vertices[t[2]] - p0);
+    if (!region.Contains(p)) continue;
+    out.points.push_back(p);
+    out.normals.push_back((mesh.vertices[t[1]] - p0).cross(mesh.vertices[t[2]] - p0).normalized());
+  }
+  return out;
+}
+
+SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const TriangleMesh& truth,
+                               const SurfaceMetricOptions& options) {
+  options.Check();
+  SurfaceMetrics m;
+  m.region = options.region ? *options.region : RegionOfInterest(truth);
+  const SurfaceSamples rec = SampleSurface(reconstruction, m.region, options.samples, options.seed);
+  const SurfaceSamples ref = SampleSurface(truth, m.region, options.samples, options.seed + 1);
+  if (ref.points.empty()) throw InputError("surface metrics: the truth mesh has no surface in the region of interest");
+  if (rec.points.empty()) throw InputError("surface metrics: the reconstruction has no surface in the region of interest");
+  Cloud rec_cloud{&rec.points}, ref_cloud{&ref.points};
+  KdTree rec_tree(3, rec_cloud), ref_tree(3, ref_cloud);
+  rec_tree.buildIndex();
+  ref_tree.buildIndex();
+  std::vector<std::uint32_t> to_ref, to_rec;
+  std::vector<double> d_acc, d_comp;
+  Nearest(ref_tree, rec.points, to_ref, d_acc);
+  Nearest(rec_tree, ref.points, to_rec, d_comp);
+  auto mean = [](const std::vector<double>& v) { double s = 0; for (double x : v) s += x; return s / v.size(); };
+  auto within = [&](const std::vector<double>& v) {
+    return static_cast<double>(std::count_if(v.begin(), v.end(), [&](double d) { return d < options.fscore_threshold; })) / v.size();
+  };
+  m.accuracy = mean(d_acc);
+  m.completeness = mean(d_comp);
+  m.chamfer = 0.5 * (m.accuracy + m.completeness);
+  m.precision = within(d_acc);
+  m.recall = within(d_comp);
+  m.fscore = m.precision + m.recall > 0 ? 2 * m.precision * m.recall / (m.precision + m.recall) : 0;
+  std::vector<double> angles(ref.points.size());
+  for (std::size_t i = 0; i < ref.points.size(); ++i)
+    angles[i] = std::acos(std::clamp(ref.normals[i].dot(rec.normals[to_rec[i]]), -1.0, 1.0)) * 180 / std::numbers::pi;
+  m.normal_error_mean_deg = mean(angles);
+  std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
+  m.normal_error_median_deg = angles[angles.size() / 2];
+  return m;
+}
+
+}  // namespace semfield

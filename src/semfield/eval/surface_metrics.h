@@ -1,0 +1,53 @@
+#pragma once
+// Geometric metrics of SPEC §10: Chamfer distance, accuracy, completeness, F-score and the
+// normal angular error between a reconstructed and a ground-truth surface, both sampled
+// uniformly by area inside the same region of interest.
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "semfield/core/scene_box.h"
+#include "semfield/core/triangle_mesh.h"
+
+namespace semfield {
+
+struct SurfaceMetricOptions {
+  int samples = 200000;          // points per surface, inside the region of interest
+  double fscore_threshold = 0.5; // distance for precision/recall, mesh units (µm for µm meshes)
+  std::uint64_t seed = 0;
+  // Region of interest; unset: RegionOfInterest(truth) below.
+  std::optional<SceneBox> region;
+
+  void Check() const;
+};
+
+// The specimen's bounding box above the substrate plane (the height of the truth mesh's
+// largest upward-facing planar area, where simulated specimens stand), widened by 10 % of
+// its size on each side (10 % of its height below the substrate): the substrate enters only
+// around the specimen's foot, so that the open substrate does not dominate the scores.
+SceneBox RegionOfInterest(const TriangleMesh& truth);
+
+struct SurfaceSamples {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector3d> normals;  // of the sampled triangle
+};
+
+// Area-uniform samples of the part of `mesh` inside `region` (rejection against the box,
+// drawing only from triangles whose bounds meet it). Empty if no triangle meets it.
+SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, int count,
+                             std::uint64_t seed);
+
+struct SurfaceMetrics {
+  double chamfer = 0;       // (accuracy + completeness) / 2
+  double accuracy = 0;      // mean distance reconstruction → truth
+  double completeness = 0;  // mean distance truth → reconstruction
+  double precision = 0, recall = 0, fscore = 0;  // at the threshold, in [0, 1]
+  double normal_error_mean_deg = 0;    // truth sample → nearest reconstructed sample
+  double normal_error_median_deg = 0;
+  SceneBox region;
+};
+
+SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const TriangleMesh& truth,
+                               const SurfaceMetricOptions& options = {});
+
+}  // namespace semfield

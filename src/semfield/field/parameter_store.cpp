@@ -1,0 +1,88 @@
+#include "semfield/field/parameter_store.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "semfield/core/error.h"
+
+namespace semfield {
+
+void ParameterGroupOptions::Check() const {
+  if (!(learning_rate >= 0) || !std::isfinite(learning_rate))
+    ThrowSettingError("learning_rate", "must be finite and non-negative");
+  if (!(weight_decay >= 0) || !std::isfinite(weight_decay))
+    ThrowSettingError("weight_decay", "must be finite and non-negative");
+}
+
+ParameterGroupId ParameterStore::AddGroup(std::string name, size_t size,
+                                          const ParameterGroupOptions& options) {
+  options.Check();
+  if (name.empty()) throw InputError("parameter group: the name must not be empty");
+  if (Find(name)) throw InputError("parameter group '" + name + "' exists already");
+  if (size == 0) throw InputError("parameter group '" + name + "': size must be positive");
+  if (options.row_width && size % options.row_width != 0)
+    throw InputError("parameter group '" + name + "': size is not a multiple of the row width");
+  ParameterGroup group{std::move(name), values_.size(), size, options};
+  values_.resize(values_.size() + size, 0.0f);
+  gradients_.resize(values_.size(), 0.0f);
+  touched_.emplace_back(group.rows(), uint8_t{0});
+  groups_.push_back(std::move(group));
+  return static_cast<ParameterGroupId>(groups_.size() - 1);
+}
+
+std::optional<ParameterGroupId> ParameterStore::Find(std::string_view name) const {
+  for (size_t i = 0; i < groups_.size(); ++i) {
+    if (groups_[i].name == name) return static_cast<ParameterGroupId>(i);
+  }
+  return std::nullopt;
+}
+
+std::span<float> ParameterStore::values(ParameterGroupId id) {
+  const ParameterGroup& g = groups_.at(id);
+  return {values_.data() + g.offset, g.size};
+}
+std::span<const float> ParameterStore::values(ParameterGroupId id) const {
+  const ParameterGroup& g = groups_.at(id);
+  return {values_.data() + g.offset, g.size};
+}
+std::span<float> ParameterStore::gradients(ParameterGroupId id) {
+  const ParameterGroup& g = groups_.at(id);
+  return {gradients_.data() + g.offset, g.size};
+}
+std::span<const float> ParameterStore::gradients(ParameterGroupId id) const {
+  const ParameterGroup& g = groups_.at(id);
+  return {gradients_.data() + g.offset, g.size};
+}
+std::span<uint8_t> ParameterStore::touched_rows(ParameterGroupId id) { return touched_.at(id); }
+std::span<const uint8_t> ParameterStore::touched_rows(ParameterGroupId id) const {
+  return touched_.at(id);
+}
+
+void ParameterStore::set_learning_rate(ParameterGroupId id, double learning_rate) {
+  ParameterGroupOptions options = groups_.at(id).options;
+  options.learning_rate = learning_rate;
+  options.Check();
+  groups_[id].options = options;
+}
+
+void ParameterStore::ZeroGradients() {
+  for (size_t i = 0; i < groups_.size(); ++i) {
+    const ParameterGroup& g = groups_[i];
+    float* grad = gradients_.data() + g.offset;
+    if (!g.options.row_width) {
+      std::fill(grad, grad + g.size, 0.0f);
+      continue;
+    }
+    const size_t width = g.options.row_width;
+    const int64_t rows = static_cast<int64_t>(g.rows());
+    uint8_t* touched = touched_[i].data();
+#pragma omp parallel for schedule(static)
+    for (int64_t r = 0; r < rows; ++r) {
+      if (!touched[r]) continue;
+      std::fill(grad + r * width, grad + (r + 1) * width, 0.0f);
+      touched[r] = 0;
+    }
+  }
+}
+
+}  // namespace semfield

@@ -1,0 +1,41 @@
+#pragma once
+// The coarse initial geometry (SPEC §9), the simulator's stand-in for multi-view stereo:
+// the true solid blurred by a level-set Gaussian (a voxel occupancy convolved with a
+// Gaussian and cut at 1/2, which rounds edges and fills narrow gaps as stereo does),
+// displaced by a smooth random 3D vector field, with optional holes; rendered to each
+// view's depth_map with a conf_map.
+#include <cstdint>
+
+#include <Eigen/Geometry>
+
+#include "semfield/core/camera.h"
+#include "semfield/core/image.h"
+#include "semfield/core/triangle_mesh.h"
+#include "semfield/sim/ray_caster.h"
+
+namespace semfield {
+
+struct CoarseGeometryOptions {
+  double voxel_um = 0.4;              // grid spacing of the occupancy
+  double blur_um = 1.2;               // σ of the level-set Gaussian
+  double noise_amplitude_um = 0.5;    // RMS displacement per axis
+  double noise_wavelength_um = 10.0;  // typical wavelength of the displacement field
+  int holes = 0;                      // holes cut into the specimen's part of the surface
+  double hole_radius_um = 3.0;
+
+  void Check() const;  // InputError naming the setting
+};
+
+// Builds the coarse surface of `truth` (closed parts; with its substrate, everything below
+// z = 0 is solid) inside `region` (scene units). `specimen` bounds where holes may go.
+TriangleMesh MakeCoarseGeometry(const RayCaster& truth, const Eigen::AlignedBox3d& region,
+                                const Eigen::AlignedBox3d& specimen,
+                                const CoarseGeometryOptions& options, std::uint64_t seed);
+
+struct CoarseDepth {
+  FloatImage depth;       // z-depth, NaN where the coarse surface is missing
+  FloatImage confidence;  // |cos| between the coarse normal and the ray, 0 where missing
+};
+CoarseDepth RenderCoarseDepth(const RayCaster& coarse, const Camera& camera);
+
+}  // namespace semfield

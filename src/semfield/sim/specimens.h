@@ -1,0 +1,50 @@
+#pragma once
+// Procedural specimens like the paper's (SPEC §1, §9), as triangle meshes in µm resting on
+// the substrate plane z = 0 (+z up). Each is a union of closed, outward-oriented surfaces;
+// parts may overlap each other and reach slightly below z = 0 (into the substrate), which
+// ray casting and the coarse geometry's inside test handle.
+#include <cstdint>
+#include <string_view>
+
+#include <Eigen/Geometry>
+
+#include "semfield/core/triangle_mesh.h"
+#include "semfield/io/manifest.h"
+
+namespace semfield {
+
+enum class ProceduralSpecimen {
+  kTerrace,   // TPL print: a dome built from 0.5 µm layers (terraces), ~60 µm across
+  kWoodpile,  // TPL woodpile lattice in a walled frame: overhangs, deep self-shadowing, ~48 µm
+  kPollen,    // pollen grain: sphere (~40 µm) with dense spines and reticulate ridges
+  kSiC,       // faceted SiC particle (~45 µm) with curved fracture steps on some facets
+};
+
+std::string_view ToString(ProceduralSpecimen specimen);
+// "terrace" | "woodpile" | "pollen" | "sic"; anything else is an InputError listing them.
+ProceduralSpecimen ParseProceduralSpecimen(std::string_view text);
+SpecimenClass ClassOf(ProceduralSpecimen specimen);  // picks the loss defaults (SPEC §7)
+
+struct SpecimenOptions {
+  double scale = 1.0;            // multiplies every length of the built-in design
+  double layer_height_um = 0.5;  // terrace: TPL layer step
+  int sphere_subdivisions = 7;   // pollen, SiC: icosphere level (7: ~0.19 µm edges at 40 µm)
+  int azimuth_segments = 512;    // terrace: segments around the axis
+  std::uint64_t seed = 1;        // spine, ridge and facet placement
+
+  void Check() const;  // InputError naming the setting
+};
+
+TriangleMesh MakeSpecimen(ProceduralSpecimen specimen, const SpecimenOptions& options);
+
+// A mesh file's specimen placed on the substrate: converted to µm (um_per_mesh_unit),
+// centred on the z axis and lowered so that its lowest point lies just below z = 0 (so that
+// no face coincides with the substrate plane). InputError if the result is implausibly
+// small or large for an SEM specimen (0.05 µm … 5 mm): the usual sign of a wrong unit.
+TriangleMesh PlaceOnSubstrate(TriangleMesh mesh, double um_per_mesh_unit, const std::string& what);
+
+// The visible part's bounds (z clamped to the substrate) and its centre: the stage's
+// rotation centre, which the compucentric stage keeps in the image centre.
+Eigen::AlignedBox3d SpecimenBounds(const TriangleMesh& specimen);
+
+}  // namespace semfield

@@ -1,0 +1,124 @@
+#include "semfield/train/losses.h"
+
+#include <cmath>
+#include <numeric>
+
+namespace semfield {
+namespace {
+
+double Sign(double x) { return (x > 0) - (x < 0); }
+
+// Unbiased variance and its gradient 2(x_i − mean)/(K − 1), added times weight.
+double Variance(const std::vector<double>& x, double weight, std::vector<double>& d_x) {
+  const size_t K = x.size();
+  if (K < 2) return 0;
+  const double mean = std::accumulate(x.begin(), x.end(), 0.0) / K;
+  double var = 0;
+  for (double v : x) var += (v - mean) * (v - mean);
+  for (size_t i = 0; i < K; ++i) d_x[i] += weight * 2 * (x[i] - mean) / (K - 1);
+  return var / (K - 1);
+}
+
+}  // namespace
+
+double DepthLoss(std::span<const float> rendered, std::span<const float> target,
+                 std::span<const float> confidence, double weight, std::span<float> d_rendered) {
+  std::int64_t valid = 0;
+  for (float t : target) valid += !std::isnan(t);
+  double loss = 0;
+  for (size_t r = 0; r < rendered.size(); ++r) {
+    d_rendered[r] = 0;
+    if (std::isnan(target[r])) continue;
+    const double w = 0.01 + 0.99 * confidence[r];
+    const double diff = rendered[r] - target[r];
+    loss += w * std::abs(diff);
+    d_rendered[r] = static_cast<float>(weight * w * Sign(diff) / valid);
+  }
+  return valid ? loss / valid : 0.0;
+}
+
+double EikonalLoss(std::span<const float> gradient, double weight, std::span<float> d_gradient) {
+  const size_t n = gradient.size() / 3;
+  if (n == 0) return 0;
+  double loss = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d g(gradient[3 * i], gradient[3 * i + 1], gradient[3 * i + 2]);
+    const double norm = g.norm();
+    loss += (norm - 1) * (norm - 1);
+    if (norm > 0) {
+      const Eigen::Vector3d d = weight * 2 * (norm - 1) / (norm * n) * g;
+      for (int c = 0; c < 3; ++c) d_gradient[3 * i + c] += static_cast<float>(d[c]);
+    }
+  }
+  return loss / n;
+}
+
+double SparsityLoss(std::span<const float> sdf, double weight, std::span<float> d_sdf) {
+  const size_t n = sdf.size();
+  if (n == 0) return 0;
+  double loss = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double e = std::exp(-std::abs(static_cast<double>(sdf[i])));
+    loss += e;
+    d_sdf[i] += static_cast<float>(-weight * Sign(sdf[i]) * e / n);
+  }
+  return loss / n;
+}
+
+double BseRegularizer(const BseParameters& params, double weight, BseParameters& d_params) {
+  return Variance(params.d, weight, d_params.d) + Variance(params.c, weight, d_params.c) +
+         Variance(params.e, weight, d_params.e);
+}
+
+BseLossResult BseLoss(std::span<const BseRay> rays, const BseForwardModel& model,
+                      const BseParameters& params, const BseLossOptions& options, double weight,
+                      std::span<float> d_normal, BseParameters& d_params,
+                      std::span<std::uint8_t> keep_mask) {
+  const int K = model.SegmentCount();
+  BseLossResult result;
+  result.total = static_cast<std::int64_t>(rays.size()) * K;
+  // Two passes: the mean needs the count of kept pairs before gradients are scaled.
+  struct Pair {
+    double residual;
+    Eigen::Vector3d dF_dn;
+    BseParameterGradient dF_dparams;
+  };
+  std::vector<Pair> pairs(rays.size() * K);
+  std::vector<std::uint8_t> keep(rays.size() * K, 0);
+  for (size_t r = 0; r < rays.size(); ++r) {
+    const BseRay& ray = rays[r];
+    if (!(ray.normal.squaredNorm() > 0)) continue;
+    if (!ComputeBseAngles(ray.normal, *ray.R_w2c).Valid()) continue;
+    for (int i = 0; i < K; ++i) {
+      Pair& p = pairs[r * K + i];
+      const double F = model.Evaluate(params, i, ray.normal, *ray.R_w2c, &p.dF_dn, &p.dF_dparams);
+      p.residual = F - ray.observed[i];
+      if (options.shadow_mask && !(std::abs(p.residual) < options.shadow_alpha * std::abs(params.d[i])))
+        continue;
+      keep[r * K + i] = 1;
+      ++result.kept;
+    }
+  }
+  for (size_t r = 0; r < rays.size(); ++r) {
+    Eigen::Vector3d d_n = Eigen::Vector3d::Zero();
+    for (int i = 0; i < K; ++i) {
+      if (!keep[r * K + i]) continue;
+      const Pair& p = pairs[r * K + i];
+      result.loss += std::abs(p.residual);
+      const double g = weight * Sign(p.residual) / result.kept;
+      d_n += g * p.dF_dn;
+      d_params.c[i] += g * p.dF_dparams.c;
+      d_params.d[i] += g * p.dF_dparams.d;
+      if (!options.simplified) {
+        d_params.e[i] += g * p.dF_dparams.e;
+        for (int k = 0; k < 4; ++k) d_params.p[k] += g * p.dF_dparams.p[k];
+      }
+    }
+    for (int c = 0; c < 3; ++c) d_normal[3 * r + c] = static_cast<float>(d_n[c]);
+  }
+  if (!keep_mask.empty()) std::copy(keep.begin(), keep.end(), keep_mask.begin());
+  if (result.kept) result.loss /= result.kept;
+  return result;
+}
+
+}  // namespace semfield

@@ -1,0 +1,59 @@
+#pragma once
+// The loss terms of SPEC §7, each with its closed-form gradient. Every function returns the
+// unweighted term and writes (or, for per-sample terms, adds) weight × ∂term/∂input, so the
+// trainer passes λ once and sums.
+#include <cstdint>
+#include <span>
+
+#include <Eigen/Core>
+
+#include "semfield/physics/bse_model.h"
+
+namespace semfield {
+
+// L_depth = mean over rays with a target of (0.01 + 0.99·conf)·|D̂ − D|; a NaN target means
+// no coarse depth. d_rendered[r] = weight·∂L/∂D̂_r (0 for rays without a target).
+double DepthLoss(std::span<const float> rendered, std::span<const float> target,
+                 std::span<const float> confidence, double weight, std::span<float> d_rendered);
+
+// L_eik = mean over samples of (‖∇f‖ − 1)²; gradients: 3 floats per sample, xyz.
+// Adds weight·∂L/∂(∇f) to d_gradient.
+double EikonalLoss(std::span<const float> gradient, double weight, std::span<float> d_gradient);
+
+// L_sparse = mean over samples of exp(−|f|). Adds weight·∂L/∂f to d_sdf.
+double SparsityLoss(std::span<const float> sdf, double weight, std::span<float> d_sdf);
+
+// L_reg = Var(d) + Var(c) + Var(e) across segments (unbiased). Adds weight·∂L/∂Φ to d_params
+// (a BseParameters used as a gradient of the same shape).
+double BseRegularizer(const BseParameters& params, double weight, BseParameters& d_params);
+
+// One ray's share of L_BSE: the rendered world normal n̂, the view's rotation and the K
+// observed (blurred, [0, 1]) segment values.
+struct BseRay {
+  Eigen::Vector3d normal;
+  const Eigen::Matrix3d* R_w2c;
+  const float* observed;  // K values
+};
+
+struct BseLossOptions {
+  bool shadow_mask = false;    // adaptive mask |F − b| < α·|d_i| (SPEC §7, from step 2000)
+  double shadow_alpha = 0.25;
+  // `simplified` gradient mode (SPEC §6): g ≡ 1 and e ≡ 0, i.e. their gradients are dropped
+  // and the caller keeps them at zero.
+  bool simplified = false;
+};
+
+struct BseLossResult {
+  double loss = 0;       // mean |F − b| over kept (ray, segment) pairs
+  std::int64_t kept = 0; // pairs inside θ < 60° (and the shadow mask)
+  std::int64_t total = 0;
+};
+
+// Writes weight·∂L/∂n̂ per ray into d_normal (3 per ray) and adds weight·∂L/∂Φ to d_params.
+// If keep_mask is given (rays × K bytes), it receives 1 for each kept pair.
+BseLossResult BseLoss(std::span<const BseRay> rays, const BseForwardModel& model,
+                      const BseParameters& params, const BseLossOptions& options, double weight,
+                      std::span<float> d_normal, BseParameters& d_params,
+                      std::span<std::uint8_t> keep_mask = {});
+
+}  // namespace semfield

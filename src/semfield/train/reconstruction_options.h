@@ -1,0 +1,48 @@
+#pragma once
+// Every setting of a reconstruction (SPEC §3–§7), with the SPEC defaults.
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+#include "semfield/core/scene_box.h"
+#include "semfield/field/sdf_field.h"
+#include "semfield/render/occupancy_grid.h"
+#include "semfield/render/ray_marcher.h"
+#include "semfield/train/schedule.h"
+
+namespace semfield {
+
+// How surface gradients are drawn from the BSE signal (SPEC §6 and its ablations).
+enum class GradientMode {
+  kFull,        // the self-calibrated model, learned jointly (NFH-SEM)
+  kSimplified,  // g ≡ 1, e ≡ 0: the pure sin θ·cos(φ − φ_i) difference model
+  kSingleView,  // no forward model: per-view normal targets from difference-over-sum ratios
+};
+std::string_view ToString(GradientMode mode);
+GradientMode ParseGradientMode(std::string_view text);  // full | simplified | single-view
+
+struct ReconstructionOptions {
+  int steps = 3000;
+  std::uint64_t seed = 0;
+  FieldOptions field;
+  MarchOptions march;
+  OccupancyOptions occupancy;
+  RayBudgetOptions rays;
+  LearningRateSchedule schedule;  // its total_steps follows `steps`
+  CosAnneal anneal;
+  // Loss weights; unset: the defaults of the dataset's specimen class (SPEC §7).
+  std::optional<LossWeights> weights;
+  GradientMode gradient_mode = GradientMode::kFull;
+  bool shadow_mask = true;          // the adaptive shadow mask (SPEC §7)
+  int bse_start_step = 1000;        // L_BSE and L_reg enter; Φ unfrozen
+  int shadow_mask_start_step = 2000;
+  double initial_variance = 0.3;    // s = exp(10·v), v starts here (s = 20)
+  double s_learning_rate = 0.001;
+  double bse_learning_rate = 0.01;  // from bse_start_step; 0 before
+  double training_half_extent = 5.0;  // SPEC §3: the box's largest half-extent in training units
+  SceneBoxOptions scene_box;
+
+  void Check() const;  // InputError naming the setting
+};
+
+}  // namespace semfield

@@ -1,0 +1,68 @@
+#include "semfield/train/training_views.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "semfield/core/error.h"
+#include "semfield/io/image.h"
+
+namespace semfield {
+
+Ray TrainingScene::PixelRay(int view, int col, int row) const {
+  const Ray r = views[view].camera->PixelCentreRay(col, row);
+  return {frame.ToTraining(r.origin), r.direction};
+}
+
+Eigen::Vector3d SingleViewCameraNormal(const float q[4], const std::vector<double>& azimuths_deg) {
+  auto unit = [&](int i) {
+    const double a = azimuths_deg[i] * std::numbers::pi / 180.0;
+    return Eigen::Vector2d(std::cos(a), std::sin(a));
+  };
+  // Ratio towards Q4 (against Q2) along Q4's axis and towards Q3 (against Q1) along Q3's:
+  // for the default angles this is SPEC §6's (−g_x, −g_y) rotated by the 25° offset.
+  const double sum_24 = q[1] + q[3], sum_13 = q[0] + q[2];
+  if (!(sum_24 > 0) || !(sum_13 > 0)) return Eigen::Vector3d::Constant(NAN);
+  const Eigen::Vector2d xy = (q[3] - q[1]) / sum_24 * unit(3) + (q[2] - q[0]) / sum_13 * unit(2);
+  return Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
+}
+
+TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene_box,
+                                   double half_extent, bool with_normal_targets) {
+  if (with_normal_targets && dataset.manifest.detector != DetectorType::k4Q)
+    ThrowSettingError("train.gradient_mode", "single-view needs a 4Q-BSE dataset (it pairs opposite quadrants)");
+  TrainingScene scene;
+  scene.scene_box = scene_box;
+  scene.frame = TrainingFrame::For(scene_box, half_extent);
+  scene.training_box = scene.frame.ToTraining(scene_box);
+  scene.width = dataset.Width();
+  scene.height = dataset.Height();
+  const Eigen::Matrix3d flip = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  for (const View& view : dataset.views) {
+    if (view.camera.width() != scene.width || view.camera.height() != scene.height)
+      throw InputError("view " + ViewFileStem(view.index) + ": image size differs from view 001's");
+    TrainingView tv;
+    tv.index = view.index;
+    tv.camera = &view.camera;
+    tv.depth = RayDistanceDepth(view.camera, view.depth) * static_cast<float>(scene.frame.scale);
+    tv.confidence = view.confidence;
+    for (const ByteImage& segment : view.segments) tv.segments.push_back(PrepareBseImage(segment));
+    if (with_normal_targets && tv.HasBse()) {
+      const Eigen::Matrix3d to_world = view.camera.R().transpose() * flip;
+      tv.normal_target.resize(3 * static_cast<size_t>(scene.width) * scene.height);
+      for (int r = 0; r < scene.height; ++r) {
+        for (int c = 0; c < scene.width; ++c) {
+          const float q[4] = {tv.segments[0](r, c), tv.segments[1](r, c), tv.segments[2](r, c),
+                              tv.segments[3](r, c)};
+          const Eigen::Vector3d n =
+              to_world * SingleViewCameraNormal(q, dataset.manifest.segment_azimuths_deg);
+          const size_t i = 3 * (static_cast<size_t>(r) * scene.width + c);
+          for (int k = 0; k < 3; ++k) tv.normal_target[i + k] = static_cast<float>(n[k]);
+        }
+      }
+    }
+    scene.views.push_back(std::move(tv));
+  }
+  return scene;
+}
+
+}  // namespace semfield

@@ -1,0 +1,44 @@
+#pragma once
+// The dataset as the trainer sees it: cameras, coarse depth and BSE images in training
+// coordinates (SPEC §3), preprocessed once.
+#include <vector>
+
+#include "semfield/core/scene_box.h"
+#include "semfield/io/dataset.h"
+
+namespace semfield {
+
+struct TrainingView {
+  int index = 0;
+  const Camera* camera = nullptr;  // scene coordinates
+  FloatImage depth;                // distance along the pixel ray, training units; NaN = none
+  FloatImage confidence;
+  std::vector<FloatImage> segments;  // SPEC §2: blurred, [0, 1]; empty for depth-only views
+  // Single-view gradient mode only: per-pixel world normal targets (3 per pixel, NaN where
+  // the ratios are undefined).
+  std::vector<float> normal_target;
+
+  bool HasBse() const { return !segments.empty(); }
+};
+
+struct TrainingScene {
+  SceneBox scene_box;      // scene units
+  TrainingFrame frame;     // scene → training
+  SceneBox training_box;   // the scene box in training units
+  std::vector<TrainingView> views;
+  int width = 0, height = 0;
+
+  // Ray through pixel (col, row) centre of view v, in training coordinates.
+  Ray PixelRay(int view, int col, int row) const;
+};
+
+// `with_normal_targets`: compute the single-view normal targets (4Q datasets only).
+TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene_box,
+                                   double half_extent, bool with_normal_targets);
+
+// The single-view difference-over-sum normal of SPEC §6 for one pixel's 4 segment values, in
+// the §6 camera frame (x right, y up, z toward the detector), unit length; azimuths in
+// degrees of Q1..Q4. Pairs: Q1–Q3 and Q2–Q4; a surface tilted towards a segment brightens it.
+Eigen::Vector3d SingleViewCameraNormal(const float values[4], const std::vector<double>& azimuths_deg);
+
+}  // namespace semfield

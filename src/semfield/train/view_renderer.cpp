@@ -1,0 +1,90 @@
+#include "semfield/train/view_renderer.h"
+
+#include <algorithm>
+
+#include "semfield/render/compositing.h"
+#include "semfield/render/ray_marcher.h"
+
+namespace semfield {
+
+std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray> rays) {
+  constexpr std::size_t kBatch = 8192;
+  MarchOptions march = trainer.options().march;
+  march.stratified = false;
+  const NeusSettings neus{trainer.s(), trainer.options().anneal.Ratio(trainer.step())};
+  std::vector<RenderedRay> out(rays.size());
+  RaySampleBatch batch;
+  std::vector<float> sdf, gradient;
+  for (std::size_t first = 0; first < rays.size(); first += kBatch) {
+    const std::span<const Ray> part = rays.subspan(first, std::min(kBatch, rays.size() - first));
+    MarchRays(part, trainer.scene().training_box, &trainer.occupancy(), march, 0, batch);
+    const std::size_t n = batch.SampleCount();
+    sdf.resize(n);
+    gradient.resize(3 * n);
+    trainer.field().ForwardWithGradient(batch.position.data(), n, sdf.data(), gradient.data());
+#pragma omp parallel for schedule(dynamic, 64)
+    for (std::int64_t r = 0; r < static_cast<std::int64_t>(part.size()); ++r) {
+      const std::int64_t b = batch.ray_begin[r];
+      const RaySamplesView<float> samples{sdf.data() + b, gradient.data() + 3 * b, batch.t.data() + b,
+                                          batch.step.data() + b, static_cast<int>(batch.ray_begin[r + 1] - b)};
+      const auto c = CompositeRay<float>(samples, part[r].direction.cast<float>(), neus);
+      out[first + r] = {c.depth, c.opacity, c.Normal()};
+    }
+  }
+  return out;
+}
+
+}  // namespace semfield
+
+namespace semfield {
+
+ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride) {
+  const TrainingScene& scene = trainer.scene();
+  const TrainingView& tv = scene.views[view];
+  const int H = (scene.height + stride - 1) / stride, W = (scene.width + stride - 1) / stride;
+  std::vector<Ray> rays;
+  rays.reserve(static_cast<std::size_t>(H) * W);
+  for (int r = 0; r < H; ++r)
+    for (int c = 0; c < W; ++c) rays.push_back(scene.PixelRay(view, c * stride, r * stride));
+  const std::vector<RenderedRay> rendered = RenderRays(trainer, rays);
+
+  ViewMaps maps;
+  maps.index = tv.index;
+  maps.z_depth = FloatImage::Constant(H, W, NAN);
+  maps.opacity.resize(H, W);
+  for (auto& n : maps.normal) n = FloatImage::Constant(H, W, NAN);
+  const BseForwardModel& model = trainer.bse_model();
+  const BseParameters params = trainer.bse_parameters();
+  const int K = model.SegmentCount();
+  maps.predicted.assign(K, FloatImage::Constant(H, W, NAN));
+  maps.shadow.assign(K, FloatImage::Constant(H, W, NAN));
+  maps.mask.assign(K, FloatImage::Zero(H, W));
+  const double alpha = trainer.weights().shadow_alpha;
+  const bool masking = trainer.options().shadow_mask;
+  const Eigen::Vector3d axis = tv.camera->ViewDirection();
+  for (int r = 0; r < H; ++r) {
+    for (int c = 0; c < W; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * W + c;
+      const RenderedRay& ray = rendered[i];
+      maps.opacity(r, c) = ray.opacity;
+      // Half the opacity: the ray has crossed the surface rather than grazed it.
+      if (ray.opacity < 0.5f) continue;
+      const double distance = ray.depth / scene.frame.scale;  // scene units along the unit ray
+      maps.z_depth(r, c) = static_cast<float>(distance * rays[i].direction.dot(axis));
+      const Eigen::Vector3d n = ray.normal.cast<double>();
+      for (int k = 0; k < 3; ++k) maps.normal[k](r, c) = ray.normal[k];
+      if (!ComputeBseAngles(n, tv.camera->R()).Valid()) continue;
+      for (int q = 0; q < K; ++q) {
+        const double F = model.Evaluate(params, q, n, tv.camera->R());
+        maps.predicted[q](r, c) = static_cast<float>(F);
+        if (!tv.HasBse()) continue;
+        const double residual = std::abs(F - tv.segments[q](r * stride, c * stride));
+        maps.shadow[q](r, c) = static_cast<float>(residual);
+        maps.mask[q](r, c) = (!masking || residual < alpha * std::abs(params.d[q])) ? 1.0f : 0.0f;
+      }
+    }
+  }
+  return maps;
+}
+
+}  // namespace semfield

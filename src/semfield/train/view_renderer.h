@@ -1,0 +1,40 @@
+#pragma once
+// Rendering the trained field along arbitrary rays (evaluation, per-view output maps): the
+// same marching and compositing as training, without jitter.
+#include <array>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "semfield/train/trainer.h"
+
+namespace semfield {
+
+struct RenderedRay {
+  float depth = 0;    // distance along the ray, training units
+  float opacity = 0;
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();  // unit, world
+};
+
+// Rays in training coordinates, processed in batches to bound memory.
+std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray> rays);
+
+}  // namespace semfield
+
+namespace semfield {
+
+// SPEC §8 per-view outputs of a trained reconstruction, at every `stride`-th pixel.
+struct ViewMaps {
+  int index = 0;
+  FloatImage z_depth;                 // scene units, NaN where the ray found no surface
+  FloatImage opacity;
+  std::array<FloatImage, 3> normal;   // world normal x, y, z
+  std::vector<FloatImage> predicted;  // F_i(n̂; Φ̂) per segment, NaN where θ ≥ 60°
+  std::vector<FloatImage> shadow;     // ψ̂_i = |F_i(n̂; Φ̂) − b_i| (NaN without BSE images)
+  std::vector<FloatImage> mask;       // 1 where the pair would enter L_BSE (θ < 60° and the shadow mask)
+};
+
+ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride = 1);
+
+}  // namespace semfield

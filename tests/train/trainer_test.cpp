@@ -1,0 +1,189 @@
+#include "semfield/train/trainer.h"
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "semfield/core/error.h"
+#include "semfield/eval/bse_metrics.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/npz.h"
+#include "semfield/sim/simulate.h"
+#include "semfield/sim/specimens.h"
+#include "semfield/train/view_renderer.h"
+#include "support/temp_dir.h"
+
+namespace semfield {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A small simulated TPL terrace: 9 views (tilts −20°…20° in 10° steps about both axes),
+// 96×72 px, with ground-truth depth and normal maps.
+class SmallTerrace : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    SimulationOptions o;
+    o.name = "terrace";
+    o.specimen_class = SpecimenClass::kTPL;
+    o.width = 96;
+    o.height = 72;
+    o.stage.tilt_min_deg = -20;
+    o.stage.tilt_max_deg = 20;
+    o.stage.tilt_step_deg = 10;
+    o.shadow_rays_per_segment = 16;
+    o.se_images = false;
+    SpecimenOptions specimen;
+    specimen.azimuth_segments = 128;
+    Simulate(MakeSpecimen(ProceduralSpecimen::kTerrace, specimen), o, dir_->path());
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static ReconstructionOptions SmallOptions(int steps) {
+    ReconstructionOptions o;
+    o.steps = steps;
+    o.field.log2_table_size = 15;
+    o.rays.target_samples = 32768;
+    o.rays.initial_rays = 256;
+    o.bse_start_step = steps / 3;
+    o.shadow_mask_start_step = 2 * steps / 3;
+    o.schedule.warmup_steps = steps / 10;
+    o.occupancy.resolution = 64;
+    return o;
+  }
+
+  static testing::TempDir* dir_;
+};
+testing::TempDir* SmallTerrace::dir_ = nullptr;
+
+// Field values at fixed random points of the training box.
+std::vector<float> Probe(const Trainer& trainer) {
+  std::mt19937 rng(9);
+  const SceneBox& box = trainer.scene().training_box;
+  std::vector<float> points(3 * 1000), f(1000);
+  for (int i = 0; i < 1000; ++i)
+    for (int k = 0; k < 3; ++k)
+      points[3 * i + k] = static_cast<float>(box.lo[k] + (box.hi[k] - box.lo[k]) * std::uniform_real_distribution<>(0, 1)(rng));
+  trainer.field().Forward(points.data(), 1000, f.data());
+  return f;
+}
+
+TEST_F(SmallTerrace, ResumeEqualsUninterrupted) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  ReconstructionOptions options = SmallOptions(24);
+  options.occupancy.update_interval = 4;
+  Trainer straight(dataset, options);
+  while (!straight.Done()) straight.Step();
+
+  testing::TempDir checkpoint;
+  {
+    Trainer first(dataset, options);
+    for (int i = 0; i < 10; ++i) first.Step();
+    first.SaveCheckpoint(checkpoint.path());
+  }
+  Trainer resumed(dataset, options);
+  resumed.LoadCheckpoint(checkpoint.path());
+  EXPECT_EQ(resumed.step(), 10);
+  while (!resumed.Done()) resumed.Step();
+  EXPECT_EQ(Probe(resumed), Probe(straight));  // bit for bit
+  EXPECT_EQ(resumed.s(), straight.s());
+  EXPECT_EQ(resumed.bse_parameters().d, straight.bse_parameters().d);
+}
+
+TEST_F(SmallTerrace, CorruptCheckpointIsRejected) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  const ReconstructionOptions options = SmallOptions(4);
+  testing::TempDir checkpoint;
+  Trainer trainer(dataset, options);
+  trainer.Step();
+  trainer.SaveCheckpoint(checkpoint.path());
+  fs::resize_file(checkpoint / "params.bin", fs::file_size(checkpoint / "params.bin") / 2);
+  Trainer other(dataset, options);
+  EXPECT_THROW(other.LoadCheckpoint(checkpoint.path()), InputError);
+  EXPECT_THROW(other.LoadCheckpoint(checkpoint / "missing"), InputError);
+}
+
+// Mean depth and normal errors against the simulator's truth, over pixels of every view
+// that see the specimen.
+struct Errors {
+  double depth = 0;         // training units
+  double coarse_depth = 0;  // of the coarse geometry the trainer starts from
+  double normal_deg = 0;
+};
+
+Errors Measure(const Trainer& trainer, const Dataset& dataset, const fs::path& root) {
+  Errors e;
+  std::int64_t n = 0;
+  const TrainingScene& scene = trainer.scene();
+  for (std::size_t v = 0; v < dataset.views.size(); ++v) {
+    const NpzArchive truth = ReadNpz(root / "truth" / (ViewFileStem(v + 1) + ".npz"));
+    const FloatImage z = ToFloatImage(truth.at("depth_map"), "depth");
+    const NpyArray& normals = truth.at("normal_map");
+    std::vector<Ray> rays;
+    std::vector<int> pixels;
+    for (int r = 0; r < z.rows(); r += 2)
+      for (int c = 0; c < z.cols(); c += 2) {
+        if (std::isnan(z(r, c)) || std::isnan(dataset.views[v].depth(r, c))) continue;
+        rays.push_back(scene.PixelRay(static_cast<int>(v), c, r));
+        pixels.push_back(r * static_cast<int>(z.cols()) + c);
+      }
+    const auto rendered = RenderRays(trainer, rays);
+    const FloatImage truth_distance = RayDistanceDepth(dataset.views[v].camera, z) * static_cast<float>(scene.frame.scale);
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+      const int p = pixels[i];
+      e.depth += std::abs(rendered[i].depth - truth_distance.data()[p]);
+      e.coarse_depth += std::abs(scene.views[v].depth.data()[p] - truth_distance.data()[p]);
+      float nt[3];
+      std::memcpy(nt, normals.data.data() + 12 * p, 12);
+      const double cosine = rendered[i].normal.dot(Eigen::Vector3f(nt[0], nt[1], nt[2]));
+      e.normal_deg += std::acos(std::clamp(cosine, -1.0, 1.0)) * 180 / M_PI;
+      ++n;
+    }
+  }
+  e.depth /= n;
+  e.coarse_depth /= n;
+  e.normal_deg /= n;
+  return e;
+}
+
+TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  ReconstructionOptions options = SmallOptions(300);
+  Trainer with_bse(dataset, options);
+  while (!with_bse.Done()) with_bse.Step();
+  const Errors full = Measure(with_bse, dataset, dir_->path());
+
+  options.weights = LossWeights::For(SpecimenClass::kTPL);
+  options.weights->bse = 0;
+  options.weights->reg = 0;
+  Trainer depth_only(dataset, options);
+  while (!depth_only.Done()) depth_only.Step();
+  const Errors plain = Measure(depth_only, dataset, dir_->path());
+
+  // The learned detector model approaches the simulator's Φ̄ (SPEC §10 E_BSE).
+  std::ifstream in(dir_->path() / "truth" / "bse_parameters.json");
+  const nlohmann::json truth_json = nlohmann::json::parse(in);
+  BseParameters truth = BseParameters::Initial(4);
+  truth.c = truth_json["c"].get<std::vector<double>>();
+  truth.d = truth_json["d"].get<std::vector<double>>();
+  truth.e = truth_json["e"].get<std::vector<double>>();
+  for (int k = 0; k < 4; ++k) truth.p[k] = truth_json["p"][k].get<double>();
+  const double e_bse = BseModelError(with_bse.bse_model(), truth, with_bse.bse_parameters());
+  const double e_bse_start = BseModelError(with_bse.bse_model(), truth, BseParameters::Initial(4));
+  std::printf("E_BSE: start %.4f, learned %.4f\n", e_bse_start, e_bse);
+  EXPECT_LT(e_bse, 0.25 * e_bse_start);
+  std::printf("depth error: coarse %.4f, depth-only %.4f, full %.4f (training units); normal error: depth-only %.2f°, full %.2f°\n",
+              full.coarse_depth, plain.depth, full.depth, plain.normal_deg, full.normal_deg);
+  EXPECT_LT(full.depth, 0.8 * full.coarse_depth);
+  EXPECT_LT(full.normal_deg, plain.normal_deg);
+}
+
+}  // namespace
+}  // namespace semfield
