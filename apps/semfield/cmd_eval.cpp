@@ -51,17 +51,22 @@ std::vector<FloatImage> ShadowMaps(const fs::path& path) {
   const NpzArchive archive = ReadNpz(path);
   const NpyArray& a = RequireArray(archive, "shadow_map", path);
   if (a.type != NpyType::kFloat32 || a.shape.size() != 3 || a.fortran_order)
-    ThrowFileError(path, "shadow_map must be a C-order float32 (K, H, W) array, is " + a.ShapeString());
+    ThrowFileError(path,
+                   "shadow_map must be a C-order float32 (K, H, W) array, is " + a.ShapeString());
   std::vector<FloatImage> maps(a.shape[0], FloatImage(a.shape[1], a.shape[2]));
   for (std::size_t k = 0; k < maps.size(); ++k)
-    std::memcpy(maps[k].data(), a.data.data() + k * maps[k].size() * sizeof(float), maps[k].size() * sizeof(float));
+    std::memcpy(maps[k].data(), a.data.data() + k * maps[k].size() * sizeof(float),
+                maps[k].size() * sizeof(float));
   return maps;
 }
 
 nlohmann::json SurfaceJson(const SurfaceMetrics& m) {
-  return {{"chamfer", m.chamfer},          {"accuracy", m.accuracy},
-          {"completeness", m.completeness}, {"precision", m.precision},
-          {"recall", m.recall},             {"fscore", m.fscore},
+  return {{"chamfer", m.chamfer},
+          {"accuracy", m.accuracy},
+          {"completeness", m.completeness},
+          {"precision", m.precision},
+          {"recall", m.recall},
+          {"fscore", m.fscore},
           {"normal_error_mean_deg", m.normal_error_mean_deg},
           {"normal_error_median_deg", m.normal_error_median_deg}};
 }
@@ -69,12 +74,14 @@ nlohmann::json SurfaceJson(const SurfaceMetrics& m) {
 int RunEval(const EvalArgs& args) {
   const fs::path result = args.result, truth_root = args.truth;
   const Dataset dataset = ReadDataset(truth_root);
-  if (!dataset.manifest.truth) ThrowFileError(truth_root / "scene.yaml", "names no truth folder (not a simulated dataset)");
+  if (!dataset.manifest.truth)
+    ThrowFileError(truth_root / "scene.yaml", "names no truth folder (not a simulated dataset)");
   const fs::path truth = truth_root / *dataset.manifest.truth;
   const double um = dataset.manifest.um_per_unit.value_or(1.0);
   // What some view sees is what a reconstruction can recover: hidden faces (a specimen's
   // underside embedded in the substrate) would count as missing surface.
-  const fs::path truth_mesh_path = fs::exists(truth / "visible_mesh.ply") ? truth / "visible_mesh.ply" : truth / "mesh.ply";
+  const fs::path truth_mesh_path =
+      fs::exists(truth / "visible_mesh.ply") ? truth / "visible_mesh.ply" : truth / "mesh.ply";
   const TriangleMesh truth_mesh = ReadMesh(truth_mesh_path);
   const TriangleMesh reconstruction = ReadMesh(result / args.mesh);
   SurfaceMetricOptions options = args.surface;
@@ -84,23 +91,26 @@ int RunEval(const EvalArgs& args) {
     m.chamfer *= um, m.accuracy *= um, m.completeness *= um;
     return m;
   };
-  nlohmann::json out = {{"reconstruction", SurfaceJson(in_um(surface))},
-                        {"definitions",
-                         {{"units", "µm"},
-                          {"truth_mesh", truth_mesh_path.string()},
-                          {"samples_per_surface", options.samples},
-                          {"fscore_threshold_um", args.surface.fscore_threshold},
-                          {"region_of_interest_scene_units",
-                           {{"lo", {surface.region.lo.x(), surface.region.lo.y(), surface.region.lo.z()}},
-                            {"hi", {surface.region.hi.x(), surface.region.hi.y(), surface.region.hi.z()}}}},
-                          {"E_BSE_angles", 600}}}};
+  nlohmann::json out = {
+      {"reconstruction", SurfaceJson(in_um(surface))},
+      {"definitions",
+       {{"units", "µm"},
+        {"truth_mesh", truth_mesh_path.string()},
+        {"samples_per_surface", options.samples},
+        {"fscore_threshold_um", args.surface.fscore_threshold},
+        {"region_of_interest_scene_units",
+         {{"lo", {surface.region.lo.x(), surface.region.lo.y(), surface.region.lo.z()}},
+          {"hi", {surface.region.hi.x(), surface.region.hi.y(), surface.region.hi.z()}}}},
+        {"E_BSE_angles", 600}}}};
   if (fs::exists(truth / "coarse_mesh.ply")) {
     options.region = surface.region;
-    out["coarse_geometry"] = SurfaceJson(in_um(CompareSurfaces(ReadMesh(truth / "coarse_mesh.ply"), truth_mesh, options)));
+    out["coarse_geometry"] = SurfaceJson(
+        in_um(CompareSurfaces(ReadMesh(truth / "coarse_mesh.ply"), truth_mesh, options)));
   }
-  std::string summary = fmt::format("Chamfer {:.4f} µm, normal error {:.2f}° (median {:.2f}°), F-score {:.3f}",
-                                    surface.chamfer * um, surface.normal_error_mean_deg,
-                                    surface.normal_error_median_deg, surface.fscore);
+  std::string summary =
+      fmt::format("Chamfer {:.4f} µm, normal error {:.2f}° (median {:.2f}°), F-score {:.3f}",
+                  surface.chamfer * um, surface.normal_error_mean_deg,
+                  surface.normal_error_median_deg, surface.fscore);
   if (fs::exists(result / "bse_parameters.json")) {
     const BseForwardModel model(dataset.manifest.segment_azimuths_deg);
     const double e = BseModelError(model, ReadBseParameters(truth / "bse_parameters.json"),
@@ -116,17 +126,20 @@ int RunEval(const EvalArgs& args) {
       true_maps.push_back(ShadowMaps(truth / name));
       estimated.push_back(ShadowMaps(result / "views" / name));
       if (estimated.back().front().rows() != true_maps.back().front().rows())
-        ThrowFileError(result / "views" / name, "view maps are not at full resolution (output.view_map_stride must be 1)");
+        ThrowFileError(result / "views" / name,
+                       "view maps are not at full resolution (output.view_map_stride must be 1)");
     }
     const double s = ShadowScore(true_maps, estimated);
     out["S_shadow"] = s;
     summary += fmt::format(", S_shadow {:.2f}", s);
   }
   out["summary"] = summary;
-  WriteTextAtomically(args.output.empty() ? result / "metrics.json" : fs::path(args.output), out.dump(2) + "\n");
+  WriteTextAtomically(args.output.empty() ? result / "metrics.json" : fs::path(args.output),
+                      out.dump(2) + "\n");
   fmt::print("{}\n", summary);
   if (out.contains("coarse_geometry"))
-    fmt::print("coarse geometry: Chamfer {:.4f} µm, normal error {:.2f}°\n", out["coarse_geometry"]["chamfer"].get<double>(),
+    fmt::print("coarse geometry: Chamfer {:.4f} µm, normal error {:.2f}°\n",
+               out["coarse_geometry"]["chamfer"].get<double>(),
                out["coarse_geometry"]["normal_error_mean_deg"].get<double>());
   return 0;
 }
@@ -135,12 +148,15 @@ int RunEval(const EvalArgs& args) {
 
 Command AddEvalCommand(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
-  CLI::App* cmd = app.add_subcommand("eval", "Score a reconstruction against a simulated dataset's truth (SPEC §10)");
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "Score a reconstruction against a simulated dataset's truth (SPEC §10)");
   cmd->add_option("result", args->result, "Output folder of semfield reconstruct")->required();
   cmd->add_option("--truth", args->truth, "The simulated dataset (with truth/)")->required();
   cmd->add_option("--mesh", args->mesh, "Mesh file inside RESULT")->capture_default_str();
-  cmd->add_option("--samples", args->surface.samples, "Area-uniform samples per surface")->capture_default_str();
-  cmd->add_option("--fscore-threshold", args->surface.fscore_threshold, "F-score distance, µm")->capture_default_str();
+  cmd->add_option("--samples", args->surface.samples, "Area-uniform samples per surface")
+      ->capture_default_str();
+  cmd->add_option("--fscore-threshold", args->surface.fscore_threshold, "F-score distance, µm")
+      ->capture_default_str();
   cmd->add_option("-o,--output", args->output, "Metrics JSON (default RESULT/metrics.json)");
   return {cmd, [args] { return RunEval(*args); }};
 }

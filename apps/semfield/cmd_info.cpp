@@ -23,8 +23,9 @@ int RunInfo(const std::string& path) {
     fmt::print(", pixel {:.6g} scene units", dataset.views.front().camera.PixelSizeX());
   if (m.pixel_size_um) fmt::print(" = {:.6g} µm", *m.pixel_size_um);
   fmt::print("\n");
-  fmt::print("scale        {}\n", m.um_per_unit ? fmt::format("{:.6g} µm per scene unit", *m.um_per_unit)
-                                                : std::string("unknown"));
+  fmt::print("scale        {}\n", m.um_per_unit
+                                      ? fmt::format("{:.6g} µm per scene unit", *m.um_per_unit)
+                                      : std::string("unknown"));
   fmt::print("detector     {}-BSE, segment azimuths", ToString(m.detector));
   for (size_t q = 0; q < m.segment_azimuths_deg.size(); ++q)
     fmt::print(" Q{}={:g}°", q + 1, m.segment_azimuths_deg[q]);
@@ -38,9 +39,9 @@ int RunInfo(const std::string& path) {
              report.scene_box_from_manifest ? "from scene.yaml" : "from coarse depth");
   fmt::print("\nview  BSE  SE  tilt°   depth%  conf   clipped%\n");
   for (const ViewReport& v : report.views) {
-    fmt::print("{:03d}   {:3}  {:2}  {:5.1f}  {:6.1f}  {:.3f}  {:6.2f}\n", v.index, v.has_bse ? "yes" : "no",
-               v.has_se ? "y" : "n", v.tilt_deg, 100 * v.depth_coverage, v.mean_confidence,
-               100 * v.saturated_fraction);
+    fmt::print("{:03d}   {:3}  {:2}  {:5.1f}  {:6.1f}  {:.3f}  {:6.2f}\n", v.index,
+               v.has_bse ? "yes" : "no", v.has_se ? "y" : "n", v.tilt_deg, 100 * v.depth_coverage,
+               v.mean_confidence, 100 * v.saturated_fraction);
   }
   if (report.warnings.empty()) {
     fmt::print("\nnothing suspicious\n");

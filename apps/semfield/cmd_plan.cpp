@@ -58,8 +58,7 @@ Command AddPlanCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--tilt-step", args->stage.tilt_step_deg, "Tilt step, degrees")
       ->capture_default_str();
-  cmd->add_option("--centre", args->centre, "Rotation centre x y z (scene units)")
-      ->expected(3);
+  cmd->add_option("--centre", args->centre, "Rotation centre x y z (scene units)")->expected(3);
   cmd->add_option("--distance", args->stage.distance,
                   "Camera distance from the rotation centre (scene units)")
       ->capture_default_str();

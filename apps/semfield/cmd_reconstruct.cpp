@@ -1,16 +1,16 @@
 // `semfield reconstruct DATASET -o OUT`: the NFH-SEM optimisation and its outputs (SPEC §8).
 #include <atomic>
-#include <cmath>
-#include <cstring>
 #include <chrono>
+#include <cmath>
 #include <csignal>
+#include <cstring>
 #include <fstream>
 #include <numbers>
 #include <sstream>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "reconstruct_config.h"
@@ -18,8 +18,8 @@
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/image.h"
-#include "semfield/io/npz.h"
 #include "semfield/io/mesh_io.h"
+#include "semfield/io/npz.h"
 #include "semfield/mesh/extract.h"
 #include "semfield/mesh/mesh_ops.h"
 #include "semfield/train/trainer.h"
@@ -39,7 +39,8 @@ struct ReconstructArgs {
   bool resume = false;
 };
 
-constexpr char kHistoryHeader[] = "step,loss,depth,eikonal,sparse,bse,reg,bse_kept,s,rays,samples,occupied,seconds";
+constexpr char kHistoryHeader[] =
+    "step,loss,depth,eikonal,sparse,bse,reg,bse_kept,s,rays,samples,occupied,seconds";
 
 // The loss history up to (not including) `step`, so a resumed run continues it seamlessly.
 std::string HistoryBefore(const fs::path& path, int step) {
@@ -57,8 +58,13 @@ std::string HistoryBefore(const fs::path& path, int step) {
 void WriteBseOutputs(const Trainer& trainer, const fs::path& out) {
   const BseParameters p = trainer.bse_parameters();
   const BseForwardModel& model = trainer.bse_model();
-  nlohmann::json j = {{"c", p.c}, {"d", p.d}, {"e", p.e}, {"p", p.p}, {"segment_azimuths_deg", nlohmann::json::array()}};
-  for (int i = 0; i < model.SegmentCount(); ++i) j["segment_azimuths_deg"].push_back(model.AzimuthRad(i) * 180 / std::numbers::pi);
+  nlohmann::json j = {{"c", p.c},
+                      {"d", p.d},
+                      {"e", p.e},
+                      {"p", p.p},
+                      {"segment_azimuths_deg", nlohmann::json::array()}};
+  for (int i = 0; i < model.SegmentCount(); ++i)
+    j["segment_azimuths_deg"].push_back(model.AzimuthRad(i) * 180 / std::numbers::pi);
   WriteTextAtomically(out / "bse_parameters.json", j.dump(2) + "\n");
   // F_i(θ, φ_i) for θ in [0°, 60°): the learned forward-model curves (SPEC §8).
   std::ostringstream csv;
@@ -76,7 +82,8 @@ void WriteBseOutputs(const Trainer& trainer, const fs::path& out) {
 
 // K images of equal size stacked as a (K, H, W) float32 array, or interleaved (H, W, K).
 NpyArray Stack(const std::vector<const FloatImage*>& images, bool interleaved) {
-  const std::int64_t K = static_cast<std::int64_t>(images.size()), H = images[0]->rows(), W = images[0]->cols();
+  const std::int64_t K = static_cast<std::int64_t>(images.size()), H = images[0]->rows(),
+                     W = images[0]->cols();
   NpyArray a;
   a.type = NpyType::kFloat32;
   a.shape = interleaved ? std::vector<std::int64_t>{H, W, K} : std::vector<std::int64_t>{K, H, W};
@@ -130,7 +137,8 @@ void WriteViewMaps(const ViewMaps& maps, const fs::path& folder) {
   WriteRgbImage(folder / (stem + "_normal.png"), W, H, rgb);
   for (int q = 0; q < K; ++q) {
     const std::string segment = "_Q" + std::to_string(q + 1);
-    WriteGreyImage(folder / (stem + segment + "_predicted.png"), Picture(maps.predicted[q], 0.0f, 1.0f));
+    WriteGreyImage(folder / (stem + segment + "_predicted.png"),
+                   Picture(maps.predicted[q], 0.0f, 1.0f));
     // ψ̂ is small where the model fits: ×4 so that shadows stand out.
     WriteGreyImage(folder / (stem + segment + "_shadow.png"), Picture(maps.shadow[q], 0.0f, 0.25f));
     WriteGreyImage(folder / (stem + segment + "_mask.png"), Picture(maps.mask[q], 0.0f, 1.0f));
@@ -158,15 +166,18 @@ int RunReconstruct(const ReconstructArgs& args) {
   }
   std::ofstream history;
   {
-    const std::string before = args.resume ? HistoryBefore(history_path, trainer.step()) : std::string(kHistoryHeader) + "\n";
+    const std::string before = args.resume ? HistoryBefore(history_path, trainer.step())
+                                           : std::string(kHistoryHeader) + "\n";
     WriteTextAtomically(history_path, before);
     history.open(history_path, std::ios::app);
   }
   const TrainingScene& scene = trainer.scene();
-  spdlog::info("{} views of {}x{} px, {} segments; scene box [{:.4g} {:.4g} {:.4g}]–[{:.4g} {:.4g} {:.4g}]; {} steps",
-               scene.views.size(), scene.width, scene.height, dataset.SegmentCount(), scene.scene_box.lo.x(),
-               scene.scene_box.lo.y(), scene.scene_box.lo.z(), scene.scene_box.hi.x(), scene.scene_box.hi.y(),
-               scene.scene_box.hi.z(), config.train.steps);
+  spdlog::info(
+      "{} views of {}x{} px, {} segments; scene box [{:.4g} {:.4g} {:.4g}]–[{:.4g} {:.4g} {:.4g}]; "
+      "{} steps",
+      scene.views.size(), scene.width, scene.height, dataset.SegmentCount(), scene.scene_box.lo.x(),
+      scene.scene_box.lo.y(), scene.scene_box.lo.z(), scene.scene_box.hi.x(),
+      scene.scene_box.hi.y(), scene.scene_box.hi.z(), config.train.steps);
 
   g_interrupted = false;
   const auto previous = std::signal(SIGINT, OnInterrupt);
@@ -176,23 +187,29 @@ int RunReconstruct(const ReconstructArgs& args) {
   while (!trainer.Done()) {
     const StepStats s = trainer.Step();
     samples += s.samples;
-    history << fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.6g},{},{},{:.4f},{:.4f}\n", s.step,
-                           s.loss, s.depth, s.eikonal, s.sparse, s.bse, s.reg, s.bse_kept_fraction, s.s, s.rays,
-                           s.samples, s.occupied_fraction, s.seconds);
+    history << fmt::format(
+        "{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.6g},{},{},{:.4f},{:.4f}\n", s.step,
+        s.loss, s.depth, s.eikonal, s.sparse, s.bse, s.reg, s.bse_kept_fraction, s.s, s.rays,
+        s.samples, s.occupied_fraction, s.seconds);
     const int done = trainer.step() - first_step;
     if (trainer.step() % config.log_every == 0 || trainer.Done()) {
       history.flush();
-      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double eta = elapsed / done * (config.train.steps - trainer.step());
-      spdlog::info("step {:>5}/{}  loss {:.4f}  depth {:.4f}  eik {:.4f}  bse {:.4f}  s {:.1f}  rays {}  {:.0f} k samples/s  ETA {:.0f} s",
-                   trainer.step(), config.train.steps, s.loss, s.depth, s.eikonal, s.bse, s.s, s.rays,
-                   samples / elapsed / 1e3, eta);
+      spdlog::info(
+          "step {:>5}/{}  loss {:.4f}  depth {:.4f}  eik {:.4f}  bse {:.4f}  s {:.1f}  rays {}  "
+          "{:.0f} k samples/s  ETA {:.0f} s",
+          trainer.step(), config.train.steps, s.loss, s.depth, s.eikonal, s.bse, s.s, s.rays,
+          samples / elapsed / 1e3, eta);
     }
-    const bool periodic = config.checkpoint_every > 0 && trainer.step() % config.checkpoint_every == 0;
+    const bool periodic =
+        config.checkpoint_every > 0 && trainer.step() % config.checkpoint_every == 0;
     if (periodic || g_interrupted) trainer.SaveCheckpoint(checkpoint);
     if (g_interrupted) {
       std::signal(SIGINT, previous);
-      spdlog::warn("interrupted at step {}: checkpoint saved; continue with --resume", trainer.step());
+      spdlog::warn("interrupted at step {}: checkpoint saved; continue with --resume",
+                   trainer.step());
       return 130;
     }
   }
@@ -202,9 +219,10 @@ int RunReconstruct(const ReconstructArgs& args) {
   spdlog::info("extracting the surface ({}³ fine grid)", config.extract.resolution);
   ExtractionStats stats;
   TriangleMesh mesh = ExtractSurface(
-      [&](const float* p, std::size_t n, float* f) { trainer.field().Forward(p, n, f); }, scene.training_box,
-      config.extract, &stats);
-  if (mesh.Empty()) throw InputError("the reconstructed field has no zero level set inside the scene box");
+      [&](const float* p, std::size_t n, float* f) { trainer.field().Forward(p, n, f); },
+      scene.training_box, config.extract, &stats);
+  if (mesh.Empty())
+    throw InputError("the reconstructed field has no zero level set inside the scene box");
   TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
   WriteMesh(out / "mesh.ply", mesh);
   WriteMesh(out / "mesh.obj", mesh);
@@ -213,12 +231,14 @@ int RunReconstruct(const ReconstructArgs& args) {
     TransformVertices(um, *dataset.manifest.um_per_unit, Eigen::Vector3d::Zero());
     WriteMesh(out / "mesh_um.ply", um);
   }
-  spdlog::info("mesh: {} triangles; field evaluated at {} fine points of {} ({:.1f} %)", mesh.triangles.size(),
-               stats.fine_points, stats.dense_points, 100.0 * stats.fine_points / stats.dense_points);
+  spdlog::info("mesh: {} triangles; field evaluated at {} fine points of {} ({:.1f} %)",
+               mesh.triangles.size(), stats.fine_points, stats.dense_points,
+               100.0 * stats.fine_points / stats.dense_points);
   WriteBseOutputs(trainer, out);
   if (config.view_map_stride > 0) {
     for (std::size_t v = 0; v < scene.views.size(); ++v) {
-      WriteViewMaps(RenderViewMaps(trainer, static_cast<int>(v), config.view_map_stride), out / "views");
+      WriteViewMaps(RenderViewMaps(trainer, static_cast<int>(v), config.view_map_stride),
+                    out / "views");
       spdlog::info("view maps {}/{}", v + 1, scene.views.size());
     }
   }
@@ -230,12 +250,14 @@ int RunReconstruct(const ReconstructArgs& args) {
 
 Command AddReconstructCommand(CLI::App& app) {
   auto args = std::make_shared<ReconstructArgs>();
-  CLI::App* cmd = app.add_subcommand("reconstruct", "Reconstruct the surface of a dataset (NFH-SEM, SPEC §5–§8)");
+  CLI::App* cmd = app.add_subcommand("reconstruct",
+                                     "Reconstruct the surface of a dataset (NFH-SEM, SPEC §5–§8)");
   cmd->add_option("dataset", args->dataset, "Dataset folder")->required();
   cmd->add_option("-o,--output", args->output, "Output folder")->required();
   cmd->add_option("--config", args->config, "YAML file of settings (dotted keys or nested maps)");
   cmd->add_flag("--resume", args->resume, "Continue from OUTPUT/checkpoint");
-  cmd->add_option("overrides", args->overrides, "Settings as key=value, e.g. train.steps=500 loss.bse=0");
+  cmd->add_option("overrides", args->overrides,
+                  "Settings as key=value, e.g. train.steps=500 loss.bse=0");
   return {cmd, [args] { return RunReconstruct(*args); }};
 }
 

@@ -2,8 +2,8 @@
 #include <cstdio>
 #include <exception>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "commands.h"
 #include "semfield/core/error.h"
@@ -14,10 +14,8 @@ int main(int argc, char** argv) {
   bool verbose = false;
   app.add_flag("-v,--verbose", verbose, "Debug logging");
   std::vector<semfield::cli::Command> commands = {
-      semfield::cli::AddPlanCommand(app),
-      semfield::cli::AddInfoCommand(app),
-      semfield::cli::AddReconstructCommand(app),
-      semfield::cli::AddEvalCommand(app),
+      semfield::cli::AddPlanCommand(app),        semfield::cli::AddInfoCommand(app),
+      semfield::cli::AddReconstructCommand(app), semfield::cli::AddEvalCommand(app),
       semfield::cli::AddSimulateCommand(app),
 
   };

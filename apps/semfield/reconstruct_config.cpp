@@ -25,7 +25,8 @@ T ParseNumber(const std::string& key, const std::string& text) {
   T value{};
   const char* end = text.data() + text.size();
   auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  if (ec != std::errc() || ptr != end) ThrowSettingError(key, "'" + text + "' is not a valid number");
+  if (ec != std::errc() || ptr != end)
+    ThrowSettingError(key, "'" + text + "' is not a valid number");
   return value;
 }
 
@@ -33,7 +34,8 @@ template <typename T>
 void Number(Registry& r, const std::string& key, T& field, T lo, T hi) {
   r[key] = {[&field, key, lo, hi](const std::string& text) {
               const T v = ParseNumber<T>(key, text);
-              if (!(v >= lo && v <= hi)) ThrowSettingError(key, fmt::format("{} is outside [{}, {}]", text, lo, hi));
+              if (!(v >= lo && v <= hi))
+                ThrowSettingError(key, fmt::format("{} is outside [{}, {}]", text, lo, hi));
               field = v;
             },
             [&field] { return fmt::format("{}", field); }};
@@ -41,9 +43,12 @@ void Number(Registry& r, const std::string& key, T& field, T lo, T hi) {
 
 void Flag(Registry& r, const std::string& key, bool& field) {
   r[key] = {[&field, key](const std::string& text) {
-              if (text == "true" || text == "1" || text == "on") field = true;
-              else if (text == "false" || text == "0" || text == "off") field = false;
-              else ThrowSettingError(key, "'" + text + "' is not true or false");
+              if (text == "true" || text == "1" || text == "on")
+                field = true;
+              else if (text == "false" || text == "0" || text == "off")
+                field = false;
+              else
+                ThrowSettingError(key, "'" + text + "' is not true or false");
             },
             [&field] { return std::string(field ? "true" : "false"); }};
 }
@@ -66,7 +71,9 @@ Activation ParseActivation(std::string_view t) {
   if (t == "relu") return Activation::kRelu;
   throw InputError("unknown activation '" + std::string(t) + "' (valid: softplus, relu)");
 }
-std::string_view ActivationName(Activation a) { return a == Activation::kRelu ? "relu" : "softplus"; }
+std::string_view ActivationName(Activation a) {
+  return a == Activation::kRelu ? "relu" : "softplus";
+}
 
 Registry MakeRegistry(ReconstructConfig& c) {
   const double inf = INFINITY;
@@ -136,9 +143,14 @@ void Set(Registry& registry, const std::string& key, const std::string& value) {
   it->second.set(value);
 }
 
-void Flatten(const YAML::Node& node, const std::string& prefix, std::vector<std::pair<std::string, std::string>>& out) {
+void Flatten(const YAML::Node& node, const std::string& prefix,
+             std::vector<std::pair<std::string, std::string>>& out) {
   if (node.IsMap()) {
-    for (const auto& kv : node) Flatten(kv.second, prefix.empty() ? kv.first.as<std::string>() : prefix + "." + kv.first.as<std::string>(), out);
+    for (const auto& kv : node)
+      Flatten(
+          kv.second,
+          prefix.empty() ? kv.first.as<std::string>() : prefix + "." + kv.first.as<std::string>(),
+          out);
   } else if (node.IsScalar()) {
     out.emplace_back(prefix, node.as<std::string>());
   } else {

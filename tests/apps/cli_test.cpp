@@ -44,9 +44,11 @@ TEST(Cli, InfoPrintsTheFactsOfAValidDataset) {
   WriteDataset(dataset, dir.path());
   const Result r = RunSemfield("info " + dir.path().string());
   EXPECT_EQ(r.status, 0) << r.output;
-  for (const char* fact : {"views        5 (4 with BSE, 1 depth-only)", "24 x 16 px", "orthographic",
-                           "4Q-BSE", "Q1=-65°", "Q4=25°", "10 µm per scene unit", "scene box", "TPL"})
-    EXPECT_NE(r.output.find(fact), std::string::npos) << "missing '" << fact << "' in\n" << r.output;
+  for (const char* fact :
+       {"views        5 (4 with BSE, 1 depth-only)", "24 x 16 px", "orthographic", "4Q-BSE",
+        "Q1=-65°", "Q4=25°", "10 µm per scene unit", "scene box", "TPL"})
+    EXPECT_NE(r.output.find(fact), std::string::npos) << "missing '" << fact << "' in\n"
+                                                      << r.output;
 }
 
 TEST(Cli, InfoFailsOnAnInvalidDataset) {
@@ -80,14 +82,17 @@ class CliReconstruct : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
-    const Result r = RunSemfield("simulate --specimen terrace --size 48 36 --tilt-min -15 --tilt-max 15 "
-                                 "--tilt-step 15 --shadow-rays 4 --no-se -o " + (dir_->path() / "data").string());
+    const Result r = RunSemfield(
+        "simulate --specimen terrace --size 48 36 --tilt-min -15 --tilt-max 15 "
+        "--tilt-step 15 --shadow-rays 4 --no-se -o " +
+        (dir_->path() / "data").string());
     ASSERT_EQ(r.status, 0) << r.output;
   }
   static void TearDownTestSuite() { delete dir_; }
   static std::string Data() { return (dir_->path() / "data").string(); }
   static inline const std::string kSmall =
-      " train.steps=40 train.bse_start_step=10 train.shadow_mask_start_step=20 field.log2_table_size=12"
+      " train.steps=40 train.bse_start_step=10 train.shadow_mask_start_step=20 "
+      "field.log2_table_size=12"
       " render.target_samples=8192 occupancy.resolution=32 extract.resolution=64 train.log_every=5"
       " output.view_map_stride=4";
   static testing::TempDir* dir_;
@@ -98,8 +103,9 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
   const std::filesystem::path straight = dir_->path() / "straight";
   const Result a = RunSemfield("reconstruct " + Data() + " -o " + straight.string() + kSmall);
   ASSERT_EQ(a.status, 0) << a.output;
-  for (const char* file : {"mesh.ply", "mesh.obj", "mesh_um.ply", "bse_parameters.json", "bse_curves.csv",
-                           "loss_history.csv", "config.yaml", "views/001.npz", "views/003_normal.png"})
+  for (const char* file :
+       {"mesh.ply", "mesh.obj", "mesh_um.ply", "bse_parameters.json", "bse_curves.csv",
+        "loss_history.csv", "config.yaml", "views/001.npz", "views/003_normal.png"})
     EXPECT_TRUE(std::filesystem::exists(straight / file)) << file;
 
   // The same run, stopped with Ctrl-C (SIGINT) once it is stepping, then resumed.
@@ -119,7 +125,8 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
   ASSERT_EQ(posix_spawn(&pid, SEMFIELD_CLI, &io, nullptr, argv.data(), environ), 0);
   posix_spawn_file_actions_destroy(&io);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (Slurp(log).find("step    10/40") == std::string::npos && std::chrono::steady_clock::now() < deadline)
+  while (Slurp(log).find("step    10/40") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   kill(pid, SIGINT);
   int status = 0;
@@ -129,13 +136,15 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
   EXPECT_NE(Slurp(log).find("continue with --resume"), std::string::npos) << Slurp(log);
   ASSERT_FALSE(std::filesystem::exists(resumed / "mesh.ply"));
 
-  const Result b = RunSemfield("reconstruct " + Data() + " -o " + resumed.string() + kSmall + " --resume");
+  const Result b =
+      RunSemfield("reconstruct " + Data() + " -o " + resumed.string() + kSmall + " --resume");
   ASSERT_EQ(b.status, 0) << b.output;
   EXPECT_NE(b.output.find("resumed from"), std::string::npos);
   EXPECT_TRUE(Slurp(resumed / "mesh.ply") == Slurp(straight / "mesh.ply"));
   EXPECT_EQ(Slurp(resumed / "bse_parameters.json"), Slurp(straight / "bse_parameters.json"));
   // npz archives carry file times: compare the arrays.
-  const NpzArchive maps_a = ReadNpz(resumed / "views/002.npz"), maps_b = ReadNpz(straight / "views/002.npz");
+  const NpzArchive maps_a = ReadNpz(resumed / "views/002.npz"),
+                   maps_b = ReadNpz(straight / "views/002.npz");
   ASSERT_EQ(maps_a.size(), maps_b.size());
   for (const auto& [name, array] : maps_a) EXPECT_TRUE(array.data == maps_b.at(name).data) << name;
   // The loss history continues where the checkpoint left it: one row per step.
@@ -153,14 +162,18 @@ TEST_F(CliReconstruct, BadSettingsAndDatasetsAreClearErrors) {
   expect_error("reconstruct " + Data() + " -o " + out + " train.stepz=10", "train.stepz");
   expect_error("reconstruct " + Data() + " -o " + out + " train.steps=0", "train.steps");
   expect_error("reconstruct " + Data() + " -o " + out + " loss.bse=lots", "loss.bse");
-  expect_error("reconstruct " + Data() + " -o " + out + " train.gradient_mode=magic", "full, simplified, single-view");
+  expect_error("reconstruct " + Data() + " -o " + out + " train.gradient_mode=magic",
+               "full, simplified, single-view");
   expect_error("reconstruct " + Data() + " -o " + out + " just-a-word", "key=value");
-  expect_error("reconstruct " + (dir_->path() / "nowhere").string() + " -o " + out, "does not exist");
+  expect_error("reconstruct " + (dir_->path() / "nowhere").string() + " -o " + out,
+               "does not exist");
   std::ofstream(dir_->path() / "bad.yaml") << "train:\n  steps: 10\n  speed: fast\n";
-  expect_error("reconstruct " + Data() + " -o " + out + " --config " + (dir_->path() / "bad.yaml").string(),
-               "train.speed");
+  expect_error(
+      "reconstruct " + Data() + " -o " + out + " --config " + (dir_->path() / "bad.yaml").string(),
+      "train.speed");
   std::ofstream(dir_->path() / "good.yaml") << "train:\n  steps: 3\nloss:\n  bse: 0\n";
-  expect_error("reconstruct " + Data() + " -o " + out + " --resume --config " + (dir_->path() / "good.yaml").string(),
+  expect_error("reconstruct " + Data() + " -o " + out + " --resume --config " +
+                   (dir_->path() / "good.yaml").string(),
                "checkpoint");
 }
 

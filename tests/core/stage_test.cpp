@@ -50,10 +50,10 @@ TEST(StagePoses, RotationCentreProjectsToImageCentre) {
   options.distance = 50;
   for (const StagePose& pose : PlanStagePoses(options)) {
     for (Projection projection : {Projection::kOrthographic, Projection::kPinhole}) {
-      const Eigen::Matrix3d K = projection == Projection::kPinhole
-                                    ? (Eigen::Matrix3d() << 5000, 0, 320, 0, 5000, 240, 0, 0, 1)
-                                          .finished()
-                                    : OrthographicIntrinsics(0.02, 640, 480);
+      const Eigen::Matrix3d K =
+          projection == Projection::kPinhole
+              ? (Eigen::Matrix3d() << 5000, 0, 320, 0, 5000, 240, 0, 0, 1).finished()
+              : OrthographicIntrinsics(0.02, 640, 480);
       const Camera camera(projection, K, pose.R, pose.t, 640, 480);
       const Eigen::Vector3d p = camera.Project(options.rotation_centre);
       EXPECT_NEAR(p.x(), 320, 1e-9);
@@ -67,8 +67,8 @@ TEST(StagePoses, UntiltedCameraLooksDownWithImageYAlongMinusWorldY) {
   const StagePose pose = PlanStagePoses({})[9];
   EXPECT_TRUE(pose.R.isApprox(UntiltedRotation()));
   // A point at +x appears to the right; a point at +y appears higher (smaller v).
-  const Camera camera(Projection::kOrthographic, OrthographicIntrinsics(1, 10, 10), pose.R,
-                      pose.t, 10, 10);
+  const Camera camera(Projection::kOrthographic, OrthographicIntrinsics(1, 10, 10), pose.R, pose.t,
+                      10, 10);
   EXPECT_GT(camera.Project({1, 0, 0}).x(), 5);
   EXPECT_LT(camera.Project({0, 1, 0}).y(), 5);
 }

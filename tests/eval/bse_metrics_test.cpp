@@ -51,7 +51,8 @@ TEST(BseMetrics, ShadowScoreMatchesIndependentVectorAndLimits) {
   const nlohmann::json v = Vectors();
   const auto truth = Maps(v["shadow_true"]), estimate = Maps(v["shadow_est"]);
   // Maps are float32 here: 1e-5 relative (tests/data/VECTORS.md).
-  EXPECT_NEAR(ShadowScore(truth, estimate), v["S_shadow"].get<double>(), 1e-5 * v["S_shadow"].get<double>());
+  EXPECT_NEAR(ShadowScore(truth, estimate), v["S_shadow"].get<double>(),
+              1e-5 * v["S_shadow"].get<double>());
   EXPECT_NEAR(ShadowScore(truth, truth), 100.0, 1e-12);
   // Disjoint supports: |ψ̄ − ψ̂| = ψ̄ + ψ̂ everywhere, so the score is 0.
   std::vector<std::vector<FloatImage>> a(1), b(1);

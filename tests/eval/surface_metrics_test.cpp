@@ -3,8 +3,8 @@
 #include <cmath>
 #include <numbers>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 namespace semfield {
 namespace {
@@ -15,7 +15,8 @@ TriangleMesh Sphere(double r, const Eigen::Vector3d& c, int n = 200) {
   for (int i = 0; i <= n; ++i)
     for (int j = 0; j < 2 * n; ++j) {
       const double th = std::numbers::pi * i / n, ph = std::numbers::pi * j / n;
-      m.vertices.push_back(c + r * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)));
+      m.vertices.push_back(c + r * Eigen::Vector3d(std::sin(th) * std::cos(ph),
+                                                   std::sin(th) * std::sin(ph), std::cos(th)));
     }
   auto id = [&](int i, int j) { return i * 2 * n + (j % (2 * n)); };
   for (int i = 0; i < n; ++i)
@@ -30,7 +31,8 @@ TriangleMesh Sphere(double r, const Eigen::Vector3d& c, int n = 200) {
 TriangleMesh Plane(double s, double angle) {
   TriangleMesh m;
   const Eigen::Matrix3d R = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  for (const auto& v : {Eigen::Vector3d(-s, -s, 0), Eigen::Vector3d(s, -s, 0), Eigen::Vector3d(s, s, 0), Eigen::Vector3d(-s, s, 0)})
+  for (const auto& v : {Eigen::Vector3d(-s, -s, 0), Eigen::Vector3d(s, -s, 0),
+                        Eigen::Vector3d(s, s, 0), Eigen::Vector3d(-s, s, 0)})
     m.vertices.push_back(R * v);
   m.triangles = {{0, 1, 2}, {0, 2, 3}};
   return m;
@@ -42,7 +44,8 @@ TEST(SurfaceMetrics, ConcentricSpheresGiveTheRadiusGap) {
   SurfaceMetricOptions options;
   options.samples = 50000;
   options.region = kBig;
-  const auto m = CompareSurfaces(Sphere(2.1, Eigen::Vector3d::Zero()), Sphere(2.0, Eigen::Vector3d::Zero()), options);
+  const auto m = CompareSurfaces(Sphere(2.1, Eigen::Vector3d::Zero()),
+                                 Sphere(2.0, Eigen::Vector3d::Zero()), options);
   EXPECT_NEAR(m.accuracy, 0.1, 0.005);
   EXPECT_NEAR(m.completeness, 0.1, 0.005);
   EXPECT_NEAR(m.chamfer, 0.1, 0.005);
@@ -64,7 +67,8 @@ TEST(SurfaceMetrics, RotatedPlaneGivesTheRotationAngle) {
   SurfaceMetricOptions options;
   options.samples = 20000;
   options.region = SceneBox{Eigen::Vector3d(-0.5, -0.5, -1), Eigen::Vector3d(0.5, 0.5, 1)};
-  const auto m = CompareSurfaces(Plane(1.0, 10.0 * std::numbers::pi / 180), Plane(1.0, 0.0), options);
+  const auto m =
+      CompareSurfaces(Plane(1.0, 10.0 * std::numbers::pi / 180), Plane(1.0, 0.0), options);
   EXPECT_NEAR(m.normal_error_mean_deg, 10.0, 1e-6);
   EXPECT_NEAR(m.normal_error_median_deg, 10.0, 1e-6);
 }
@@ -72,7 +76,8 @@ TEST(SurfaceMetrics, RotatedPlaneGivesTheRotationAngle) {
 TEST(SurfaceMetrics, RegionOfInterestLeavesTheSubstrateOut) {
   TriangleMesh truth = Sphere(1.0, Eigen::Vector3d(0, 0, 1.0));
   const std::size_t base = truth.vertices.size();
-  for (const auto& v : {Eigen::Vector3d(-20, -20, 0), Eigen::Vector3d(20, -20, 0), Eigen::Vector3d(20, 20, 0), Eigen::Vector3d(-20, 20, 0)})
+  for (const auto& v : {Eigen::Vector3d(-20, -20, 0), Eigen::Vector3d(20, -20, 0),
+                        Eigen::Vector3d(20, 20, 0), Eigen::Vector3d(-20, 20, 0)})
     truth.vertices.push_back(v);
   const int b = static_cast<int>(base);
   truth.triangles.emplace_back(b, b + 1, b + 2);
@@ -83,7 +88,8 @@ TEST(SurfaceMetrics, RegionOfInterestLeavesTheSubstrateOut) {
   // Only the substrate near the sphere's foot counts: a reconstruction of the sphere and the
   // substrate 0.05 higher is 0.05 off wherever it is.
   TriangleMesh reconstruction = Sphere(1.05, Eigen::Vector3d(0, 0, 1.0));
-  for (int k = 0; k < 4; ++k) reconstruction.vertices.push_back(truth.vertices[base + k] + Eigen::Vector3d(0, 0, 0.05));
+  for (int k = 0; k < 4; ++k)
+    reconstruction.vertices.push_back(truth.vertices[base + k] + Eigen::Vector3d(0, 0, 0.05));
   const int rb = static_cast<int>(reconstruction.vertices.size()) - 4;
   reconstruction.triangles.emplace_back(rb, rb + 1, rb + 2);
   reconstruction.triangles.emplace_back(rb, rb + 2, rb + 3);

@@ -28,12 +28,12 @@ std::string ReadError(const fs::path& root) {
   return "";
 }
 
-#define EXPECT_ERROR_MENTIONS(root, ...)                                  \
-  do {                                                                    \
-    const std::string message = ReadError(root);                          \
-    ASSERT_FALSE(message.empty()) << "the bad dataset was accepted";      \
-    for (const char* part : {__VA_ARGS__})                                \
-      EXPECT_NE(message.find(part), std::string::npos) << message;        \
+#define EXPECT_ERROR_MENTIONS(root, ...)                             \
+  do {                                                               \
+    const std::string message = ReadError(root);                     \
+    ASSERT_FALSE(message.empty()) << "the bad dataset was accepted"; \
+    for (const char* part : {__VA_ARGS__})                           \
+      EXPECT_NE(message.find(part), std::string::npos) << message;   \
   } while (0)
 
 TEST(Dataset, RoundTripIsBitIdentical) {
@@ -134,7 +134,8 @@ TEST_F(BadDataset, TruncatedNpz) {
 }
 
 TEST_F(BadDataset, WrongShapeOfIntrinsics) {
-  Rewrite(1, [](NpzArchive& a) { a["intrinsic_mat"] = FromMatrix(Eigen::MatrixXd::Identity(3, 4)); });
+  Rewrite(1,
+          [](NpzArchive& a) { a["intrinsic_mat"] = FromMatrix(Eigen::MatrixXd::Identity(3, 4)); });
   EXPECT_ERROR_MENTIONS(dir.path(), "camera/001.npz", "intrinsic_mat", "(3, 4)", "(3, 3)");
 }
 
@@ -192,7 +193,8 @@ TEST_F(BadDataset, ManifestDisagreesWithFolders) {
 TEST(DepthConversion, PinholeRayDistance) {
   Eigen::Matrix3d K;
   K << 100, 0, 2, 0, 100, 1, 0, 0, 1;
-  const Camera camera(Projection::kPinhole, K, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), 4, 2);
+  const Camera camera(Projection::kPinhole, K, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(),
+                      4, 2);
   FloatImage z = FloatImage::Constant(2, 4, 10.0f);
   z(1, 1) = std::nanf("");
   const FloatImage d = RayDistanceDepth(camera, z);

@@ -13,7 +13,8 @@ namespace {
 TEST(Image, GreyPngRoundTrip) {
   testing::TempDir dir;
   ByteImage image(7, 9);
-  for (Eigen::Index i = 0; i < image.size(); ++i) image.data()[i] = static_cast<std::uint8_t>(i * 37);
+  for (Eigen::Index i = 0; i < image.size(); ++i)
+    image.data()[i] = static_cast<std::uint8_t>(i * 37);
   WriteGreyImage(dir / "a.png", image);
   EXPECT_EQ(ReadGreyImage(dir / "a.png"), image);
   EXPECT_THROW(ReadGreyImage(dir / "missing.png"), InputError);

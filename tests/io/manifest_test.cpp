@@ -38,7 +38,8 @@ TEST(Manifest, RoundTrip) {
 
 TEST(Manifest, JsonIsAccepted) {
   testing::TempDir dir;
-  std::ofstream(dir / "scene.json") << R"({"projection": "pinhole", "detector": "3Q", "um_per_unit": 2.5})";
+  std::ofstream(dir / "scene.json")
+      << R"({"projection": "pinhole", "detector": "3Q", "um_per_unit": 2.5})";
   const Manifest m = ReadManifest(dir / "scene.json");
   EXPECT_EQ(m.detector, DetectorType::k3Q);
   EXPECT_EQ(m.segment_azimuths_deg.size(), 3u);

@@ -47,10 +47,10 @@ TEST(Npy, RoundTripKeepsTypeShapeAndBytes) {
 
 TEST(Npy, FortranOrderIsHonoured) {
   const float values[] = {1, 2, 3, 4, 5, 6};  // column-major 2×3: [[1,3,5],[2,4,6]]
-  const NpyArray a = ParseNpy(
-      HandMadeNpy("{'descr': '<f4', 'fortran_order': True, 'shape': (2, 3), }",
-                  std::string(reinterpret_cast<const char*>(values), sizeof(values))),
-      "a");
+  const NpyArray a =
+      ParseNpy(HandMadeNpy("{'descr': '<f4', 'fortran_order': True, 'shape': (2, 3), }",
+                           std::string(reinterpret_cast<const char*>(values), sizeof(values))),
+               "a");
   const FloatImage image = ToFloatImage(a, "a");
   EXPECT_EQ(image(0, 1), 3);
   EXPECT_EQ(image(1, 2), 6);
@@ -80,27 +80,34 @@ TEST(Npy, RejectsMalformedArrays) {
   const std::string payload(8 * 6, '\0');
   auto parse = [](const std::vector<std::byte>& b) { return ParseNpy(b, "x.npz:arr"); };
   EXPECT_THROW(parse(Bytes("not an npy file at all")), InputError);
-  EXPECT_THROW(parse(HandMadeNpy("{'descr': '>f8', 'fortran_order': False, 'shape': (2, 3), }", payload)),
-               InputError);  // big-endian
-  EXPECT_THROW(parse(HandMadeNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 4), }", payload)),
-               InputError);  // data shorter than the shape
-  EXPECT_THROW(parse(HandMadeNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3)", payload)),
-               InputError);  // unterminated dict
-  EXPECT_THROW(parse(HandMadeNpy("{'descr': '<f8', 'fortran_order': Maybe, 'shape': (2, 3), }", payload)),
-               InputError);
+  EXPECT_THROW(
+      parse(HandMadeNpy("{'descr': '>f8', 'fortran_order': False, 'shape': (2, 3), }", payload)),
+      InputError);  // big-endian
+  EXPECT_THROW(
+      parse(HandMadeNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 4), }", payload)),
+      InputError);  // data shorter than the shape
+  EXPECT_THROW(
+      parse(HandMadeNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3)", payload)),
+      InputError);  // unterminated dict
+  EXPECT_THROW(
+      parse(HandMadeNpy("{'descr': '<f8', 'fortran_order': Maybe, 'shape': (2, 3), }", payload)),
+      InputError);
   EXPECT_THROW(parse(HandMadeNpy("{'descr': '<f8', 'shape': (2, 3), }", payload)), InputError);
   // Found by the fuzzer: elements without a comma once parsed as a zero-size shape.
-  EXPECT_THROW(parse(HandMadeNpy("{'descr': '<f4', 'fortran_order': False, 'shape': (732 0), }", "")),
-               InputError);
+  EXPECT_THROW(
+      parse(HandMadeNpy("{'descr': '<f4', 'fortran_order': False, 'shape': (732 0), }", "")),
+      InputError);
   try {
-    ToMatrix(parse(HandMadeNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (6,), }", payload)),
-             "cam.npz:intrinsic_mat", 3, 3);
+    ToMatrix(
+        parse(HandMadeNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (6,), }", payload)),
+        "cam.npz:intrinsic_mat", 3, 3);
     FAIL() << "a 1-D array was accepted as a matrix";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("cam.npz:intrinsic_mat"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("(6,)"), std::string::npos);
   }
-  const NpyArray ints = parse(HandMadeNpy("{'descr': '<i8', 'fortran_order': False, 'shape': (2, 3), }", payload));
+  const NpyArray ints =
+      parse(HandMadeNpy("{'descr': '<i8', 'fortran_order': False, 'shape': (2, 3), }", payload));
   EXPECT_THROW(ToMatrix(ints, "ints", 2, 3), InputError);  // wrong dtype for a matrix
 }
 

@@ -40,7 +40,8 @@ Dataset MakeSampleDataset(const SampleOptions& o) {
           normal = ray.At(t).normalized();
         }
         const Eigen::Vector3d p = ray.At(t);
-        depth(r, c) = (std::abs(p.x()) > 1.8) ? NAN : static_cast<float>(camera.WorldToCamera(p).z());
+        depth(r, c) =
+            (std::abs(p.x()) > 1.8) ? NAN : static_cast<float>(camera.WorldToCamera(p).z());
         conf(r, c) = std::isnan(depth(r, c)) ? 0.0f : 0.5f + 0.5f * static_cast<float>(normal.z());
         for (size_t q = 0; q < segments.size(); ++q) {
           const double phi = 2 * M_PI * q / segments.size();
@@ -50,9 +51,9 @@ Dataset MakeSampleDataset(const SampleOptions& o) {
         se(r, c) = static_cast<std::uint8_t>(std::lround(60 + 120 * (1 - normal.z())));
       }
     }
-    dataset.views.push_back(
-        View{v + 1, std::move(camera), std::move(depth), std::move(conf), std::move(segments),
-             o.se ? std::optional<ByteImage>(se) : std::nullopt});
+    dataset.views.push_back(View{v + 1, std::move(camera), std::move(depth), std::move(conf),
+                                 std::move(segments),
+                                 o.se ? std::optional<ByteImage>(se) : std::nullopt});
   }
   return dataset;
 }

@@ -16,7 +16,8 @@ constexpr double kPi = std::numbers::pi;
 SdfFunction Sphere(Eigen::Vector3d c, double r) {
   return [=](const float* p, std::size_t n, float* f) {
     for (std::size_t i = 0; i < n; ++i)
-      f[i] = static_cast<float>((Eigen::Vector3d(p[3 * i], p[3 * i + 1], p[3 * i + 2]) - c).norm() - r);
+      f[i] = static_cast<float>((Eigen::Vector3d(p[3 * i], p[3 * i + 1], p[3 * i + 2]) - c).norm() -
+                                r);
   };
 }
 

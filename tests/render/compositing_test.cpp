@@ -52,8 +52,11 @@ TEST(Compositing, BackwardMatchesCentralDifferences) {
     const Vec3 b(n(rng), n(rng), n(rng));
     std::vector<double> d_sdf(30), d_grad(90);
     double d_s = 0;
-    CompositeRayBackward<double>(ray.View(), ray.direction, neus, a, b, o, d_sdf.data(), d_grad.data(), &d_s);
-    auto loss = [&] { return Loss(CompositeRay<double>(ray.View(), ray.direction, neus), a, b, o); };
+    CompositeRayBackward<double>(ray.View(), ray.direction, neus, a, b, o, d_sdf.data(),
+                                 d_grad.data(), &d_s);
+    auto loss = [&] {
+      return Loss(CompositeRay<double>(ray.View(), ray.direction, neus), a, b, o);
+    };
     const double h = 1e-6;
     auto central = [&](double& x) {
       const double x0 = x;
@@ -76,7 +79,8 @@ TEST(Compositing, BackwardMatchesCentralDifferences) {
     up.s += h;
     down.s -= h;
     const double fds = (Loss(CompositeRay<double>(ray.View(), ray.direction, up), a, b, o) -
-                        Loss(CompositeRay<double>(ray.View(), ray.direction, down), a, b, o)) / (2 * h);
+                        Loss(CompositeRay<double>(ray.View(), ray.direction, down), a, b, o)) /
+                       (2 * h);
     EXPECT_NEAR(d_s, fds, 1e-6 * (1 + std::abs(fds)));
   }
 }
@@ -96,7 +100,8 @@ TEST(Compositing, SharpPlaneGivesItsDepthNormalAndFullOpacity) {
     sdf.push_back(p.z());
     grad.insert(grad.end(), {0, 0, 1});
   }
-  const RaySamplesView<double> view{sdf.data(), grad.data(), t.data(), step.data(), static_cast<int>(sdf.size())};
+  const RaySamplesView<double> view{sdf.data(), grad.data(), t.data(), step.data(),
+                                    static_cast<int>(sdf.size())};
   const auto c = CompositeRay<double>(view, dir, {2000.0, 1.0});
   EXPECT_NEAR(c.depth, hit, 0.0025);  // half a step
   EXPECT_NEAR(c.opacity, 1.0, 1e-3);
@@ -106,8 +111,9 @@ TEST(Compositing, SharpPlaneGivesItsDepthNormalAndFullOpacity) {
 TEST(Compositing, FloatAndDoubleAgree) {
   std::mt19937 rng(3);
   const RandomRay ray = MakeRay(rng, 40);
-  std::vector<float> sdf(ray.sdf.begin(), ray.sdf.end()), grad(ray.gradient.begin(), ray.gradient.end()),
-      t(ray.t.begin(), ray.t.end()), step(ray.step.begin(), ray.step.end());
+  std::vector<float> sdf(ray.sdf.begin(), ray.sdf.end()),
+      grad(ray.gradient.begin(), ray.gradient.end()), t(ray.t.begin(), ray.t.end()),
+      step(ray.step.begin(), ray.step.end());
   const RaySamplesView<float> view{sdf.data(), grad.data(), t.data(), step.data(), 40};
   const auto cf = CompositeRay<float>(view, ray.direction.cast<float>(), {50.0, 0.3});
   const auto cd = CompositeRay<double>(ray.View(), ray.direction, {50.0, 0.3});

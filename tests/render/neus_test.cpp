@@ -22,10 +22,12 @@ TEST(NeusAlpha, MatchesIndependentVectors) {
     const auto expected = c["alpha"].get<std::vector<double>>();
     for (size_t k = 0; k < sdf.size(); ++k) {
       const double a64 = NeusAlpha<double>(sdf[k], cos[k], step[k], s, anneal).alpha;
-      EXPECT_NEAR(a64, expected[k], 1e-9 * std::abs(expected[k]) + 1e-15) << "s=" << s << " k=" << k;
+      EXPECT_NEAR(a64, expected[k], 1e-9 * std::abs(expected[k]) + 1e-15)
+          << "s=" << s << " k=" << k;
       const float a32 = NeusAlpha<float>(static_cast<float>(sdf[k]), static_cast<float>(cos[k]),
                                          static_cast<float>(step[k]), static_cast<float>(s),
-                                         static_cast<float>(anneal)).alpha;
+                                         static_cast<float>(anneal))
+                            .alpha;
       EXPECT_NEAR(a32, expected[k], 1e-5 * std::abs(expected[k]) + 2e-7);
       ++checked;
     }
@@ -35,7 +37,8 @@ TEST(NeusAlpha, MatchesIndependentVectors) {
 
 TEST(NeusAlpha, DerivativesMatchCentralDifferences) {
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> f(-0.05, 0.05), c(-1, 1), st(0.01, 0.05), s(10, 300), a(0, 1);
+  std::uniform_real_distribution<double> f(-0.05, 0.05), c(-1, 1), st(0.01, 0.05), s(10, 300),
+      a(0, 1);
   int checked = 0;
   for (int trial = 0; trial < 2000; ++trial) {
     const double f0 = f(rng), c0 = c(rng), st0 = st(rng), s0 = s(rng), a0 = a(rng);
@@ -44,9 +47,15 @@ TEST(NeusAlpha, DerivativesMatchCentralDifferences) {
     // Stay away from the kinks of the relu terms at cos = 0 and cos = 1.
     if (std::abs(c0) < 1e-3) continue;
     const double h = 1e-6;
-    const double df = (NeusAlpha(f0 + h, c0, st0, s0, a0).alpha - NeusAlpha(f0 - h, c0, st0, s0, a0).alpha) / (2 * h);
-    const double dc = (NeusAlpha(f0, c0 + h, st0, s0, a0).alpha - NeusAlpha(f0, c0 - h, st0, s0, a0).alpha) / (2 * h);
-    const double ds = (NeusAlpha(f0, c0, st0, s0 + h, a0).alpha - NeusAlpha(f0, c0, st0, s0 - h, a0).alpha) / (2 * h);
+    const double df =
+        (NeusAlpha(f0 + h, c0, st0, s0, a0).alpha - NeusAlpha(f0 - h, c0, st0, s0, a0).alpha) /
+        (2 * h);
+    const double dc =
+        (NeusAlpha(f0, c0 + h, st0, s0, a0).alpha - NeusAlpha(f0, c0 - h, st0, s0, a0).alpha) /
+        (2 * h);
+    const double ds =
+        (NeusAlpha(f0, c0, st0, s0 + h, a0).alpha - NeusAlpha(f0, c0, st0, s0 - h, a0).alpha) /
+        (2 * h);
     EXPECT_NEAR(r.d_sdf, df, 1e-5 * (1 + std::abs(df)));
     EXPECT_NEAR(r.d_cos, dc, 1e-5 * (1 + std::abs(dc)));
     EXPECT_NEAR(r.d_s, ds, 1e-5 * (1 + std::abs(ds)));

@@ -8,7 +8,9 @@ namespace {
 // SDF of a sphere of radius 2 at the origin.
 void Sphere(const float* p, std::size_t n, float* f) {
   for (std::size_t i = 0; i < n; ++i)
-    f[i] = std::sqrt(p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2]) - 2.0f;
+    f[i] =
+        std::sqrt(p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2]) -
+        2.0f;
 }
 
 TEST(OccupancyGrid, KeepsEveryCellTheSurfaceCrossesAndDropsFarOnes) {
@@ -26,7 +28,7 @@ TEST(OccupancyGrid, KeepsEveryCellTheSurfaceCrossesAndDropsFarOnes) {
       const Eigen::Vector3d p = 2.0 * Eigen::Vector3d(n(prng), n(prng), n(prng)).normalized();
       ASSERT_TRUE(grid.Occupied(p)) << "s=" << s << " lost the surface at " << p.transpose();
     }
-    EXPECT_FALSE(grid.Occupied({0, 0, 0}));   // deep inside
+    EXPECT_FALSE(grid.Occupied({0, 0, 0}));        // deep inside
     EXPECT_FALSE(grid.Occupied({4.5, 4.5, 4.5}));  // far outside
   }
   // A shell of cells around r = 2: far less than the whole box.

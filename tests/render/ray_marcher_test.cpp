@@ -22,10 +22,12 @@ TEST(RayMarcher, SamplesCoverTheChordAtStepLength) {
       covered += batch.step[i];
       EXPECT_GE(batch.t[i], chord->first);
       EXPECT_LE(batch.t[i], chord->second);
-      const Eigen::Vector3d p(batch.position[3 * i], batch.position[3 * i + 1], batch.position[3 * i + 2]);
+      const Eigen::Vector3d p(batch.position[3 * i], batch.position[3 * i + 1],
+                              batch.position[3 * i + 2]);
       EXPECT_TRUE(kBox.Contains(p));
       // Interior intervals are whole steps; the first and last are clipped by the box.
-      if (i > batch.ray_begin[r] + 1 && i + 1 < batch.ray_begin[r + 1]) EXPECT_NEAR(batch.t[i] - batch.t[i - 1], options.step, 1e-5);
+      if (i > batch.ray_begin[r] + 1 && i + 1 < batch.ray_begin[r + 1])
+        EXPECT_NEAR(batch.t[i] - batch.t[i - 1], options.step, 1e-5);
     }
     // Up to half a step at the entry may be skipped by the jitter.
     EXPECT_NEAR(covered, chord->second - chord->first, 0.5 * options.step + 1e-4);
@@ -65,7 +67,8 @@ TEST(RayMarcher, SkipsEmptyCells) {
   RaySampleBatch batch;
   MarchRays(rays, kBox, &grid, {}, 5, batch);
   ASSERT_GT(batch.SampleCount(), 0u);
-  for (std::size_t i = 0; i < batch.SampleCount(); ++i) EXPECT_NEAR(batch.position[3 * i + 2], 1.0, 1.3);
+  for (std::size_t i = 0; i < batch.SampleCount(); ++i)
+    EXPECT_NEAR(batch.position[3 * i + 2], 1.0, 1.3);
   EXPECT_LT(batch.SampleCount(), 60u);  // of the 211 without skipping
 }
 

@@ -11,8 +11,8 @@ TempDir::TempDir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "test";
   std::random_device rd;
-  path_ = std::filesystem::temp_directory_path() /
-          ("semfield-" + name + "-" + std::to_string(rd()));
+  path_ =
+      std::filesystem::temp_directory_path() / ("semfield-" + name + "-" + std::to_string(rd()));
   std::filesystem::create_directories(path_);
 }
 

@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 namespace semfield {
 namespace {
@@ -42,11 +42,13 @@ TEST(Losses, EikonalAndSparsityGradients) {
   EikonalLoss(g, 0.7, dg);
   SparsityLoss(f, 0.3, df);
   for (int i = 0; i < 30; ++i) {
-    const double fd = Central(g[i], [&] { return 0.7 * EikonalLoss(g, 1.0, scratch_g); }, 1e-3);
+    const double fd = Central(
+        g[i], [&] { return 0.7 * EikonalLoss(g, 1.0, scratch_g); }, 1e-3);
     EXPECT_NEAR(dg[i], fd, 1e-3 * (1 + std::abs(fd)));
   }
   for (int i = 0; i < 10; ++i) {
-    const double fd = Central(f[i], [&] { return 0.3 * SparsityLoss(f, 1.0, scratch_f); }, 1e-3);
+    const double fd = Central(
+        f[i], [&] { return 0.3 * SparsityLoss(f, 1.0, scratch_f); }, 1e-3);
     EXPECT_NEAR(df[i], fd, 1e-3 * (1 + std::abs(fd)));
   }
   // (‖g‖ − 1)² of unit gradients is 0; exp(−|0|) = 1.
@@ -77,13 +79,15 @@ TEST(Losses, BseGradientsMatchCentralDifferences) {
   params.p = {0.1, -0.05, 0.02, 0.01};
   std::mt19937 rng(8);
   std::normal_distribution<double> n(0, 1);
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   std::vector<Eigen::Vector3d> normals;
   std::vector<float> observed;
   for (int r = 0; r < 40; ++r) {
     // Normals within ~45° of the view axis (world direction of camera −z in the §6 frame).
     const Eigen::Vector3d towards_detector = -R.row(2).transpose();
-    normals.push_back((towards_detector + 0.5 * Eigen::Vector3d(n(rng), n(rng), n(rng))).normalized());
+    normals.push_back(
+        (towards_detector + 0.5 * Eigen::Vector3d(n(rng), n(rng), n(rng))).normalized());
     for (int i = 0; i < 4; ++i) observed.push_back(static_cast<float>(0.5 + 0.2 * n(rng)));
   }
   auto make_rays = [&] {

@@ -34,10 +34,12 @@ TEST(RayBudget, ConvergesToTheSampleTarget) {
   RayBudget budget({});
   EXPECT_EQ(budget.rays(), 256);
   // A scene where every ray takes 64 samples: the fixed point is target / 64 = 4096 rays.
-  for (int step = 0; step < 200; ++step) budget.Update(static_cast<std::int64_t>(budget.rays()) * 64);
+  for (int step = 0; step < 200; ++step)
+    budget.Update(static_cast<std::int64_t>(budget.rays()) * 64);
   EXPECT_NEAR(budget.rays(), 4096, 2);
   // 16 samples per ray would need 16384 rays: capped.
-  for (int step = 0; step < 200; ++step) budget.Update(static_cast<std::int64_t>(budget.rays()) * 16);
+  for (int step = 0; step < 200; ++step)
+    budget.Update(static_cast<std::int64_t>(budget.rays()) * 16);
   EXPECT_EQ(budget.rays(), 8192);
   budget.Update(0);
   EXPECT_EQ(budget.rays(), 8192);

@@ -70,7 +70,8 @@ std::vector<float> Probe(const Trainer& trainer) {
   std::vector<float> points(3 * 1000), f(1000);
   for (int i = 0; i < 1000; ++i)
     for (int k = 0; k < 3; ++k)
-      points[3 * i + k] = static_cast<float>(box.lo[k] + (box.hi[k] - box.lo[k]) * std::uniform_real_distribution<>(0, 1)(rng));
+      points[3 * i + k] = static_cast<float>(
+          box.lo[k] + (box.hi[k] - box.lo[k]) * std::uniform_real_distribution<>(0, 1)(rng));
   trainer.field().Forward(points.data(), 1000, f.data());
   return f;
 }
@@ -135,7 +136,8 @@ Errors Measure(const Trainer& trainer, const Dataset& dataset, const fs::path& r
         pixels.push_back(r * static_cast<int>(z.cols()) + c);
       }
     const auto rendered = RenderRays(trainer, rays);
-    const FloatImage truth_distance = RayDistanceDepth(dataset.views[v].camera, z) * static_cast<float>(scene.frame.scale);
+    const FloatImage truth_distance =
+        RayDistanceDepth(dataset.views[v].camera, z) * static_cast<float>(scene.frame.scale);
     for (std::size_t i = 0; i < rays.size(); ++i) {
       const int p = pixels[i];
       e.depth += std::abs(rendered[i].depth - truth_distance.data()[p]);
@@ -179,8 +181,10 @@ TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
   const double e_bse_start = BseModelError(with_bse.bse_model(), truth, BseParameters::Initial(4));
   std::printf("E_BSE: start %.4f, learned %.4f\n", e_bse_start, e_bse);
   EXPECT_LT(e_bse, 0.25 * e_bse_start);
-  std::printf("depth error: coarse %.4f, depth-only %.4f, full %.4f (training units); normal error: depth-only %.2f°, full %.2f°\n",
-              full.coarse_depth, plain.depth, full.depth, plain.normal_deg, full.normal_deg);
+  std::printf(
+      "depth error: coarse %.4f, depth-only %.4f, full %.4f (training units); normal error: "
+      "depth-only %.2f°, full %.2f°\n",
+      full.coarse_depth, plain.depth, full.depth, plain.normal_deg, full.normal_deg);
   EXPECT_LT(full.depth, 0.8 * full.coarse_depth);
   EXPECT_LT(full.normal_deg, plain.normal_deg);
 }

@@ -22,8 +22,7 @@ std::string_view ToString(Projection projection) {
 Projection ParseProjection(std::string_view text) {
   if (text == "orthographic") return Projection::kOrthographic;
   if (text == "pinhole") return Projection::kPinhole;
-  throw InputError("unknown projection '" + std::string(text) +
-                   "' (valid: orthographic, pinhole)");
+  throw InputError("unknown projection '" + std::string(text) + "' (valid: orthographic, pinhole)");
 }
 
 namespace {
@@ -38,8 +37,7 @@ Camera::Camera(Projection projection, const Eigen::Matrix3d& K, const Eigen::Mat
                const Eigen::Vector3d& t, int width, int height)
     : projection_(projection), K_(K), R_(R), t_(t), width_(width), height_(height) {
   if (!K.allFinite()) throw InputError("intrinsic matrix has non-finite entries");
-  if (!R.allFinite() || !t.allFinite())
-    throw InputError("extrinsic matrix has non-finite entries");
+  if (!R.allFinite() || !t.allFinite()) throw InputError("extrinsic matrix has non-finite entries");
   if (width <= 0 || height <= 0) {
     throw InputError("image size " + std::to_string(width) + "x" + std::to_string(height) +
                      " is not positive");

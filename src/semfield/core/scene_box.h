@@ -40,7 +40,7 @@ struct SceneBoxOptions {
   // few outliers of the coarse geometry do not inflate the box.
   double lower_quantile = 0.002;
   double upper_quantile = 0.998;
-  double margin = 0.1;  // added on each side, as a fraction of the box's largest extent
+  double margin = 0.1;              // added on each side, as a fraction of the box's largest extent
   int max_points_per_view = 50000;  // depth pixels sampled per view (evenly strided)
 
   void Check() const;
@@ -65,7 +65,9 @@ struct TrainingFrame {
   static TrainingFrame For(const SceneBox& box, double half_extent = 5.0);
   Eigen::Vector3d ToTraining(const Eigen::Vector3d& p) const { return (p - centre) * scale; }
   Eigen::Vector3d ToScene(const Eigen::Vector3d& p) const { return p / scale + centre; }
-  SceneBox ToTraining(const SceneBox& box) const { return {ToTraining(box.lo), ToTraining(box.hi)}; }
+  SceneBox ToTraining(const SceneBox& box) const {
+    return {ToTraining(box.lo), ToTraining(box.hi)};
+  }
 };
 
 }  // namespace semfield

@@ -29,10 +29,8 @@ void StagePlanOptions::Check() const {
     ThrowSettingError("stage.tilt_max_deg", "tilts must lie within [-90, 90] degrees");
   if (!finite(tilt_step_deg) || !(tilt_step_deg > 0))
     ThrowSettingError("stage.tilt_step_deg", "must be positive");
-  if (!rotation_centre.allFinite())
-    ThrowSettingError("stage.rotation_centre", "must be finite");
-  if (!finite(distance) || !(distance > 0))
-    ThrowSettingError("stage.distance", "must be positive");
+  if (!rotation_centre.allFinite()) ThrowSettingError("stage.rotation_centre", "must be finite");
+  if (!finite(distance) || !(distance > 0)) ThrowSettingError("stage.distance", "must be positive");
 }
 
 Eigen::Matrix3d UntiltedRotation() { return Eigen::Vector3d(1, -1, -1).asDiagonal(); }
@@ -40,10 +38,8 @@ Eigen::Matrix3d UntiltedRotation() { return Eigen::Vector3d(1, -1, -1).asDiagona
 std::vector<StagePose> PlanStagePoses(const StagePlanOptions& options) {
   options.Check();
   // Count steps from tilt_min so that rounding never drops the last tilt.
-  const int steps =
-      static_cast<int>(std::floor((options.tilt_max_deg - options.tilt_min_deg) /
-                                      options.tilt_step_deg +
-                                  1e-9));
+  const int steps = static_cast<int>(
+      std::floor((options.tilt_max_deg - options.tilt_min_deg) / options.tilt_step_deg + 1e-9));
   std::vector<StagePose> poses;
   for (TiltAxis axis : {TiltAxis::kX, TiltAxis::kY}) {
     const Eigen::Vector3d rotation_axis =

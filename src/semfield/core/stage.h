@@ -21,9 +21,9 @@ enum class TiltAxis { kNone, kX, kY };
 std::string_view ToString(TiltAxis axis);
 
 struct StagePlanOptions {
-  double tilt_min_deg = -45.0;  // degrees
-  double tilt_max_deg = 45.0;   // degrees
-  double tilt_step_deg = 5.0;   // degrees
+  double tilt_min_deg = -45.0;                                // degrees
+  double tilt_max_deg = 45.0;                                 // degrees
+  double tilt_step_deg = 5.0;                                 // degrees
   Eigen::Vector3d rotation_centre = Eigen::Vector3d::Zero();  // scene units
   // Distance from the camera origin (pinhole centre, or the ray-origin plane of an
   // orthographic camera) to the rotation centre along the beam, in scene units.

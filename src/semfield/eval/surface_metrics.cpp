@@ -22,11 +22,12 @@ struct Cloud {
     return false;
   }
 };
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3, std::uint32_t>;
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>,
+                                                   Cloud, 3, std::uint32_t>;
 
 // For each query, the index of and distance to its nearest point of the tree.
-void Nearest(const KdTree& tree, const std::vector<Eigen::Vector3d>& queries, std::vector<std::uint32_t>& index,
-             std::vector<double>& distance) {
+void Nearest(const KdTree& tree, const std::vector<Eigen::Vector3d>& queries,
+             std::vector<std::uint32_t>& index, std::vector<double>& distance) {
   index.resize(queries.size());
   distance.resize(queries.size());
 #pragma omp parallel for schedule(static)
@@ -61,13 +62,15 @@ SceneBox RegionOfInterest(const TriangleMesh& truth) {
     const Eigen::Vector3d n = (truth.vertices[t[1]] - a).cross(truth.vertices[t[2]] - a);
     if (n.z() > 0.999 * n.norm()) up.emplace_back(a.z(), 0.5 * n.norm());
   }
-  if (up.empty()) throw InputError("region of interest: the truth mesh has no substrate plane (no upward face)");
+  if (up.empty())
+    throw InputError("region of interest: the truth mesh has no substrate plane (no upward face)");
   std::sort(up.begin(), up.end());
   double substrate = up.front().first, best = 0;
   for (std::size_t i = 0; i < up.size();) {
     std::size_t j = i;
     double area = 0;
-    for (; j < up.size() && up[j].first - up[i].first < 1e-9 * (1 + std::abs(up[i].first)); ++j) area += up[j].second;
+    for (; j < up.size() && up[j].first - up[i].first < 1e-9 * (1 + std::abs(up[i].first)); ++j)
+      area += up[j].second;
     if (area > best) best = area, substrate = up[i].first;
     i = j;
   }
@@ -78,7 +81,8 @@ SceneBox RegionOfInterest(const TriangleMesh& truth) {
     box.lo = box.lo.cwiseMin(v);
     box.hi = box.hi.cwiseMax(v);
   }
-  if (!(box.hi.z() > substrate)) throw InputError("region of interest: the truth mesh has no specimen above its substrate");
+  if (!(box.hi.z() > substrate))
+    throw InputError("region of interest: the truth mesh has no specimen above its substrate");
   const Eigen::Vector3d size = box.hi - box.lo;
   const double height = box.hi.z() - substrate;
   box.lo.head<2>() -= 0.1 * size.head<2>();
@@ -88,14 +92,17 @@ SceneBox RegionOfInterest(const TriangleMesh& truth) {
   return box;
 }
 
-SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, int count, std::uint64_t seed) {
+SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, int count,
+                             std::uint64_t seed) {
   std::vector<std::size_t> candidates;
   std::vector<double> cumulative;
   double total = 0;
   for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
     const Eigen::Vector3i& t = mesh.triangles[i];
     if (!Meets(mesh, t, region)) continue;
-    const double area = 0.5 * (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]).norm();
+    const double area = 0.5 * (mesh.vertices[t[1]] - mesh.vertices[t[0]])
+                                  .cross(mesh.vertices[t[2]] - mesh.vertices[t[0]])
+                                  .norm();
     if (!(area > 0)) continue;
     total += area;
     candidates.push_back(i);
@@ -106,8 +113,10 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, i
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   // Rejection against the box; give up on a surface that barely meets it.
-  for (std::int64_t tries = 0; static_cast<int>(out.points.size()) < count && tries < 50ll * count; ++tries) {
-    const std::size_t k = std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * total) - cumulative.begin();
+  for (std::int64_t tries = 0; static_cast<int>(out.points.size()) < count && tries < 50ll * count;
+       ++tries) {
+    const std::size_t k =
+        std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * total) - cumulative.begin();
     const Eigen::Vector3i& t = mesh.triangles[candidates[std::min(k, candidates.size() - 1)]];
     double a = u(rng), b = u(rng);
     if (a + b > 1) a = 1 - a, b = 1 - b;
@@ -127,8 +136,11 @@ SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const Triangl
   m.region = options.region ? *options.region : RegionOfInterest(truth);
   const SurfaceSamples rec = SampleSurface(reconstruction, m.region, options.samples, options.seed);
   const SurfaceSamples ref = SampleSurface(truth, m.region, options.samples, options.seed + 1);
-  if (ref.points.empty()) throw InputError("surface metrics: the truth mesh has no surface in the region of interest");
-  if (rec.points.empty()) throw InputError("surface metrics: the reconstruction has no surface in the region of interest");
+  if (ref.points.empty())
+    throw InputError("surface metrics: the truth mesh has no surface in the region of interest");
+  if (rec.points.empty())
+    throw InputError(
+        "surface metrics: the reconstruction has no surface in the region of interest");
   Cloud rec_cloud{&rec.points}, ref_cloud{&ref.points};
   KdTree rec_tree(3, rec_cloud), ref_tree(3, ref_cloud);
   rec_tree.buildIndex();
@@ -137,9 +149,15 @@ SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const Triangl
   std::vector<double> d_acc, d_comp;
   Nearest(ref_tree, rec.points, to_ref, d_acc);
   Nearest(rec_tree, ref.points, to_rec, d_comp);
-  auto mean = [](const std::vector<double>& v) { double s = 0; for (double x : v) s += x; return s / v.size(); };
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return s / v.size();
+  };
   auto within = [&](const std::vector<double>& v) {
-    return static_cast<double>(std::count_if(v.begin(), v.end(), [&](double d) { return d < options.fscore_threshold; })) / v.size();
+    return static_cast<double>(std::count_if(
+               v.begin(), v.end(), [&](double d) { return d < options.fscore_threshold; })) /
+           v.size();
   };
   m.accuracy = mean(d_acc);
   m.completeness = mean(d_comp);
@@ -149,7 +167,8 @@ SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const Triangl
   m.fscore = m.precision + m.recall > 0 ? 2 * m.precision * m.recall / (m.precision + m.recall) : 0;
   std::vector<double> angles(ref.points.size());
   for (std::size_t i = 0; i < ref.points.size(); ++i)
-    angles[i] = std::acos(std::clamp(ref.normals[i].dot(rec.normals[to_rec[i]]), -1.0, 1.0)) * 180 / std::numbers::pi;
+    angles[i] = std::acos(std::clamp(ref.normals[i].dot(rec.normals[to_rec[i]]), -1.0, 1.0)) * 180 /
+                std::numbers::pi;
   m.normal_error_mean_deg = mean(angles);
   std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
   m.normal_error_median_deg = angles[angles.size() / 2];

@@ -12,8 +12,8 @@
 namespace semfield {
 
 struct SurfaceMetricOptions {
-  int samples = 200000;          // points per surface, inside the region of interest
-  double fscore_threshold = 0.5; // distance for precision/recall, mesh units (µm for µm meshes)
+  int samples = 200000;           // points per surface, inside the region of interest
+  double fscore_threshold = 0.5;  // distance for precision/recall, mesh units (µm for µm meshes)
   std::uint64_t seed = 0;
   // Region of interest; unset: RegionOfInterest(truth) below.
   std::optional<SceneBox> region;
@@ -38,11 +38,11 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, i
                              std::uint64_t seed);
 
 struct SurfaceMetrics {
-  double chamfer = 0;       // (accuracy + completeness) / 2
-  double accuracy = 0;      // mean distance reconstruction → truth
-  double completeness = 0;  // mean distance truth → reconstruction
+  double chamfer = 0;                            // (accuracy + completeness) / 2
+  double accuracy = 0;                           // mean distance reconstruction → truth
+  double completeness = 0;                       // mean distance truth → reconstruction
   double precision = 0, recall = 0, fscore = 0;  // at the threshold, in [0, 1]
-  double normal_error_mean_deg = 0;    // truth sample → nearest reconstructed sample
+  double normal_error_mean_deg = 0;              // truth sample → nearest reconstructed sample
   double normal_error_median_deg = 0;
   SceneBox region;
 };

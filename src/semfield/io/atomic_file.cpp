@@ -15,8 +15,8 @@ void WriteAtomically(const fs::path& path, const std::function<void(const fs::pa
   if (path.has_parent_path()) fs::create_directories(path.parent_path());
   // The random part keeps two writers of the same file (threads, processes) apart.
   thread_local std::mt19937_64 rng{std::random_device{}()};
-  const fs::path temporary =
-      path.parent_path() / ("." + path.filename().string() + ".tmp" + std::to_string(rng() % 1000000));
+  const fs::path temporary = path.parent_path() / ("." + path.filename().string() + ".tmp" +
+                                                   std::to_string(rng() % 1000000));
   try {
     write(temporary);
     fs::rename(temporary, path);
@@ -30,7 +30,8 @@ void WriteAtomically(const fs::path& path, const std::function<void(const fs::pa
 void WriteFileAtomically(const fs::path& path, std::span<const std::byte> bytes) {
   WriteAtomically(path, [&](const fs::path& temporary) {
     std::ofstream out(temporary, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
     out.close();
     if (!out) ThrowFileError(path, "could not write");
   });

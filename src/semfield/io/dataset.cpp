@@ -32,7 +32,8 @@ std::map<int, fs::path> NumberedFiles(const fs::path& folder, const std::string&
       spdlog::warn("{}: ignored (not a numbered view file)", entry.path().string());
       continue;
     }
-    if (files.count(value)) ThrowFileError(entry.path(), "view number also used by " + files[value].string());
+    if (files.count(value))
+      ThrowFileError(entry.path(), "view number also used by " + files[value].string());
     files.emplace(value, entry.path());
   }
   return files;
@@ -53,7 +54,8 @@ View ReadView(const fs::path& npz_path, int index, Projection projection) {
       ToMatrix(RequireArray(archive, "intrinsic_mat", npz_path), prefix + "intrinsic_mat", 3, 3);
   const Eigen::MatrixXd Rt =
       ToMatrix(RequireArray(archive, "extrinsic_mat", npz_path), prefix + "extrinsic_mat", 3, 4);
-  FloatImage depth = ToFloatImage(RequireArray(archive, "depth_map", npz_path), prefix + "depth_map");
+  FloatImage depth =
+      ToFloatImage(RequireArray(archive, "depth_map", npz_path), prefix + "depth_map");
   FloatImage conf = ToFloatImage(RequireArray(archive, "conf_map", npz_path), prefix + "conf_map");
   if (conf.rows() != depth.rows() || conf.cols() != depth.cols()) {
     ThrowFileError(npz_path, "conf_map is " + std::to_string(conf.cols()) + "x" +
@@ -64,7 +66,8 @@ View ReadView(const fs::path& npz_path, int index, Projection projection) {
   Eigen::Index valid = 0;
   for (Eigen::Index i = 0; i < depth.size(); ++i) {
     const float d = depth.data()[i];
-    if (std::isinf(d)) ThrowFileError(npz_path, "depth_map holds infinite values (use NaN for none)");
+    if (std::isinf(d))
+      ThrowFileError(npz_path, "depth_map holds infinite values (use NaN for none)");
     if (std::isnan(d)) continue;
     ++valid;
     const float c = conf.data()[i];
@@ -74,7 +77,8 @@ View ReadView(const fs::path& npz_path, int index, Projection projection) {
                                    std::to_string(i / depth.cols()) + " is outside [0, 1]");
     }
   }
-  if (valid == 0) ThrowFileError(npz_path, "depth_map is all NaN (no coarse geometry in this view)");
+  if (valid == 0)
+    ThrowFileError(npz_path, "depth_map is all NaN (no coarse geometry in this view)");
   try {
     Camera camera(projection, K, Rt.leftCols<3>(), Rt.col(3), static_cast<int>(depth.cols()),
                   static_cast<int>(depth.rows()));
@@ -103,9 +107,10 @@ Dataset ReadDataset(const fs::path& root) {
   if (cameras.empty()) ThrowFileError(camera_dir, "holds no NNN.npz camera files");
   for (const auto& [number, path] : cameras) {
     if (number != static_cast<int>(dataset.views.size()) + 1) {
-      ThrowFileError(camera_dir / (ViewFileStem(static_cast<int>(dataset.views.size()) + 1) + ".npz"),
-                     "missing: views must be numbered 1.." + std::to_string(cameras.rbegin()->first) +
-                         " without gaps");
+      ThrowFileError(
+          camera_dir / (ViewFileStem(static_cast<int>(dataset.views.size()) + 1) + ".npz"),
+          "missing: views must be numbered 1.." + std::to_string(cameras.rbegin()->first) +
+              " without gaps");
     }
     dataset.views.push_back(ReadView(path, number, dataset.manifest.projection));
   }
@@ -113,7 +118,8 @@ Dataset ReadDataset(const fs::path& root) {
   // Segment folders: Q1..Q3 always, Q4 for 4Q. The folders present decide the detector
   // unless the manifest named one.
   std::vector<bool> present(kMaxSegments + 1, false);
-  for (int q = 1; q <= kMaxSegments; ++q) present[q] = fs::is_directory(root / ("Q" + std::to_string(q)));
+  for (int q = 1; q <= kMaxSegments; ++q)
+    present[q] = fs::is_directory(root / ("Q" + std::to_string(q)));
   if (!present[1] && !present[2] && !present[3] && !present[4])
     ThrowFileError(root, "no BSE segment folders (expected Q1, Q2, Q3 and, for 4Q, Q4)");
   const bool has_manifest = FindManifest(root).has_value();
@@ -137,10 +143,12 @@ Dataset ReadDataset(const fs::path& root) {
   for (int q = 1; q <= segments; ++q) {
     images[q] = NumberedFiles(root / ("Q" + std::to_string(q)), ".png");
     for (const auto& [number, path] : images[q])
-      if (!cameras.count(number)) ThrowFileError(path, "has no camera file camera/" + ViewFileStem(number) + ".npz");
+      if (!cameras.count(number))
+        ThrowFileError(path, "has no camera file camera/" + ViewFileStem(number) + ".npz");
   }
   const bool se = fs::is_directory(root / "SE");
-  if (dataset.manifest.se_images && !se) ThrowFileError(root / "SE", "missing (the manifest lists SE images)");
+  if (dataset.manifest.se_images && !se)
+    ThrowFileError(root / "SE", "missing (the manifest lists SE images)");
   dataset.manifest.se_images = se;
 
   int with_bse = 0;
@@ -181,8 +189,10 @@ void WriteDataset(const Dataset& dataset, const fs::path& root) {
   }
   // Folders first, so that the parallel writers below never race to create one.
   fs::create_directories(root / "camera");
-  for (int q = 1; q <= dataset.SegmentCount(); ++q) fs::create_directories(root / ("Q" + std::to_string(q)));
-  const bool se = std::any_of(dataset.views.begin(), dataset.views.end(), [](const View& v) { return v.se.has_value(); });
+  for (int q = 1; q <= dataset.SegmentCount(); ++q)
+    fs::create_directories(root / ("Q" + std::to_string(q)));
+  const bool se = std::any_of(dataset.views.begin(), dataset.views.end(),
+                              [](const View& v) { return v.se.has_value(); });
   if (se) fs::create_directories(root / "SE");
   // Compression dominates: views are written in parallel, each to its own files. The first
   // error is rethrown after the loop (exceptions must not leave an OpenMP region).

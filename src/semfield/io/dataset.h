@@ -21,8 +21,8 @@ namespace semfield {
 struct View {
   int index = 0;  // 1-based, the NNN of the file names
   Camera camera;
-  FloatImage depth;       // z-depth of the coarse geometry, NaN where there is none
-  FloatImage confidence;  // 0..1, same size as depth
+  FloatImage depth;                 // z-depth of the coarse geometry, NaN where there is none
+  FloatImage confidence;            // 0..1, same size as depth
   std::vector<ByteImage> segments;  // Q1..QK as stored; empty for a depth-only view
   std::optional<ByteImage> se;
 

@@ -1,7 +1,7 @@
 #include "semfield/io/dataset_report.h"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 #include <numbers>
 
 #include <Eigen/Geometry>
@@ -10,10 +10,10 @@ namespace semfield {
 namespace {
 
 // Thresholds for warnings: each names a symptom that has cost a reconstruction before.
-constexpr double kLowCoverage = 0.05;       // a view that barely sees the coarse geometry
-constexpr double kSaturated = 0.01;         // clipped BSE pixels bias the forward model
-constexpr double kPrincipalOffset = 0.25;   // of the image size: a mis-scaled K
-constexpr double kPixelSizeMismatch = 0.01; // manifest pixel size vs K (orthographic)
+constexpr double kLowCoverage = 0.05;        // a view that barely sees the coarse geometry
+constexpr double kSaturated = 0.01;          // clipped BSE pixels bias the forward model
+constexpr double kPrincipalOffset = 0.25;    // of the image size: a mis-scaled K
+constexpr double kPixelSizeMismatch = 0.01;  // manifest pixel size vs K (orthographic)
 
 double Degrees(double r) { return r * 180.0 / std::numbers::pi; }
 
@@ -39,10 +39,13 @@ DatasetReport InspectDataset(const Dataset& dataset) {
     }
     r.depth_coverage = static_cast<double>(valid) / view.depth.size();
     r.mean_confidence = valid ? confidence / valid : 0;
-    r.tilt_deg = Degrees(std::acos(std::clamp(view.camera.ViewDirection().dot(mean_axis), -1.0, 1.0)));
+    r.tilt_deg =
+        Degrees(std::acos(std::clamp(view.camera.ViewDirection().dot(mean_axis), -1.0, 1.0)));
     for (const ByteImage& segment : view.segments) {
-      const Eigen::Index clipped = (segment.array() == 0).count() + (segment.array() == 255).count();
-      r.saturated_fraction = std::max(r.saturated_fraction, static_cast<double>(clipped) / segment.size());
+      const Eigen::Index clipped =
+          (segment.array() == 0).count() + (segment.array() == 255).count();
+      r.saturated_fraction =
+          std::max(r.saturated_fraction, static_cast<double>(clipped) / segment.size());
     }
     report.bse_views += r.has_bse;
 
@@ -51,27 +54,33 @@ DatasetReport InspectDataset(const Dataset& dataset) {
       report.warnings.push_back(fmt::format("{}: coarse depth covers only {:.1f} % of the image",
                                             name, 100 * r.depth_coverage));
     if (valid && r.mean_confidence == 0)
-      report.warnings.push_back(name + ": confidence is zero everywhere (depth gets the 0.01 floor weight)");
+      report.warnings.push_back(
+          name + ": confidence is zero everywhere (depth gets the 0.01 floor weight)");
     if (r.saturated_fraction > kSaturated)
-      report.warnings.push_back(fmt::format("{}: {:.1f} % of a segment's pixels are clipped at 0 or 255",
-                                            name, 100 * r.saturated_fraction));
+      report.warnings.push_back(
+          fmt::format("{}: {:.1f} % of a segment's pixels are clipped at 0 or 255", name,
+                      100 * r.saturated_fraction));
     const Eigen::Matrix3d& K = view.camera.K();
     const double dx = std::abs(K(0, 2) - 0.5 * view.camera.width()) / view.camera.width();
     const double dy = std::abs(K(1, 2) - 0.5 * view.camera.height()) / view.camera.height();
     if (dx > kPrincipalOffset || dy > kPrincipalOffset)
-      report.warnings.push_back(fmt::format("{}: principal point ({:.1f}, {:.1f}) is far from the image centre",
-                                            name, K(0, 2), K(1, 2)));
+      report.warnings.push_back(
+          fmt::format("{}: principal point ({:.1f}, {:.1f}) is far from the image centre", name,
+                      K(0, 2), K(1, 2)));
     if (view.HasBse()) {
       bool identical = true;
-      for (size_t q = 1; q < view.segments.size(); ++q) identical &= view.segments[q] == view.segments[0];
-      if (identical) report.warnings.push_back(name + ": all segment images are identical (no BSE contrast)");
+      for (size_t q = 1; q < view.segments.size(); ++q)
+        identical &= view.segments[q] == view.segments[0];
+      if (identical)
+        report.warnings.push_back(name + ": all segment images are identical (no BSE contrast)");
     }
     const auto& m = dataset.manifest;
     if (m.projection == Projection::kOrthographic && m.pixel_size_um && m.um_per_unit) {
       const double from_K = view.camera.PixelSizeX() * *m.um_per_unit;
       if (std::abs(from_K - *m.pixel_size_um) > kPixelSizeMismatch * *m.pixel_size_um)
-        report.warnings.push_back(fmt::format("{}: K gives {:.5g} µm per pixel, the manifest {:.5g}",
-                                              name, from_K, *m.pixel_size_um));
+        report.warnings.push_back(
+            fmt::format("{}: K gives {:.5g} µm per pixel, the manifest {:.5g}", name, from_K,
+                        *m.pixel_size_um));
     }
     report.views.push_back(r);
   }
@@ -81,9 +90,11 @@ DatasetReport InspectDataset(const Dataset& dataset) {
         report.warnings.push_back(fmt::format("views {:03d} and {:03d} have the same pose",
                                               dataset.views[i].index, dataset.views[j].index));
   if (dataset.manifest.projection == Projection::kPinhole && !FindManifest(dataset.root))
-    report.warnings.push_back("no scene.yaml: assuming pinhole cameras, 4Q-BSE at the ZEISS angles, unknown scale");
+    report.warnings.push_back(
+        "no scene.yaml: assuming pinhole cameras, 4Q-BSE at the ZEISS angles, unknown scale");
   if (!dataset.manifest.um_per_unit)
-    report.warnings.push_back("scale unknown (no um_per_unit): results are reported in scene units only");
+    report.warnings.push_back(
+        "scale unknown (no um_per_unit): results are reported in scene units only");
   report.scene_box_from_manifest = dataset.manifest.scene_box.has_value();
   report.scene_box = DatasetSceneBox(dataset);
   return report;

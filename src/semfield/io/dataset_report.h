@@ -11,10 +11,10 @@ struct ViewReport {
   int index = 0;
   bool has_bse = false;
   bool has_se = false;
-  double depth_coverage = 0;     // fraction of pixels with coarse depth
-  double mean_confidence = 0;    // over pixels with depth
-  double tilt_deg = 0;           // angle between this view's axis and the mean axis
-  double saturated_fraction = 0; // BSE pixels at 0 or 255, worst segment
+  double depth_coverage = 0;      // fraction of pixels with coarse depth
+  double mean_confidence = 0;     // over pixels with depth
+  double tilt_deg = 0;            // angle between this view's axis and the mean axis
+  double saturated_fraction = 0;  // BSE pixels at 0 or 255, worst segment
 };
 
 struct DatasetReport {

@@ -17,8 +17,8 @@ ByteImage ReadGreyImage(const std::filesystem::path& path) {
   const cv::Mat raw = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
   if (raw.empty()) ThrowFileError(path, "not a readable image (corrupt or unsupported format)");
   if (raw.depth() != CV_8U) {
-    ThrowFileError(path, "has " + std::to_string(8 * raw.elemSize1()) +
-                             "-bit samples; expected 8-bit grey");
+    ThrowFileError(
+        path, "has " + std::to_string(8 * raw.elemSize1()) + "-bit samples; expected 8-bit grey");
   }
   cv::Mat grey;
   if (raw.channels() == 1) {

@@ -48,7 +48,9 @@ std::vector<double> DefaultSegmentAzimuthsDeg(DetectorType type) {
 }
 
 void Manifest::Check() const {
-  auto positive = [](const std::optional<double>& v) { return !v || (*v > 0 && std::isfinite(*v)); };
+  auto positive = [](const std::optional<double>& v) {
+    return !v || (*v > 0 && std::isfinite(*v));
+  };
   if (!positive(pixel_size_um)) ThrowSettingError("pixel_size_um", "must be positive");
   if (!positive(um_per_unit)) ThrowSettingError("um_per_unit", "must be positive");
   if (static_cast<int>(segment_azimuths_deg.size()) != SegmentCount(detector)) {
@@ -85,9 +87,17 @@ Manifest ReadManifest(const std::filesystem::path& path) {
     ThrowFileError(path, std::string("cannot parse: ") + e.what());
   }
   if (!root.IsMap()) ThrowFileError(path, "must hold a mapping of keys");
-  static const std::set<std::string> kKeys = {
-      "format", "name", "projection", "pixel_size_um", "um_per_unit", "detector",
-      "segment_azimuths_deg", "specimen_class", "se_images", "truth", "scene_box"};
+  static const std::set<std::string> kKeys = {"format",
+                                              "name",
+                                              "projection",
+                                              "pixel_size_um",
+                                              "um_per_unit",
+                                              "detector",
+                                              "segment_azimuths_deg",
+                                              "specimen_class",
+                                              "se_images",
+                                              "truth",
+                                              "scene_box"};
   Manifest m;
   try {
     for (const auto& entry : root) {
@@ -106,8 +116,7 @@ Manifest ReadManifest(const std::filesystem::path& path) {
       }
     };
     if (root["name"]) key_error("name", [&] { m.name = root["name"].as<std::string>(); });
-    if (root["projection"])
-      m.projection = ParseProjection(root["projection"].as<std::string>());
+    if (root["projection"]) m.projection = ParseProjection(root["projection"].as<std::string>());
     if (root["pixel_size_um"])
       key_error("pixel_size_um", [&] { m.pixel_size_um = root["pixel_size_um"].as<double>(); });
     if (root["um_per_unit"])
@@ -123,7 +132,8 @@ Manifest ReadManifest(const std::filesystem::path& path) {
     }
     if (root["specimen_class"])
       m.specimen = ParseSpecimenClass(root["specimen_class"].as<std::string>());
-    if (root["se_images"]) key_error("se_images", [&] { m.se_images = root["se_images"].as<bool>(); });
+    if (root["se_images"])
+      key_error("se_images", [&] { m.se_images = root["se_images"].as<bool>(); });
     if (root["truth"]) key_error("truth", [&] { m.truth = root["truth"].as<std::string>(); });
     if (const YAML::Node box = root["scene_box"]) {
       key_error("scene_box", [&] {
@@ -151,8 +161,7 @@ void WriteManifest(const std::filesystem::path& path, const Manifest& m) {
   if (m.pixel_size_um) out << YAML::Key << "pixel_size_um" << YAML::Value << *m.pixel_size_um;
   if (m.um_per_unit) out << YAML::Key << "um_per_unit" << YAML::Value << *m.um_per_unit;
   out << YAML::Key << "detector" << YAML::Value << std::string(ToString(m.detector));
-  out << YAML::Key << "segment_azimuths_deg" << YAML::Value << YAML::Flow
-      << m.segment_azimuths_deg;
+  out << YAML::Key << "segment_azimuths_deg" << YAML::Value << YAML::Flow << m.segment_azimuths_deg;
   out << YAML::Key << "specimen_class" << YAML::Value << std::string(ToString(m.specimen));
   out << YAML::Key << "se_images" << YAML::Value << m.se_images;
   if (m.truth) out << YAML::Key << "truth" << YAML::Value << *m.truth;

@@ -17,8 +17,8 @@ enum class SpecimenClass { kTPL, kPollen, kSiC, kOther };
 
 std::string_view ToString(DetectorType type);
 std::string_view ToString(SpecimenClass specimen);
-DetectorType ParseDetectorType(std::string_view text);      // "4Q" | "3Q"
-SpecimenClass ParseSpecimenClass(std::string_view text);    // "TPL" | "pollen" | "SiC" | "other"
+DetectorType ParseDetectorType(std::string_view text);    // "4Q" | "3Q"
+SpecimenClass ParseSpecimenClass(std::string_view text);  // "TPL" | "pollen" | "SiC" | "other"
 
 int SegmentCount(DetectorType type);
 // SPEC §1 defaults, degrees, counter-clockwise from image x with image y up:
@@ -33,9 +33,9 @@ struct Manifest {
   DetectorType detector = DetectorType::k4Q;
   std::vector<double> segment_azimuths_deg = DefaultSegmentAzimuthsDeg(DetectorType::k4Q);
   SpecimenClass specimen = SpecimenClass::kOther;
-  bool se_images = false;              // SE/NNN.png present
-  std::optional<std::string> truth;    // folder with ground truth, relative to the dataset
-  std::optional<SceneBox> scene_box;   // user override of the computed box, scene units
+  bool se_images = false;             // SE/NNN.png present
+  std::optional<std::string> truth;   // folder with ground truth, relative to the dataset
+  std::optional<SceneBox> scene_box;  // user override of the computed box, scene units
 
   void Check() const;  // InputError naming the key
 };

@@ -164,8 +164,7 @@ double FloatElement(const NpyArray& a, std::int64_t i) {
 void RequireFloat2D(const NpyArray& a, const std::string& what) {
   if (a.type != NpyType::kFloat32 && a.type != NpyType::kFloat64)
     Fail(what, std::string("dtype is ") + Info(a.type).descr + ", expected <f4 or <f8");
-  if (a.shape.size() != 2)
-    Fail(what, "has shape " + a.ShapeString() + ", expected a 2-D array");
+  if (a.shape.size() != 2) Fail(what, "has shape " + a.ShapeString() + ", expected a 2-D array");
 }
 
 }  // namespace
@@ -205,7 +204,8 @@ NpyArray ParseNpy(std::span<const std::byte> bytes, const std::string& what) {
   constexpr std::int64_t kMaxElements = std::int64_t{1} << 34;  // 16 G: beyond any image stack
   std::int64_t count = 1;
   for (std::int64_t d : array.shape) {
-    if (d > 0 && count > kMaxElements / d) Fail(what, "npy shape " + array.ShapeString() + " is too large");
+    if (d > 0 && count > kMaxElements / d)
+      Fail(what, "npy shape " + array.ShapeString() + " is too large");
     count *= d;
   }
   const size_t data_start = header_start + header_length;
@@ -262,7 +262,8 @@ FloatImage ToFloatImage(const NpyArray& a, const std::string& what) {
   }
   for (Eigen::Index r = 0; r < rows; ++r)
     for (Eigen::Index c = 0; c < cols; ++c)
-      image(r, c) = static_cast<float>(FloatElement(a, a.fortran_order ? c * rows + r : r * cols + c));
+      image(r, c) =
+          static_cast<float>(FloatElement(a, a.fortran_order ? c * rows + r : r * cols + c));
   return image;
 }
 

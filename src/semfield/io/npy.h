@@ -35,7 +35,7 @@ std::vector<std::byte> SerializeNpy(const NpyArray& array);
 Eigen::MatrixXd ToMatrix(const NpyArray& array, const std::string& what, int rows, int cols);
 FloatImage ToFloatImage(const NpyArray& array, const std::string& what);
 
-NpyArray FromMatrix(const Eigen::MatrixXd& m);  // float64, C order
+NpyArray FromMatrix(const Eigen::MatrixXd& m);     // float64, C order
 NpyArray FromFloatImage(const FloatImage& image);  // float32, C order
 
 }  // namespace semfield

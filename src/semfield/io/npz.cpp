@@ -33,7 +33,8 @@ NpzArchive ParseNpz(std::span<const std::byte> bytes, const std::string& what) {
   zip_error_init(&error);
   zip_source_t* source = zip_source_buffer_create(bytes.data(), bytes.size(), 0, &error);
   if (!source) throw std::bad_alloc();
-  std::unique_ptr<zip_t, ZipCloser> zip(zip_open_from_source(source, ZIP_RDONLY | ZIP_CHECKCONS, &error));
+  std::unique_ptr<zip_t, ZipCloser> zip(
+      zip_open_from_source(source, ZIP_RDONLY | ZIP_CHECKCONS, &error));
   if (!zip) {
     zip_source_free(source);
     const std::string message = zip_error_strerror(&error);
@@ -63,7 +64,8 @@ NpzArchive ParseNpz(std::span<const std::byte> bytes, const std::string& what) {
     zip_uint64_t done = 0;
     while (done < stat.size) {
       const zip_int64_t got = zip_fread(file.get(), data.data() + done, stat.size - done);
-      if (got <= 0) fail("entry '" + name + "' is truncated or corrupt: " + zip_file_strerror(file.get()));
+      if (got <= 0)
+        fail("entry '" + name + "' is truncated or corrupt: " + zip_file_strerror(file.get()));
       done += static_cast<zip_uint64_t>(got);
     }
     name.resize(name.size() - 4);

@@ -17,15 +17,16 @@ constexpr int kBlock = 8;  // voxels per block side: one OpenVDB leaf node
 }  // namespace
 
 void ExtractionOptions::Check() const {
-  if (resolution < 16 || resolution > 4096) ThrowSettingError("extract.resolution", "must be in [16, 4096]");
+  if (resolution < 16 || resolution > 4096)
+    ThrowSettingError("extract.resolution", "must be in [16, 4096]");
   if (coarse_resolution < 4 || coarse_resolution > 1024)
     ThrowSettingError("extract.coarse_resolution", "must be in [4, 1024]");
   if (!(margin >= 0)) ThrowSettingError("extract.margin", "must not be negative");
   if (!(band >= 1)) ThrowSettingError("extract.band", "must be at least 1");
 }
 
-TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const ExtractionOptions& options,
-                            ExtractionStats* stats) {
+TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box,
+                            const ExtractionOptions& options, ExtractionStats* stats) {
   options.Check();
   box.Check();
   ExtractionStats local;
@@ -35,7 +36,8 @@ TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const E
   const int C = options.coarse_resolution;
   const Eigen::Vector3d coarse_cell = (box.hi - box.lo) / C;
   const int V = C + 1;
-  std::vector<float> points(3 * static_cast<std::size_t>(V) * V * V), values(static_cast<std::size_t>(V) * V * V);
+  std::vector<float> points(3 * static_cast<std::size_t>(V) * V * V),
+      values(static_cast<std::size_t>(V) * V * V);
   for (int z = 0; z < V; ++z)
     for (int y = 0; y < V; ++y)
       for (int x = 0; x < V; ++x) {
@@ -52,7 +54,9 @@ TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const E
       for (int x = 0; x < C; ++x) {
         float fmin = INFINITY, fmax = -INFINITY;
         for (int c = 0; c < 8; ++c) {
-          const float f = values[(static_cast<std::size_t>(z + (c >> 2)) * V + y + ((c >> 1) & 1)) * V + x + (c & 1)];
+          const float f =
+              values[(static_cast<std::size_t>(z + (c >> 2)) * V + y + ((c >> 1) & 1)) * V + x +
+                     (c & 1)];
           fmin = std::min(fmin, f);
           fmax = std::max(fmax, f);
         }
@@ -64,27 +68,34 @@ TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const E
       }
   if (!any) return {};
   const double pad = options.margin * (hi - lo).maxCoeff();
-  SceneBox fine{(lo.array() - pad).max(box.lo.array()).matrix(), (hi.array() + pad).min(box.hi.array()).matrix()};
+  SceneBox fine{(lo.array() - pad).max(box.lo.array()).matrix(),
+                (hi.array() + pad).min(box.hi.array()).matrix()};
   st.fine_box = fine;
 
   // Fine grid: uniform voxels, `resolution` samples along the longest axis.
   const double h = (fine.hi - fine.lo).maxCoeff() / (options.resolution - 1);
   st.voxel_size = h;
   Eigen::Vector3i samples;
-  for (int k = 0; k < 3; ++k) samples[k] = static_cast<int>(std::ceil((fine.hi[k] - fine.lo[k]) / h)) + 1;
+  for (int k = 0; k < 3; ++k)
+    samples[k] = static_cast<int>(std::ceil((fine.hi[k] - fine.lo[k]) / h)) + 1;
   st.dense_points = static_cast<std::int64_t>(samples.x()) * samples.y() * samples.z();
   const Eigen::Vector3i blocks = (samples.array() + kBlock - 1) / kBlock;
-  auto voxel_point = [&](int x, int y, int z) -> Eigen::Vector3d { return fine.lo + h * Eigen::Vector3d(x, y, z); };
+  auto voxel_point = [&](int x, int y, int z) -> Eigen::Vector3d {
+    return fine.lo + h * Eigen::Vector3d(x, y, z);
+  };
 
   // Block pass: |f| at each block's centre decides whether the surface can be inside.
   const std::size_t block_count = static_cast<std::size_t>(blocks.x()) * blocks.y() * blocks.z();
   points.assign(3 * block_count, 0.0f);
   values.assign(block_count, 0.0f);
-  auto block_index = [&](int bx, int by, int bz) { return (static_cast<std::size_t>(bz) * blocks.y() + by) * blocks.x() + bx; };
+  auto block_index = [&](int bx, int by, int bz) {
+    return (static_cast<std::size_t>(bz) * blocks.y() + by) * blocks.x() + bx;
+  };
   for (int bz = 0; bz < blocks.z(); ++bz)
     for (int by = 0; by < blocks.y(); ++by)
       for (int bx = 0; bx < blocks.x(); ++bx) {
-        const Eigen::Vector3d c = voxel_point(bx * kBlock, by * kBlock, bz * kBlock) + 0.5 * (kBlock - 1) * h * Eigen::Vector3d::Ones();
+        const Eigen::Vector3d c = voxel_point(bx * kBlock, by * kBlock, bz * kBlock) +
+                                  0.5 * (kBlock - 1) * h * Eigen::Vector3d::Ones();
         const std::size_t i = block_index(bx, by, bz);
         for (int k = 0; k < 3; ++k) points[3 * i + k] = static_cast<float>(c[k]);
       }
@@ -103,7 +114,8 @@ TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const E
           for (int dy = -1; dy <= 1 && !hit; ++dy)
             for (int dx = -1; dx <= 1 && !hit; ++dx) {
               const int x = bx + dx, y = by + dy, z = bz + dz;
-              if (x < 0 || y < 0 || z < 0 || x >= blocks.x() || y >= blocks.y() || z >= blocks.z()) continue;
+              if (x < 0 || y < 0 || z < 0 || x >= blocks.x() || y >= blocks.y() || z >= blocks.z())
+                continue;
               hit = near[block_index(x, y, z)];
             }
         active[block_index(bx, by, bz)] = hit;
@@ -116,7 +128,8 @@ TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const E
   auto& tree = grid->tree();
   std::vector<std::size_t> active_blocks;
   for (std::size_t i = 0; i < block_count; ++i) {
-    const int bx = static_cast<int>(i % blocks.x()), by = static_cast<int>((i / blocks.x()) % blocks.y()),
+    const int bx = static_cast<int>(i % blocks.x()),
+              by = static_cast<int>((i / blocks.x()) % blocks.y()),
               bz = static_cast<int>(i / (static_cast<std::size_t>(blocks.x()) * blocks.y()));
     if (active[i]) {
       active_blocks.push_back(i);
@@ -136,10 +149,12 @@ TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const E
 #pragma omp parallel for schedule(static)
     for (std::int64_t j = 0; j < static_cast<std::int64_t>(count); ++j) {
       const std::size_t i = active_blocks[first + j];
-      const int bx = static_cast<int>(i % blocks.x()), by = static_cast<int>((i / blocks.x()) % blocks.y()),
+      const int bx = static_cast<int>(i % blocks.x()),
+                by = static_cast<int>((i / blocks.x()) % blocks.y()),
                 bz = static_cast<int>(i / (static_cast<std::size_t>(blocks.x()) * blocks.y()));
       for (int v = 0; v < kVoxels; ++v) {
-        const Eigen::Vector3d p = voxel_point(bx * kBlock + (v & 7), by * kBlock + ((v >> 3) & 7), bz * kBlock + (v >> 6));
+        const Eigen::Vector3d p = voxel_point(bx * kBlock + (v & 7), by * kBlock + ((v >> 3) & 7),
+                                              bz * kBlock + (v >> 6));
         for (int k = 0; k < 3; ++k) points[3 * (j * kVoxels + v) + k] = static_cast<float>(p[k]);
       }
     }
@@ -148,10 +163,12 @@ TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const E
     auto accessor = grid->getAccessor();
     for (std::size_t j = 0; j < count; ++j) {
       const std::size_t i = active_blocks[first + j];
-      const int bx = static_cast<int>(i % blocks.x()), by = static_cast<int>((i / blocks.x()) % blocks.y()),
+      const int bx = static_cast<int>(i % blocks.x()),
+                by = static_cast<int>((i / blocks.x()) % blocks.y()),
                 bz = static_cast<int>(i / (static_cast<std::size_t>(blocks.x()) * blocks.y()));
       for (int v = 0; v < kVoxels; ++v)
-        accessor.setValue(openvdb::Coord(bx * kBlock + (v & 7), by * kBlock + ((v >> 3) & 7), bz * kBlock + (v >> 6)),
+        accessor.setValue(openvdb::Coord(bx * kBlock + (v & 7), by * kBlock + ((v >> 3) & 7),
+                                         bz * kBlock + (v >> 6)),
                           values[j * kVoxels + v]);
     }
   }
@@ -162,7 +179,8 @@ TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const E
   openvdb::tools::volumeToMesh(*grid, vdb_points, triangles, quads, 0.0, 0.0);
   TriangleMesh mesh;
   mesh.vertices.reserve(vdb_points.size());
-  for (const auto& p : vdb_points) mesh.vertices.push_back(fine.lo + h * Eigen::Vector3d(p.x(), p.y(), p.z()));
+  for (const auto& p : vdb_points)
+    mesh.vertices.push_back(fine.lo + h * Eigen::Vector3d(p.x(), p.y(), p.z()));
   // OpenVDB winds polygons counter-clockwise seen from the positive side (the test checks).
   for (const auto& t : triangles) mesh.triangles.emplace_back(t[0], t[1], t[2]);
   for (const auto& q : quads) {

@@ -12,9 +12,9 @@
 namespace semfield {
 
 struct ExtractionOptions {
-  int resolution = 512;         // samples along the fine box's longest axis
-  int coarse_resolution = 64;   // cells per axis of the coarse pass over the whole box
-  double margin = 0.1;          // fine box = coarse surface bounds + this fraction per side
+  int resolution = 512;        // samples along the fine box's longest axis
+  int coarse_resolution = 64;  // cells per axis of the coarse pass over the whole box
+  double margin = 0.1;         // fine box = coarse surface bounds + this fraction per side
   // A fine block of 8³ voxels is evaluated when |f| at its centre is below this many block
   // half-diagonals (1 would suffice for an exact distance field; the slack covers a field
   // whose gradient norm exceeds 1 a little).
@@ -25,10 +25,10 @@ struct ExtractionOptions {
 
 struct ExtractionStats {
   std::int64_t coarse_points = 0;
-  std::int64_t block_points = 0;   // block centres evaluated
-  std::int64_t fine_points = 0;    // voxels evaluated in active blocks
-  std::int64_t dense_points = 0;   // what a dense fine grid would have evaluated
-  double voxel_size = 0;           // of the fine grid, in the box's units
+  std::int64_t block_points = 0;  // block centres evaluated
+  std::int64_t fine_points = 0;   // voxels evaluated in active blocks
+  std::int64_t dense_points = 0;  // what a dense fine grid would have evaluated
+  double voxel_size = 0;          // of the fine grid, in the box's units
   SceneBox fine_box;
 };
 
@@ -36,7 +36,7 @@ using SdfFunction = std::function<void(const float* points, std::size_t n, float
 
 // The surface f = 0 inside `box` (coordinates of the box), triangles oriented with normals
 // along ∇f (outwards for a field negative inside). Empty if f does not change sign.
-TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box, const ExtractionOptions& options,
-                            ExtractionStats* stats = nullptr);
+TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box,
+                            const ExtractionOptions& options, ExtractionStats* stats = nullptr);
 
 }  // namespace semfield

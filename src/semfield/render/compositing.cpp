@@ -29,8 +29,9 @@ Vec3<Scalar> RayComposite<Scalar>::Normal() const {
 }
 
 template <typename Scalar>
-RayComposite<Scalar> CompositeRay(const RaySamplesView<Scalar>& samples, const Vec3<Scalar>& direction,
-                                  const NeusSettings& neus, Scalar* weights_out) {
+RayComposite<Scalar> CompositeRay(const RaySamplesView<Scalar>& samples,
+                                  const Vec3<Scalar>& direction, const NeusSettings& neus,
+                                  Scalar* weights_out) {
   RayComposite<Scalar> out;
   Scalar transmittance = 1;
   const Scalar s = static_cast<Scalar>(neus.s), a = static_cast<Scalar>(neus.anneal);
@@ -50,8 +51,9 @@ RayComposite<Scalar> CompositeRay(const RaySamplesView<Scalar>& samples, const V
 
 template <typename Scalar>
 void CompositeRayBackward(const RaySamplesView<Scalar>& samples, const Vec3<Scalar>& direction,
-                          const NeusSettings& neus, Scalar dL_ddepth, const Vec3<Scalar>& dL_dnormal,
-                          Scalar dL_dopacity, Scalar* d_sdf, Scalar* d_gradient, double* d_s) {
+                          const NeusSettings& neus, Scalar dL_ddepth,
+                          const Vec3<Scalar>& dL_dnormal, Scalar dL_dopacity, Scalar* d_sdf,
+                          Scalar* d_gradient, double* d_s) {
   const int K = samples.count;
   const Scalar s = static_cast<Scalar>(neus.s), a = static_cast<Scalar>(neus.anneal);
   struct Forward {
@@ -103,10 +105,10 @@ void CompositeRayBackward(const RaySamplesView<Scalar>& samples, const Vec3<Scal
   *d_s += ds;
 }
 
-#define SEMFIELD_INSTANTIATE(Scalar)                                                            \
-  template struct RayComposite<Scalar>;                                                         \
+#define SEMFIELD_INSTANTIATE(Scalar)                                                             \
+  template struct RayComposite<Scalar>;                                                          \
   template RayComposite<Scalar> CompositeRay(const RaySamplesView<Scalar>&, const Vec3<Scalar>&, \
-                                             const NeusSettings&, Scalar*);                     \
+                                             const NeusSettings&, Scalar*);                      \
   template void CompositeRayBackward(const RaySamplesView<Scalar>&, const Vec3<Scalar>&,         \
                                      const NeusSettings&, Scalar, const Vec3<Scalar>&, Scalar,   \
                                      Scalar*, Scalar*, double*);

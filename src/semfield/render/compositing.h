@@ -8,8 +8,8 @@
 namespace semfield {
 
 struct NeusSettings {
-  double s = 20.0;       // inverse standard deviation of the logistic density, 1/training unit
-  double anneal = 0.0;   // cos-anneal ratio a = min(1, step / 20000)
+  double s = 20.0;      // inverse standard deviation of the logistic density, 1/training unit
+  double anneal = 0.0;  // cos-anneal ratio a = min(1, step / 20000)
 };
 
 // One ray's samples: arrays of `count` entries (gradient: 3 per sample, xyz).
@@ -24,8 +24,8 @@ struct RaySamplesView {
 
 template <typename Scalar>
 struct RayComposite {
-  Scalar depth = 0;    // D̂
-  Scalar opacity = 0;  // O
+  Scalar depth = 0;                                                              // D̂
+  Scalar opacity = 0;                                                            // O
   Eigen::Matrix<Scalar, 3, 1> normal_sum = Eigen::Matrix<Scalar, 3, 1>::Zero();  // N
   Eigen::Matrix<Scalar, 3, 1> Normal() const;  // n̂ (zero if N = 0)
 };

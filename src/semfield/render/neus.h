@@ -26,10 +26,11 @@ NeusAlphaResult<Scalar> NeusAlpha(Scalar sdf, Scalar cos, Scalar step, Scalar s,
   constexpr Scalar kEps = Scalar(1e-5);
   const bool soft_on = -cos * Scalar(0.5) + Scalar(0.5) > 0;
   const bool hard_on = -cos > 0;
-  const Scalar c = -((soft_on ? -cos * Scalar(0.5) + Scalar(0.5) : Scalar(0)) * (Scalar(1) - anneal) +
-                     (hard_on ? -cos : Scalar(0)) * anneal);
-  const Scalar dc_dcos = (soft_on ? Scalar(0.5) * (Scalar(1) - anneal) : Scalar(0)) +
-                         (hard_on ? anneal : Scalar(0));
+  const Scalar c =
+      -((soft_on ? -cos * Scalar(0.5) + Scalar(0.5) : Scalar(0)) * (Scalar(1) - anneal) +
+        (hard_on ? -cos : Scalar(0)) * anneal);
+  const Scalar dc_dcos =
+      (soft_on ? Scalar(0.5) * (Scalar(1) - anneal) : Scalar(0)) + (hard_on ? anneal : Scalar(0));
   const Scalar f_prev = sdf - c * step * Scalar(0.5);
   const Scalar f_next = sdf + c * step * Scalar(0.5);
   const Scalar A = Logistic(s * f_prev);

@@ -14,10 +14,10 @@
 namespace semfield {
 
 struct OccupancyOptions {
-  int resolution = 128;     // cells per axis
-  double threshold = 0.001; // keep a cell whose NeuS alpha (one step Δ) exceeds this
-  double decay = 0.95;      // exponential moving average of the cell's alpha, per update
-  int update_interval = 16; // training steps between updates
+  int resolution = 128;      // cells per axis
+  double threshold = 0.001;  // keep a cell whose NeuS alpha (one step Δ) exceeds this
+  double decay = 0.95;       // exponential moving average of the cell's alpha, per update
+  int update_interval = 16;  // training steps between updates
 
   void Check() const;
 };

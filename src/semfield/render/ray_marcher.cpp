@@ -2,7 +2,6 @@
 
 #include <cmath>
 
-
 #include "semfield/core/error.h"
 
 namespace semfield {
@@ -50,7 +49,8 @@ void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGr
     }
   }
   out.ray_begin.assign(n + 1, 0);
-  for (std::int64_t r = 0; r < n; ++r) out.ray_begin[r + 1] = out.ray_begin[r] + per_ray_t[r].size();
+  for (std::int64_t r = 0; r < n; ++r)
+    out.ray_begin[r + 1] = out.ray_begin[r] + per_ray_t[r].size();
   const std::size_t total = out.ray_begin[n];
   out.t.resize(total);
   out.step.resize(total);

@@ -93,7 +93,8 @@ BseLossResult BseLoss(std::span<const BseRay> rays, const BseForwardModel& model
       Pair& p = pairs[r * K + i];
       const double F = model.Evaluate(params, i, ray.normal, *ray.R_w2c, &p.dF_dn, &p.dF_dparams);
       p.residual = F - ray.observed[i];
-      if (options.shadow_mask && !(std::abs(p.residual) < options.shadow_alpha * std::abs(params.d[i])))
+      if (options.shadow_mask &&
+          !(std::abs(p.residual) < options.shadow_alpha * std::abs(params.d[i])))
         continue;
       keep[r * K + i] = 1;
       ++result.kept;

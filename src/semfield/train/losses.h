@@ -36,7 +36,7 @@ struct BseRay {
 };
 
 struct BseLossOptions {
-  bool shadow_mask = false;    // adaptive mask |F − b| < α·|d_i| (SPEC §7, from step 2000)
+  bool shadow_mask = false;  // adaptive mask |F − b| < α·|d_i| (SPEC §7, from step 2000)
   double shadow_alpha = 0.25;
   // `simplified` gradient mode (SPEC §6): g ≡ 1 and e ≡ 0, i.e. their gradients are dropped
   // and the caller keeps them at zero.
@@ -44,8 +44,8 @@ struct BseLossOptions {
 };
 
 struct BseLossResult {
-  double loss = 0;       // mean |F − b| over kept (ray, segment) pairs
-  std::int64_t kept = 0; // pairs inside θ < 60° (and the shadow mask)
+  double loss = 0;        // mean |F − b| over kept (ray, segment) pairs
+  std::int64_t kept = 0;  // pairs inside θ < 60° (and the shadow mask)
   std::int64_t total = 0;
 };
 

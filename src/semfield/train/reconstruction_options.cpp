@@ -39,10 +39,13 @@ void ReconstructionOptions::Check() const {
   if (bse_start_step < 0) ThrowSettingError("train.bse_start_step", "must not be negative");
   if (shadow_mask_start_step < 0)
     ThrowSettingError("train.shadow_mask_start_step", "must not be negative");
-  if (!std::isfinite(initial_variance)) ThrowSettingError("neus.initial_variance", "must be finite");
+  if (!std::isfinite(initial_variance))
+    ThrowSettingError("neus.initial_variance", "must be finite");
   if (!(s_learning_rate >= 0)) ThrowSettingError("train.s_learning_rate", "must not be negative");
-  if (!(bse_learning_rate >= 0)) ThrowSettingError("train.bse_learning_rate", "must not be negative");
-  if (!(training_half_extent > 0)) ThrowSettingError("scene.training_half_extent", "must be positive");
+  if (!(bse_learning_rate >= 0))
+    ThrowSettingError("train.bse_learning_rate", "must not be negative");
+  if (!(training_half_extent > 0))
+    ThrowSettingError("scene.training_half_extent", "must be positive");
   scene_box.Check();
 }
 

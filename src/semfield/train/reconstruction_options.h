@@ -33,12 +33,12 @@ struct ReconstructionOptions {
   // Loss weights; unset: the defaults of the dataset's specimen class (SPEC §7).
   std::optional<LossWeights> weights;
   GradientMode gradient_mode = GradientMode::kFull;
-  bool shadow_mask = true;          // the adaptive shadow mask (SPEC §7)
-  int bse_start_step = 1000;        // L_BSE and L_reg enter; Φ unfrozen
+  bool shadow_mask = true;    // the adaptive shadow mask (SPEC §7)
+  int bse_start_step = 1000;  // L_BSE and L_reg enter; Φ unfrozen
   int shadow_mask_start_step = 2000;
-  double initial_variance = 0.3;    // s = exp(10·v), v starts here (s = 20)
+  double initial_variance = 0.3;  // s = exp(10·v), v starts here (s = 20)
   double s_learning_rate = 0.001;
-  double bse_learning_rate = 0.01;  // from bse_start_step; 0 before
+  double bse_learning_rate = 0.01;    // from bse_start_step; 0 before
   double training_half_extent = 5.0;  // SPEC §3: the box's largest half-extent in training units
   SceneBoxOptions scene_box;
 

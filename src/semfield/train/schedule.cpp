@@ -30,11 +30,13 @@ double CosAnneal::Ratio(int step) const {
 
 void RayBudgetOptions::Check() const {
   if (initial_rays < 1) ThrowSettingError("render.initial_rays", "must be at least 1");
-  if (max_rays < initial_rays) ThrowSettingError("render.max_rays", "must be at least initial_rays");
+  if (max_rays < initial_rays)
+    ThrowSettingError("render.max_rays", "must be at least initial_rays");
   if (target_samples < 1) ThrowSettingError("render.target_samples", "must be at least 1");
 }
 
-RayBudget::RayBudget(const RayBudgetOptions& options) : options_(options), rays_(options.initial_rays) {
+RayBudget::RayBudget(const RayBudgetOptions& options)
+    : options_(options), rays_(options.initial_rays) {
   options.Check();
 }
 
@@ -43,7 +45,8 @@ void RayBudget::Update(std::int64_t samples_used) {
   const double ratio = samples_used > 0
                            ? static_cast<double>(options_.target_samples) / samples_used
                            : static_cast<double>(options_.max_rays) / std::max(rays_, 1.0);
-  rays_ = std::clamp(0.9 * rays_ + 0.1 * rays_ * ratio, 1.0, static_cast<double>(options_.max_rays));
+  rays_ =
+      std::clamp(0.9 * rays_ + 0.1 * rays_ * ratio, 1.0, static_cast<double>(options_.max_rays));
 }
 
 LossWeights LossWeights::For(SpecimenClass specimen) {

@@ -120,7 +120,8 @@ StepStats Trainer::Step() {
     confidence[r] = scene_.views[v].confidence(row, col);
   }
   RaySampleBatch batch;
-  MarchRays(rays, scene_.training_box, &occupancy_, options_.march, StreamSeed(options_.seed, step_, 1), batch);
+  MarchRays(rays, scene_.training_box, &occupancy_, options_.march,
+            StreamSeed(options_.seed, step_, 1), batch);
   const std::size_t N = batch.SampleCount();
   std::vector<float> sdf(N), gradient(3 * N);
   // Keeps the batch's encoding, so that Backward below fetches no table entry again.
@@ -129,7 +130,8 @@ StepStats Trainer::Step() {
   auto samples_of = [&](int r) {
     const std::int64_t b = batch.ray_begin[r];
     return RaySamplesView<float>{sdf.data() + b, gradient.data() + 3 * b, batch.t.data() + b,
-                                 batch.step.data() + b, static_cast<int>(batch.ray_begin[r + 1] - b)};
+                                 batch.step.data() + b,
+                                 static_cast<int>(batch.ray_begin[r + 1] - b)};
   };
   std::vector<float> depth(R);
   std::vector<Eigen::Vector3d> normal(R);
@@ -156,7 +158,8 @@ StepStats Trainer::Step() {
     if (options_.gradient_mode == GradientMode::kSingleView) {
       // L1 between rendered and target normal (SPEC §6 single-view ablation).
       std::int64_t used = 0;
-      for (int r : bse_rays) used += !std::isnan(scene_.views[ray_view[r]].normal_target[3 * ray_pixel[r]]);
+      for (int r : bse_rays)
+        used += !std::isnan(scene_.views[ray_view[r]].normal_target[3 * ray_pixel[r]]);
       for (int r : bse_rays) {
         const float* t = scene_.views[ray_view[r]].normal_target.data() + 3 * ray_pixel[r];
         if (std::isnan(t[0])) continue;
@@ -181,8 +184,8 @@ StepStats Trainer::Step() {
       bse_options.shadow_alpha = weights_.shadow_alpha;
       bse_options.simplified = options_.gradient_mode == GradientMode::kSimplified;
       std::vector<float> d_bse_normal(3 * bse_rays.size());
-      const BseLossResult result =
-          BseLoss(bse_inputs, bse_model_, bse_params, bse_options, weights_.bse, d_bse_normal, d_bse);
+      const BseLossResult result = BseLoss(bse_inputs, bse_model_, bse_params, bse_options,
+                                           weights_.bse, d_bse_normal, d_bse);
       stats.bse = result.loss;
       stats.bse_kept_fraction = result.total ? static_cast<double>(result.kept) / result.total : 0;
       for (std::size_t j = 0; j < bse_rays.size(); ++j)
@@ -201,8 +204,8 @@ StepStats Trainer::Step() {
     const std::int64_t b = batch.ray_begin[r];
     const Eigen::Vector3f dn(d_normal[3 * r], d_normal[3 * r + 1], d_normal[3 * r + 2]);
     double ray_ds = 0;
-    CompositeRayBackward<float>(samples_of(r), rays[r].direction.cast<float>(), neus, d_depth[r], dn, 0.0f,
-                                d_sdf.data() + b, d_grad.data() + 3 * b, &ray_ds);
+    CompositeRayBackward<float>(samples_of(r), rays[r].direction.cast<float>(), neus, d_depth[r],
+                                dn, 0.0f, d_sdf.data() + b, d_grad.data() + 3 * b, &ray_ds);
     d_s += ray_ds;
   }
   for (std::size_t i = 0; i < N; ++i) d_sdf[i] += d_sdf_direct[i];

@@ -29,7 +29,8 @@ Eigen::Vector3d SingleViewCameraNormal(const float q[4], const std::vector<doubl
 TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene_box,
                                    double half_extent, bool with_normal_targets) {
   if (with_normal_targets && dataset.manifest.detector != DetectorType::k4Q)
-    ThrowSettingError("train.gradient_mode", "single-view needs a 4Q-BSE dataset (it pairs opposite quadrants)");
+    ThrowSettingError("train.gradient_mode",
+                      "single-view needs a 4Q-BSE dataset (it pairs opposite quadrants)");
   TrainingScene scene;
   scene.scene_box = scene_box;
   scene.frame = TrainingFrame::For(scene_box, half_extent);

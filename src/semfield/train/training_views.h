@@ -22,9 +22,9 @@ struct TrainingView {
 };
 
 struct TrainingScene {
-  SceneBox scene_box;      // scene units
-  TrainingFrame frame;     // scene → training
-  SceneBox training_box;   // the scene box in training units
+  SceneBox scene_box;     // scene units
+  TrainingFrame frame;    // scene → training
+  SceneBox training_box;  // the scene box in training units
   std::vector<TrainingView> views;
   int width = 0, height = 0;
 
@@ -39,6 +39,7 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
 // The single-view difference-over-sum normal of SPEC §6 for one pixel's 4 segment values, in
 // the §6 camera frame (x right, y up, z toward the detector), unit length; azimuths in
 // degrees of Q1..Q4. Pairs: Q1–Q3 and Q2–Q4; a surface tilted towards a segment brightens it.
-Eigen::Vector3d SingleViewCameraNormal(const float values[4], const std::vector<double>& azimuths_deg);
+Eigen::Vector3d SingleViewCameraNormal(const float values[4],
+                                       const std::vector<double>& azimuths_deg);
 
 }  // namespace semfield

@@ -25,8 +25,9 @@ std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray>
 #pragma omp parallel for schedule(dynamic, 64)
     for (std::int64_t r = 0; r < static_cast<std::int64_t>(part.size()); ++r) {
       const std::int64_t b = batch.ray_begin[r];
-      const RaySamplesView<float> samples{sdf.data() + b, gradient.data() + 3 * b, batch.t.data() + b,
-                                          batch.step.data() + b, static_cast<int>(batch.ray_begin[r + 1] - b)};
+      const RaySamplesView<float> samples{sdf.data() + b, gradient.data() + 3 * b,
+                                          batch.t.data() + b, batch.step.data() + b,
+                                          static_cast<int>(batch.ray_begin[r + 1] - b)};
       const auto c = CompositeRay<float>(samples, part[r].direction.cast<float>(), neus);
       out[first + r] = {c.depth, c.opacity, c.Normal()};
     }

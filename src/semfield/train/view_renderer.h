@@ -12,7 +12,7 @@
 namespace semfield {
 
 struct RenderedRay {
-  float depth = 0;    // distance along the ray, training units
+  float depth = 0;  // distance along the ray, training units
   float opacity = 0;
   Eigen::Vector3f normal = Eigen::Vector3f::Zero();  // unit, world
 };
@@ -27,12 +27,12 @@ namespace semfield {
 // SPEC §8 per-view outputs of a trained reconstruction, at every `stride`-th pixel.
 struct ViewMaps {
   int index = 0;
-  FloatImage z_depth;                 // scene units, NaN where the ray found no surface
+  FloatImage z_depth;  // scene units, NaN where the ray found no surface
   FloatImage opacity;
   std::array<FloatImage, 3> normal;   // world normal x, y, z
   std::vector<FloatImage> predicted;  // F_i(n̂; Φ̂) per segment, NaN where θ ≥ 60°
   std::vector<FloatImage> shadow;     // ψ̂_i = |F_i(n̂; Φ̂) − b_i| (NaN without BSE images)
-  std::vector<FloatImage> mask;       // 1 where the pair would enter L_BSE (θ < 60° and the shadow mask)
+  std::vector<FloatImage> mask;  // 1 where the pair would enter L_BSE (θ < 60° and the shadow mask)
 };
 
 ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride = 1);
