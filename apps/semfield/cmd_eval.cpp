@@ -102,11 +102,6 @@ int RunEval(const EvalArgs& args) {
          {{"lo", {surface.region.lo.x(), surface.region.lo.y(), surface.region.lo.z()}},
           {"hi", {surface.region.hi.x(), surface.region.hi.y(), surface.region.hi.z()}}}},
         {"E_BSE_angles", 600}}}};
-  if (fs::exists(truth / "coarse_mesh.ply")) {
-    options.region = surface.region;
-    out["coarse_geometry"] = SurfaceJson(
-        in_um(CompareSurfaces(ReadMesh(truth / "coarse_mesh.ply"), truth_mesh, options)));
-  }
   std::string summary =
       fmt::format("Chamfer {:.4f} µm, normal error {:.2f}° (median {:.2f}°), F-score {:.3f}",
                   surface.chamfer * um, surface.normal_error_mean_deg,
@@ -137,10 +132,6 @@ int RunEval(const EvalArgs& args) {
   WriteTextAtomically(args.output.empty() ? result / "metrics.json" : fs::path(args.output),
                       out.dump(2) + "\n");
   fmt::print("{}\n", summary);
-  if (out.contains("coarse_geometry"))
-    fmt::print("coarse geometry: Chamfer {:.4f} µm, normal error {:.2f}°\n",
-               out["coarse_geometry"]["chamfer"].get<double>(),
-               out["coarse_geometry"]["normal_error_mean_deg"].get<double>());
   return 0;
 }
 

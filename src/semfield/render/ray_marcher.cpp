@@ -2,20 +2,10 @@
 
 #include <cmath>
 
+#include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
 
 namespace semfield {
-namespace {
-
-// SplitMix64: a counter-based generator, so ray r's offset depends only on (seed, r).
-std::uint64_t Mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-
-}  // namespace
 
 void MarchOptions::Check() const {
   if (!(step > 0) || !std::isfinite(step)) ThrowSettingError("render.step", "must be positive");
@@ -33,7 +23,7 @@ void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGr
     const auto span = box.Intersect(ray);
     if (!span) continue;
     const double offset =
-        options.stratified ? static_cast<double>(Mix(seed ^ Mix(r)) >> 11) * 0x1.0p-53 : 0.5;
+        options.stratified ? counter_random::Uniform(counter_random::Hash(seed, r)) : 0.5;
     auto& ts = per_ray_t[r];
     auto& dts = per_ray_dt[r];
     for (double start = span->first + (offset - 0.5) * options.step; start < span->second;

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
-#include "semfield/sim/hash_random.h"
 
 namespace semfield {
 
@@ -93,7 +93,7 @@ double SegmentShadowSampler::OccludedFraction(const RayCaster& scene, int segmen
     }
     const auto [i, j] = order_[k];
     if (bits_left < 6) {
-      bits = sim_random::Hash(random, static_cast<std::uint64_t>(i * strata_v_ + j));
+      bits = counter_random::Hash(random, static_cast<std::uint64_t>(i * strata_v_ + j));
       bits_left = 64;
     }
     const int su = static_cast<int>(bits & 7), sv = static_cast<int>((bits >> 3) & 7);

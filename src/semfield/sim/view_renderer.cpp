@@ -6,8 +6,8 @@
 #include <limits>
 #include <string>
 
+#include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
-#include "semfield/sim/hash_random.h"
 #include "semfield/sim/shadows.h"
 
 namespace semfield {
@@ -47,7 +47,8 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const BseForwardModel model(options.detector.segment_azimuths_deg);
   const SegmentShadowSampler sampler(options.detector, camera.R(), options.shadow_rays_per_segment);
-  const std::uint64_t seed = sim_random::Hash(options.seed, static_cast<std::uint64_t>(view_index));
+  const std::uint64_t seed =
+      counter_random::Hash(options.seed, static_cast<std::uint64_t>(view_index));
 
   ViewTruth truth;
   truth.depth = FloatImage::Constant(height, width, nan);
@@ -101,7 +102,7 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
     const std::uint64_t pixel = static_cast<std::uint64_t>(row) * width + col;
     truth.occluded[s](row, col) = static_cast<float>(
         sampler.OccludedFraction(scene, s, points[pixel], normal_at(row, col).normalized(),
-                                 sim_random::Hash(seed, kShadow, pixel, s),
+                                 counter_random::Hash(seed, kShadow, pixel, s),
                                  options.shadow_offset_um, options.shadow_early_out));
   };
   // Pass 2: occluded fractions, rows handed out dynamically (their cost varies a lot).
@@ -127,8 +128,8 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
         }
         const double noise =
             options.bse_noise_sigma *
-            sim_random::Gaussian(sim_random::Hash(seed, kBseNoise, pixel, 2 * s),
-                                 sim_random::Hash(seed, kBseNoise, pixel, 2 * s + 1));
+            counter_random::Gaussian(counter_random::Hash(seed, kBseNoise, pixel, 2 * s),
+                                     counter_random::Hash(seed, kBseNoise, pixel, 2 * s + 1));
         truth.segments[s](row, col) = Quantize(value + noise);
       }
     }
@@ -152,9 +153,10 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
     for (int row = 0; row < height; ++row)
       for (int col = 0; col < width; ++col) {
         const std::uint64_t pixel = static_cast<std::uint64_t>(row) * width + col;
-        const double noise = options.se.noise_sigma *
-                             sim_random::Gaussian(sim_random::Hash(seed, kSeNoise, pixel, 0),
-                                                  sim_random::Hash(seed, kSeNoise, pixel, 1));
+        const double noise =
+            options.se.noise_sigma *
+            counter_random::Gaussian(counter_random::Hash(seed, kSeNoise, pixel, 0),
+                                     counter_random::Hash(seed, kSeNoise, pixel, 1));
         se(row, col) = Quantize(signal(row, col) + noise);
       }
     truth.se = std::move(se);

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
 #include "semfield/field/parameter_file.h"
 #include "semfield/io/atomic_file.h"
@@ -18,16 +19,10 @@
 namespace semfield {
 namespace {
 
-// SplitMix64 finaliser: per-step streams derived from (seed, step, purpose), so a resumed
-// run draws exactly what the uninterrupted one did.
-std::uint64_t Mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
+// Per-step streams derived from (seed, step, purpose), so a resumed run draws exactly what
+// the uninterrupted one did.
 std::uint64_t StreamSeed(std::uint64_t seed, int step, int purpose) {
-  return Mix(Mix(seed) ^ Mix(static_cast<std::uint64_t>(step) * 8 + purpose));
+  return counter_random::Hash(seed, static_cast<std::uint64_t>(step), purpose);
 }
 
 // Φ is stored flat as [c (K), d (K), e (K), p₁..p₄].

@@ -1,11 +1,12 @@
 #pragma once
-// Counter-based random numbers: every value is a hash of (seed, view, pixel, stream), so the
-// images do not depend on how OpenMP splits the work and a given --seed reproduces them.
+// Counter-based random numbers: every value is a hash of its coordinates (seed, view, pixel,
+// step, purpose), so results do not depend on how OpenMP splits the work, and a run resumed
+// at step k draws what the uninterrupted run drew.
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 
-namespace semfield::sim_random {
+namespace semfield::counter_random {
 
 inline std::uint64_t Mix(std::uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
@@ -28,4 +29,4 @@ inline double Gaussian(std::uint64_t h1, std::uint64_t h2) {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * Uniform(h2));
 }
 
-}  // namespace semfield::sim_random
+}  // namespace semfield::counter_random
