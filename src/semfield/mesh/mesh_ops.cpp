@@ -24,14 +24,4 @@ void TransformVertices(TriangleMesh& mesh, double scale, const Eigen::Vector3d& 
   for (Eigen::Vector3d& v : mesh.vertices) v = v * scale + offset;
 }
 
-SceneBox Bounds(const TriangleMesh& mesh) {
-  if (mesh.vertices.empty()) return {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
-  SceneBox box{mesh.vertices.front(), mesh.vertices.front()};
-  for (const Eigen::Vector3d& v : mesh.vertices) {
-    box.lo = box.lo.cwiseMin(v);
-    box.hi = box.hi.cwiseMax(v);
-  }
-  return box;
-}
-
 }  // namespace semfield

@@ -1,6 +1,7 @@
 #pragma once
 // Small geometric utilities on triangle meshes.
-#include "semfield/core/scene_box.h"
+#include <Eigen/Core>
+
 #include "semfield/core/triangle_mesh.h"
 
 namespace semfield {
@@ -10,7 +11,5 @@ double SurfaceArea(const TriangleMesh& mesh);
 double SignedVolume(const TriangleMesh& mesh);
 // Applies x → x·scale + offset to every vertex.
 void TransformVertices(TriangleMesh& mesh, double scale, const Eigen::Vector3d& offset);
-// Bounding box of the vertices (lo = hi = 0 for an empty mesh).
-SceneBox Bounds(const TriangleMesh& mesh);
 
 }  // namespace semfield
