@@ -1,4 +1,5 @@
 #include "semfield/physics/se_model.h"
+#include "semfield/core/gaussian.h"
 
 #include <algorithm>
 #include <cmath>
@@ -52,12 +53,8 @@ double ValueNoise(const Eigen::Vector3d& x, std::uint64_t seed) {
 // Separable Gaussian blur (σ in pixels), borders clamped.
 FloatImage GaussianBlur(const FloatImage& image, double sigma) {
   if (sigma <= 0) return image;
-  const int radius = static_cast<int>(std::ceil(3 * sigma));
-  std::vector<float> kernel(2 * radius + 1);
-  double sum = 0;
-  for (int k = -radius; k <= radius; ++k)
-    sum += kernel[k + radius] = std::exp(-0.5 * k * k / (sigma * sigma));
-  for (float& k : kernel) k = static_cast<float>(k / sum);
+  const std::vector<float> kernel = GaussianKernel(sigma);
+  const int radius = static_cast<int>(kernel.size() / 2);
   const int rows = static_cast<int>(image.rows()), cols = static_cast<int>(image.cols());
   FloatImage horizontal(rows, cols), out(rows, cols);
 #pragma omp parallel for schedule(static)

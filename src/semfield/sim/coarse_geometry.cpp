@@ -1,4 +1,5 @@
 #include "semfield/sim/coarse_geometry.h"
+#include "semfield/core/gaussian.h"
 
 #include <algorithm>
 #include <cmath>
@@ -75,12 +76,8 @@ void FillOccupancy(const RayCaster& truth, Grid& grid) {
 }
 
 void BlurAxis(Grid& grid, int axis, double sigma) {
-  const int radius = static_cast<int>(std::ceil(3 * sigma));
-  std::vector<float> kernel(2 * radius + 1);
-  double sum = 0;
-  for (int k = -radius; k <= radius; ++k)
-    sum += kernel[k + radius] = std::exp(-0.5 * k * k / (sigma * sigma));
-  for (float& k : kernel) k = static_cast<float>(k / sum);
+  const std::vector<float> kernel = GaussianKernel(sigma);
+  const int radius = static_cast<int>(kernel.size() / 2);
   const int n[3] = {grid.nx, grid.ny, grid.nz};
   const int a = (axis + 1) % 3, b = (axis + 2) % 3;
   const std::vector<float> source = grid.values;
