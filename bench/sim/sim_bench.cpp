@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
   std::string specimen_name = "terrace", output = "/tmp/semfield_sim_bench", sheet;
   int view = 10, rays = 64;
   bool early_out = false;
-  bool reuse = false;  // --reuse 1: measure an existing output instead of simulating
+  bool reuse = false;   // --reuse 1: measure an existing output instead of simulating
+  bool sample = false;  // --sample-views 1: five representative views, for A/B timing
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i], value = argv[i + 1];
     if (key == "--specimen")
@@ -132,6 +133,8 @@ int main(int argc, char** argv) {
       rays = std::stoi(value);
     else if (key == "--reuse")
       reuse = value == "1";
+    else if (key == "--sample-views")
+      sample = value == "1";
     else if (key == "--early-out")
       early_out = value == "1";
     else {
@@ -147,6 +150,12 @@ int main(int argc, char** argv) {
   options.specimen_class = semfield::ClassOf(kind);
   options.shadow_rays_per_segment = rays;
   options.shadow_early_out = early_out;
+  if (sample)
+    options.views = {{semfield::TiltAxis::kX, -45},
+                     {semfield::TiltAxis::kX, -15},
+                     {semfield::TiltAxis::kNone, 0},
+                     {semfield::TiltAxis::kX, 30},
+                     {semfield::TiltAxis::kY, 45}};
   if (!reuse) {
     std::filesystem::remove_all(output);
     const auto start = std::chrono::steady_clock::now();

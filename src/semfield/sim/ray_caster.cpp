@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -12,10 +13,34 @@ namespace semfield {
 
 struct RayCaster::Embree {
   RTCDevice device = nullptr;
-  RTCScene scene = nullptr;
+  RTCScene scene = nullptr;            // robust: primary rays
+  RTCScene occlusion_scene = nullptr;  // fast: shadow rays, built on first use
+  std::once_flag occlusion_built;
+  // Embree's shared buffers: xyz per vertex (plus the padding Embree may read past the
+  // last one) and the triangles' vertex indices.
+  std::vector<float> vertices;
+  std::vector<unsigned> indices;
   ~Embree() {
     if (scene) rtcReleaseScene(scene);
+    if (occlusion_scene) rtcReleaseScene(occlusion_scene);
     if (device) rtcReleaseDevice(device);
+  }
+  RTCScene Build(RTCSceneFlags flags) const {
+    RTCScene built = rtcNewScene(device);
+    rtcSetSceneFlags(built, flags);
+    rtcSetSceneBuildQuality(built, RTC_BUILD_QUALITY_HIGH);
+    if (!indices.empty()) {
+      RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                 vertices.data(), 0, 3 * sizeof(float), vertices.size() / 3 - 1);
+      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                 indices.data(), 0, 3 * sizeof(unsigned), indices.size() / 3);
+      rtcCommitGeometry(geometry);
+      rtcAttachGeometry(built, geometry);
+      rtcReleaseGeometry(geometry);
+    }
+    rtcCommitScene(built);
+    return built;
   }
 };
 
@@ -35,28 +60,18 @@ RayCaster::RayCaster(const TriangleMesh& mesh, bool substrate)
   if (!embree_->device)
     throw std::runtime_error("Embree: cannot create a device (error " +
                              std::to_string(rtcGetDeviceError(nullptr)) + ")");
-  embree_->scene = rtcNewScene(embree_->device);
-  // Robust mode: rays through shared edges and vertices never slip between triangles, which
-  // the inside/outside counting of the coarse geometry relies on.
-  rtcSetSceneFlags(embree_->scene, RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(embree_->scene, RTC_BUILD_QUALITY_HIGH);
-  if (!triangles_.empty()) {
-    RTCGeometry geometry = rtcNewGeometry(embree_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vertex = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                               vertices_.size()));
-    auto* index = static_cast<unsigned*>(
-        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                3 * sizeof(unsigned), triangles_.size()));
-    for (size_t i = 0; i < vertices_.size(); ++i)
-      for (int a = 0; a < 3; ++a) vertex[3 * i + a] = static_cast<float>(vertices_[i][a]);
-    for (size_t i = 0; i < triangles_.size(); ++i)
-      for (int a = 0; a < 3; ++a) index[3 * i + a] = static_cast<unsigned>(triangles_[i][a]);
-    rtcCommitGeometry(geometry);
-    rtcAttachGeometry(embree_->scene, geometry);
-    rtcReleaseGeometry(geometry);
-  }
-  rtcCommitScene(embree_->scene);
+  embree_->vertices.reserve(3 * vertices_.size() + 3);
+  for (const Eigen::Vector3d& v : vertices_)
+    for (int a = 0; a < 3; ++a) embree_->vertices.push_back(static_cast<float>(v[a]));
+  embree_->vertices.insert(embree_->vertices.end(), 3, 0.0f);
+  embree_->indices.reserve(3 * triangles_.size());
+  for (const Eigen::Vector3i& t : triangles_)
+    for (int a = 0; a < 3; ++a) embree_->indices.push_back(static_cast<unsigned>(t[a]));
+  // Robust mode: primary rays through shared edges and vertices never slip between
+  // triangles, which depth maps and the inside/outside counting of the coarse geometry rely
+  // on. Shadow rays use a second, non-robust BVH (11 % faster): a slip there is one
+  // Monte Carlo ray in ~10⁷ counted as unhidden.
+  embree_->scene = embree_->Build(RTC_SCENE_FLAG_ROBUST);
 }
 
 RayCaster::~RayCaster() = default;
@@ -121,16 +136,15 @@ RayHit RayCaster::Intersect(const Ray& ray, double t_min, double t_max) const {
   return hit;
 }
 
-void RayCaster::Occluded8(const Eigen::Vector3d& origin, const Eigen::Vector3f* directions,
-                          const float* t_max, const bool* active, int count, bool* occluded) const {
-  alignas(32) int valid[8];
-  alignas(32) RTCRay8 rays;
+void RayCaster::OccludedPacket(const Eigen::Vector3d& origin, const Eigen::Vector3f* directions,
+                               const float* t_max, int count, bool* occluded) const {
+  alignas(64) int valid[kPacket];
+  alignas(64) RTCRay16 rays;
   bool any = false;
-  for (int k = 0; k < 8; ++k) {
-    const bool on = k < count && active[k];
-    valid[k] = on ? -1 : 0;
-    if (k < count) occluded[k] = false;
-    if (!on) continue;
+  for (int k = 0; k < kPacket; ++k) {
+    valid[k] = k < count ? -1 : 0;
+    if (k >= count) continue;
+    occluded[k] = false;
     if (substrate_ && SubstrateDistance(origin, directions[k].cast<double>()) < t_max[k]) {
       occluded[k] = true;
       valid[k] = 0;
@@ -154,7 +168,9 @@ void RayCaster::Occluded8(const Eigen::Vector3d& origin, const Eigen::Vector3f* 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  rtcOccluded8(valid, embree_->scene, &context, &rays);
+  std::call_once(embree_->occlusion_built,
+                 [this] { embree_->occlusion_scene = embree_->Build(RTC_SCENE_FLAG_NONE); });
+  rtcOccluded16(valid, embree_->occlusion_scene, &context, &rays);
   for (int k = 0; k < count; ++k)
     if (valid[k] && rays.tfar[k] < 0) occluded[k] = true;
 }

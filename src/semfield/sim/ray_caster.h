@@ -35,11 +35,12 @@ class RayCaster {
   // the hit triangle, so depth maps are as exact as the mesh.
   RayHit Intersect(const Ray& ray, double t_min = 0.0,
                    double t_max = std::numeric_limits<double>::infinity()) const;
-  // Occlusion of `count` ≤ 8 rays from one origin (a packet: they share the BVH walk):
-  // occluded[k] tells whether the mesh or the substrate lies on origin + t·directions[k],
-  // t ∈ (0, t_max[k]), for each k < count whose active[k] is true.
-  void Occluded8(const Eigen::Vector3d& origin, const Eigen::Vector3f* directions,
-                 const float* t_max, const bool* active, int count, bool* occluded) const;
+  // Occlusion of `count` ≤ kPacket rays from one origin (a packet: they share the BVH
+  // walk): occluded[k] tells whether the mesh or the substrate lies on
+  // origin + t·directions[k], t ∈ (0, t_max[k]).
+  static constexpr int kPacket = 16;
+  void OccludedPacket(const Eigen::Vector3d& origin, const Eigen::Vector3f* directions,
+                      const float* t_max, int count, bool* occluded) const;
 
   // Outward unit normal of a triangle (counter-clockwise seen from outside).
   const Eigen::Vector3d& TriangleNormal(int triangle) const { return normals_[triangle]; }

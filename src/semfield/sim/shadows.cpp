@@ -26,12 +26,12 @@ SegmentShadowSampler::SegmentShadowSampler(const DetectorGeometry& detector,
         directions_[(static_cast<size_t>(s) * nu + i) * nv + j] =
             (to_world * detector.SegmentDirection(s, (i + 0.5) / nu, (j + 0.5) / nv)).cast<float>();
   // The probes (one stratum of each 2 × 2 block) come first, then the rest; within each
-  // group, packets of 8 neighbouring strata (2 polar × 4 azimuth) share their BVH walk.
+  // group, packets of 16 neighbouring strata (4 polar × 4 azimuth) share their BVH walk.
   for (bool probe : {true, false}) {
     const int step = probe ? 2 : 1;
-    for (int bi = 0; bi < strata_u_; bi += 2 * step)
+    for (int bi = 0; bi < strata_u_; bi += 4 * step)
       for (int bj = 0; bj < strata_v_; bj += 4 * step)
-        for (int i = bi; i < std::min(bi + 2 * step, strata_u_); i += step)
+        for (int i = bi; i < std::min(bi + 4 * step, strata_u_); i += step)
           for (int j = bj; j < std::min(bj + 4 * step, strata_v_); j += step)
             if ((i % 2 == 0 && j % 2 == 0) == probe) order_.emplace_back(i, j);
     if (probe) probes_ = static_cast<int>(order_.size());
@@ -74,12 +74,13 @@ double SegmentShadowSampler::OccludedFraction(const RayCaster& scene, int segmen
 
   double total = 0, hidden = 0, mesh_hidden = 0;  // hidden: by the substrate plane
   bool trace = true;
-  Eigen::Vector3f packet[8];
-  float t_max[8], weight[8];
-  bool active[8], occluded[8];
+  constexpr int kPacket = RayCaster::kPacket;
+  Eigen::Vector3f packet[kPacket];
+  float t_max[kPacket], weight[kPacket];
+  bool occluded[kPacket];
   int count = 0;
   auto flush = [&] {
-    scene.Occluded8(origin, packet, t_max, active, count, occluded);
+    scene.OccludedPacket(origin, packet, t_max, count, occluded);
     for (int k = 0; k < count; ++k)
       if (occluded[k]) mesh_hidden += weight[k];
     count = 0;
@@ -112,8 +113,7 @@ double SegmentShadowSampler::OccludedFraction(const RayCaster& scene, int segmen
     packet[count] = d;
     t_max[count] = exit;
     weight[count] = w;
-    active[count] = true;
-    if (++count == 8) flush();
+    if (++count == kPacket) flush();
   }
   if (count) flush();
   return total > 0 ? (hidden + mesh_hidden) / total : 0.0;
