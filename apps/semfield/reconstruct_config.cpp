@@ -86,6 +86,7 @@ Registry MakeRegistry(ReconstructConfig& c) {
   Number(r, "train.bse_start_step", t.bse_start_step, 0, 10000000);
   Number(r, "train.shadow_mask_start_step", t.shadow_mask_start_step, 0, 10000000);
   Flag(r, "train.shadow_mask", t.shadow_mask);
+  Flag(r, "train.lazy_adam", t.lazy_adam);
   Choice(r, "train.gradient_mode", t.gradient_mode, &ParseGradientMode, &ToString);
   Number(r, "train.s_learning_rate", t.s_learning_rate, 0.0, 1.0);
   Number(r, "train.bse_learning_rate", t.bse_learning_rate, 0.0, 1.0);
@@ -123,6 +124,7 @@ Registry MakeRegistry(ReconstructConfig& c) {
   Number(r, "occupancy.threshold", t.occupancy.threshold, 0.0, 0.999);
   Number(r, "occupancy.decay", t.occupancy.decay, 0.0, 1.0);
   Number(r, "occupancy.update_interval", t.occupancy.update_interval, 1, 1000000);
+  Number(r, "occupancy.warmup_steps", t.occupancy.warmup_steps, 0, 1000000);
   Number(r, "scene.training_half_extent", t.training_half_extent, 1e-6, 1e6);
   Number(r, "scene.margin", t.scene_box.margin, 0.0, 10.0);
   Number(r, "extract.resolution", c.extract.resolution, 16, 4096);

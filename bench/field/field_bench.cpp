@@ -107,7 +107,8 @@ void BM_Backward(benchmark::State& state) {
   Report(state, n);
 }
 
-// The optimiser step after a batch of n points (lazy rows: only those the batch touched).
+// The optimiser step after a batch of n points (lazy rows: only those the batch touched),
+// which also clears the gradients it consumed.
 void BM_AdamStep(benchmark::State& state) {
   const size_t n = state.range(0);
   Setup& s = SetupFor(n);
@@ -117,9 +118,6 @@ void BM_AdamStep(benchmark::State& state) {
     s.field.Backward(s.points.data(), n, s.dl_df.data(), s.dl_dgrad.data());
     state.ResumeTiming();
     adam.Step(s.store);
-    state.PauseTiming();
-    s.store.ZeroGradients();
-    state.ResumeTiming();
   }
   Report(state, n);
 }

@@ -32,7 +32,7 @@ TEST(AdamW, DenseGroupFollowsTheAdamWUpdate) {
     for (int i = 0; i < 3; ++i) store.gradients(id)[i] = static_cast<float>(0.3 * i - 0.2 * t);
     adam.Step(store, 0.5);
     for (int i = 0; i < 3; ++i) ref[i].Step(0.3 * i - 0.2 * t, t, 0.005, 0.01);
-    store.ZeroGradients();
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(store.gradients(id)[i], 0.0f);  // consumed
   }
   EXPECT_EQ(adam.step_count(), 5);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(store.values(id)[i], ref[i].p, 1e-6);
@@ -59,7 +59,9 @@ TEST(AdamW, LazyGroupUpdatesTouchedRowsOnly) {
       }
     }
     adam.Step(store);
-    store.ZeroGradients();
+    // The step consumed the gradients: zero, and no row left flagged.
+    for (int i = 0; i < 8; ++i) EXPECT_EQ(store.gradients(id)[i], 0.0f);
+    for (int row = 0; row < 4; ++row) EXPECT_EQ(store.touched_rows(id)[row], 0);
   }
   for (int i = 0; i < 8; ++i) EXPECT_NEAR(store.values(id)[i], ref[i].p, 1e-6) << i;
   // Rows 0 and 2 were never touched: no weight decay, no moments.
@@ -70,6 +72,25 @@ TEST(AdamW, LazyGroupUpdatesTouchedRowsOnly) {
   }
   // Row 1's moments were left as step 1 made them.
   EXPECT_NEAR(adam.first_moment()[2], 0.1 * 0.6, 1e-7);
+}
+
+// Dense (lazy_rows = false): every row steps, so an untouched row still decays, as on the
+// reference's GPU optimiser; touched rows get the same update as in lazy mode.
+TEST(AdamW, DenseModeUpdatesEveryRow) {
+  ParameterStore store;
+  const ParameterGroupId id = store.AddGroup("table", 4, {0.01, 0.01, 2});
+  for (int i = 0; i < 4; ++i) store.values(id)[i] = 1.0f + i;
+  ReferenceAdamW ref[4];
+  for (int i = 0; i < 4; ++i) ref[i].p = 1.0 + i;
+  AdamW adam({.lazy_rows = false});
+  for (int t = 1; t <= 3; ++t) {
+    store.touched_rows(id)[1] = 1;  // row 1 has gradients; row 0 none
+    for (int k = 0; k < 2; ++k) store.gradients(id)[2 + k] = static_cast<float>(0.3 - 0.1 * k);
+    for (int i = 0; i < 4; ++i) ref[i].Step(i >= 2 ? 0.3 - 0.1 * (i - 2) : 0.0, t, 0.01, 0.01);
+    adam.Step(store);
+  }
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(store.values(id)[i], ref[i].p, 1e-6) << i;
+  EXPECT_NE(store.values(id)[0], 1.0f);  // decayed although never touched
 }
 
 TEST(AdamW, OptionsAreChecked) {

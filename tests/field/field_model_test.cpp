@@ -155,7 +155,6 @@ TEST(FieldFit, AdamRegressesTheSdfOfABox) {
     }
     field.Backward(points.data(), n, dl_df.data(), dl_dgrad.data());
     adam.Step(store);
-    store.ZeroGradients();
   }
   // Measured (seed 7): mean |f − sdf| within 0.5 of the surface 0.18 → 0.027; eikonal
   // term (‖∇f‖ − 1)² 0.64 at the initialisation (‖∇ₓf‖ ≈ 2/extent = 0.2) → 0.07.

@@ -40,7 +40,6 @@ struct Model {
         store.gradients(table)[2 * r] = store.gradients(table)[2 * r + 1] = 0;
     }
     adam.Step(store);
-    store.ZeroGradients();
   }
 };
 

@@ -1,5 +1,8 @@
 #include "semfield/render/occupancy_grid.h"
 
+#include <algorithm>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 namespace semfield {
@@ -32,6 +35,41 @@ TEST(OccupancyGrid, KeepsEveryCellTheSurfaceCrossesAndDropsFarOnes) {
     EXPECT_FALSE(grid.Occupied({4.5, 4.5, 4.5}));  // far outside
   }
   // A shell of cells around r = 2: far less than the whole box.
+  EXPECT_LT(grid.OccupiedFraction(), 0.15);
+}
+
+// After the warm-up, updates visit a sample of the cells (nerfacc's rule): the surface stays
+// occupied, a region the surface has left is emptied by decay, and an update evaluates at
+// most half the cells.
+TEST(OccupancyGrid, SampledUpdatesFollowAMovingSurface) {
+  const SceneBox box{Eigen::Vector3d::Constant(-5), Eigen::Vector3d::Constant(5)};
+  OccupancyOptions options;
+  options.resolution = 32;
+  OccupancyGrid grid(box, options);
+  std::mt19937_64 rng(3);
+  std::size_t largest_batch = 0;
+  auto counting = [&](float shift) {
+    return [&, shift](const float* p, std::size_t n, float* f) {
+      largest_batch = std::max(largest_batch, n);
+      std::vector<float> q(p, p + 3 * n);
+      for (std::size_t i = 0; i < n; ++i) q[3 * i] -= shift;
+      Sphere(q.data(), n, f);
+    };
+  };
+  for (int update = 0; update < 16; ++update) grid.Update(counting(0), 50.0, 0.0474, rng);
+  largest_batch = 0;
+  // The sphere moves by +2 along x; sampled updates only from now on.
+  for (int update = 0; update < 300; ++update)
+    grid.Update(counting(2.0f), 50.0, 0.0474, rng, false);
+  EXPECT_LE(largest_batch, grid.values().size() / 2);
+  std::mt19937 prng(4);
+  std::normal_distribution<double> n(0, 1);
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3d p =
+        Eigen::Vector3d(2, 0, 0) + 2.0 * Eigen::Vector3d(n(prng), n(prng), n(prng)).normalized();
+    ASSERT_TRUE(grid.Occupied(p)) << "lost the moved surface at " << p.transpose();
+  }
+  EXPECT_FALSE(grid.Occupied({-2, 0, 0}));  // on the old sphere only
   EXPECT_LT(grid.OccupiedFraction(), 0.15);
 }
 

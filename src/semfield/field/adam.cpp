@@ -1,5 +1,6 @@
 #include "semfield/field/adam.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -20,6 +21,35 @@ struct Update {
     p = p * decay - step_size * m / (std::sqrt(v) * inv_bias2 + epsilon);
   }
 };
+
+// The lazy update over blocks of kBlockRows rows: a block no sample reached is skipped
+// after one look at its flags; in the others every element is computed (branch-free, so it
+// vectorises) and kept only where its row was touched. kWidth > 0 fixes the row width at
+// compile time; 0 takes it from `width`.
+template <int kWidth>
+void LazyStep(const Update& update, bool lazy, int64_t rows, uint8_t* touched, float* p, float* m,
+              float* v, float* g, int64_t width = kWidth) {
+  if constexpr (kWidth > 0) width = kWidth;
+  constexpr int64_t kBlockRows = 32;
+  const int64_t blocks = (rows + kBlockRows - 1) / kBlockRows;
+#pragma omp parallel for schedule(static)
+  for (int64_t b = 0; b < blocks; ++b) {
+    const int64_t r0 = b * kBlockRows, r1 = std::min(rows, r0 + kBlockRows);
+    bool any = !lazy;
+    for (int64_t r = r0; r < r1; ++r) any |= touched[r] != 0;
+    if (!any) continue;
+    for (int64_t i = r0 * width; i < r1 * width; ++i) {
+      const bool keep = !lazy || touched[i / width] != 0;
+      float pi = p[i], mi = m[i], vi = v[i];
+      update.Apply(pi, mi, vi, g[i]);
+      p[i] = keep ? pi : p[i];
+      m[i] = keep ? mi : m[i];
+      v[i] = keep ? vi : v[i];
+      g[i] = 0.0f;
+    }
+    std::fill(touched + r0, touched + r1, 0);
+  }
+}
 
 }  // namespace
 
@@ -59,21 +89,24 @@ void AdamW::Step(ParameterStore& store, double lr_factor) {
                         static_cast<float>(1.0 / std::sqrt(bias2)),
                         static_cast<float>(1.0 - lr * group.options.weight_decay)};
     float* p = store.values(id).data();
-    const float* g = store.gradients(id).data();
+    float* g = store.gradients(id).data();
     float* m = m_.data() + group.offset;
     float* v = v_.data() + group.offset;
     if (!group.options.row_width) {
-      for (size_t i = 0; i < group.size; ++i) update.Apply(p[i], m[i], v[i], g[i]);
+      for (size_t i = 0; i < group.size; ++i) {
+        update.Apply(p[i], m[i], v[i], g[i]);
+        g[i] = 0.0f;
+      }
       continue;
     }
     const int64_t width = static_cast<int64_t>(group.options.row_width);
     const int64_t rows = static_cast<int64_t>(group.rows());
-    const uint8_t* touched = store.touched_rows(id).data();
-#pragma omp parallel for schedule(static)
-    for (int64_t r = 0; r < rows; ++r) {
-      if (!touched[r]) continue;
-      for (int64_t i = r * width; i < (r + 1) * width; ++i) update.Apply(p[i], m[i], v[i], g[i]);
-    }
+    uint8_t* touched = store.touched_rows(id).data();
+    if (width == 2)
+      LazyStep<2>(update, options_.lazy_rows, rows, touched, p, m, v,
+                  g);  // the hash grid: 2 features per row
+    else
+      LazyStep<0>(update, options_.lazy_rows, rows, touched, p, m, v, g, width);
   }
 }
 

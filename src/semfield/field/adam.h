@@ -23,6 +23,9 @@ struct AdamOptions {
   double beta1 = 0.9;
   double beta2 = 0.99;
   double epsilon = 1e-15;
+  // false: every row of a lazy group is updated every step, as the reference's GPU
+  // optimiser does (for measuring what the lazy update changes).
+  bool lazy_rows = true;
 
   void Check() const;  // 0 ≤ β < 1, ε > 0
 };
@@ -32,9 +35,10 @@ class AdamW {
   explicit AdamW(const AdamOptions& options = {});
 
   // One update of every group from the store's gradients, with learning rate
-  // lr_factor × the group's learning rate. Does not clear the gradients (call
-  // store.ZeroGradients()). Groups added to the store since the last step start with
-  // zero moments.
+  // lr_factor × the group's learning rate. The step consumes the gradients: it leaves them
+  // zero and the touched flags clear, as store.ZeroGradients() would (one pass over the
+  // touched rows instead of two). Groups added to the store since the last step start
+  // with zero moments.
   void Step(ParameterStore& store, double lr_factor = 1.0);
 
   const AdamOptions& options() const { return options_; }

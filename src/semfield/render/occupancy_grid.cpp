@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
 #include "semfield/render/neus.h"
 
@@ -15,6 +16,7 @@ void OccupancyOptions::Check() const {
     ThrowSettingError("occupancy.threshold", "must be in [0, 1)");
   if (!(decay >= 0 && decay <= 1)) ThrowSettingError("occupancy.decay", "must be in [0, 1]");
   if (update_interval < 1) ThrowSettingError("occupancy.update_interval", "must be at least 1");
+  if (warmup_steps < 0) ThrowSettingError("occupancy.warmup_steps", "must be >= 0");
 }
 
 OccupancyGrid::OccupancyGrid(const SceneBox& box, const OccupancyOptions& options)
@@ -28,27 +30,60 @@ OccupancyGrid::OccupancyGrid(const SceneBox& box, const OccupancyOptions& option
   occupied_.assign(cells, 1);
 }
 
-void OccupancyGrid::Update(const SdfBatch& sdf, double s, double step, std::mt19937_64& rng) {
+void OccupancyGrid::Update(const SdfBatch& sdf, double s, double step, std::mt19937_64& rng,
+                           bool all_cells) {
   const int R = options_.resolution;
-  const size_t cells = values_.size();
+  const std::size_t cells = values_.size();
+  std::vector<std::uint32_t> visit;
+  if (!all_cells) {
+    const std::size_t quarter = std::max<std::size_t>(cells / 4, 1);
+    std::vector<std::uint32_t> occupied;
+    for (std::size_t i = 0; i < cells; ++i)
+      if (occupied_[i]) occupied.push_back(static_cast<std::uint32_t>(i));
+    std::uniform_int_distribution<std::uint32_t> any(0, static_cast<std::uint32_t>(cells - 1));
+    visit.reserve(quarter + std::min(quarter, occupied.size()));
+    for (std::size_t k = 0; k < quarter; ++k) visit.push_back(any(rng));
+    if (occupied.size() <= quarter) {
+      visit.insert(visit.end(), occupied.begin(), occupied.end());
+    } else {
+      std::uniform_int_distribution<std::size_t> pick(0, occupied.size() - 1);
+      for (std::size_t k = 0; k < quarter; ++k) visit.push_back(occupied[pick(rng)]);
+    }
+  }
+  const std::size_t n = all_cells ? cells : visit.size();
+  auto cell_of = [&](std::size_t k) { return all_cells ? k : visit[k]; };
   const Eigen::Vector3d cell = (box_.hi - box_.lo) / R;
   const double half_diagonal = 0.5 * cell.norm();
-  std::vector<float> points(3 * cells), values(cells);
-  std::uniform_real_distribution<float> jitter(0.0f, 1.0f);
-  for (size_t i = 0; i < cells; ++i) {
-    const int x = static_cast<int>(i % R), y = static_cast<int>((i / R) % R),
-              z = static_cast<int>(i / (size_t(R) * R));
-    points[3 * i] = static_cast<float>(box_.lo.x() + (x + jitter(rng)) * cell.x());
-    points[3 * i + 1] = static_cast<float>(box_.lo.y() + (y + jitter(rng)) * cell.y());
-    points[3 * i + 2] = static_cast<float>(box_.lo.z() + (z + jitter(rng)) * cell.z());
-  }
-  sdf(points.data(), cells, values.data());
+  const std::uint64_t seed = rng();
+  std::vector<float> points(3 * n), values(n);
 #pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < static_cast<std::int64_t>(cells); ++i) {
-    const double nearest = std::max(std::abs(static_cast<double>(values[i])) - half_diagonal, 0.0);
-    const double alpha = NeusAlpha<double>(nearest, -1.0, step, s, 0.0).alpha;
-    values_[i] =
-        std::max(values_[i] * static_cast<float>(options_.decay), static_cast<float>(alpha));
+  for (std::int64_t k = 0; k < static_cast<std::int64_t>(n); ++k) {
+    const std::size_t i = cell_of(k);
+    const int x = static_cast<int>(i % R), y = static_cast<int>((i / R) % R),
+              z = static_cast<int>(i / (std::size_t(R) * R));
+    const std::uint64_t h = counter_random::Hash(seed, static_cast<std::uint64_t>(k));
+    const Eigen::Vector3d u(counter_random::Uniform(counter_random::Mix(h)),
+                            counter_random::Uniform(counter_random::Mix(h + 1)),
+                            counter_random::Uniform(counter_random::Mix(h + 2)));
+    for (int a = 0; a < 3; ++a)
+      points[3 * k + a] =
+          static_cast<float>(box_.lo[a] + (Eigen::Vector3i(x, y, z)[a] + u[a]) * cell[a]);
+  }
+  sdf(points.data(), n, values.data());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < static_cast<std::int64_t>(n); ++k) {
+    const double nearest = std::max(std::abs(static_cast<double>(values[k])) - half_diagonal, 0.0);
+    values[k] = static_cast<float>(NeusAlpha<double>(nearest, -1.0, step, s, 0.0).alpha);
+  }
+  // Serial: a cell drawn twice takes the larger of its two values.
+  const float decay = static_cast<float>(options_.decay);
+  if (all_cells) {
+    for (std::size_t i = 0; i < cells; ++i) values_[i] = std::max(values_[i] * decay, values[i]);
+  } else {
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = visit[k];
+      values_[i] = std::max(values_[i] * decay, values[k]);
+    }
   }
   RefreshBits();
 }

@@ -39,6 +39,7 @@ struct ReconstructionOptions {
   double initial_variance = 0.3;  // s = exp(10·v), v starts here (s = 20)
   double s_learning_rate = 0.001;
   double bse_learning_rate = 0.01;    // from bse_start_step; 0 before
+  bool lazy_adam = true;              // AdamOptions::lazy_rows
   double training_half_extent = 5.0;  // SPEC §3: the box's largest half-extent in training units
   SceneBoxOptions scene_box;
 

@@ -54,7 +54,7 @@ Trainer::Trainer(const Dataset& dataset, const ReconstructionOptions& options)
       scene_(PrepareTrainingScene(dataset, DatasetSceneBox(dataset, options.scene_box),
                                   options.training_half_extent,
                                   options.gradient_mode == GradientMode::kSingleView)),
-      adam_(AdamOptions{}),
+      adam_(AdamOptions{.lazy_rows = options.lazy_adam}),
       occupancy_(scene_.training_box, options.occupancy),
       budget_(options.rays),
       bse_model_(dataset.manifest.segment_azimuths_deg) {
@@ -85,7 +85,7 @@ double Trainer::s() const { return std::exp(10.0 * store_.values(variance_group_
 void Trainer::UpdateOccupancy() {
   std::mt19937_64 rng(StreamSeed(options_.seed, step_, 2));
   occupancy_.Update([&](const float* p, std::size_t n, float* f) { field_->Forward(p, n, f); }, s(),
-                    options_.march.step, rng);
+                    options_.march.step, rng, step_ < options_.occupancy.warmup_steps);
 }
 
 StepStats Trainer::Step() {
@@ -212,7 +212,6 @@ StepStats Trainer::Step() {
   store_.set_learning_rate(bse_group_, bse_on ? options_.bse_learning_rate : 0.0);
   stats.lr_factor = options_.schedule.Factor(step_);
   adam_.Step(store_, stats.lr_factor);
-  store_.ZeroGradients();
   budget_.Update(static_cast<std::int64_t>(N));
 
   stats.rays = R;
