@@ -1,5 +1,6 @@
 // `semfield eval RESULT --truth DATASET`: the metrics of SPEC §10 for a reconstruction of a
 // simulated dataset.
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 
@@ -106,14 +107,22 @@ int RunEval(const EvalArgs& args) {
       fmt::format("Chamfer {:.4f} µm, normal error {:.2f}° (median {:.2f}°), F-score {:.3f}",
                   surface.chamfer * um, surface.normal_error_mean_deg,
                   surface.normal_error_median_deg, surface.fscore);
+  // A result without a learned detector model or shadow maps (a baseline of SPEC §11, a
+  // reconstruction run without view maps) has no E_BSE or S_shadow: null, "n/a" in the summary.
   if (fs::exists(result / "bse_parameters.json")) {
     const BseForwardModel model(dataset.manifest.segment_azimuths_deg);
     const double e = BseModelError(model, ReadBseParameters(truth / "bse_parameters.json"),
                                    ReadBseParameters(result / "bse_parameters.json"));
     out["E_BSE"] = e;
     summary += fmt::format(", E_BSE {:.4f}", e);
+  } else {
+    out["E_BSE"] = nullptr;
+    summary += ", E_BSE n/a";
   }
-  if (fs::exists(result / "views")) {
+  const auto first_bse_view = std::find_if(dataset.views.begin(), dataset.views.end(),
+                                           [](const View& v) { return v.HasBse(); });
+  if (first_bse_view != dataset.views.end() &&
+      fs::exists(result / "views" / (ViewFileStem(first_bse_view->index) + ".npz"))) {
     std::vector<std::vector<FloatImage>> true_maps, estimated;
     for (const View& view : dataset.views) {
       if (!view.HasBse()) continue;
@@ -127,6 +136,9 @@ int RunEval(const EvalArgs& args) {
     const double s = ShadowScore(true_maps, estimated);
     out["S_shadow"] = s;
     summary += fmt::format(", S_shadow {:.2f}", s);
+  } else {
+    out["S_shadow"] = nullptr;
+    summary += ", S_shadow n/a";
   }
   out["summary"] = summary;
   WriteTextAtomically(args.output.empty() ? result / "metrics.json" : fs::path(args.output),
@@ -141,7 +153,8 @@ Command AddEvalCommand(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand(
       "eval", "Score a reconstruction against a simulated dataset's truth (SPEC §10)");
-  cmd->add_option("result", args->result, "Output folder of semfield reconstruct")->required();
+  cmd->add_option("result", args->result, "Output folder of semfield reconstruct or baseline")
+      ->required();
   cmd->add_option("--truth", args->truth, "The simulated dataset (with truth/)")->required();
   cmd->add_option("--mesh", args->mesh, "Mesh file inside RESULT")->capture_default_str();
   cmd->add_option("--samples", args->surface.samples, "Area-uniform samples per surface")

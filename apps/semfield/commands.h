@@ -17,5 +17,6 @@ Command AddInfoCommand(CLI::App& app);
 Command AddReconstructCommand(CLI::App& app);
 Command AddEvalCommand(CLI::App& app);
 Command AddSimulateCommand(CLI::App& app);
+Command AddBaselineCommand(CLI::App& app);
 
 }  // namespace semfield::cli

@@ -16,8 +16,7 @@ int main(int argc, char** argv) {
   std::vector<semfield::cli::Command> commands = {
       semfield::cli::AddPlanCommand(app),        semfield::cli::AddInfoCommand(app),
       semfield::cli::AddReconstructCommand(app), semfield::cli::AddEvalCommand(app),
-      semfield::cli::AddSimulateCommand(app),
-
+      semfield::cli::AddSimulateCommand(app),    semfield::cli::AddBaselineCommand(app),
   };
   try {
     app.parse(argc, argv);

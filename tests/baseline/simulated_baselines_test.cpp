@@ -1,0 +1,116 @@
+// Closed loop on a small simulated dataset (SPEC §9): both baselines against the truth,
+// scored as `semfield eval` scores a reconstruction (SPEC §10).
+#include <cstdio>
+
+#include <gtest/gtest.h>
+#include <Eigen/Geometry>
+
+#include "semfield/baseline/photometric_stereo.h"
+#include "semfield/baseline/tsdf_fusion.h"
+#include "semfield/eval/surface_metrics.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/mesh_io.h"
+#include "semfield/sim/simulate.h"
+#include "semfield/sim/specimens.h"
+#include "support/temp_dir.h"
+
+namespace semfield {
+namespace {
+
+// Area-weighted mean z component of the triangle normals (counter-clockwise seen from
+// outside), over the area.
+double UpwardArea(const TriangleMesh& mesh) {
+  double up = 0, area = 0;
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const Eigen::Vector3d n = (mesh.vertices[t[1]] - mesh.vertices[t[0]])
+                                  .cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    up += 0.5 * n.z();
+    area += 0.5 * n.norm();
+  }
+  return up / area;
+}
+
+// A terrace seen in five views (untilted, ±30° about both axes), 96×72 px.
+class SimulatedTerrace : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    SimulationOptions o;
+    o.name = "terrace";
+    o.specimen_class = SpecimenClass::kTPL;
+    o.width = 96;
+    o.height = 72;
+    o.views = {{TiltAxis::kX, -30},
+               {TiltAxis::kNone, 0},
+               {TiltAxis::kX, 30},
+               {TiltAxis::kY, -30},
+               {TiltAxis::kY, 30}};
+    o.shadow_rays_per_segment = 16;
+    o.se_images = false;
+    SpecimenOptions specimen;
+    specimen.azimuth_segments = 128;
+    Simulate(MakeSpecimen(ProceduralSpecimen::kTerrace, specimen), o, dir_->path());
+    dataset_ = new Dataset(ReadDataset(dir_->path()));
+    truth_ = new TriangleMesh(ReadMesh(dir_->path() / "truth" / "visible_mesh.ply"));
+    metric_options_.samples = 20000;
+    coarse_ = CompareSurfaces(ReadMesh(dir_->path() / "truth" / "coarse_mesh.ply"), *truth_,
+                              metric_options_);
+  }
+  static void TearDownTestSuite() {
+    delete truth_;
+    delete dataset_;
+    delete dir_;
+  }
+
+  static testing::TempDir* dir_;
+  static Dataset* dataset_;
+  static TriangleMesh* truth_;
+  static inline SurfaceMetricOptions metric_options_;
+  static inline SurfaceMetrics coarse_;
+};
+testing::TempDir* SimulatedTerrace::dir_ = nullptr;
+Dataset* SimulatedTerrace::dataset_ = nullptr;
+TriangleMesh* SimulatedTerrace::truth_ = nullptr;
+
+TEST_F(SimulatedTerrace, TsdfOfTheCoarseDepthIsAsGoodAsTheCoarseGeometry) {
+  TsdfStats stats;
+  const TriangleMesh mesh = FuseDatasetDepth(*dataset_, {}, &stats);
+  ASSERT_FALSE(mesh.Empty());
+  const SurfaceMetrics m = CompareSurfaces(mesh, *truth_, metric_options_);
+  std::printf(
+      "TSDF: voxel %.3f µm, %zu triangles, %.2f s; Chamfer %.3f µm (accuracy %.3f, completeness "
+      "%.3f), F-score %.3f, normal error %.1f°, upward %.2f; coarse geometry: Chamfer %.3f µm "
+      "(accuracy %.3f, completeness %.3f), F-score %.3f, normal error %.1f°\n",
+      stats.voxel_size, mesh.triangles.size(),
+      stats.seconds_activation + stats.seconds_fusion + stats.seconds_meshing, m.chamfer,
+      m.accuracy, m.completeness, m.fscore, m.normal_error_mean_deg, UpwardArea(mesh),
+      coarse_.chamfer, coarse_.accuracy, coarse_.completeness, coarse_.fscore,
+      coarse_.normal_error_mean_deg);
+  // Measured: Chamfer 2.18 µm against the coarse mesh's 2.19, F-score 0.33 against 0.30,
+  // normal error 26.3° against 27.8°: the fusion reproduces the coarse geometry.
+  EXPECT_LT(m.chamfer, 1.1 * coarse_.chamfer);
+  EXPECT_GT(m.fscore, 0.9 * coarse_.fscore);
+  EXPECT_LT(m.normal_error_mean_deg, coarse_.normal_error_mean_deg + 3);
+  // Outward: most of a terrace on its substrate faces up.
+  EXPECT_GT(UpwardArea(mesh), 0.5);
+}
+
+TEST_F(SimulatedTerrace, PhotometricStereoOfTheTopViewGivesAFacingHeightField) {
+  const PhotometricStereoResult result = PhotometricStereo(*dataset_, {});
+  EXPECT_EQ(result.view, 2);  // the untilted one
+  ASSERT_FALSE(result.mesh.Empty());
+  const SurfaceMetrics m = CompareSurfaces(result.mesh, *truth_, metric_options_);
+  std::printf(
+      "photometric stereo: view %d, gain %.3f, %zu triangles; Chamfer %.3f µm (accuracy %.3f, "
+      "completeness %.3f), normal error %.1f°, upward %.2f\n",
+      result.view, result.gain, result.mesh.triangles.size(), m.chamfer, m.accuracy, m.completeness,
+      m.normal_error_mean_deg, UpwardArea(result.mesh));
+  // Measured: Chamfer 2.42 µm (1.1 × the coarse mesh's), normal error 20.0° (the BSE images
+  // carry the normals; the integrated heights drift with the slope errors).
+  EXPECT_LT(m.chamfer, 1.5 * coarse_.chamfer);
+  EXPECT_LT(m.normal_error_mean_deg, 25);
+  EXPECT_GT(UpwardArea(result.mesh), 0.9);  // the untilted camera looks down
+}
+
+}  // namespace
+}  // namespace semfield
