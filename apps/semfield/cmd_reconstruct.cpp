@@ -5,7 +5,9 @@
 #include <csignal>
 #include <cstring>
 #include <fstream>
+#include <future>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -22,6 +24,7 @@
 #include "semfield/io/npz.h"
 #include "semfield/mesh/extract.h"
 #include "semfield/mesh/mesh_ops.h"
+#include "semfield/sim/ray_caster.h"
 #include "semfield/train/trainer.h"
 #include "semfield/train/view_renderer.h"
 
@@ -223,6 +226,9 @@ int RunReconstruct(const ReconstructArgs& args) {
       scene.training_box, config.extract, &stats);
   if (mesh.Empty())
     throw InputError("the reconstructed field has no zero level set inside the scene box");
+  // The view maps at full image size are cast against the surface (training coordinates).
+  std::optional<RayCaster> surface;
+  if (config.view_map_stride > 0) surface.emplace(mesh, false);
   TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
   WriteMesh(out / "mesh.ply", mesh);
   WriteMesh(out / "mesh.obj", mesh);
@@ -236,11 +242,17 @@ int RunReconstruct(const ReconstructArgs& args) {
                100.0 * stats.fine_points / stats.dense_points);
   WriteBseOutputs(trainer, out);
   if (config.view_map_stride > 0) {
+    // Each view's files are compressed and written while the next view renders.
+    std::future<void> writing;
     for (std::size_t v = 0; v < scene.views.size(); ++v) {
-      WriteViewMaps(RenderViewMaps(trainer, static_cast<int>(v), config.view_map_stride),
-                    out / "views");
+      ViewMaps maps =
+          RenderViewMaps(trainer, static_cast<int>(v), config.view_map_stride, &*surface);
+      if (writing.valid()) writing.get();
+      writing = std::async(std::launch::async,
+                           [&out, maps = std::move(maps)] { WriteViewMaps(maps, out / "views"); });
       spdlog::info("view maps {}/{}", v + 1, scene.views.size());
     }
+    if (writing.valid()) writing.get();
   }
   spdlog::info("wrote {}", out.string());
   return 0;

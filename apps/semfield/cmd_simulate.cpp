@@ -178,6 +178,9 @@ Command AddSimulateCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--coarse-holes", o.coarse.holes, "Holes in the coarse geometry")
       ->capture_default_str();
+  cmd->add_option("--coarse-hole-fraction", o.coarse.hole_fraction,
+                  "More holes until this fraction of the specimen's coarse surface is cut away")
+      ->capture_default_str();
   cmd->add_option("--coarse-hole-radius", o.coarse.hole_radius_um, "Hole radius, µm")
       ->capture_default_str();
   cmd->add_flag("!--no-substrate", o.substrate, "The specimen does not stand on a substrate plane");

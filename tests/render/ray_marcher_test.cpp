@@ -26,13 +26,34 @@ TEST(RayMarcher, SamplesCoverTheChordAtStepLength) {
                               batch.position[3 * i + 2]);
       EXPECT_TRUE(kBox.Contains(p));
       // Interior intervals are whole steps; the first and last are clipped by the box.
-      if (i > batch.ray_begin[r] + 1 && i + 1 < batch.ray_begin[r + 1])
+      if (i > batch.ray_begin[r] + 1 && i + 1 < batch.ray_begin[r + 1]) {
         EXPECT_NEAR(batch.t[i] - batch.t[i - 1], options.step, 1e-5);
+      }
     }
     // Up to half a step at the entry may be skipped by the jitter.
     EXPECT_NEAR(covered, chord->second - chord->first, 0.5 * options.step + 1e-4);
   }
   EXPECT_EQ(batch.ray_begin[3] - batch.ray_begin[2], 0);
+}
+
+// A window keeps exactly the unwindowed intervals that overlap it; an empty one keeps none.
+TEST(RayMarcher, WindowKeepsTheSameIntervalsThatOverlapIt) {
+  const std::vector<Ray> rays = {{{0, 0, -20}, {0, 0, 1}}, {{0, 1, -20}, {0, 0, 1}}};
+  const std::vector<Eigen::Vector2f> windows = {{17.0f, 19.5f}, {1.0f, 0.0f}};
+  MarchOptions options;
+  RaySampleBatch all, windowed;
+  MarchRays(rays, kBox, nullptr, options, 3, all);
+  MarchRays(rays, kBox, nullptr, options, 3, windowed, windows);
+  std::vector<float> expected;
+  for (std::int64_t i = all.ray_begin[0]; i < all.ray_begin[1]; ++i)
+    if (all.t[i] + 0.5f * all.step[i] > windows[0].x() &&
+        all.t[i] - 0.5f * all.step[i] < windows[0].y())
+      expected.push_back(all.t[i]);
+  ASSERT_EQ(windowed.ray_begin[1] - windowed.ray_begin[0],
+            static_cast<std::int64_t>(expected.size()));
+  for (std::size_t k = 0; k < expected.size(); ++k)
+    EXPECT_FLOAT_EQ(windowed.t[windowed.ray_begin[0] + k], expected[k]);
+  EXPECT_EQ(windowed.ray_begin[2], windowed.ray_begin[1]);  // the empty window
 }
 
 TEST(RayMarcher, StratifiedOffsetsAreSeededAndVaried) {

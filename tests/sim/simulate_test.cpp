@@ -11,6 +11,7 @@
 #include "semfield/io/dataset.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/npz.h"
+#include "semfield/sim/coarse_geometry.h"
 #include "semfield/sim/ray_caster.h"
 #include "semfield/sim/specimens.h"
 #include "support/temp_dir.h"
@@ -136,6 +137,42 @@ TEST(Simulate, ThreeSegmentDetector) {
   EXPECT_EQ(dataset.views[0].segments.size(), 3u);
   EXPECT_FALSE(dataset.views[0].se.has_value());
   options.detector.segment_azimuths_deg = {90, 210, 330, 0};
+  EXPECT_THROW(options.Check(), InputError);
+}
+
+// Area of the triangles whose centroid lies on the specimen's part (inside its bounds,
+// above the substrate), as the hole cutting counts it.
+double SpecimenPartArea(const TriangleMesh& mesh, const Eigen::AlignedBox3d& bounds) {
+  double area = 0;
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const Eigen::Vector3d &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]],
+                          &c = mesh.vertices[t[2]];
+    const Eigen::Vector3d centroid = (a + b + c) / 3;
+    if (bounds.exteriorDistance(centroid) == 0 && centroid.z() > 0.5)
+      area += 0.5 * (b - a).cross(c - a).norm();
+  }
+  return area;
+}
+
+TEST(CoarseGeometry, HoleFractionCutsAtLeastThatShareOfTheSpecimen) {
+  const TriangleMesh specimen = SmallSpecimen(ProceduralSpecimen::kTerrace);
+  const RayCaster truth(specimen, true);
+  const Eigen::AlignedBox3d bounds = SpecimenBounds(specimen);
+  Eigen::AlignedBox3d region = bounds;
+  region.min() -= Eigen::Vector3d::Constant(4);
+  region.max() += Eigen::Vector3d::Constant(4);
+  CoarseGeometryOptions options;
+  options.hole_radius_um = 1.0;
+  const double whole =
+      SpecimenPartArea(MakeCoarseGeometry(truth, region, bounds, options, 7), bounds);
+  options.hole_fraction = 0.1;
+  const double holed =
+      SpecimenPartArea(MakeCoarseGeometry(truth, region, bounds, options, 7), bounds);
+  ASSERT_GT(whole, 0);
+  const double cut = 1 - holed / whole;
+  EXPECT_GE(cut, 0.1);
+  EXPECT_LT(cut, 0.15);  // the last hole overshoots by at most about one hole's area
+  options.hole_fraction = 1.0;
   EXPECT_THROW(options.Check(), InputError);
 }
 

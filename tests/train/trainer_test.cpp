@@ -14,6 +14,7 @@
 #include "semfield/eval/bse_metrics.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/npz.h"
+#include "semfield/mesh/extract.h"
 #include "semfield/sim/simulate.h"
 #include "semfield/sim/specimens.h"
 #include "semfield/train/view_renderer.h"
@@ -119,7 +120,8 @@ struct Errors {
   double normal_deg = 0;
 };
 
-Errors Measure(const Trainer& trainer, const Dataset& dataset, const fs::path& root) {
+Errors Measure(const Trainer& trainer, const Dataset& dataset, const fs::path& root,
+               const RayCaster* surface = nullptr) {
   Errors e;
   std::int64_t n = 0;
   const TrainingScene& scene = trainer.scene();
@@ -135,7 +137,7 @@ Errors Measure(const Trainer& trainer, const Dataset& dataset, const fs::path& r
         rays.push_back(scene.PixelRay(static_cast<int>(v), c, r));
         pixels.push_back(r * static_cast<int>(z.cols()) + c);
       }
-    const auto rendered = RenderRays(trainer, rays);
+    const auto rendered = RenderRays(trainer, rays, surface);
     const FloatImage truth_distance =
         RayDistanceDepth(dataset.views[v].camera, z) * static_cast<float>(scene.frame.scale);
     for (std::size_t i = 0; i < rays.size(); ++i) {
@@ -187,6 +189,41 @@ TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
       full.coarse_depth, plain.depth, full.depth, plain.normal_deg, full.normal_deg);
   EXPECT_LT(full.depth, 0.8 * full.coarse_depth);
   EXPECT_LT(full.normal_deg, plain.normal_deg);
+
+  // The view maps' fast path (compositing only near the extracted zero level set) agrees
+  // with compositing the whole ray: the same pixels hit, the same depth and normal.
+  const TrainingScene& scene = with_bse.scene();
+  TriangleMesh surface_mesh = ExtractSurface(
+      [&](const float* p, std::size_t n, float* f) { with_bse.field().Forward(p, n, f); },
+      scene.training_box, ExtractionOptions{.resolution = 192});
+  const RayCaster surface(surface_mesh, false);
+  std::vector<Ray> rays;
+  for (int r = 0; r < scene.height; ++r)
+    for (int c = 0; c < scene.width; ++c) rays.push_back(scene.PixelRay(4, c, r));
+  const auto composited = RenderRays(with_bse, rays);
+  const auto cast = RenderRays(with_bse, rays, &surface);
+  int both = 0, disagree = 0;
+  double depth_gap = 0, normal_gap = 0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    const bool a = composited[i].opacity >= 0.5f, b = cast[i].opacity >= 0.5f;
+    if (a != b) ++disagree;
+    if (!(a && b)) continue;
+    ++both;
+    depth_gap += std::abs(composited[i].depth - cast[i].depth);
+    normal_gap +=
+        std::acos(std::clamp(composited[i].normal.dot(cast[i].normal), -1.0f, 1.0f)) * 180 / M_PI;
+  }
+  ASSERT_GT(both, 0);
+  const Errors windowed = Measure(with_bse, dataset, dir_->path(), &surface);
+  std::printf("windowed: depth error %.4f, normal error %.2f°\n", windowed.depth,
+              windowed.normal_deg);
+  std::printf(
+      "windowed vs whole-ray compositing: %d pixels, %d disagree on a hit, depth %.4f, "
+      "normal %.2f°\n",
+      both, disagree, depth_gap / both, normal_gap / both);
+  EXPECT_LT(disagree, 0.02 * rays.size());
+  EXPECT_LT(depth_gap / both, 0.25 * options.march.step);  // the skipped front held a little
+  EXPECT_LT(normal_gap / both, 0.5);
 }
 
 }  // namespace

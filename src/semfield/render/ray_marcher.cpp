@@ -1,6 +1,7 @@
 #include "semfield/render/ray_marcher.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
@@ -12,8 +13,11 @@ void MarchOptions::Check() const {
 }
 
 void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGrid* grid,
-               const MarchOptions& options, std::uint64_t seed, RaySampleBatch& out) {
+               const MarchOptions& options, std::uint64_t seed, RaySampleBatch& out,
+               std::span<const Eigen::Vector2f> windows) {
   options.Check();
+  if (!windows.empty() && windows.size() != rays.size())
+    throw std::logic_error("MarchRays: one window per ray");
   const std::int64_t n = static_cast<std::int64_t>(rays.size());
   std::vector<std::vector<float>> per_ray_t(n);
   std::vector<std::vector<float>> per_ray_dt(n);
@@ -26,12 +30,20 @@ void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGr
         options.stratified ? counter_random::Uniform(counter_random::Hash(seed, r)) : 0.5;
     auto& ts = per_ray_t[r];
     auto& dts = per_ray_dt[r];
-    for (double start = span->first + (offset - 0.5) * options.step; start < span->second;
-         start += options.step) {
+    double first = span->first + (offset - 0.5) * options.step, last = span->second;
+    if (!windows.empty()) {
+      // Whole intervals of the unwindowed grid that overlap the window (the skip stops one
+      // interval short, against rounding; the loop drops that one).
+      const double skip = std::floor((windows[r].x() - first) / options.step) - 1;
+      if (skip > 0) first += skip * options.step;
+      last = std::min<double>(last, windows[r].y());
+    }
+    for (double start = first; start < last; start += options.step) {
       // Interval [start, start + Δ] clipped to the box; the first one begins at the box.
       const double lo = std::max(start, span->first);
       const double hi = std::min(start + options.step, span->second);
       if (hi <= lo) continue;
+      if (!windows.empty() && start + options.step <= windows[r].x()) continue;
       const double mid = 0.5 * (lo + hi);
       if (grid && !grid->Occupied(ray.At(mid))) continue;
       ts.push_back(static_cast<float>(mid));

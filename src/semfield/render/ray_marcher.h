@@ -30,8 +30,11 @@ struct RaySampleBatch {
 };
 
 // Rays in training coordinates. Deterministic for a seed, whatever the thread count: each
-// ray draws its offset from its own counter-based stream.
+// ray draws its offset from its own counter-based stream. With `windows` (one per ray),
+// ray r keeps only the intervals that overlap [windows[r].x(), windows[r].y()] — the same
+// intervals, at the same places, as without a window; an empty window gives no samples.
 void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGrid* grid,
-               const MarchOptions& options, std::uint64_t seed, RaySampleBatch& out);
+               const MarchOptions& options, std::uint64_t seed, RaySampleBatch& out,
+               std::span<const Eigen::Vector2f> windows = {});
 
 }  // namespace semfield

@@ -23,6 +23,8 @@ void CoarseGeometryOptions::Check() const {
     ThrowSettingError("coarse.noise_wavelength_um", "must be > 0");
   if (holes < 0) ThrowSettingError("coarse.holes", "must be >= 0");
   if (!positive(hole_radius_um)) ThrowSettingError("coarse.hole_radius_um", "must be > 0");
+  if (!(hole_fraction >= 0 && hole_fraction < 1))
+    ThrowSettingError("coarse.hole_fraction", "must be in [0, 1)");
 }
 
 namespace {
@@ -234,23 +236,46 @@ TriangleMesh MakeCoarseGeometry(const RayCaster& truth, const Eigen::AlignedBox3
                                        seed);
   for (Eigen::Vector3d& v : mesh.vertices) v += displacement(v);
 
-  if (options.holes > 0 && !mesh.vertices.empty()) {
+  if ((options.holes > 0 || options.hole_fraction > 0) && !mesh.vertices.empty()) {
+    // The specimen's part: above the substrate and within the specimen's bounds.
+    auto on_specimen = [&](const Eigen::Vector3d& p) {
+      return specimen.exteriorDistance(p) == 0 && p.z() > 0.5;
+    };
     std::vector<int> candidates;
     for (int v = 0; v < static_cast<int>(mesh.vertices.size()); ++v)
-      if (specimen.exteriorDistance(mesh.vertices[v]) == 0 && mesh.vertices[v].z() > 0.5)
-        candidates.push_back(v);
-    std::mt19937_64 rng(seed + 1);
-    std::vector<Eigen::Vector3d> centres;
-    for (int h = 0; h < options.holes && !candidates.empty(); ++h)
-      centres.push_back(mesh.vertices[candidates[rng() % candidates.size()]]);
-    std::vector<Eigen::Vector3i> kept;
-    for (const Eigen::Vector3i& t : mesh.triangles) {
-      const Eigen::Vector3d c =
-          (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3;
-      bool in_hole = false;
-      for (const Eigen::Vector3d& h : centres) in_hole |= (c - h).norm() < options.hole_radius_um;
-      if (!in_hole) kept.push_back(t);
+      if (on_specimen(mesh.vertices[v])) candidates.push_back(v);
+    const std::size_t T = mesh.triangles.size();
+    std::vector<Eigen::Vector3d> centroid(T);
+    std::vector<double> part_area(T, 0.0);  // 0 outside the specimen's part
+    double total_part_area = 0;
+    for (std::size_t t = 0; t < T; ++t) {
+      const Eigen::Vector3i& f = mesh.triangles[t];
+      const Eigen::Vector3d &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]],
+                            &c = mesh.vertices[f[2]];
+      centroid[t] = (a + b + c) / 3;
+      if (on_specimen(centroid[t])) part_area[t] = 0.5 * (b - a).cross(c - a).norm();
+      total_part_area += part_area[t];
     }
+    std::vector<char> cut(T, 0);
+    double cut_area = 0;
+    std::mt19937_64 rng(seed + 1);
+    auto cut_hole = [&] {
+      const Eigen::Vector3d centre = mesh.vertices[candidates[rng() % candidates.size()]];
+      for (std::size_t t = 0; t < T; ++t)
+        if (!cut[t] && (centroid[t] - centre).norm() < options.hole_radius_um) {
+          cut[t] = 1;
+          cut_area += part_area[t];
+        }
+    };
+    for (int h = 0; h < options.holes && !candidates.empty(); ++h) cut_hole();
+    // Bounded: a fraction near 1 would otherwise need holes on every last sliver.
+    for (int extra = 0; extra < 100000 && !candidates.empty() &&
+                        cut_area < options.hole_fraction * total_part_area;
+         ++extra)
+      cut_hole();
+    std::vector<Eigen::Vector3i> kept;
+    for (std::size_t t = 0; t < T; ++t)
+      if (!cut[t]) kept.push_back(mesh.triangles[t]);
     mesh.triangles = std::move(kept);
   }
   return mesh;

@@ -22,6 +22,8 @@ struct CoarseGeometryOptions {
   double noise_wavelength_um = 10.0;  // typical wavelength of the displacement field
   int holes = 0;                      // holes cut into the specimen's part of the surface
   double hole_radius_um = 3.0;
+  // Further holes until at least this fraction of the specimen part's area is cut away.
+  double hole_fraction = 0;
 
   void Check() const;  // InputError naming the setting
 };

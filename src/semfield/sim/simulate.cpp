@@ -283,6 +283,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
                                      {"noise_amplitude_um", options.coarse.noise_amplitude_um},
                                      {"noise_wavelength_um", options.coarse.noise_wavelength_um},
                                      {"holes", options.coarse.holes},
+                                     {"hole_fraction", options.coarse.hole_fraction},
                                      {"hole_radius_um", options.coarse.hole_radius_um}}},
                                    {"se",
                                     {{"gain", options.se.gain},

@@ -1,23 +1,25 @@
 #include "semfield/train/view_renderer.h"
 
 #include <algorithm>
+#include <limits>
 
 #include "semfield/render/compositing.h"
 #include "semfield/render/ray_marcher.h"
 
 namespace semfield {
 
-std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray> rays) {
+std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray> rays,
+                                    const RayCaster* surface) {
   constexpr std::size_t kBatch = 8192;
   MarchOptions march = trainer.options().march;
   march.stratified = false;
   const NeusSettings neus{trainer.s(), trainer.options().anneal.Ratio(trainer.step())};
-  std::vector<RenderedRay> out(rays.size());
   RaySampleBatch batch;
   std::vector<float> sdf, gradient;
-  for (std::size_t first = 0; first < rays.size(); first += kBatch) {
-    const std::span<const Ray> part = rays.subspan(first, std::min(kBatch, rays.size() - first));
-    MarchRays(part, trainer.scene().training_box, &trainer.occupancy(), march, 0, batch);
+  // Composites rays[r] (within windows[r] if given) into out[r], for r in a batch.
+  auto composite = [&](std::span<const Ray> part, std::span<const Eigen::Vector2f> windows,
+                       RenderedRay* out) {
+    MarchRays(part, trainer.scene().training_box, &trainer.occupancy(), march, 0, batch, windows);
     const std::size_t n = batch.SampleCount();
     sdf.resize(n);
     gradient.resize(3 * n);
@@ -29,17 +31,52 @@ std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray>
                                           batch.t.data() + b, batch.step.data() + b,
                                           static_cast<int>(batch.ray_begin[r + 1] - b)};
       const auto c = CompositeRay<float>(samples, part[r].direction.cast<float>(), neus);
-      out[first + r] = {c.depth, c.opacity, c.Normal()};
+      out[r] = {c.depth, c.opacity, c.Normal()};
     }
+  };
+  std::vector<RenderedRay> out(rays.size());
+  std::vector<Eigen::Vector2f> windows;
+  std::vector<float> hit_t;
+  std::vector<Ray> rest_rays;
+  std::vector<Eigen::Vector2f> rest_windows;
+  std::vector<std::size_t> rest_index;
+  std::vector<RenderedRay> rest_out;
+  for (std::size_t first = 0; first < rays.size(); first += kBatch) {
+    const std::span<const Ray> part = rays.subspan(first, std::min(kBatch, rays.size() - first));
+    if (!surface) {
+      composite(part, {}, out.data() + first);
+      continue;
+    }
+    const float before = static_cast<float>(kSurfaceWindowSteps * march.step);
+    windows.assign(part.size(), Eigen::Vector2f(1, 0));  // empty: the ray misses
+    hit_t.assign(part.size(), 0);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::int64_t r = 0; r < static_cast<std::int64_t>(part.size()); ++r) {
+      const RayHit hit = surface->Intersect(part[r]);
+      if (!hit.Hit()) continue;
+      hit_t[r] = static_cast<float>(hit.t);
+      windows[r] = Eigen::Vector2f(hit_t[r] - before, hit_t[r] + before);
+    }
+    composite(part, windows, out.data() + first);
+    // Rays whose window did not absorb them (a blurry field, a grazing ray): again, from the
+    // same start to the end of the box.
+    rest_rays.clear();
+    rest_windows.clear();
+    rest_index.clear();
+    for (std::size_t r = 0; r < part.size(); ++r)
+      if (windows[r].x() < windows[r].y() && out[first + r].opacity < 1 - kSurfaceWindowLeak) {
+        rest_rays.push_back(part[r]);
+        rest_windows.emplace_back(windows[r].x(), std::numeric_limits<float>::infinity());
+        rest_index.push_back(first + r);
+      }
+    rest_out.resize(rest_rays.size());
+    composite(rest_rays, rest_windows, rest_out.data());
+    for (std::size_t k = 0; k < rest_rays.size(); ++k) out[rest_index[k]] = rest_out[k];
   }
   return out;
 }
 
-}  // namespace semfield
-
-namespace semfield {
-
-ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride) {
+ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride, const RayCaster* surface) {
   const TrainingScene& scene = trainer.scene();
   const TrainingView& tv = scene.views[view];
   const int H = (scene.height + stride - 1) / stride, W = (scene.width + stride - 1) / stride;
@@ -47,7 +84,7 @@ ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride) {
   rays.reserve(static_cast<std::size_t>(H) * W);
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) rays.push_back(scene.PixelRay(view, c * stride, r * stride));
-  const std::vector<RenderedRay> rendered = RenderRays(trainer, rays);
+  const std::vector<RenderedRay> rendered = RenderRays(trainer, rays, surface);
 
   ViewMaps maps;
   maps.index = tv.index;

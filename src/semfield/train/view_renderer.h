@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "semfield/sim/ray_caster.h"
 #include "semfield/train/trainer.h"
 
 namespace semfield {
@@ -17,8 +18,17 @@ struct RenderedRay {
   Eigen::Vector3f normal = Eigen::Vector3f::Zero();  // unit, world
 };
 
-// Rays in training coordinates, processed in batches to bound memory.
-std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray> rays);
+// Rays in training coordinates, processed in batches to bound memory. With `surface` (the
+// extracted zero level set, training coordinates), for the maps at full image size, each
+// ray is composited from kSurfaceWindowSteps marching steps before where it first meets
+// that surface (a ray that misses it gets opacity 0): first only to as many steps past it,
+// which absorbs a ray of a trained, sharp field at a third of the whole ray's cost, and, for
+// a ray left with more than kSurfaceWindowLeak transmittance, again to the end of the box.
+// Only the empty space in front of the surface is skipped.
+inline constexpr int kSurfaceWindowSteps = 6;
+inline constexpr float kSurfaceWindowLeak = 1e-3f;
+std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray> rays,
+                                    const RayCaster* surface = nullptr);
 
 }  // namespace semfield
 
@@ -35,6 +45,8 @@ struct ViewMaps {
   std::vector<FloatImage> mask;  // 1 where the pair would enter L_BSE (θ < 60° and the shadow mask)
 };
 
-ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride = 1);
+// `surface`: as for RenderRays.
+ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride = 1,
+                        const RayCaster* surface = nullptr);
 
 }  // namespace semfield
