@@ -10,8 +10,7 @@ out="${1:-$root/demo}"
 semfield="${SEMFIELD_BUILD_DIR:-$root/build}/apps/semfield/semfield"
 "$semfield" simulate --specimen terrace --size 256 192 -o "$out/terrace"
 "$semfield" info "$out/terrace"
-# SPEC defaults (3000 steps, ...) with a quarter of the default sample budget per step,
-# so that the demo finishes in minutes on two cores.
-"$semfield" reconstruct "$out/terrace" -o "$out/reconstruction" render.target_samples=65536
+# The defaults: 3000 steps of SPEC §5–§7, 65536 samples per step (docs/reconstruction.md).
+"$semfield" reconstruct "$out/terrace" -o "$out/reconstruction"
 echo "demo: mesh in $out/reconstruction/mesh.ply (µm: mesh_um.ply), per-view maps in"
 echo "      $out/reconstruction/views/, learned detector model in bse_parameters.json"

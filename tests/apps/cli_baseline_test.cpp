@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <nlohmann/json.hpp>
 
+#include "run_semfield.h"
 #include "support/temp_dir.h"
 
 namespace semfield {
@@ -16,21 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int status;
-  std::string output;  // stdout and stderr
-};
-
-Result RunSemfield(const std::string& arguments) {
-  const std::string command = std::string(SEMFIELD_CLI) + " " + arguments + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return {-1, ""};
-  std::string output;
-  std::array<char, 4096> buffer;
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
+using testing::RunSemfield;
 
 nlohmann::json ReadJson(const fs::path& path) {
   std::ifstream in(path);
@@ -41,7 +28,7 @@ class CliBaseline : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
-    const Result r = RunSemfield(
+    const testing::CliResult r = RunSemfield(
         "simulate --specimen terrace --size 48 36 --views none:0,x:-20,x:20,y:-20,y:20 "
         "--shadow-rays 4 --no-se -o " +
         Data());
@@ -56,7 +43,8 @@ testing::TempDir* CliBaseline::dir_ = nullptr;
 TEST_F(CliBaseline, BothBaselinesWriteAResultThatEvalScores) {
   for (const std::string method : {"tsdf", "photometric"}) {
     const fs::path out = dir_->path() / method;
-    const Result run = RunSemfield("baseline " + method + " " + Data() + " -o " + out.string());
+    const testing::CliResult run =
+        RunSemfield("baseline " + method + " " + Data() + " -o " + out.string());
     ASSERT_EQ(run.status, 0) << run.output;
     for (const char* file : {"mesh.ply", "mesh_um.ply", "baseline.json"})
       EXPECT_TRUE(fs::exists(out / file)) << method << ": " << file;
@@ -68,7 +56,7 @@ TEST_F(CliBaseline, BothBaselinesWriteAResultThatEvalScores) {
       EXPECT_EQ(report["view"], 1);  // the untilted view
     }
 
-    const Result eval =
+    const testing::CliResult eval =
         RunSemfield("eval " + out.string() + " --truth " + Data() + " --samples 20000");
     ASSERT_EQ(eval.status, 0) << eval.output;
     ASSERT_TRUE(fs::exists(out / "metrics.json"));
@@ -83,7 +71,7 @@ TEST_F(CliBaseline, BothBaselinesWriteAResultThatEvalScores) {
 TEST_F(CliBaseline, BadSettingsAndDatasetsAreClearErrors) {
   const std::string out = (dir_->path() / "bad").string();
   auto expect_error = [&](const std::string& args, const std::string& mention) {
-    const Result r = RunSemfield(args);
+    const testing::CliResult r = RunSemfield(args);
     EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
     EXPECT_NE(r.output.find(mention), std::string::npos) << args << "\n" << r.output;
   };

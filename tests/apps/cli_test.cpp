@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include "run_semfield.h"
 #include "sample_dataset.h"
 #include "semfield/io/npz.h"
 #include "support/temp_dir.h"
@@ -20,21 +21,7 @@
 namespace semfield {
 namespace {
 
-struct Result {
-  int status;
-  std::string output;  // stdout and stderr
-};
-
-Result RunSemfield(const std::string& arguments) {
-  const std::string command = std::string(SEMFIELD_CLI) + " " + arguments + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return {-1, ""};
-  std::string output;
-  std::array<char, 4096> buffer;
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
+using testing::RunSemfield;
 
 TEST(Cli, InfoPrintsTheFactsOfAValidDataset) {
   testing::TempDir dir;
@@ -42,7 +29,7 @@ TEST(Cli, InfoPrintsTheFactsOfAValidDataset) {
   Dataset dataset = testing::MakeSampleDataset(options);
   dataset.views[4].segments.clear();
   WriteDataset(dataset, dir.path());
-  const Result r = RunSemfield("info " + dir.path().string());
+  const testing::CliResult r = RunSemfield("info " + dir.path().string());
   EXPECT_EQ(r.status, 0) << r.output;
   for (const char* fact :
        {"views        5 (4 with BSE, 1 depth-only)", "24 x 16 px", "orthographic", "4Q-BSE",
@@ -55,16 +42,16 @@ TEST(Cli, InfoFailsOnAnInvalidDataset) {
   testing::TempDir dir;
   WriteDataset(testing::MakeSampleDataset(), dir.path());
   std::filesystem::remove(dir / "Q2" / "002.png");
-  const Result r = RunSemfield("info " + dir.path().string());
+  const testing::CliResult r = RunSemfield("info " + dir.path().string());
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("Q2/002.png"), std::string::npos) << r.output;
 }
 
 TEST(Cli, PlanPrintsThirtySevenPoses) {
-  const Result r = RunSemfield("plan --format csv");
+  const testing::CliResult r = RunSemfield("plan --format csv");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 38);  // header + 37 views
-  const Result json = RunSemfield("plan --format json --tilt-step 15");
+  const testing::CliResult json = RunSemfield("plan --format json --tilt-step 15");
   ASSERT_EQ(json.status, 0);
   EXPECT_NE(json.output.find("\"tilt_deg\": -45.0"), std::string::npos) << json.output;
   EXPECT_NE(RunSemfield("plan --tilt-step 0").status, 0);
@@ -82,7 +69,7 @@ class CliReconstruct : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
-    const Result r = RunSemfield(
+    const testing::CliResult r = RunSemfield(
         "simulate --specimen terrace --size 48 36 --tilt-min -15 --tilt-max 15 "
         "--tilt-step 15 --shadow-rays 4 --no-se -o " +
         (dir_->path() / "data").string());
@@ -101,7 +88,8 @@ testing::TempDir* CliReconstruct::dir_ = nullptr;
 
 TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
   const std::filesystem::path straight = dir_->path() / "straight";
-  const Result a = RunSemfield("reconstruct " + Data() + " -o " + straight.string() + kSmall);
+  const testing::CliResult a =
+      RunSemfield("reconstruct " + Data() + " -o " + straight.string() + kSmall);
   ASSERT_EQ(a.status, 0) << a.output;
   for (const char* file :
        {"mesh.ply", "mesh.obj", "mesh_um.ply", "bse_parameters.json", "bse_curves.csv",
@@ -136,7 +124,7 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
   EXPECT_NE(Slurp(log).find("continue with --resume"), std::string::npos) << Slurp(log);
   ASSERT_FALSE(std::filesystem::exists(resumed / "mesh.ply"));
 
-  const Result b =
+  const testing::CliResult b =
       RunSemfield("reconstruct " + Data() + " -o " + resumed.string() + kSmall + " --resume");
   ASSERT_EQ(b.status, 0) << b.output;
   EXPECT_NE(b.output.find("resumed from"), std::string::npos);
@@ -155,7 +143,7 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
 TEST_F(CliReconstruct, BadSettingsAndDatasetsAreClearErrors) {
   const std::string out = (dir_->path() / "bad").string();
   auto expect_error = [&](const std::string& args, const std::string& mention) {
-    const Result r = RunSemfield(args);
+    const testing::CliResult r = RunSemfield(args);
     EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
     EXPECT_NE(r.output.find(mention), std::string::npos) << args << "\n" << r.output;
   };

@@ -31,7 +31,9 @@ TEST(CosAnneal, RampsToOneAtTheEndStep) {
 }
 
 TEST(RayBudget, ConvergesToTheSampleTarget) {
-  RayBudget budget({});
+  RayBudgetOptions spec;  // SPEC §5's target (the default is a quarter of it)
+  spec.target_samples = 256 * 1024;
+  RayBudget budget(spec);
   EXPECT_EQ(budget.rays(), 256);
   // A scene where every ray takes 64 samples: the fixed point is target / 64 = 4096 rays.
   for (int step = 0; step < 200; ++step)

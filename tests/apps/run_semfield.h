@@ -1,0 +1,27 @@
+#pragma once
+// Runs the semfield program (SEMFIELD_CLI, set by CMake) as a user would, from a shell.
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace semfield::testing {
+
+struct CliResult {
+  int status;
+  std::string output;  // stdout and stderr
+};
+
+inline CliResult RunSemfield(const std::string& arguments) {
+  const std::string command = std::string(SEMFIELD_CLI) + " " + arguments + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return {-1, ""};
+  std::string output;
+  std::array<char, 4096> buffer;
+  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+}  // namespace semfield::testing
