@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <vector>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -23,6 +24,7 @@ namespace fs = std::filesystem;
 
 struct EvalArgs {
   std::string result, truth, mesh = "mesh.ply", output;
+  std::vector<double> roi_um;  // xmin ymin zmin xmax ymax zmax, or empty: the default
   SurfaceMetricOptions surface;
 };
 
@@ -87,6 +89,13 @@ int RunEval(const EvalArgs& args) {
   const TriangleMesh reconstruction = ReadMesh(result / args.mesh);
   SurfaceMetricOptions options = args.surface;
   options.fscore_threshold /= um;  // the option is in µm, the meshes in scene units
+  if (!args.roi_um.empty()) {
+    const Eigen::Vector3d lo(args.roi_um[0], args.roi_um[1], args.roi_um[2]);
+    const Eigen::Vector3d hi(args.roi_um[3], args.roi_um[4], args.roi_um[5]);
+    if (!(lo.array() < hi.array()).all())
+      ThrowSettingError("--roi", "needs xmin ymin zmin xmax ymax zmax with each min < max");
+    options.region = SceneBox{lo / um, hi / um};
+  }
   const SurfaceMetrics surface = CompareSurfaces(reconstruction, truth_mesh, options);
   auto in_um = [&](SurfaceMetrics m) {
     m.chamfer *= um, m.accuracy *= um, m.completeness *= um;
@@ -161,6 +170,10 @@ Command AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--fscore-threshold", args->surface.fscore_threshold, "F-score distance, µm")
       ->capture_default_str();
+  cmd->add_option("--roi", args->roi_um,
+                  "Region of interest XMIN YMIN ZMIN XMAX YMAX ZMAX, µm (default: the specimen's "
+                  "bounds above the substrate + 10 %)")
+      ->expected(6);
   cmd->add_option("-o,--output", args->output, "Metrics JSON (default RESULT/metrics.json)");
   return {cmd, [args] { return RunEval(*args); }};
 }

@@ -66,6 +66,19 @@ TEST_F(CliBaseline, BothBaselinesWriteAResultThatEvalScores) {
     EXPECT_TRUE(metrics["S_shadow"].is_null());
     EXPECT_NE(eval.output.find("E_BSE n/a, S_shadow n/a"), std::string::npos) << eval.output;
   }
+  // A region of interest given in µm (here: above the substrate) is the one scored.
+  const fs::path tsdf = dir_->path() / "tsdf";
+  const std::string eval = "eval " + tsdf.string() + " --truth " + Data() + " --samples 20000";
+  ASSERT_EQ(
+      RunSemfield(eval + " --roi -100 -100 0.3 100 100 100 -o " + (tsdf / "roi.json").string())
+          .status,
+      0);
+  const nlohmann::json roi = ReadJson(tsdf / "roi.json");
+  const auto lo = roi["definitions"]["region_of_interest_scene_units"]["lo"];
+  EXPECT_GT(lo[2].get<double>(), 0.0);
+  const testing::CliResult bad = RunSemfield(eval + " --roi 1 1 1 0 0 0");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--roi"), std::string::npos) << bad.output;
 }
 
 TEST_F(CliBaseline, BadSettingsAndDatasetsAreClearErrors) {
