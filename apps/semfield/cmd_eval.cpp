@@ -81,13 +81,15 @@ int RunEval(const EvalArgs& args) {
     ThrowFileError(truth_root / "scene.yaml", "names no truth folder (not a simulated dataset)");
   const fs::path truth = truth_root / *dataset.manifest.truth;
   const double um = dataset.manifest.um_per_unit.value_or(1.0);
-  // What some view sees is what a reconstruction can recover: hidden faces (a specimen's
-  // underside embedded in the substrate) would count as missing surface.
-  const fs::path truth_mesh_path =
-      fs::exists(truth / "visible_mesh.ply") ? truth / "visible_mesh.ply" : truth / "mesh.ply";
+  // What some view sees is what a reconstruction can recover: the truth counts only where a
+  // view's ray reaches it, so that the substrate under the specimen and faces hidden in the
+  // substrate do not count as missing. The whole truth mesh is sampled, since it also
+  // occludes (truth/visible_mesh.ply keeps the substrate's large triangles whole).
+  const fs::path truth_mesh_path = truth / "mesh.ply";
   const TriangleMesh truth_mesh = ReadMesh(truth_mesh_path);
   const TriangleMesh reconstruction = ReadMesh(result / args.mesh);
   SurfaceMetricOptions options = args.surface;
+  for (const View& view : dataset.views) options.truth_views.push_back(view.camera);
   options.fscore_threshold /= um;  // the option is in µm, the meshes in scene units
   if (!args.roi_um.empty()) {
     const Eigen::Vector3d lo(args.roi_um[0], args.roi_um[1], args.roi_um[2]);
@@ -106,6 +108,9 @@ int RunEval(const EvalArgs& args) {
       {"definitions",
        {{"units", "µm"},
         {"truth_mesh", truth_mesh_path.string()},
+        {"truth_samples", fmt::format("area-uniform on the truth mesh, kept where one of the "
+                                      "dataset's {} views sees them",
+                                      options.truth_views.size())},
         {"samples_per_surface", options.samples},
         {"fscore_threshold_um", args.surface.fscore_threshold},
         {"region_of_interest_scene_units",

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
 
+#include "semfield/eval/visibility.h"
+
 namespace semfield {
 namespace {
 
@@ -36,6 +38,81 @@ TriangleMesh Plane(double s, double angle) {
     m.vertices.push_back(R * v);
   m.triangles = {{0, 1, 2}, {0, 2, 3}};
   return m;
+}
+
+// The substrate z = 0 over [−2, 2]² as a grid of 0.05 cells, without the cells whose centre
+// lies within `hole` of the origin.
+TriangleMesh GridPlane(double hole = 0) {
+  TriangleMesh m;
+  const int n = 80;
+  const double h = 4.0 / n;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) m.vertices.emplace_back(-2 + j * h, -2 + i * h, 0);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      if (Eigen::Vector2d(-2 + (j + 0.5) * h, -2 + (i + 0.5) * h).norm() < hole) continue;
+      const int a = i * (n + 1) + j;
+      m.triangles.emplace_back(a, a + 1, a + n + 2);
+      m.triangles.emplace_back(a, a + n + 2, a + n + 1);
+    }
+  return m;
+}
+
+TriangleMesh Joined(TriangleMesh a, const TriangleMesh& b) {
+  const int base = static_cast<int>(a.vertices.size());
+  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (const Eigen::Vector3i& t : b.triangles)
+    a.triangles.push_back(t + Eigen::Vector3i::Constant(base));
+  return a;
+}
+
+// A unit sphere resting on the substrate at the origin, the whole truth of a simulated scene.
+TriangleMesh SphereOnSubstrate() {
+  return Joined(Sphere(1.0, Eigen::Vector3d(0, 0, 1)), GridPlane());
+}
+
+// Looking straight down at the origin from +z: 100 × 100 px of 0.04 over [−2, 2]².
+Camera TopView(Projection projection) {
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  const double f = projection == Projection::kPinhole ? 25.0 * 10 : 25.0;  // 4 units at depth 10
+  K(0, 0) = K(1, 1) = f;
+  K(0, 2) = K(1, 2) = 50;
+  return Camera(projection, K, Eigen::Vector3d(1, -1, -1).asDiagonal(), Eigen::Vector3d(0, 0, 10),
+                100, 100);
+}
+
+TEST(SeenByViews, TopViewSeesTheUpperHemisphereAndTheSubstrateAroundIt) {
+  for (const Projection projection : {Projection::kOrthographic, Projection::kPinhole}) {
+    SCOPED_TRACE(ToString(projection));
+    const SeenByViews seen(SphereOnSubstrate(), {TopView(projection)});
+    EXPECT_TRUE(seen(Eigen::Vector3d(0, 0, 2)));       // the top of the sphere
+    EXPECT_TRUE(seen(Eigen::Vector3d(0.6, 0, 1.8)));   // on it, off axis
+    EXPECT_FALSE(seen(Eigen::Vector3d(0.6, 0, 0.2)));  // its lower half
+    EXPECT_FALSE(seen(Eigen::Vector3d(0.3, 0.2, 0)));  // the substrate under it
+    EXPECT_TRUE(seen(Eigen::Vector3d(1.5, 0.2, 0)));   // the substrate beside it
+    EXPECT_FALSE(seen(Eigen::Vector3d(2.5, 0, 0)));    // outside the image
+  }
+}
+
+TEST(SurfaceMetrics, TruthThatNoViewSeesIsNotMissing) {
+  // A reconstruction of exactly what the top view sees: the upper hemisphere and the
+  // substrate around the sphere. Against the whole truth, the lower hemisphere and the
+  // substrate under it count as missing; against the truth the view sees, nothing does.
+  TriangleMesh upper = Sphere(1.0, Eigen::Vector3d(0, 0, 1));
+  std::erase_if(upper.triangles, [&](const Eigen::Vector3i& t) {
+    return upper.vertices[t[0]].z() + upper.vertices[t[1]].z() + upper.vertices[t[2]].z() < 3;
+  });
+  const TriangleMesh reconstruction = Joined(upper, GridPlane(1.0));
+  SurfaceMetricOptions options;
+  options.samples = 40000;
+  const auto all = CompareSurfaces(reconstruction, SphereOnSubstrate(), options);
+  EXPECT_GT(all.completeness, 0.05);
+  options.truth_views = {TopView(Projection::kOrthographic)};
+  const auto seen = CompareSurfaces(reconstruction, SphereOnSubstrate(), options);
+  EXPECT_LT(seen.completeness, 0.01);
+  EXPECT_LT(seen.accuracy, 0.01);
+  EXPECT_GT(seen.recall, 0.999);
+  EXPECT_LT(seen.normal_error_median_deg, 1.0);
 }
 
 const SceneBox kBig{Eigen::Vector3d::Constant(-10), Eigen::Vector3d::Constant(10)};

@@ -1,3 +1,3 @@
 semfield_add_module(eval
-  SOURCES bse_metrics.cpp surface_metrics.cpp
-  DEPS semfield_core semfield_physics nanoflann::nanoflann OpenMP::OpenMP_CXX)
+  SOURCES bse_metrics.cpp surface_metrics.cpp visibility.cpp
+  DEPS semfield_core semfield_physics semfield_sim nanoflann::nanoflann OpenMP::OpenMP_CXX)

@@ -2,13 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <random>
+#include <string>
 
 #include <Eigen/Geometry>
 #include <nanoflann.hpp>
 
 #include "semfield/core/error.h"
+#include "semfield/eval/visibility.h"
 
 namespace semfield {
 namespace {
@@ -93,7 +96,8 @@ SceneBox RegionOfInterest(const TriangleMesh& truth) {
 }
 
 SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, int count,
-                             std::uint64_t seed) {
+                             std::uint64_t seed,
+                             const std::function<bool(const Eigen::Vector3d&)>& keep) {
   std::vector<std::size_t> candidates;
   std::vector<double> cumulative;
   double total = 0;
@@ -112,19 +116,40 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, i
   if (candidates.empty()) return out;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  // Rejection against the box; give up on a surface that barely meets it.
-  for (std::int64_t tries = 0; static_cast<int>(out.points.size()) < count && tries < 50ll * count;
-       ++tries) {
-    const std::size_t k =
-        std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * total) - cumulative.begin();
-    const Eigen::Vector3i& t = mesh.triangles[candidates[std::min(k, candidates.size() - 1)]];
-    double a = u(rng), b = u(rng);
-    if (a + b > 1) a = 1 - a, b = 1 - b;
-    const Eigen::Vector3d& p0 = mesh.vertices[t[0]];
-    const Eigen::Vector3d p = p0 + a * (mesh.vertices[t[1]] - p0) + b * (mesh.vertices[t[2]] - p0);
-    if (!region.Contains(p)) continue;
-    out.points.push_back(p);
-    out.normals.push_back((mesh.vertices[t[1]] - p0).cross(mesh.vertices[t[2]] - p0).normalized());
+  // Candidates are drawn in batches in one sequence and tested in parallel, so the samples do
+  // not depend on the thread count. Give up on a surface that barely meets the box.
+  SurfaceSamples batch;
+  std::vector<char> kept;
+  for (std::int64_t tries = 0;
+       static_cast<int>(out.points.size()) < count && tries < 50ll * count;) {
+    batch.points.clear();
+    batch.normals.clear();
+    const int wanted = std::max(1024, 2 * (count - static_cast<int>(out.points.size())));
+    for (int n = 0; n < wanted; ++n, ++tries) {
+      const std::size_t k = std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * total) -
+                            cumulative.begin();
+      const Eigen::Vector3i& t = mesh.triangles[candidates[std::min(k, candidates.size() - 1)]];
+      double a = u(rng), b = u(rng);
+      if (a + b > 1) a = 1 - a, b = 1 - b;
+      const Eigen::Vector3d& p0 = mesh.vertices[t[0]];
+      const Eigen::Vector3d p =
+          p0 + a * (mesh.vertices[t[1]] - p0) + b * (mesh.vertices[t[2]] - p0);
+      if (!region.Contains(p)) continue;
+      batch.points.push_back(p);
+      batch.normals.push_back(
+          (mesh.vertices[t[1]] - p0).cross(mesh.vertices[t[2]] - p0).normalized());
+    }
+    kept.assign(batch.points.size(), 1);
+    if (keep) {
+#pragma omp parallel for schedule(dynamic, 256)
+      for (std::int64_t i = 0; i < static_cast<std::int64_t>(kept.size()); ++i)
+        kept[i] = keep(batch.points[i]);
+    }
+    for (std::size_t i = 0; i < kept.size() && static_cast<int>(out.points.size()) < count; ++i)
+      if (kept[i]) {
+        out.points.push_back(batch.points[i]);
+        out.normals.push_back(batch.normals[i]);
+      }
   }
   return out;
 }
@@ -135,9 +160,18 @@ SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const Triangl
   SurfaceMetrics m;
   m.region = options.region ? *options.region : RegionOfInterest(truth);
   const SurfaceSamples rec = SampleSurface(reconstruction, m.region, options.samples, options.seed);
-  const SurfaceSamples ref = SampleSurface(truth, m.region, options.samples, options.seed + 1);
+  std::function<bool(const Eigen::Vector3d&)> seen;
+  std::unique_ptr<SeenByViews> views;
+  if (!options.truth_views.empty()) {
+    views = std::make_unique<SeenByViews>(truth, options.truth_views);
+    seen = [&](const Eigen::Vector3d& p) { return (*views)(p); };
+  }
+  const SurfaceSamples ref =
+      SampleSurface(truth, m.region, options.samples, options.seed + 1, seen);
   if (ref.points.empty())
-    throw InputError("surface metrics: the truth mesh has no surface in the region of interest");
+    throw InputError(std::string("surface metrics: the truth mesh has no surface in the region "
+                                 "of interest") +
+                     (views ? " that the views see" : ""));
   if (rec.points.empty())
     throw InputError(
         "surface metrics: the reconstruction has no surface in the region of interest");

@@ -3,9 +3,11 @@
 // normal angular error between a reconstructed and a ground-truth surface, both sampled
 // uniformly by area inside the same region of interest.
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
+#include "semfield/core/camera.h"
 #include "semfield/core/scene_box.h"
 #include "semfield/core/triangle_mesh.h"
 
@@ -17,6 +19,11 @@ struct SurfaceMetricOptions {
   std::uint64_t seed = 0;
   // Region of interest; unset: RegionOfInterest(truth) below.
   std::optional<SceneBox> region;
+  // Views of the truth: when given, a truth sample counts only where one of them sees it
+  // (SeenByViews), so that surface no view reaches (the substrate under the specimen, faces
+  // hidden in a cavity) is not counted as missing from the reconstruction. The truth mesh
+  // must then be the whole surface, hidden parts included, since it also occludes.
+  std::vector<Camera> truth_views;
 
   void Check() const;
 };
@@ -32,10 +39,13 @@ struct SurfaceSamples {
   std::vector<Eigen::Vector3d> normals;  // of the sampled triangle
 };
 
-// Area-uniform samples of the part of `mesh` inside `region` (rejection against the box,
-// drawing only from triangles whose bounds meet it). Empty if no triangle meets it.
+// Area-uniform samples of the part of `mesh` inside `region` for which `keep` (if given;
+// called from several threads) is true: rejection against the box and `keep`, drawing only
+// from triangles whose bounds meet the box. Fewer than `count` (none, if no triangle meets
+// the box) where too few candidates pass.
 SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, int count,
-                             std::uint64_t seed);
+                             std::uint64_t seed,
+                             const std::function<bool(const Eigen::Vector3d&)>& keep = {});
 
 struct SurfaceMetrics {
   double chamfer = 0;                            // (accuracy + completeness) / 2
