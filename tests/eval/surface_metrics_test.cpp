@@ -58,14 +58,6 @@ TriangleMesh GridPlane(double hole = 0) {
   return m;
 }
 
-TriangleMesh Joined(TriangleMesh a, const TriangleMesh& b) {
-  const int base = static_cast<int>(a.vertices.size());
-  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (const Eigen::Vector3i& t : b.triangles)
-    a.triangles.push_back(t + Eigen::Vector3i::Constant(base));
-  return a;
-}
-
 // A unit sphere resting on the substrate at the origin, the whole truth of a simulated scene.
 TriangleMesh SphereOnSubstrate() {
   return Joined(Sphere(1.0, Eigen::Vector3d(0, 0, 1)), GridPlane());

@@ -124,7 +124,7 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, i
        static_cast<int>(out.points.size()) < count && tries < 50ll * count;) {
     batch.points.clear();
     batch.normals.clear();
-    const int wanted = std::max(1024, 2 * (count - static_cast<int>(out.points.size())));
+    const int wanted = std::max(1024, count - static_cast<int>(out.points.size()));
     for (int n = 0; n < wanted; ++n, ++tries) {
       const std::size_t k = std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * total) -
                             cumulative.begin();
@@ -160,11 +160,11 @@ SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const Triangl
   SurfaceMetrics m;
   m.region = options.region ? *options.region : RegionOfInterest(truth);
   const SurfaceSamples rec = SampleSurface(reconstruction, m.region, options.samples, options.seed);
-  std::function<bool(const Eigen::Vector3d&)> seen;
   std::unique_ptr<SeenByViews> views;
+  std::function<bool(const Eigen::Vector3d&)> seen;
   if (!options.truth_views.empty()) {
     views = std::make_unique<SeenByViews>(truth, options.truth_views);
-    seen = [&](const Eigen::Vector3d& p) { return (*views)(p); };
+    seen = std::cref(*views);
   }
   const SurfaceSamples ref =
       SampleSurface(truth, m.region, options.samples, options.seed + 1, seen);

@@ -71,14 +71,6 @@ TriangleMesh SubstrateSquare(const Eigen::Vector3d& centre, double half) {
   return square;
 }
 
-TriangleMesh Joined(TriangleMesh a, const TriangleMesh& b) {
-  const int base = static_cast<int>(a.vertices.size());
-  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (const Eigen::Vector3i& t : b.triangles)
-    a.triangles.push_back(t + Eigen::Vector3i::Constant(base));
-  return a;
-}
-
 NpyArray Float32Array(std::vector<std::int64_t> shape, const std::vector<const FloatImage*>& planes,
                       bool interleave) {
   NpyArray array;
