@@ -228,6 +228,19 @@ int RunReconstruct(const ReconstructArgs& args) {
     throw InputError("the reconstructed field has no zero level set inside the scene box");
   // The view maps at full image size are cast against the surface (training coordinates).
   std::optional<RayCaster> surface;
+  if (config.drop_unseen) {
+    surface.emplace(mesh, false);
+    const std::size_t before = mesh.triangles.size();
+    int components = 0;
+    TriangleComponents(mesh, &components);
+    mesh = KeepComponents(mesh, TrianglesSeen(scene, *surface, 2));
+    surface.reset();
+    int kept = 0;
+    TriangleComponents(mesh, &kept);
+    spdlog::info("kept the {} of {} surface components that a view sees ({} of {} triangles)", kept,
+                 components, mesh.triangles.size(), before);
+    if (mesh.Empty()) throw InputError("no view sees the reconstructed surface");
+  }
   if (config.view_map_stride > 0) surface.emplace(mesh, false);
   TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
   WriteMesh(out / "mesh.ply", mesh);

@@ -125,12 +125,14 @@ Registry MakeRegistry(ReconstructConfig& c) {
   Number(r, "occupancy.decay", t.occupancy.decay, 0.0, 1.0);
   Number(r, "occupancy.update_interval", t.occupancy.update_interval, 1, 1000000);
   Number(r, "occupancy.warmup_steps", t.occupancy.warmup_steps, 0, 1000000);
+  Number(r, "occupancy.stop_transmittance", t.occupancy.stop_transmittance, 0.0, 0.999);
   Number(r, "scene.training_half_extent", t.training_half_extent, 1e-6, 1e6);
   Number(r, "scene.margin", t.scene_box.margin, 0.0, 10.0);
   Number(r, "extract.resolution", c.extract.resolution, 16, 4096);
   Number(r, "extract.coarse_resolution", c.extract.coarse_resolution, 4, 1024);
   Number(r, "extract.margin", c.extract.margin, 0.0, 10.0);
   Number(r, "extract.band", c.extract.band, 1.0, 1000.0);
+  Flag(r, "extract.drop_unseen", c.drop_unseen);
   Number(r, "output.view_map_stride", c.view_map_stride, 0, 1024);
   return r;
 }

@@ -17,6 +17,10 @@ struct ReconstructConfig {
   // Per-view output maps (SPEC §8) at every n-th pixel; 0: none. Rendering all 37 views at
   // full size costs about as much as a few hundred training steps.
   int view_map_stride = 1;
+  // Drop the mesh's connected components that no view sees (the ray through every second
+  // pixel of every view meets them nowhere first): surfaces the field forms inside the solid,
+  // where rays end and nothing trains it, and the underside of the substrate.
+  bool drop_unseen = true;
 };
 
 // Nested maps are flattened to dotted keys. Unknown keys and bad values are InputErrors

@@ -62,5 +62,35 @@ TEST(ExtractSurface, NoSignChangeGivesAnEmptyMesh) {
   EXPECT_TRUE(ExtractSurface(Sphere({0, 0, 0}, 10), box, {}).Empty());
 }
 
+// A solid shell (3 > r > 1) has two surfaces: the outside and a bubble within. Keeping the
+// component of one outer triangle keeps exactly the outer sphere, with only its vertices.
+TEST(KeepComponents, KeepsTheComponentsOfTheGivenTriangles) {
+  const SceneBox box{Eigen::Vector3d::Constant(-4), Eigen::Vector3d::Constant(4)};
+  ExtractionOptions options;
+  options.resolution = 128;
+  const SdfFunction shell = [](const float* p, std::size_t n, float* f) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const float r = Eigen::Vector3f(p[3 * i], p[3 * i + 1], p[3 * i + 2]).norm();
+      f[i] = std::max(r - 3.0f, 1.0f - r);
+    }
+  };
+  const TriangleMesh mesh = ExtractSurface(shell, box, options);
+  int count = 0;
+  const std::vector<int> labels = TriangleComponents(mesh, &count);
+  ASSERT_EQ(count, 2);
+  int outer = -1;
+  for (std::size_t i = 0; i < mesh.triangles.size() && outer < 0; ++i)
+    if (mesh.vertices[mesh.triangles[i][0]].norm() > 2) outer = static_cast<int>(i);
+  ASSERT_GE(outer, 0);
+  const TriangleMesh kept = KeepComponents(mesh, {outer, outer});
+  for (const Eigen::Vector3d& v : kept.vertices) ASSERT_NEAR(v.norm(), 3.0, 0.05);
+  EXPECT_NEAR(SurfaceArea(kept), 4 * kPi * 9, 0.01 * 4 * kPi * 9);
+  EXPECT_NEAR(SurfaceArea(kept) + 4 * kPi, SurfaceArea(mesh), 0.02 * SurfaceArea(mesh));
+  std::size_t used = 0;
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) used += labels[i] == labels[outer];
+  EXPECT_EQ(kept.triangles.size(), used);
+  EXPECT_TRUE(KeepComponents(mesh, {}).Empty());
+}
+
 }  // namespace
 }  // namespace semfield

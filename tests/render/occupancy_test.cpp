@@ -1,6 +1,7 @@
 #include "semfield/render/occupancy_grid.h"
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -71,6 +72,38 @@ TEST(OccupancyGrid, SampledUpdatesFollowAMovingSurface) {
   }
   EXPECT_FALSE(grid.Occupied({-2, 0, 0}));  // on the old sphere only
   EXPECT_LT(grid.OccupiedFraction(), 0.15);
+}
+
+// A cell is marked inside only when all of it lies deeper in the solid than −ln(1/ε)/s, so
+// a ray that reaches it from outside keeps less than ε of its transmittance.
+TEST(OccupancyGrid, MarksOnlyCellsDeepInsideTheSolid) {
+  const SceneBox box{Eigen::Vector3d::Constant(-5), Eigen::Vector3d::Constant(5)};
+  OccupancyOptions options;
+  options.resolution = 32;
+  const double s = 50;
+  const double depth = std::log(1.0 / options.stop_transmittance) / s;  // 0.18
+  OccupancyGrid grid(box, options);
+  options.stop_transmittance = 0;
+  OccupancyGrid no_stop(box, options);
+  std::mt19937_64 rng(5);
+  for (int update = 0; update < 20; ++update) {
+    grid.Update(Sphere, s, 0.0474, rng);
+    no_stop.Update(Sphere, s, 0.0474, rng);
+  }
+  std::mt19937 prng(6);
+  std::normal_distribution<double> n(0, 1);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < 5000; ++i) {
+    const Eigen::Vector3d direction = Eigen::Vector3d(n(prng), n(prng), n(prng)).normalized();
+    const double shallow = 2 - depth + u(prng) * (3 - 2 + depth);  // radius 1.82 … 3
+    ASSERT_FALSE(grid.Inside(shallow * direction)) << "radius " << shallow;
+    // The cells of 0.31 have a half-diagonal of 0.27: cells within 2 − 0.18 − 2·0.27 are whole
+    // and deep enough.
+    const double deep = u(prng) * 1.2;
+    ASSERT_TRUE(grid.Inside(deep * direction)) << "radius " << deep;
+    ASSERT_FALSE(no_stop.Inside(deep * direction));
+  }
+  EXPECT_EQ(no_stop.InsideFraction(), 0.0);
 }
 
 TEST(OccupancyGrid, StartsFullyOccupied) {

@@ -1,5 +1,7 @@
 #pragma once
 // Small geometric utilities on triangle meshes.
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "semfield/core/triangle_mesh.h"
@@ -11,5 +13,11 @@ double SurfaceArea(const TriangleMesh& mesh);
 double SignedVolume(const TriangleMesh& mesh);
 // Applies x → x·scale + offset to every vertex.
 void TransformVertices(TriangleMesh& mesh, double scale, const Eigen::Vector3d& offset);
+
+// Connected components of the triangles (joined where they share a vertex): a label per
+// triangle, 0 … count − 1 in order of first appearance.
+std::vector<int> TriangleComponents(const TriangleMesh& mesh, int* count = nullptr);
+// The components that contain at least one of `triangles`, with only the vertices they use.
+TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& triangles);
 
 }  // namespace semfield

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
@@ -17,6 +18,8 @@ void OccupancyOptions::Check() const {
   if (!(decay >= 0 && decay <= 1)) ThrowSettingError("occupancy.decay", "must be in [0, 1]");
   if (update_interval < 1) ThrowSettingError("occupancy.update_interval", "must be at least 1");
   if (warmup_steps < 0) ThrowSettingError("occupancy.warmup_steps", "must be >= 0");
+  if (!(stop_transmittance >= 0 && stop_transmittance < 1))
+    ThrowSettingError("occupancy.stop_transmittance", "must be in [0, 1)");
 }
 
 OccupancyGrid::OccupancyGrid(const SceneBox& box, const OccupancyOptions& options)
@@ -28,6 +31,7 @@ OccupancyGrid::OccupancyGrid(const SceneBox& box, const OccupancyOptions& option
   // Every cell is occupied until the first update, which alone then decides (values 0).
   values_.assign(cells, 0.0f);
   occupied_.assign(cells, 1);
+  inside_.assign(cells, 0);
 }
 
 void OccupancyGrid::Update(const SdfBatch& sdf, double s, double step, std::mt19937_64& rng,
@@ -54,8 +58,14 @@ void OccupancyGrid::Update(const SdfBatch& sdf, double s, double step, std::mt19
   auto cell_of = [&](std::size_t k) { return all_cells ? k : visit[k]; };
   const Eigen::Vector3d cell = (box_.hi - box_.lo) / R;
   const double half_diagonal = 0.5 * cell.norm();
+  // Inside when the SDF at the point plus the half-diagonal (the field is close to
+  // 1-Lipschitz) is still below −ln(1/ε)/s.
+  const double eps = options_.stop_transmittance;
+  const double inside_below = eps > 0 ? -(half_diagonal + std::log(1.0 / eps) / s)
+                                      : -std::numeric_limits<double>::infinity();
   const std::uint64_t seed = rng();
   std::vector<float> points(3 * n), values(n);
+  std::vector<std::uint8_t> inside(n);
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < static_cast<std::int64_t>(n); ++k) {
     const std::size_t i = cell_of(k);
@@ -72,17 +82,25 @@ void OccupancyGrid::Update(const SdfBatch& sdf, double s, double step, std::mt19
   sdf(points.data(), n, values.data());
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < static_cast<std::int64_t>(n); ++k) {
+    inside[k] = values[k] < inside_below;
     const double nearest = std::max(std::abs(static_cast<double>(values[k])) - half_diagonal, 0.0);
     values[k] = static_cast<float>(NeusAlpha<double>(nearest, -1.0, step, s, 0.0).alpha);
   }
-  // Serial: a cell drawn twice takes the larger of its two values.
+  // Serial: a cell drawn twice takes the larger of its two values and is inside only if both
+  // visits found it so.
   const float decay = static_cast<float>(options_.decay);
   if (all_cells) {
-    for (std::size_t i = 0; i < cells; ++i) values_[i] = std::max(values_[i] * decay, values[i]);
+    for (std::size_t i = 0; i < cells; ++i) {
+      values_[i] = std::max(values_[i] * decay, values[i]);
+      inside_[i] = inside[i];
+    }
   } else {
+    std::vector<std::uint8_t> seen(cells, 0);
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = visit[k];
       values_[i] = std::max(values_[i] * decay, values[k]);
+      inside_[i] = seen[i] ? inside_[i] && inside[k] : inside[k];
+      seen[i] = 1;
     }
   }
   RefreshBits();
@@ -93,17 +111,25 @@ void OccupancyGrid::RefreshBits() {
   for (size_t i = 0; i < values_.size(); ++i) occupied_[i] = values_[i] > threshold;
 }
 
-bool OccupancyGrid::Occupied(const Eigen::Vector3d& p) const {
+std::size_t OccupancyGrid::CellOf(const Eigen::Vector3d& p) const {
   const Eigen::Vector3d u = box_.ToUnit(p) * options_.resolution;
   const int R = options_.resolution;
   const int x = std::clamp(static_cast<int>(std::floor(u.x())), 0, R - 1);
   const int y = std::clamp(static_cast<int>(std::floor(u.y())), 0, R - 1);
   const int z = std::clamp(static_cast<int>(std::floor(u.z())), 0, R - 1);
-  return occupied_[(static_cast<size_t>(z) * R + y) * R + x];
+  return (static_cast<size_t>(z) * R + y) * R + x;
 }
+
+bool OccupancyGrid::Occupied(const Eigen::Vector3d& p) const { return occupied_[CellOf(p)]; }
+
+bool OccupancyGrid::Inside(const Eigen::Vector3d& p) const { return inside_[CellOf(p)]; }
 
 double OccupancyGrid::OccupiedFraction() const {
   return static_cast<double>(std::count(occupied_.begin(), occupied_.end(), 1)) / occupied_.size();
+}
+
+double OccupancyGrid::InsideFraction() const {
+  return static_cast<double>(std::count(inside_.begin(), inside_.end(), 1)) / inside_.size();
 }
 
 }  // namespace semfield

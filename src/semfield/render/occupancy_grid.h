@@ -1,7 +1,8 @@
 #pragma once
 // Occupancy grid for empty-space skipping (SPEC §5): 128³ cells over the scene box
 // (training coordinates), refreshed from the current field every few steps, as nerfacc's
-// estimator does for NeuS.
+// estimator does for NeuS. It also marks the cells its last visit found deep inside the solid,
+// where a ray ends (see OccupancyOptions::stop_transmittance).
 #include <cstdint>
 #include <functional>
 #include <random>
@@ -16,12 +17,27 @@ namespace semfield {
 struct OccupancyOptions {
   int resolution = 128;      // cells per axis
   double threshold = 0.001;  // keep a cell whose NeuS alpha (one step Δ) exceeds this
-  double decay = 0.95;       // exponential moving average of the cell's alpha, per update
+  // Exponential moving average of the cell's alpha, per update. SPEC §5 (nerfacc) says 0.95;
+  // a cell then takes ~120 visits to forget an alpha of 0.5, longer than our 3000 steps
+  // (after step 256 a cell is visited every 2–4 updates), so the early, blurry field's cells
+  // stay occupied to the end: at step 3000 of the terrace, 62 % of the cells against 16 %
+  // for a fresh refresh. 0.8 forgets in ~28 visits and, on the full-size terrace at the
+  // default budget, gives 0.134 µm Chamfer and 7.3° normal error against 0.139 µm and 8.3°
+  // in the same time (bench/README.md "Reconstruction").
+  double decay = 0.8;
   int update_interval = 16;  // training steps between updates
   // Updates before this training step visit every cell; later ones, as nerfacc's, a quarter
   // of the cells drawn uniformly plus as many drawn from the occupied ones (all of them if
   // fewer), so an update costs about half a full pass or less.
   int warmup_steps = 256;
+  // Early ray termination, our addition (nerfacc's early_stop_eps plays this part when the
+  // estimator is given the field): a cell whose every point the last visit found at SDF
+  // below −ln(1/ε)/s, with ε this value, lies where a ray that has crossed the surface keeps
+  // less than ε of its transmittance (NeuS: T ≈ σ(s·f) past a surface), so rays end at it.
+  // Without it the maximum-EMA keeps cells the early, blurrier field occupied for most of a
+  // 3000-step run (0.95 per visit), and a third of a step's samples lie behind the surface.
+  // 0 turns it off.
+  double stop_transmittance = 1e-4;
 
   void Check() const;
 };
@@ -40,23 +56,33 @@ class OccupancyGrid {
   // reduced by the cell's half-diagonal (the field is close to 1-Lipschitz), so a cell the surface
   // passes through stays occupied even when s is large and the random point lies away from the
   // surface; this is our addition to nerfacc's rule, which can lose thin surfaces at high s.
+  // A visited cell's inside mark is set anew from the same SDF value (no average: a mark must
+  // follow the current field).
   void Update(const SdfBatch& sdf, double s, double step, std::mt19937_64& rng,
               bool all_cells = true);
 
   bool Occupied(const Eigen::Vector3d& p) const;
+  // Where a ray ends: the cell of p is marked deep inside the solid.
+  bool Inside(const Eigen::Vector3d& p) const;
   double OccupiedFraction() const;
+  double InsideFraction() const;
   const SceneBox& box() const { return box_; }
   int resolution() const { return options_.resolution; }
-  // Raw cell values and occupancy bits, for checkpoints.
+  // Raw cell values and inside marks, for checkpoints (RefreshBits after setting values).
   std::vector<float>& values() { return values_; }
   const std::vector<float>& values() const { return values_; }
+  std::vector<std::uint8_t>& inside() { return inside_; }
+  const std::vector<std::uint8_t>& inside() const { return inside_; }
   void RefreshBits();
 
  private:
+  std::size_t CellOf(const Eigen::Vector3d& p) const;
+
   SceneBox box_;
   OccupancyOptions options_;
   std::vector<float> values_;
   std::vector<std::uint8_t> occupied_;
+  std::vector<std::uint8_t> inside_;
 };
 
 }  // namespace semfield

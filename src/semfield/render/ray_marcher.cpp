@@ -45,7 +45,11 @@ void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGr
       if (hi <= lo) continue;
       if (!windows.empty() && start + options.step <= windows[r].x()) continue;
       const double mid = 0.5 * (lo + hi);
-      if (grid && !grid->Occupied(ray.At(mid))) continue;
+      if (grid) {
+        const Eigen::Vector3d p = ray.At(mid);
+        if (grid->Inside(p)) break;
+        if (!grid->Occupied(p)) continue;
+      }
       ts.push_back(static_cast<float>(mid));
       dts.push_back(static_cast<float>(hi - lo));
     }

@@ -33,6 +33,8 @@ struct RaySampleBatch {
 // ray draws its offset from its own counter-based stream. With `windows` (one per ray),
 // ray r keeps only the intervals that overlap [windows[r].x(), windows[r].y()] — the same
 // intervals, at the same places, as without a window; an empty window gives no samples.
+// With a grid, intervals whose midpoint lies in an empty cell are skipped and a ray ends at
+// the first midpoint in a cell marked inside the solid.
 void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGrid* grid,
                const MarchOptions& options, std::uint64_t seed, RaySampleBatch& out,
                std::span<const Eigen::Vector2f> windows = {});

@@ -28,8 +28,9 @@ struct CosAnneal {
 // SPEC §5: start with initial_rays per step; after each step
 // rays ← min(0.9·rays + 0.1·rays·(target_samples / samples_used), max_rays).
 // target_samples defaults to ¼ of SPEC's 256 × 1024: on the full-size terrace (37 views of
-// 1024 × 768, 3000 steps) it reaches the full budget's accuracy in a third of the time and
-// keeps the whole reconstruction within 10 minutes on 2 cores (bench/README.md).
+// 1024 × 768, 3000 steps) it reaches the full budget's accuracy (the max_rays cap binds at
+// both once rays end inside the solid) and keeps the whole reconstruction within 10 minutes
+// on 2 cores (bench/README.md).
 struct RayBudgetOptions {
   int initial_rays = 256;
   int max_rays = 8192;

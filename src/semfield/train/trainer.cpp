@@ -44,6 +44,7 @@ void PackBseGradient(const BseParameters& g, int K, std::span<float> flat) {
 constexpr char kStateFile[] = "state.json";
 constexpr char kParamsFile[] = "params.bin";
 constexpr char kOccupancyFile[] = "occupancy.bin";
+constexpr char kCheckpointFormat[] = "semfield-checkpoint/2";  // 2: occupancy inside marks
 
 }  // namespace
 
@@ -226,10 +227,14 @@ StepStats Trainer::Step() {
 void Trainer::SaveCheckpoint(const std::filesystem::path& folder) const {
   std::filesystem::create_directories(folder);
   SaveParameters(folder / kParamsFile, store_, &adam_);
+  // occupancy.bin: the cells' float values, then their inside marks, one byte each.
   const auto& values = occupancy_.values();
-  WriteFileAtomically(folder / kOccupancyFile,
-                      std::as_bytes(std::span(values.data(), values.size())));
-  nlohmann::json state = {{"format", "semfield-checkpoint/1"},
+  const auto& inside = occupancy_.inside();
+  std::vector<std::byte> occupancy(values.size() * sizeof(float) + inside.size());
+  std::memcpy(occupancy.data(), values.data(), values.size() * sizeof(float));
+  std::memcpy(occupancy.data() + values.size() * sizeof(float), inside.data(), inside.size());
+  WriteFileAtomically(folder / kOccupancyFile, occupancy);
+  nlohmann::json state = {{"format", kCheckpointFormat},
                           {"step", step_},
                           {"adam_step", adam_.step_count()},
                           {"ray_budget", budget_.state()},
@@ -246,14 +251,17 @@ void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
     std::ifstream in(state_path);
     if (!in) ThrowFileError(state_path, "missing (not a checkpoint folder)");
     state = nlohmann::json::parse(in);
-    if (state.at("format") != "semfield-checkpoint/1") ThrowFileError(state_path, "unknown format");
+    if (state.at("format") != kCheckpointFormat)
+      ThrowFileError(state_path, "format is not " + std::string(kCheckpointFormat) +
+                                     " (written by another version of semfield)");
     if (state.at("seed").get<std::uint64_t>() != options_.seed)
       ThrowFileError(state_path, "was written with another seed; resume needs the same settings");
   } catch (const nlohmann::json::exception& e) {
     ThrowFileError(state_path, std::string("corrupt: ") + e.what());
   }
   const std::vector<std::byte> occupancy = ReadFileBytes(folder / kOccupancyFile);
-  if (occupancy.size() != occupancy_.values().size() * sizeof(float) ||
+  const std::size_t cells = occupancy_.values().size();
+  if (occupancy.size() != cells * (sizeof(float) + 1) ||
       state["occupancy_cells"].get<std::size_t>() != occupancy_.values().size())
     ThrowFileError(folder / kOccupancyFile, "does not match the occupancy grid's size");
   AdamW adam = adam_;
@@ -261,7 +269,8 @@ void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
   if (adam.step_count() != state["adam_step"].get<std::int64_t>())
     ThrowFileError(folder / kParamsFile, "belongs to another step than state.json");
   adam_ = std::move(adam);
-  std::memcpy(occupancy_.values().data(), occupancy.data(), occupancy.size());
+  std::memcpy(occupancy_.values().data(), occupancy.data(), cells * sizeof(float));
+  std::memcpy(occupancy_.inside().data(), occupancy.data() + cells * sizeof(float), cells);
   step_ = state["step"].get<int>();
   if (step_ > 0) occupancy_.RefreshBits();  // at step 0 the grid has not been updated yet
   budget_.set_state(state["ray_budget"].get<double>());

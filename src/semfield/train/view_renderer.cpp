@@ -125,4 +125,22 @@ ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride, const RayC
   return maps;
 }
 
+std::vector<int> TrianglesSeen(const TrainingScene& scene, const RayCaster& surface, int stride) {
+  const int H = (scene.height + stride - 1) / stride, W = (scene.width + stride - 1) / stride;
+  std::vector<std::vector<int>> hits(scene.views.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::int64_t v = 0; v < static_cast<std::int64_t>(scene.views.size()); ++v)
+    for (int r = 0; r < H; ++r)
+      for (int c = 0; c < W; ++c) {
+        const RayHit hit =
+            surface.Intersect(scene.PixelRay(static_cast<int>(v), c * stride, r * stride));
+        if (hit.triangle >= 0) hits[v].push_back(hit.triangle);
+      }
+  std::vector<int> seen;
+  for (const auto& h : hits) seen.insert(seen.end(), h.begin(), h.end());
+  std::sort(seen.begin(), seen.end());
+  seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
+  return seen;
+}
+
 }  // namespace semfield

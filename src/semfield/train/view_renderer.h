@@ -49,4 +49,8 @@ struct ViewMaps {
 ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride = 1,
                         const RayCaster* surface = nullptr);
 
+// The triangles of `surface` (training coordinates) that a ray through every stride-th
+// pixel of some view meets first; each listed once.
+std::vector<int> TrianglesSeen(const TrainingScene& scene, const RayCaster& surface, int stride);
+
 }  // namespace semfield
