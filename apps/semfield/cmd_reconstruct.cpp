@@ -231,12 +231,9 @@ int RunReconstruct(const ReconstructArgs& args) {
   if (config.drop_unseen) {
     surface.emplace(mesh, false);
     const std::size_t before = mesh.triangles.size();
-    int components = 0;
-    TriangleComponents(mesh, &components);
-    mesh = KeepComponents(mesh, TrianglesSeen(scene, *surface, 2));
+    int kept = 0, components = 0;
+    mesh = KeepComponents(mesh, TrianglesSeen(scene, *surface, 2), &kept, &components);
     surface.reset();
-    int kept = 0;
-    TriangleComponents(mesh, &kept);
     spdlog::info("kept the {} of {} surface components that a view sees ({} of {} triangles)", kept,
                  components, mesh.triangles.size(), before);
     if (mesh.Empty()) throw InputError("no view sees the reconstructed surface");

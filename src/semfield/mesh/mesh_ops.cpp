@@ -1,5 +1,6 @@
 #include "semfield/mesh/mesh_ops.h"
 
+#include <algorithm>
 #include <numeric>
 #include <stdexcept>
 
@@ -47,7 +48,8 @@ std::vector<int> TriangleComponents(const TriangleMesh& mesh, int* count) {
   return labels;
 }
 
-TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& triangles) {
+TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& triangles, int* kept,
+                            int* total) {
   int count = 0;
   const std::vector<int> labels = TriangleComponents(mesh, &count);
   std::vector<char> keep(count, 0);
@@ -56,6 +58,8 @@ TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& tr
       throw std::out_of_range("KeepComponents: triangle index out of range");
     keep[labels[t]] = 1;
   }
+  if (kept) *kept = static_cast<int>(std::count(keep.begin(), keep.end(), 1));
+  if (total) *total = count;
   TriangleMesh out;
   std::vector<int> new_index(mesh.vertices.size(), -1);
   for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {

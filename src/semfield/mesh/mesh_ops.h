@@ -17,7 +17,9 @@ void TransformVertices(TriangleMesh& mesh, double scale, const Eigen::Vector3d& 
 // Connected components of the triangles (joined where they share a vertex): a label per
 // triangle, 0 … count − 1 in order of first appearance.
 std::vector<int> TriangleComponents(const TriangleMesh& mesh, int* count = nullptr);
-// The components that contain at least one of `triangles`, with only the vertices they use.
-TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& triangles);
+// The components that contain at least one of `triangles`, with only the vertices they use;
+// `kept` and `total` (optional) receive the number of components kept and in all.
+TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& triangles,
+                            int* kept = nullptr, int* total = nullptr);
 
 }  // namespace semfield

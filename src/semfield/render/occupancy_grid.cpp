@@ -87,7 +87,7 @@ void OccupancyGrid::Update(const SdfBatch& sdf, double s, double step, std::mt19
     values[k] = static_cast<float>(NeusAlpha<double>(nearest, -1.0, step, s, 0.0).alpha);
   }
   // Serial: a cell drawn twice takes the larger of its two values and is inside only if both
-  // visits found it so.
+  // visits found it so (all of a sample's cells are set first, then each visit can clear).
   const float decay = static_cast<float>(options_.decay);
   if (all_cells) {
     for (std::size_t i = 0; i < cells; ++i) {
@@ -95,12 +95,11 @@ void OccupancyGrid::Update(const SdfBatch& sdf, double s, double step, std::mt19
       inside_[i] = inside[i];
     }
   } else {
-    std::vector<std::uint8_t> seen(cells, 0);
+    for (std::size_t k = 0; k < n; ++k) inside_[visit[k]] = 1;
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = visit[k];
       values_[i] = std::max(values_[i] * decay, values[k]);
-      inside_[i] = seen[i] ? inside_[i] && inside[k] : inside[k];
-      seen[i] = 1;
+      inside_[i] &= inside[k];
     }
   }
   RefreshBits();
@@ -120,9 +119,11 @@ std::size_t OccupancyGrid::CellOf(const Eigen::Vector3d& p) const {
   return (static_cast<size_t>(z) * R + y) * R + x;
 }
 
-bool OccupancyGrid::Occupied(const Eigen::Vector3d& p) const { return occupied_[CellOf(p)]; }
-
-bool OccupancyGrid::Inside(const Eigen::Vector3d& p) const { return inside_[CellOf(p)]; }
+OccupancyGrid::Cell OccupancyGrid::At(const Eigen::Vector3d& p) const {
+  const std::size_t i = CellOf(p);
+  if (inside_[i]) return Cell::kInside;
+  return occupied_[i] ? Cell::kOccupied : Cell::kEmpty;
+}
 
 double OccupancyGrid::OccupiedFraction() const {
   return static_cast<double>(std::count(occupied_.begin(), occupied_.end(), 1)) / occupied_.size();

@@ -34,9 +34,7 @@ struct OccupancyOptions {
   // estimator is given the field): a cell whose every point the last visit found at SDF
   // below −ln(1/ε)/s, with ε this value, lies where a ray that has crossed the surface keeps
   // less than ε of its transmittance (NeuS: T ≈ σ(s·f) past a surface), so rays end at it.
-  // Without it the maximum-EMA keeps cells the early, blurrier field occupied for most of a
-  // 3000-step run (0.95 per visit), and a third of a step's samples lie behind the surface.
-  // 0 turns it off.
+  // Without it a third of a step's samples lay behind the surface. 0 turns it off.
   double stop_transmittance = 1e-4;
 
   void Check() const;
@@ -61,9 +59,12 @@ class OccupancyGrid {
   void Update(const SdfBatch& sdf, double s, double step, std::mt19937_64& rng,
               bool all_cells = true);
 
-  bool Occupied(const Eigen::Vector3d& p) const;
-  // Where a ray ends: the cell of p is marked deep inside the solid.
-  bool Inside(const Eigen::Vector3d& p) const;
+  // What a ray does at p: skip an empty cell, sample an occupied one, end in one marked
+  // deep inside the solid. One cell lookup (the marcher's inner loop).
+  enum class Cell : std::uint8_t { kEmpty, kOccupied, kInside };
+  Cell At(const Eigen::Vector3d& p) const;
+  bool Occupied(const Eigen::Vector3d& p) const { return occupied_[CellOf(p)]; }
+  bool Inside(const Eigen::Vector3d& p) const { return inside_[CellOf(p)]; }
   double OccupiedFraction() const;
   double InsideFraction() const;
   const SceneBox& box() const { return box_; }

@@ -46,9 +46,9 @@ void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGr
       if (!windows.empty() && start + options.step <= windows[r].x()) continue;
       const double mid = 0.5 * (lo + hi);
       if (grid) {
-        const Eigen::Vector3d p = ray.At(mid);
-        if (grid->Inside(p)) break;
-        if (!grid->Occupied(p)) continue;
+        const OccupancyGrid::Cell cell = grid->At(ray.At(mid));
+        if (cell == OccupancyGrid::Cell::kInside) break;
+        if (cell == OccupancyGrid::Cell::kEmpty) continue;
       }
       ts.push_back(static_cast<float>(mid));
       dts.push_back(static_cast<float>(hi - lo));

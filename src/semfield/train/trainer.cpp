@@ -262,7 +262,7 @@ void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
   const std::vector<std::byte> occupancy = ReadFileBytes(folder / kOccupancyFile);
   const std::size_t cells = occupancy_.values().size();
   if (occupancy.size() != cells * (sizeof(float) + 1) ||
-      state["occupancy_cells"].get<std::size_t>() != occupancy_.values().size())
+      state["occupancy_cells"].get<std::size_t>() != cells)
     ThrowFileError(folder / kOccupancyFile, "does not match the occupancy grid's size");
   AdamW adam = adam_;
   LoadParameters(folder / kParamsFile, store_, &adam);

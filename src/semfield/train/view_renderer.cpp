@@ -138,8 +138,6 @@ std::vector<int> TrianglesSeen(const TrainingScene& scene, const RayCaster& surf
       }
   std::vector<int> seen;
   for (const auto& h : hits) seen.insert(seen.end(), h.begin(), h.end());
-  std::sort(seen.begin(), seen.end());
-  seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
   return seen;
 }
 

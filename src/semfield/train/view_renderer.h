@@ -50,7 +50,7 @@ ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride = 1,
                         const RayCaster* surface = nullptr);
 
 // The triangles of `surface` (training coordinates) that a ray through every stride-th
-// pixel of some view meets first; each listed once.
+// pixel of some view meets first (a triangle once per ray that meets it).
 std::vector<int> TrianglesSeen(const TrainingScene& scene, const RayCaster& surface, int stride);
 
 }  // namespace semfield
