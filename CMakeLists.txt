@@ -21,6 +21,12 @@ list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(SemfieldFlags)
 include(SemfieldDependencies)
 
+# Modules in dependency order. A module sees the headers of itself and of the modules before
+# it, and no others: semfield_add_module gives each module an include folder of links to
+# exactly those (build/module_include/<module>), so that an upward include fails to compile,
+# and refuses a dependency on a later module (tests/layering probes it).
+set(SEMFIELD_MODULE_ORDER core io field physics geometry render mesh sim train baseline eval
+                          pipeline)
 add_subdirectory(src/semfield)
 add_subdirectory(apps/semfield)
 if(SEMFIELD_BUILD_TESTS)

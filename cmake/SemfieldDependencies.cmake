@@ -19,11 +19,32 @@ endif()
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/cmake/OpenVDB" "/usr/local/lib/cmake/OpenVDB")
 find_package(OpenVDB QUIET)
 
-# semfield_add_module(NAME SOURCES ... DEPS ...): one static library per module of src/.
+# semfield_add_module(NAME SOURCES ... DEPS ...): one static library per module of src/. Its
+# include folder holds links to the folders of NAME and of the modules before it in
+# SEMFIELD_MODULE_ORDER, nothing else, so that "semfield/<later module>/..." is not found.
 function(semfield_add_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  list(FIND SEMFIELD_MODULE_ORDER ${name} position)
+  if(position LESS 0)
+    message(FATAL_ERROR "module '${name}' is not listed in SEMFIELD_MODULE_ORDER")
+  endif()
+  math(EXPR visible_count "${position} + 1")
+  list(SUBLIST SEMFIELD_MODULE_ORDER 0 ${visible_count} visible)
+  foreach(dep IN LISTS ARG_DEPS)
+    if(dep MATCHES "^semfield_(.+)$" AND NOT CMAKE_MATCH_1 IN_LIST visible)
+      message(FATAL_ERROR "module '${name}' may not depend on '${CMAKE_MATCH_1}', which comes "
+                          "after it in SEMFIELD_MODULE_ORDER")
+    endif()
+  endforeach()
+  set(include_root "${PROJECT_BINARY_DIR}/module_include/${name}")
+  file(REMOVE_RECURSE "${include_root}")
+  file(MAKE_DIRECTORY "${include_root}/semfield")
+  foreach(module IN LISTS visible)
+    file(CREATE_LINK "${PROJECT_SOURCE_DIR}/src/semfield/${module}"
+         "${include_root}/semfield/${module}" SYMBOLIC)
+  endforeach()
   add_library(semfield_${name} STATIC ${ARG_SOURCES})
-  target_include_directories(semfield_${name} PUBLIC "${PROJECT_SOURCE_DIR}/src")
+  target_include_directories(semfield_${name} PUBLIC "${include_root}")
   target_link_libraries(semfield_${name} PUBLIC semfield_flags ${ARG_DEPS})
   set_property(GLOBAL APPEND PROPERTY SEMFIELD_MODULES semfield_${name})
 endfunction()

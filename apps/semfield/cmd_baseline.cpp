@@ -62,7 +62,7 @@ double WriteResult(const fs::path& out, const Dataset& dataset, const TriangleMe
 
 int RunTsdf(const BaselineArgs& args) {
   const auto started = Clock::now();
-  args.tsdf.Check();
+  args.tsdf.Check("tsdf.");
   const Dataset dataset = ReadDataset(args.dataset);
   const double reading = Seconds(started);
   TsdfStats stats;
@@ -98,7 +98,7 @@ int RunTsdf(const BaselineArgs& args) {
 
 int RunPhotometric(const BaselineArgs& args) {
   const auto started = Clock::now();
-  args.photometric.Check();
+  args.photometric.Check("photometric.");
   const Dataset dataset = ReadDataset(args.dataset);
   const double reading = Seconds(started);
   const PhotometricStereoResult r = PhotometricStereo(dataset, args.photometric);

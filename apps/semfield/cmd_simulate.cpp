@@ -68,8 +68,8 @@ int RunSimulate(SimulateArgs& args) {
   if (args.size.size() != 2) ThrowSettingError("size", "needs WIDTH HEIGHT");
   options.width = args.size[0];
   options.height = args.size[1];
-  options.projection = ParseProjection(args.projection);
-  options.detector_type = ParseDetectorType(args.detector);
+  options.projection = ParseEnum<Projection>(args.projection);
+  options.detector_type = ParseEnum<DetectorType>(args.detector);
   options.detector.segment_azimuths_deg =
       args.azimuths.empty() ? DefaultSegmentAzimuthsDeg(options.detector_type) : args.azimuths;
   if (!args.views.empty()) options.views = ParseViews(args.views);
@@ -81,13 +81,13 @@ int RunSimulate(SimulateArgs& args) {
     options.name = std::filesystem::path(args.mesh).stem().string();
     options.specimen_class = SpecimenClass::kOther;
   } else {
-    const ProceduralSpecimen kind = ParseProceduralSpecimen(args.specimen);
+    const ProceduralSpecimen kind = ParseEnum<ProceduralSpecimen>(args.specimen);
     specimen = MakeSpecimen(kind, args.specimen_options);
     options.name = std::string(ToString(kind));
     options.specimen_class = ClassOf(kind);
   }
   if (!args.specimen_class.empty())
-    options.specimen_class = ParseSpecimenClass(args.specimen_class);
+    options.specimen_class = ParseEnum<SpecimenClass>(args.specimen_class);
   spdlog::info("specimen '{}': {} triangles", options.name, specimen.triangles.size());
 
   const auto start = std::chrono::steady_clock::now();

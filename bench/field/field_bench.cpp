@@ -24,6 +24,7 @@ struct Setup {
   ParameterStore store;
   SdfField field;
   std::vector<float> points, f, grad, dl_df, dl_dgrad;
+  FieldBatch batch;
 
   explicit Setup(size_t n) : field(FieldOptions{}, kBox, store) {
     std::mt19937_64 rng(1);
@@ -77,8 +78,8 @@ void BM_TrainingPass(benchmark::State& state) {
   const size_t n = state.range(0);
   Setup& s = SetupFor(n);
   for (auto _ : state) {
-    s.field.ForwardForTraining(s.points.data(), n, s.f.data(), s.grad.data());
-    s.field.Backward(s.points.data(), n, s.dl_df.data(), s.dl_dgrad.data());
+    s.field.ForwardForTraining(s.points.data(), n, s.f.data(), s.grad.data(), s.batch);
+    s.field.Backward(s.batch, s.dl_df.data(), s.dl_dgrad.data());
     s.store.ZeroGradients();
   }
   Report(state, n);

@@ -16,7 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "semfield/io/image.h"
+#include "semfield/io/image_file.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/sim/simulate.h"
 #include "semfield/sim/specimens.h"
@@ -142,7 +142,8 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  const semfield::ProceduralSpecimen kind = semfield::ParseProceduralSpecimen(specimen_name);
+  const semfield::ProceduralSpecimen kind =
+      semfield::ParseEnum<semfield::ProceduralSpecimen>(specimen_name);
   semfield::SpecimenOptions specimen_options;
   const TriangleMesh specimen = semfield::MakeSpecimen(kind, specimen_options);
   semfield::SimulationOptions options;

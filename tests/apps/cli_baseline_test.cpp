@@ -28,10 +28,8 @@ class CliBaseline : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
-    const testing::CliResult r = RunSemfield(
-        "simulate --specimen terrace --size 48 36 --views none:0,x:-20,x:20,y:-20,y:20 "
-        "--shadow-rays 4 --no-se -o " +
-        Data());
+    const testing::CliResult r =
+        testing::SimulateTinyTerrace(Data(), "--views none:0,x:-20,x:20,y:-20,y:20");
     ASSERT_EQ(r.status, 0) << r.output;
   }
   static void TearDownTestSuite() { delete dir_; }

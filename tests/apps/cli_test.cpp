@@ -57,22 +57,15 @@ TEST(Cli, PlanPrintsThirtySevenPoses) {
   EXPECT_NE(RunSemfield("plan --tilt-step 0").status, 0);
 }
 
-std::string Slurp(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::Slurp;
 
 // A tiny simulated dataset shared by the reconstruct tests.
 class CliReconstruct : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
-    const testing::CliResult r = RunSemfield(
-        "simulate --specimen terrace --size 48 36 --tilt-min -15 --tilt-max 15 "
-        "--tilt-step 15 --shadow-rays 4 --no-se -o " +
-        (dir_->path() / "data").string());
+    const testing::CliResult r = testing::SimulateTinyTerrace(
+        (dir_->path() / "data").string(), "--tilt-min -15 --tilt-max 15 --tilt-step 15");
     ASSERT_EQ(r.status, 0) << r.output;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -163,6 +156,29 @@ TEST_F(CliReconstruct, BadSettingsAndDatasetsAreClearErrors) {
   expect_error("reconstruct " + Data() + " -o " + out + " --resume --config " +
                    (dir_->path() / "good.yaml").string(),
                "checkpoint");
+}
+
+// Every key that config.yaml lists, set to a value no setting accepts, is refused with exit 2
+// and a message naming that key: the ranges are checked once (ReconstructionOptions::Check),
+// under the names the user typed, and nothing is written.
+TEST_F(CliReconstruct, EveryKeysBadValueNamesTheKey) {
+  const std::filesystem::path good = dir_->path() / "good_config";
+  const testing::CliResult r =
+      RunSemfield("reconstruct " + Data() + " -o " + good.string() + kSmall + " train.steps=1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream config(good / "config.yaml");
+  int keys = 0;
+  for (std::string line; std::getline(config, line);) {
+    const std::string key = line.substr(0, line.find(':'));
+    const std::filesystem::path out = dir_->path() / ("bad_" + key);
+    const testing::CliResult bad =
+        RunSemfield("reconstruct " + Data() + " -o " + out.string() + " " + key + "=-50");
+    EXPECT_EQ(bad.status, 2) << key << "\n" << bad.output;
+    EXPECT_NE(bad.output.find("setting '" + key + "'"), std::string::npos) << bad.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << key;
+    ++keys;
+  }
+  EXPECT_GT(keys, 50);
 }
 
 }  // namespace

@@ -24,4 +24,12 @@ inline CliResult RunSemfield(const std::string& arguments) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
 
+// The tiny simulated terrace the CLI tests share (48×36 px, 4 shadow rays, no SE images),
+// written by `semfield simulate` into `folder`; `views`: the simulate options choosing the
+// views (--views … or --tilt-…).
+inline CliResult SimulateTinyTerrace(const std::string& folder, const std::string& views) {
+  return RunSemfield("simulate --specimen terrace --size 48 36 " + views +
+                     " --shadow-rays 4 --no-se -o " + folder);
+}
+
 }  // namespace semfield::testing

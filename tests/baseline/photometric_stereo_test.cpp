@@ -10,7 +10,7 @@
 #include "semfield/baseline/frankot_chellappa.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stage.h"
-#include "semfield/io/image.h"
+#include "semfield/io/image_file.h"
 #include "semfield/physics/detector.h"
 
 namespace semfield {

@@ -10,8 +10,7 @@
 #include "semfield/eval/surface_metrics.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/mesh_io.h"
-#include "semfield/sim/simulate.h"
-#include "semfield/sim/specimens.h"
+#include "support/small_terrace.h"
 #include "support/temp_dir.h"
 
 namespace semfield {
@@ -35,21 +34,12 @@ class SimulatedTerrace : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
-    SimulationOptions o;
-    o.name = "terrace";
-    o.specimen_class = SpecimenClass::kTPL;
-    o.width = 96;
-    o.height = 72;
-    o.views = {{TiltAxis::kX, -30},
-               {TiltAxis::kNone, 0},
-               {TiltAxis::kX, 30},
-               {TiltAxis::kY, -30},
-               {TiltAxis::kY, 30}};
-    o.shadow_rays_per_segment = 16;
-    o.se_images = false;
-    SpecimenOptions specimen;
-    specimen.azimuth_segments = 128;
-    Simulate(MakeSpecimen(ProceduralSpecimen::kTerrace, specimen), o, dir_->path());
+    testing::SimulateSmallTerrace(dir_->path(), {},
+                                  {{TiltAxis::kX, -30},
+                                   {TiltAxis::kNone, 0},
+                                   {TiltAxis::kX, 30},
+                                   {TiltAxis::kY, -30},
+                                   {TiltAxis::kY, 30}});
     dataset_ = new Dataset(ReadDataset(dir_->path()));
     truth_ = new TriangleMesh(ReadMesh(dir_->path() / "truth" / "visible_mesh.ply"));
     metric_options_.samples = 20000;

@@ -101,8 +101,8 @@ TEST(Camera, RejectsBadMatrices) {
   bad_K(2, 2) = 2;
   EXPECT_THROW(Camera(Projection::kPinhole, bad_K, I, t, 8, 8), InputError);
   EXPECT_THROW(Camera(Projection::kPinhole, K, I, t, 0, 8), InputError);
-  EXPECT_THROW(ParseProjection("perspective"), InputError);
-  EXPECT_EQ(ParseProjection("pinhole"), Projection::kPinhole);
+  EXPECT_THROW(ParseEnum<Projection>("perspective"), InputError);
+  EXPECT_EQ(ParseEnum<Projection>("pinhole"), Projection::kPinhole);
 }
 
 }  // namespace

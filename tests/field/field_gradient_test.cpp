@@ -470,7 +470,7 @@ TEST(FieldThreads, ResultsAreBitwiseIndependentOfThreadCount) {
   auto run = [&](int threads, bool keep_batch) {
     FieldOptions options;
     options.log2_table_size = 14;
-    options.num_threads = threads;
+    options.threads = threads;
     ParameterStore store;
     SdfField field(options, kBox, store);
     // Make the encoding matter (the initialisation ignores it).
@@ -482,11 +482,13 @@ TEST(FieldThreads, ResultsAreBitwiseIndependentOfThreadCount) {
     r.f.resize(n);
     r.g.resize(3 * n);
     if (keep_batch) {
-      field.ForwardForTraining(points.data(), n, r.f.data(), r.g.data());
+      FieldBatch batch;
+      field.ForwardForTraining(points.data(), n, r.f.data(), r.g.data(), batch);
+      field.Backward(batch, a.data(), b.data());
     } else {
       field.ForwardWithGradient(points.data(), n, r.f.data(), r.g.data());
+      field.Backward(points.data(), n, a.data(), b.data());
     }
-    field.Backward(points.data(), n, a.data(), b.data());
     const auto tg = store.gradients(field.hash_grid_group());
     const auto mg = store.gradients(field.mlp_group());
     r.table_grad.assign(tg.begin(), tg.end());
@@ -535,16 +537,25 @@ TEST(FieldTraining, KeptBatchGivesTheSameGradients) {
   const auto mg = store.gradients(field.mlp_group());
   const std::vector<double> table_ref(tg.begin(), tg.end()), mlp_ref(mg.begin(), mg.end());
   store.ZeroGradients();
-  field.ForwardForTraining(points.data(), n, f2.data(), g2.data());
-  field.Backward(points.data(), n, a.data(), b.data());
+  FieldBatch batch;
+  field.ForwardForTraining(points.data(), n, f2.data(), g2.data(), batch);
+  EXPECT_EQ(batch.size(), n);
+  field.Backward(batch, a.data(), b.data());
   EXPECT_EQ(f1, f2);
   EXPECT_EQ(g1, g2);
   EXPECT_LT(RmsRelativeError(tg, table_ref), 1e-6);
   EXPECT_LT(RmsRelativeError(mg, mlp_ref), 1e-6);
-  // The kept batch is used once: a second Backward reads the table again, same result.
+  // The batch is consumed: a second Backward from it is a broken contract; the points alone
+  // read the table again, with the same result.
+  EXPECT_THROW(field.Backward(batch, a.data(), b.data()), std::logic_error);
   store.ZeroGradients();
   field.Backward(points.data(), n, a.data(), b.data());
   EXPECT_LT(RmsRelativeError(tg, table_ref), 1e-12);
+  // A batch belongs to the field that filled it.
+  ParameterStore other_store;
+  SdfField other(options, kBox, other_store);
+  field.ForwardForTraining(points.data(), n, f2.data(), g2.data(), batch);
+  EXPECT_THROW(other.Backward(batch, a.data(), b.data()), std::logic_error);
 }
 
 }  // namespace

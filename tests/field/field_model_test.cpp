@@ -141,9 +141,10 @@ TEST(FieldFit, AdamRegressesTheSdfOfABox) {
   const float eikonal_weight = 0.1f;
   std::vector<float> points, target, f(n), grad(3 * n), dl_df(n), dl_dgrad(3 * n);
   double eikonal = 0;
+  FieldBatch batch;
   for (int step = 0; step < 300; ++step) {
     sample(n, points, target);
-    field.ForwardForTraining(points.data(), n, f.data(), grad.data());
+    field.ForwardForTraining(points.data(), n, f.data(), grad.data(), batch);
     eikonal = 0;
     for (int i = 0; i < n; ++i) {
       dl_df[i] = 2 * (f[i] - target[i]) / n;
@@ -153,7 +154,7 @@ TEST(FieldFit, AdamRegressesTheSdfOfABox) {
       Eigen::Map<Eigen::Vector3f>(dl_dgrad.data() + 3 * i) =
           eikonal_weight * 2 * (norm - 1) / norm / n * g;
     }
-    field.Backward(points.data(), n, dl_df.data(), dl_dgrad.data());
+    field.Backward(batch, dl_df.data(), dl_dgrad.data());
     adam.Step(store);
   }
   // Measured (seed 7): mean |f − sdf| within 0.5 of the surface 0.18 → 0.027; eikonal

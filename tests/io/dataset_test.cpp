@@ -6,7 +6,7 @@
 
 #include "sample_dataset.h"
 #include "semfield/core/error.h"
-#include "semfield/io/image.h"
+#include "semfield/io/image_file.h"
 #include "semfield/io/npz.h"
 #include "support/temp_dir.h"
 

@@ -62,7 +62,7 @@ TEST(OccupancyGrid, SampledUpdatesFollowAMovingSurface) {
   // The sphere moves by +2 along x; sampled updates only from now on.
   for (int update = 0; update < 300; ++update)
     grid.Update(counting(2.0f), 50.0, 0.0474, rng, false);
-  EXPECT_LE(largest_batch, grid.values().size() / 2);
+  EXPECT_LE(largest_batch, grid.CellCount() / 2);
   std::mt19937 prng(4);
   std::normal_distribution<double> n(0, 1);
   for (int i = 0; i < 2000; ++i) {
@@ -103,7 +103,7 @@ TEST(OccupancyGrid, MarksOnlyCellsDeepInsideTheSolid) {
     ASSERT_TRUE(grid.Inside(deep * direction)) << "radius " << deep;
     ASSERT_FALSE(no_stop.Inside(deep * direction));
   }
-  EXPECT_EQ(no_stop.InsideFraction(), 0.0);
+  EXPECT_EQ(std::count(no_stop.inside().begin(), no_stop.inside().end(), 1), 0);
 }
 
 TEST(OccupancyGrid, StartsFullyOccupied) {

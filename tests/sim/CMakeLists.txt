@@ -1,2 +1,2 @@
-semfield_add_test(sim_test SOURCES render_test.cpp simulate_test.cpp)
+semfield_add_test(sim_test SOURCES view_synthesis_test.cpp simulate_test.cpp)
 semfield_add_test(mesh_io_test SOURCES mesh_io_test.cpp)

@@ -8,11 +8,11 @@
 #include <gtest/gtest.h>
 
 #include "semfield/core/error.h"
+#include "semfield/geometry/ray_caster.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/npz.h"
 #include "semfield/sim/coarse_geometry.h"
-#include "semfield/sim/ray_caster.h"
 #include "semfield/sim/specimens.h"
 #include "support/temp_dir.h"
 
@@ -212,7 +212,7 @@ TEST(Specimens, AreClosedManifoldsOfTheAdvertisedSizeOnTheSubstrate) {
       volume += mesh.vertices[t[0]].dot(mesh.vertices[t[1]].cross(mesh.vertices[t[2]])) / 6;
     EXPECT_GT(volume, 0) << ToString(e.kind);
   }
-  EXPECT_THROW(ParseProceduralSpecimen("lucy"), InputError);
+  EXPECT_THROW(ParseEnum<ProceduralSpecimen>("lucy"), InputError);
 }
 
 TEST(Specimens, MeshFilesArePlacedOnTheSubstrateInMicrometres) {

@@ -2,6 +2,7 @@
 // A fresh directory under the system temp dir, removed with everything in it at the end of
 // the test.
 #include <filesystem>
+#include <string>
 
 namespace semfield::testing {
 
@@ -17,5 +18,8 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// The whole file as bytes ("" if it cannot be read), for comparing outputs.
+std::string Slurp(const std::filesystem::path& path);
 
 }  // namespace semfield::testing

@@ -32,6 +32,25 @@ TEST(Losses, DepthIsConfidenceWeightedL1OverValidRays) {
   EXPECT_NEAR(d[2], 2.0 * 0.01 / 3, 1e-6);
 }
 
+TEST(Losses, NormalTargetIsMeanL1OverRaysWithATarget) {
+  std::vector<Eigen::Vector3d> rendered = {{0.0, 0.6, 0.8}, {1.0, 0.0, 0.0}, {0.3, -0.4, 0.866}};
+  const std::vector<float> target = {0.1f, 0.5f, 0.7f, NAN, NAN, NAN, 0.0f, 0.0f, 1.0f};
+  std::vector<float> d(9, 7.0f);
+  const double loss = NormalTargetLoss(rendered, target, 3.0, d);
+  // Two rays with a target: (0.1 + 0.1 + 0.1) and (0.3 + 0.4 + 0.134), halved.
+  EXPECT_NEAR(loss, (0.3 + 0.3 + 0.4 + (1.0 - 0.866)) / 2, 1e-6);
+  for (int k = 3; k < 6; ++k) EXPECT_EQ(d[k], 0.0f);  // no target: no gradient
+  // Away from the kinks of |·| the gradient is the central difference of weight × loss.
+  for (int r : {0, 2})
+    for (int k = 0; k < 3; ++k) {
+      std::vector<float> scratch(9);
+      const double numeric = Central(
+          rendered[r][k], [&] { return 3.0 * NormalTargetLoss(rendered, target, 3.0, scratch); },
+          1e-4);
+      EXPECT_NEAR(d[3 * r + k], numeric, 1e-4) << "ray " << r << " axis " << k;
+    }
+}
+
 TEST(Losses, EikonalAndSparsityGradients) {
   std::mt19937 rng(4);
   std::normal_distribution<float> n(0, 1);

@@ -2,12 +2,12 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <memory>
+#include <numeric>
 #include <random>
 
 #include <gtest/gtest.h>
-
-#include <fstream>
-
 #include <nlohmann/json.hpp>
 
 #include "semfield/core/error.h"
@@ -15,9 +15,7 @@
 #include "semfield/io/dataset.h"
 #include "semfield/io/npz.h"
 #include "semfield/mesh/extract.h"
-#include "semfield/sim/simulate.h"
-#include "semfield/sim/specimens.h"
-#include "semfield/train/view_renderer.h"
+#include "support/small_terrace.h"
 #include "support/temp_dir.h"
 
 namespace semfield {
@@ -31,24 +29,16 @@ class SmallTerrace : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
-    SimulationOptions o;
-    o.name = "terrace";
-    o.specimen_class = SpecimenClass::kTPL;
-    o.width = 96;
-    o.height = 72;
-    o.stage.tilt_min_deg = -20;
-    o.stage.tilt_max_deg = 20;
-    o.stage.tilt_step_deg = 10;
-    o.shadow_rays_per_segment = 16;
-    o.se_images = false;
-    SpecimenOptions specimen;
-    specimen.azimuth_segments = 128;
-    Simulate(MakeSpecimen(ProceduralSpecimen::kTerrace, specimen), o, dir_->path());
+    StagePlanOptions stage;
+    stage.tilt_min_deg = -20;
+    stage.tilt_max_deg = 20;
+    stage.tilt_step_deg = 10;
+    testing::SimulateSmallTerrace(dir_->path(), stage);
   }
   static void TearDownTestSuite() { delete dir_; }
 
-  static ReconstructionOptions SmallOptions(int steps) {
-    ReconstructionOptions o;
+  static TrainingOptions SmallOptions(int steps) {
+    TrainingOptions o;
     o.steps = steps;
     o.field.log2_table_size = 15;
     o.rays.target_samples = 32768;
@@ -65,35 +55,39 @@ class SmallTerrace : public ::testing::Test {
 testing::TempDir* SmallTerrace::dir_ = nullptr;
 
 // Field values at fixed random points of the training box.
-std::vector<float> Probe(const Trainer& trainer) {
+std::vector<float> Probe(const Model& model) {
   std::mt19937 rng(9);
-  const SceneBox& box = trainer.scene().training_box;
+  const SceneBox& box = model.scene().training_box;
   std::vector<float> points(3 * 1000), f(1000);
   for (int i = 0; i < 1000; ++i)
     for (int k = 0; k < 3; ++k)
       points[3 * i + k] = static_cast<float>(
           box.lo[k] + (box.hi[k] - box.lo[k]) * std::uniform_real_distribution<>(0, 1)(rng));
-  trainer.field().Forward(points.data(), 1000, f.data());
+  model.field().Forward(points.data(), 1000, f.data());
   return f;
 }
 
 TEST_F(SmallTerrace, ResumeEqualsUninterrupted) {
   const Dataset dataset = ReadDataset(dir_->path());
-  ReconstructionOptions options = SmallOptions(24);
+  TrainingOptions options = SmallOptions(24);
   options.occupancy.update_interval = 4;
-  Trainer straight(dataset, options);
-  while (!straight.Done()) straight.Step();
+  Model straight(dataset, options);
+  Trainer straight_trainer(straight, options);
+  while (!straight_trainer.Done()) straight_trainer.Step();
 
   testing::TempDir checkpoint;
   {
-    Trainer first(dataset, options);
-    for (int i = 0; i < 10; ++i) first.Step();
-    first.SaveCheckpoint(checkpoint.path());
+    Model first(dataset, options);
+    Trainer trainer(first, options);
+    for (int i = 0; i < 10; ++i) trainer.Step();
+    trainer.SaveCheckpoint(checkpoint.path());
   }
-  Trainer resumed(dataset, options);
-  resumed.LoadCheckpoint(checkpoint.path());
+  Model resumed(dataset, options);
+  Trainer trainer(resumed, options);
+  trainer.LoadCheckpoint(checkpoint.path());
+  EXPECT_EQ(trainer.step(), 10);
   EXPECT_EQ(resumed.step(), 10);
-  while (!resumed.Done()) resumed.Step();
+  while (!trainer.Done()) trainer.Step();
   EXPECT_EQ(Probe(resumed), Probe(straight));  // bit for bit
   EXPECT_EQ(resumed.s(), straight.s());
   EXPECT_EQ(resumed.bse_parameters().d, straight.bse_parameters().d);
@@ -101,15 +95,83 @@ TEST_F(SmallTerrace, ResumeEqualsUninterrupted) {
 
 TEST_F(SmallTerrace, CorruptCheckpointIsRejected) {
   const Dataset dataset = ReadDataset(dir_->path());
-  const ReconstructionOptions options = SmallOptions(4);
+  const TrainingOptions options = SmallOptions(4);
   testing::TempDir checkpoint;
-  Trainer trainer(dataset, options);
+  Model model(dataset, options);
+  Trainer trainer(model, options);
   trainer.Step();
   trainer.SaveCheckpoint(checkpoint.path());
+  const std::vector<float> before = Probe(model);
+  {
+    // A state.json without one of its keys is a corrupt file, not an internal error.
+    std::ifstream in(checkpoint / "state.json");
+    nlohmann::json state = nlohmann::json::parse(in);
+    state.erase("ray_budget");
+    testing::TempDir partial;
+    fs::copy(checkpoint.path(), partial.path(), fs::copy_options::recursive);
+    std::ofstream(partial / "state.json") << state.dump();
+    Model other_model(dataset, options);
+    Trainer other(other_model, options);
+    try {
+      other.LoadCheckpoint(partial.path());
+      ADD_FAILURE() << "a state.json without ray_budget was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("state.json: corrupt"), std::string::npos) << e.what();
+    }
+  }
   fs::resize_file(checkpoint / "params.bin", fs::file_size(checkpoint / "params.bin") / 2);
-  Trainer other(dataset, options);
+  Model other_model(dataset, options);
+  Trainer other(other_model, options);
   EXPECT_THROW(other.LoadCheckpoint(checkpoint.path()), InputError);
   EXPECT_THROW(other.LoadCheckpoint(checkpoint / "missing"), InputError);
+  // A truncated parameter file leaves the model as it was.
+  EXPECT_THROW(model.Load(checkpoint.path()), InputError);
+  EXPECT_EQ(Probe(model), before);
+}
+
+// The ablations of SPEC §6 train what they say: `simplified` learns c and d and keeps g ≡ 1,
+// e ≡ 0; `single-view` learns no detector model and pulls the normals towards its targets.
+TEST_F(SmallTerrace, GradientModesLearnWhatTheyClaim) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  TrainingOptions options = SmallOptions(60);
+  options.bse_start_step = 20;
+  options.shadow_mask_start_step = 40;
+  auto train = [&](GradientMode mode, std::vector<double>* normal_loss) {
+    options.gradient_mode = mode;
+    auto model = std::make_unique<Model>(dataset, options);
+    Trainer trainer(*model, options);
+    while (!trainer.Done()) {
+      const StepStats s = trainer.Step();
+      if (normal_loss && s.step >= options.bse_start_step) normal_loss->push_back(s.normal);
+    }
+    return model;
+  };
+  const auto full = train(GradientMode::kFull, nullptr);
+  const BseParameters f = full->bse_parameters();
+  EXPECT_NE(f.e, std::vector<double>(4, 0.0));
+  EXPECT_NE(f.p[0], 0.0);
+
+  const auto simplified = train(GradientMode::kSimplified, nullptr);
+  const BseParameters p = simplified->bse_parameters();
+  EXPECT_EQ(p.e, std::vector<double>(4, 0.0));
+  for (double pk : p.p) EXPECT_EQ(pk, 0.0);
+  EXPECT_NE(p.d, std::vector<double>(4, 0.0));
+  EXPECT_NE(p.c, BseParameters::Initial(4).c);
+
+  std::vector<double> normal_loss;
+  const auto single = train(GradientMode::kSingleView, &normal_loss);
+  const BseParameters initial = BseParameters::Initial(4), q = single->bse_parameters();
+  EXPECT_EQ(q.c, initial.c);
+  EXPECT_EQ(q.d, initial.d);
+  ASSERT_EQ(normal_loss.size(), 40u);
+  auto mean = [](auto first, auto last) {
+    return std::accumulate(first, last, 0.0) / (last - first);
+  };
+  const double early = mean(normal_loss.begin(), normal_loss.begin() + 10);
+  const double late = mean(normal_loss.end() - 10, normal_loss.end());
+  std::printf("single-view normal loss: steps 20-29 %.4f, 50-59 %.4f\n", early, late);
+  EXPECT_GT(early, 0.0);
+  EXPECT_LT(late, early);
 }
 
 // Mean depth and normal errors against the simulator's truth, over pixels of every view
@@ -120,11 +182,16 @@ struct Errors {
   double normal_deg = 0;
 };
 
-Errors Measure(const Trainer& trainer, const Dataset& dataset, const fs::path& root,
+void Train(Model& model, const TrainingOptions& options) {
+  Trainer trainer(model, options);
+  while (!trainer.Done()) trainer.Step();
+}
+
+Errors Measure(const Model& model, const Dataset& dataset, const fs::path& root,
                const RayCaster* surface = nullptr) {
   Errors e;
   std::int64_t n = 0;
-  const TrainingScene& scene = trainer.scene();
+  const TrainingScene& scene = model.scene();
   for (std::size_t v = 0; v < dataset.views.size(); ++v) {
     const NpzArchive truth = ReadNpz(root / "truth" / (ViewFileStem(v + 1) + ".npz"));
     const FloatImage z = ToFloatImage(truth.at("depth_map"), "depth");
@@ -137,7 +204,7 @@ Errors Measure(const Trainer& trainer, const Dataset& dataset, const fs::path& r
         rays.push_back(scene.PixelRay(static_cast<int>(v), c, r));
         pixels.push_back(r * static_cast<int>(z.cols()) + c);
       }
-    const auto rendered = RenderRays(trainer, rays, surface);
+    const auto rendered = model.RenderRays(rays, surface);
     const FloatImage truth_distance =
         RayDistanceDepth(dataset.views[v].camera, z) * static_cast<float>(scene.frame.scale);
     for (std::size_t i = 0; i < rays.size(); ++i) {
@@ -159,16 +226,16 @@ Errors Measure(const Trainer& trainer, const Dataset& dataset, const fs::path& r
 
 TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
   const Dataset dataset = ReadDataset(dir_->path());
-  ReconstructionOptions options = SmallOptions(300);
-  Trainer with_bse(dataset, options);
-  while (!with_bse.Done()) with_bse.Step();
+  TrainingOptions options = SmallOptions(300);
+  Model with_bse(dataset, options);
+  Train(with_bse, options);
   const Errors full = Measure(with_bse, dataset, dir_->path());
 
   options.weights = LossWeights::For(SpecimenClass::kTPL);
   options.weights->bse = 0;
   options.weights->reg = 0;
-  Trainer depth_only(dataset, options);
-  while (!depth_only.Done()) depth_only.Step();
+  Model depth_only(dataset, options);
+  Train(depth_only, options);
   const Errors plain = Measure(depth_only, dataset, dir_->path());
 
   // The learned detector model approaches the simulator's Φ̄ (SPEC §10 E_BSE).
@@ -193,15 +260,14 @@ TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
   // The view maps' fast path (compositing only near the extracted zero level set) agrees
   // with compositing the whole ray: the same pixels hit, the same depth and normal.
   const TrainingScene& scene = with_bse.scene();
-  TriangleMesh surface_mesh = ExtractSurface(
-      [&](const float* p, std::size_t n, float* f) { with_bse.field().Forward(p, n, f); },
-      scene.training_box, ExtractionOptions{.resolution = 192});
+  TriangleMesh surface_mesh =
+      ExtractSurface(with_bse.Sdf(), scene.training_box, ExtractionOptions{.resolution = 192});
   const RayCaster surface(surface_mesh, false);
   std::vector<Ray> rays;
   for (int r = 0; r < scene.height; ++r)
     for (int c = 0; c < scene.width; ++c) rays.push_back(scene.PixelRay(4, c, r));
-  const auto composited = RenderRays(with_bse, rays);
-  const auto cast = RenderRays(with_bse, rays, &surface);
+  const auto composited = with_bse.RenderRays(rays);
+  const auto cast = with_bse.RenderRays(rays, &surface);
   int both = 0, disagree = 0;
   double depth_gap = 0, normal_gap = 0;
   for (std::size_t i = 0; i < rays.size(); ++i) {

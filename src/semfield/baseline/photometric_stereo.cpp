@@ -11,7 +11,7 @@
 #include "semfield/baseline/frankot_chellappa.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stage.h"
-#include "semfield/io/image.h"
+#include "semfield/io/image_file.h"
 #include "semfield/physics/detector.h"
 
 namespace semfield {
@@ -23,12 +23,12 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 
 }  // namespace
 
-void PhotometricStereoOptions::Check() const {
-  if (view < 0) ThrowSettingError("photometric.view", "must be a 1-based view index (0: top view)");
+void PhotometricStereoOptions::Check(std::string_view prefix) const {
+  if (view < 0) ThrowSettingError(prefix, "view", "must be a 1-based view index (0: top view)");
   if (!std::isfinite(min_signal) || min_signal < 0 || min_signal >= 1)
-    ThrowSettingError("photometric.min_signal", "must be in [0, 1) (intensity)");
+    ThrowSettingError(prefix, "min_signal", "must be in [0, 1) (intensity)");
   if (!std::isfinite(max_slope) || max_slope <= 0)
-    ThrowSettingError("photometric.max_slope", "must be positive");
+    ThrowSettingError(prefix, "max_slope", "must be positive");
 }
 
 BseParameters NominalBseParameters(const std::vector<double>& segment_azimuths_deg) {
@@ -84,7 +84,7 @@ BseLinearisation LineariseBseResponse(const BseForwardModel& model, const BsePar
 
 SlopeField EstimateSlopes(std::span<const FloatImage> segments, const BseLinearisation& model,
                           const PhotometricStereoOptions& options) {
-  options.Check();
+  options.Check("photometric.");
   const int K = static_cast<int>(segments.size());
   if (K != model.SegmentCount() || K == 0)
     throw std::logic_error("EstimateSlopes: " + std::to_string(K) + " images for a model of " +
@@ -131,7 +131,7 @@ int TopView(const Dataset& dataset) {
 
 PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
                                           const PhotometricStereoOptions& options) {
-  options.Check();
+  options.Check("photometric.");
   PhotometricStereoResult out;
   out.view = options.view ? options.view : TopView(dataset);
   const int views = static_cast<int>(dataset.views.size());

@@ -19,6 +19,7 @@
 // 27° and ~6 % at 45°.
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -39,7 +40,7 @@ struct PhotometricStereoOptions {
   // and shadows, which the model does not know, would otherwise give arbitrary slopes.
   double max_slope = 1.7320508075688772;
 
-  void Check() const;  // InputError naming the setting
+  void Check(std::string_view prefix = {}) const;  // InputError naming the setting
 };
 
 // The §6 model linearised at the flat normal, for normalised signals.

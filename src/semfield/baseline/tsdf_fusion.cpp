@@ -157,13 +157,14 @@ bool FuseVoxel(std::span<const TsdfView> views, const Eigen::Vector3d& x, double
 
 }  // namespace
 
-void TsdfOptions::Check() const {
+void TsdfOptions::Check(std::string_view prefix) const {
   if (!std::isfinite(voxel_size) || voxel_size < 0)
-    ThrowSettingError("tsdf.voxel_size", "must be a positive length in scene units (0: automatic)");
+    ThrowSettingError(prefix, "voxel_size",
+                      "must be a positive length in scene units (0: automatic)");
   if (!std::isfinite(truncation) || truncation < 1 || truncation > 64)
-    ThrowSettingError("tsdf.truncation", "must be in [1, 64] voxels");
+    ThrowSettingError(prefix, "truncation", "must be in [1, 64] voxels");
   if (max_voxels_per_side < 16 || max_voxels_per_side > 16384)
-    ThrowSettingError("tsdf.max_voxels_per_side", "must be in [16, 16384]");
+    ThrowSettingError(prefix, "max_voxels_per_side", "must be in [16, 16384]");
 }
 
 double AutomaticVoxelSize(std::span<const TsdfView> views, const SceneBox& box) {
@@ -182,7 +183,7 @@ double AutomaticVoxelSize(std::span<const TsdfView> views, const SceneBox& box) 
 
 TriangleMesh FuseDepthMaps(std::span<const TsdfView> views, const SceneBox& box,
                            const TsdfOptions& options, TsdfStats* stats) {
-  options.Check();
+  options.Check("tsdf.");
   box.Check();
   if (views.empty()) throw InputError("TSDF fusion: no views with depth");
   for (std::size_t i = 0; i < views.size(); ++i) CheckView(views[i], i);
@@ -309,7 +310,7 @@ TriangleMesh FuseDepthMaps(std::span<const TsdfView> views, const SceneBox& box,
 
 TriangleMesh FuseDatasetDepth(const Dataset& dataset, const TsdfOptions& options,
                               TsdfStats* stats) {
-  options.Check();
+  options.Check("tsdf.");
   std::vector<TsdfView> views;
   for (const View& view : dataset.views)
     views.push_back({&view.camera, &view.depth, &view.confidence});

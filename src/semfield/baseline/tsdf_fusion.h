@@ -15,6 +15,7 @@
 // where the depth maps end instead of closing off against nothing.
 #include <cstdint>
 #include <span>
+#include <string_view>
 
 #include "semfield/core/camera.h"
 #include "semfield/core/image.h"
@@ -36,7 +37,7 @@ struct TsdfOptions {
   // At most this many voxels along the box's longest side (memory: a dense block mask).
   int max_voxels_per_side = 4096;
 
-  void Check() const;  // InputError naming the setting
+  void Check(std::string_view prefix = {}) const;  // InputError naming the setting
 };
 
 struct TsdfView {

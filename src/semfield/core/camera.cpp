@@ -9,22 +9,6 @@
 
 namespace semfield {
 
-std::string_view ToString(Projection projection) {
-  switch (projection) {
-    case Projection::kOrthographic:
-      return "orthographic";
-    case Projection::kPinhole:
-      return "pinhole";
-  }
-  throw std::logic_error("unknown Projection");
-}
-
-Projection ParseProjection(std::string_view text) {
-  if (text == "orthographic") return Projection::kOrthographic;
-  if (text == "pinhole") return Projection::kPinhole;
-  throw InputError("unknown projection '" + std::string(text) + "' (valid: orthographic, pinhole)");
-}
-
 namespace {
 
 // Metashape and numpy round-trips leave rotations orthonormal to ~1e-7; anything worse

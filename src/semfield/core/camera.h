@@ -14,14 +14,20 @@
 #include <string_view>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "semfield/core/enum_names.h"
 
 namespace semfield {
 
 enum class Projection { kOrthographic, kPinhole };
 
-std::string_view ToString(Projection projection);
-// "orthographic" or "pinhole"; anything else is an InputError naming the valid values.
-Projection ParseProjection(std::string_view text);
+template <>
+struct EnumNames<Projection> {
+  static constexpr std::string_view kWhat = "projection";
+  static constexpr EnumName<Projection> kNames[] = {{Projection::kOrthographic, "orthographic"},
+                                                    {Projection::kPinhole, "pinhole"}};
+};
 
 struct Ray {
   Eigen::Vector3d origin;

@@ -10,4 +10,8 @@ void ThrowSettingError(const std::string& key, const std::string& what) {
   throw InputError("setting '" + key + "': " + what);
 }
 
+void ThrowSettingError(std::string_view prefix, std::string_view name, const std::string& what) {
+  ThrowSettingError(std::string(prefix) + std::string(name), what);
+}
+
 }  // namespace semfield

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace semfield {
 
@@ -19,5 +20,11 @@ class InputError : public std::runtime_error {
 
 // "setting '<key>': <what>".
 [[noreturn]] void ThrowSettingError(const std::string& key, const std::string& what);
+
+// "setting '<prefix><name>': <what>". An options struct's Check(prefix) names its own fields;
+// the caller passes the prefix under which its user sets them ("field." for field.levels), so
+// that the message names the key the user typed.
+[[noreturn]] void ThrowSettingError(std::string_view prefix, std::string_view name,
+                                    const std::string& what);
 
 }  // namespace semfield

@@ -34,13 +34,12 @@ void SceneBox::Check() const {
     ThrowSettingError("scene_box", "upper corner must exceed the lower one on every axis");
 }
 
-void SceneBoxOptions::Check() const {
+void SceneBoxOptions::Check(std::string_view prefix) const {
   if (!(lower_quantile >= 0 && lower_quantile < upper_quantile && upper_quantile <= 1))
-    ThrowSettingError("scene_box.quantiles", "need 0 <= lower < upper <= 1");
-  if (!(margin >= 0) || !std::isfinite(margin))
-    ThrowSettingError("scene_box.margin", "must be non-negative");
+    ThrowSettingError(prefix, "lower_quantile", "need 0 <= lower < upper <= 1");
+  if (!(margin >= 0 && margin <= 10)) ThrowSettingError(prefix, "margin", "must be in [0, 10]");
   if (max_points_per_view <= 0)
-    ThrowSettingError("scene_box.max_points_per_view", "must be positive");
+    ThrowSettingError(prefix, "max_points_per_view", "must be positive");
 }
 
 SceneBox SceneBoxFromPoints(std::vector<Eigen::Vector3d> points, const SceneBoxOptions& options) {

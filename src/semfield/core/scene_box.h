@@ -3,6 +3,7 @@
 // which the box's largest half-extent is 5 units, as in the reference's [−5, 5]³ field box.
 #include <optional>
 #include <span>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -22,12 +23,9 @@ struct SceneBox {
   bool Contains(const Eigen::Vector3d& p) const {
     return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
   }
-  // Maps the box to the unit cube [0, 1]³ (the hash encoding's domain) and back.
+  // Maps the box to the unit cube [0, 1]³ (the hash encoding's domain).
   Eigen::Vector3d ToUnit(const Eigen::Vector3d& p) const {
     return ((p - lo).array() / (hi - lo).array()).matrix();
-  }
-  Eigen::Vector3d FromUnit(const Eigen::Vector3d& u) const {
-    return lo + (u.array() * (hi - lo).array()).matrix();
   }
   // Parameter interval [t0, t1] of the ray inside the box, t0 ≥ t_min; nullopt if missed.
   std::optional<std::pair<double, double>> Intersect(const Ray& ray, double t_min = 0.0) const;
@@ -43,7 +41,7 @@ struct SceneBoxOptions {
   double margin = 0.1;              // added on each side, as a fraction of the box's largest extent
   int max_points_per_view = 50000;  // depth pixels sampled per view (evenly strided)
 
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 // Robust box of world points (SPEC §3), with the margin. Throws InputError if empty.

@@ -9,34 +9,23 @@
 
 namespace semfield {
 
-std::string_view ToString(TiltAxis axis) {
-  switch (axis) {
-    case TiltAxis::kNone:
-      return "none";
-    case TiltAxis::kX:
-      return "x";
-    case TiltAxis::kY:
-      return "y";
-  }
-  throw std::logic_error("unknown TiltAxis");
-}
-
-void StagePlanOptions::Check() const {
+void StagePlanOptions::Check(std::string_view prefix) const {
   auto finite = [](double v) { return std::isfinite(v); };
   if (!finite(tilt_min_deg) || !finite(tilt_max_deg) || tilt_min_deg > tilt_max_deg)
-    ThrowSettingError("stage.tilt_min_deg", "must be finite and not above tilt_max_deg");
+    ThrowSettingError(prefix, "tilt_min_deg", "must be finite and not above tilt_max_deg");
   if (tilt_min_deg < -90 || tilt_max_deg > 90)
-    ThrowSettingError("stage.tilt_max_deg", "tilts must lie within [-90, 90] degrees");
+    ThrowSettingError(prefix, "tilt_max_deg", "tilts must lie within [-90, 90] degrees");
   if (!finite(tilt_step_deg) || !(tilt_step_deg > 0))
-    ThrowSettingError("stage.tilt_step_deg", "must be positive");
-  if (!rotation_centre.allFinite()) ThrowSettingError("stage.rotation_centre", "must be finite");
-  if (!finite(distance) || !(distance > 0)) ThrowSettingError("stage.distance", "must be positive");
+    ThrowSettingError(prefix, "tilt_step_deg", "must be positive");
+  if (!rotation_centre.allFinite()) ThrowSettingError(prefix, "rotation_centre", "must be finite");
+  if (!finite(distance) || !(distance > 0))
+    ThrowSettingError(prefix, "distance", "must be positive");
 }
 
 Eigen::Matrix3d UntiltedRotation() { return Eigen::Vector3d(1, -1, -1).asDiagonal(); }
 
 std::vector<StagePose> PlanStagePoses(const StagePlanOptions& options) {
-  options.Check();
+  options.Check("stage.");
   // Count steps from tilt_min so that rounding never drops the last tilt.
   const int steps = static_cast<int>(
       std::floor((options.tilt_max_deg - options.tilt_min_deg) / options.tilt_step_deg + 1e-9));

@@ -15,10 +15,17 @@
 
 #include <Eigen/Core>
 
+#include "semfield/core/enum_names.h"
+
 namespace semfield {
 
 enum class TiltAxis { kNone, kX, kY };
-std::string_view ToString(TiltAxis axis);
+template <>
+struct EnumNames<TiltAxis> {
+  static constexpr std::string_view kWhat = "tilt axis";
+  static constexpr EnumName<TiltAxis> kNames[] = {
+      {TiltAxis::kNone, "none"}, {TiltAxis::kX, "x"}, {TiltAxis::kY, "y"}};
+};
 
 struct StagePlanOptions {
   double tilt_min_deg = -45.0;                                // degrees
@@ -29,7 +36,7 @@ struct StagePlanOptions {
   // orthographic camera) to the rotation centre along the beam, in scene units.
   double distance = 100.0;
 
-  void Check() const;  // throws InputError naming the bad setting
+  void Check(std::string_view prefix = {}) const;  // throws InputError naming the bad setting
 };
 
 struct StagePose {

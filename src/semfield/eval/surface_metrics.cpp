@@ -49,9 +49,9 @@ bool Meets(const TriangleMesh& m, const Eigen::Vector3i& t, const SceneBox& box)
 
 }  // namespace
 
-void SurfaceMetricOptions::Check() const {
-  if (samples < 1) ThrowSettingError("eval.samples", "must be positive");
-  if (!(fscore_threshold > 0)) ThrowSettingError("eval.fscore_threshold", "must be positive");
+void SurfaceMetricOptions::Check(std::string_view prefix) const {
+  if (samples < 1) ThrowSettingError(prefix, "samples", "must be positive");
+  if (!(fscore_threshold > 0)) ThrowSettingError(prefix, "fscore_threshold", "must be positive");
   if (region) region->Check();
 }
 
@@ -156,7 +156,7 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, i
 
 SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const TriangleMesh& truth,
                                const SurfaceMetricOptions& options) {
-  options.Check();
+  options.Check("eval.");
   SurfaceMetrics m;
   m.region = options.region ? *options.region : RegionOfInterest(truth);
   const SurfaceSamples rec = SampleSurface(reconstruction, m.region, options.samples, options.seed);

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include "semfield/core/camera.h"
@@ -25,7 +26,7 @@ struct SurfaceMetricOptions {
   // must then be the whole surface, hidden parts included, since it also occludes.
   std::vector<Camera> truth_views;
 
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 // The specimen's bounding box above the substrate plane (the height of the truth mesh's

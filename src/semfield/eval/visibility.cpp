@@ -1,6 +1,6 @@
 #include "semfield/eval/visibility.h"
 
-#include "semfield/sim/ray_caster.h"
+#include "semfield/geometry/ray_caster.h"
 
 namespace semfield {
 

@@ -53,14 +53,14 @@ void LazyStep(const Update& update, bool lazy, int64_t rows, uint8_t* touched, f
 
 }  // namespace
 
-void AdamOptions::Check() const {
-  if (!(beta1 >= 0 && beta1 < 1)) ThrowSettingError("adam.beta1", "must lie in [0, 1)");
-  if (!(beta2 >= 0 && beta2 < 1)) ThrowSettingError("adam.beta2", "must lie in [0, 1)");
+void AdamOptions::Check(std::string_view prefix) const {
+  if (!(beta1 >= 0 && beta1 < 1)) ThrowSettingError(prefix, "beta1", "must lie in [0, 1)");
+  if (!(beta2 >= 0 && beta2 < 1)) ThrowSettingError(prefix, "beta2", "must lie in [0, 1)");
   if (!(epsilon > 0) || !std::isfinite(epsilon))
-    ThrowSettingError("adam.epsilon", "must be finite and positive");
+    ThrowSettingError(prefix, "epsilon", "must be finite and positive");
 }
 
-AdamW::AdamW(const AdamOptions& options) : options_(options) { options_.Check(); }
+AdamW::AdamW(const AdamOptions& options) : options_(options) { options_.Check("adam."); }
 
 void AdamW::SetState(int64_t step, std::vector<float> first_moment,
                      std::vector<float> second_moment) {

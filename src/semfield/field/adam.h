@@ -13,6 +13,7 @@
 // rows that see no samples do not drift under weight decay and stale momentum.
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "semfield/field/parameter_store.h"
@@ -27,7 +28,7 @@ struct AdamOptions {
   // optimiser does (for measuring what the lazy update changes).
   bool lazy_rows = true;
 
-  void Check() const;  // 0 ≤ β < 1, ε > 0
+  void Check(std::string_view prefix = {}) const;  // 0 ≤ β < 1, ε > 0
 };
 
 class AdamW {

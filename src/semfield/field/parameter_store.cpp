@@ -7,11 +7,11 @@
 
 namespace semfield {
 
-void ParameterGroupOptions::Check() const {
-  if (!(learning_rate >= 0) || !std::isfinite(learning_rate))
-    ThrowSettingError("learning_rate", "must be finite and non-negative");
-  if (!(weight_decay >= 0) || !std::isfinite(weight_decay))
-    ThrowSettingError("weight_decay", "must be finite and non-negative");
+void ParameterGroupOptions::Check(std::string_view prefix) const {
+  if (!(learning_rate >= 0 && learning_rate <= 1))
+    ThrowSettingError(prefix, "learning_rate", "must be in [0, 1]");
+  if (!(weight_decay >= 0 && weight_decay <= 1))
+    ThrowSettingError(prefix, "weight_decay", "must be in [0, 1]");
 }
 
 ParameterGroupId ParameterStore::AddGroup(std::string name, size_t size,

@@ -24,7 +24,7 @@ struct ParameterGroupOptions {
   // see adam.h).
   size_t row_width = 0;
 
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 struct ParameterGroup {

@@ -9,23 +9,25 @@
 
 namespace semfield {
 
-void FieldOptions::Check() const {
-  if (levels < 1 || levels > 32) ThrowSettingError("field.levels", "must lie in [1, 32]");
+void FieldOptions::Check(std::string_view prefix) const {
+  if (levels < 1 || levels > 32) ThrowSettingError(prefix, "levels", "must lie in [1, 32]");
   if (features != 1 && features != 2 && features != 4 && features != 8)
-    ThrowSettingError("field.features", "must be 1, 2, 4 or 8");
+    ThrowSettingError(prefix, "features", "must be 1, 2, 4 or 8");
   if (log2_table_size < 4 || log2_table_size > 24)
-    ThrowSettingError("field.log2_table_size", "must lie in [4, 24]");
-  if (base_resolution < 1) ThrowSettingError("field.base_resolution", "must be positive");
-  if (!(per_level_scale >= 1) || !std::isfinite(per_level_scale))
-    ThrowSettingError("field.per_level_scale", "must be finite and at least 1");
+    ThrowSettingError(prefix, "log2_table_size", "must lie in [4, 24]");
+  if (base_resolution < 1 || base_resolution > 1 << 20)
+    ThrowSettingError(prefix, "base_resolution", "must lie in [1, 2^20]");
+  if (!(per_level_scale >= 1 && per_level_scale <= 4))
+    ThrowSettingError(prefix, "per_level_scale", "must lie in [1, 4]");
   // The hashed coordinates are 32-bit vertex indices.
   if (base_resolution * std::pow(per_level_scale, levels - 1) > 1 << 20)
-    ThrowSettingError("field.per_level_scale", "the finest level exceeds 2^20 cells per axis");
-  if (hidden < 1 || hidden > 1024) ThrowSettingError("field.hidden", "must lie in [1, 1024]");
-  if (!(softplus_beta > 0) || !std::isfinite(softplus_beta))
-    ThrowSettingError("field.softplus_beta", "must be finite and positive");
-  if (num_threads < 0) ThrowSettingError("field.num_threads", "must be >= 0 (0: default)");
-  ParameterGroupOptions{learning_rate, weight_decay, 0}.Check();
+    ThrowSettingError(prefix, "per_level_scale", "the finest level exceeds 2^20 cells per axis");
+  if (hidden < 1 || hidden > 1024) ThrowSettingError(prefix, "hidden", "must lie in [1, 1024]");
+  if (!(softplus_beta >= 1e-6 && softplus_beta <= 1e6))
+    ThrowSettingError(prefix, "softplus_beta", "must lie in [1e-6, 1e6]");
+  if (threads < 0 || threads > 1024)
+    ThrowSettingError(prefix, "threads", "must lie in [0, 1024] (0: OpenMP's default)");
+  ParameterGroupOptions{learning_rate, weight_decay, 0}.Check(prefix);
 }
 
 namespace field_internal {
@@ -106,8 +108,7 @@ SdfField::SdfField(const FieldOptions& options, const SceneBox& domain, Paramete
       domain_(domain),
       store_(store),
       shape_(std::make_unique<field_internal::FieldShape>(field_internal::MakeShape(options))),
-      workspace_(std::make_unique<field_internal::Workspace<float>>()),
-      training_(std::make_unique<field_internal::Workspace<float>>()) {
+      workspace_(std::make_unique<field_internal::Workspace<float>>()) {
   domain_.Check();
   hash_grid_ = store_.AddGroup(
       "hash_grid", shape_->table_rows * options.features,
@@ -125,15 +126,27 @@ void SdfField::Forward(const float* points, size_t n, float* f) const {
 void SdfField::ForwardWithGradient(const float* points, size_t n, float* f, float* grad) const {
   const field_internal::FieldParams<float> params{store_.values(hash_grid_).data(),
                                                   store_.values(mlp_).data()};
-  field_internal::Evaluate(*shape_, domain_, params, points, n, f, grad, options_.num_threads,
+  field_internal::Evaluate(*shape_, domain_, params, points, n, f, grad, options_.threads,
                            *workspace_);
 }
 
-void SdfField::ForwardForTraining(const float* points, size_t n, float* f, float* grad) {
+FieldBatch::FieldBatch() : workspace_(std::make_unique<field_internal::Workspace<float>>()) {}
+FieldBatch::~FieldBatch() = default;
+FieldBatch::FieldBatch(FieldBatch&&) noexcept = default;
+FieldBatch& FieldBatch::operator=(FieldBatch&&) noexcept = default;
+
+void SdfField::ForwardForTraining(const float* points, size_t n, float* f, float* grad,
+                                  FieldBatch& batch) const {
+  if (!grad) throw std::logic_error("SdfField::ForwardForTraining needs the gradient output");
   const field_internal::FieldParams<float> params{store_.values(hash_grid_).data(),
                                                   store_.values(mlp_).data()};
-  field_internal::Evaluate(*shape_, domain_, params, points, n, f, grad, options_.num_threads,
-                           *training_, /*keep_batch=*/true);
+  batch.field_ = nullptr;
+  batch.count_ = 0;
+  field_internal::Evaluate(*shape_, domain_, params, points, n, f, grad, options_.threads,
+                           *batch.workspace_, /*keep_batch=*/true);
+  batch.field_ = this;
+  batch.points_ = points;
+  batch.count_ = n;
 }
 
 void SdfField::Backward(const float* points, size_t n, const float* dl_df, const float* dl_dgrad) {
@@ -142,11 +155,22 @@ void SdfField::Backward(const float* points, size_t n, const float* dl_df, const
   const field_internal::FieldGradients<float> grads{store_.gradients(hash_grid_).data(),
                                                     store_.touched_rows(hash_grid_).data(),
                                                     store_.gradients(mlp_).data()};
-  const bool saved = training_->saved_points == points && training_->saved_count == n;
   field_internal::Backward(*shape_, domain_, params, points, n, dl_df, dl_dgrad, grads,
-                           options_.num_threads, saved ? *training_ : *workspace_);
-  training_->saved_points = nullptr;  // a later Backward must not reuse a stale batch
-  training_->saved_count = 0;
+                           options_.threads, *workspace_);
+}
+
+void SdfField::Backward(FieldBatch& batch, const float* dl_df, const float* dl_dgrad) {
+  if (batch.field_ != this)
+    throw std::logic_error("SdfField::Backward: the batch is not a pending pass of this field");
+  const field_internal::FieldParams<float> params{store_.values(hash_grid_).data(),
+                                                  store_.values(mlp_).data()};
+  const field_internal::FieldGradients<float> grads{store_.gradients(hash_grid_).data(),
+                                                    store_.touched_rows(hash_grid_).data(),
+                                                    store_.gradients(mlp_).data()};
+  field_internal::Backward(*shape_, domain_, params, batch.points_, batch.count_, dl_df, dl_dgrad,
+                           grads, options_.threads, *batch.workspace_);
+  batch.field_ = nullptr;
+  batch.count_ = 0;
 }
 
 }  // namespace semfield

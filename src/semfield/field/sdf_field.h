@@ -13,7 +13,7 @@
 // Arrays. points, grad and dL/d(∇ₓf) are n × 3 floats, xyz of one point after another;
 // f and dL/df are n floats.
 //
-// Threads. Each call runs an OpenMP team of FieldOptions::num_threads. Results do not
+// Threads. Each call runs an OpenMP team of FieldOptions::threads. Results do not
 // depend on the thread count, bit for bit: per-point outputs are computed by one thread
 // each; hash-table gradients are accumulated one level per thread, in point order; MLP
 // gradients are summed over fixed blocks of points in block order. A field object runs one
@@ -21,13 +21,21 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <string_view>
 
+#include "semfield/core/enum_names.h"
 #include "semfield/core/scene_box.h"
 #include "semfield/field/parameter_store.h"
 
 namespace semfield {
 
 enum class Activation { kSoftplus, kRelu };
+template <>
+struct EnumNames<Activation> {
+  static constexpr std::string_view kWhat = "activation";
+  static constexpr EnumName<Activation> kNames[] = {{Activation::kSoftplus, "softplus"},
+                                                    {Activation::kRelu, "relu"}};
+};
 
 struct FieldOptions {
   int levels = 16;                     // hash-grid levels L
@@ -41,9 +49,9 @@ struct FieldOptions {
   uint64_t seed = 0;            // initialisation (SPEC §4)
   double learning_rate = 0.01;  // of both groups, "hash_grid" and "mlp" (SPEC §7)
   double weight_decay = 0.01;   // of both groups (SPEC §7)
-  int num_threads = 0;          // OpenMP threads per call; 0: OpenMP's default
+  int threads = 0;              // OpenMP threads per call; 0: OpenMP's default
 
-  void Check() const;  // throws InputError naming the bad setting
+  void Check(std::string_view prefix = {}) const;  // InputError naming the bad setting
 };
 
 namespace field_internal {
@@ -51,6 +59,29 @@ struct FieldShape;
 template <typename T>
 class Workspace;
 }  // namespace field_internal
+
+class SdfField;
+
+// The context of a training pass, as tiny-cuda-nn's forward returns one for its backward:
+// the encoding of one batch of points (values and Jacobians, about 620 bytes per point with
+// the SPEC grid), filled by SdfField::ForwardForTraining and consumed by the Backward that
+// takes it, which then reads no table entry again. Its buffers are kept for the next batch.
+class FieldBatch {
+ public:
+  FieldBatch();
+  ~FieldBatch();
+  FieldBatch(FieldBatch&&) noexcept;
+  FieldBatch& operator=(FieldBatch&&) noexcept;
+
+  std::size_t size() const { return count_; }  // points of the pending pass
+
+ private:
+  friend class SdfField;
+  std::unique_ptr<field_internal::Workspace<float>> workspace_;
+  const SdfField* field_ = nullptr;
+  const float* points_ = nullptr;
+  std::size_t count_ = 0;
+};
 
 class SdfField {
  public:
@@ -66,16 +97,18 @@ class SdfField {
   void Forward(const float* points, size_t n, float* f) const;
   // f(x) and ∇ₓf(x); either output may be null (grad null: the cost of Forward).
   void ForwardWithGradient(const float* points, size_t n, float* f, float* grad) const;
-  // ForwardWithGradient for a training pass: also keeps the batch's encoding (values and
-  // Jacobians, about 620 bytes per point with the SPEC grid) until the next Backward, which, if
-  // it is given the same points array and n, with the points and parameters unchanged,
-  // then reads no table entry: each point's corners are fetched once per training pass.
-  // grad null: the same as ForwardWithGradient, nothing is kept.
-  void ForwardForTraining(const float* points, size_t n, float* f, float* grad);
+  // ForwardWithGradient (grad not null) for a training pass: the batch's encoding goes into
+  // `batch` for Backward(batch, ...), so that each point's corners are fetched once per pass.
+  // The points array must stay alive and unchanged until then, and so must the parameters.
+  void ForwardForTraining(const float* points, size_t n, float* f, float* grad,
+                          FieldBatch& batch) const;
   // Adds dL/dΘ to the store's gradients of "hash_grid" and "mlp" (and sets the touched flag
   // of every hash row the points reach), for a loss whose derivatives per point are
   // dl_df (n floats) and dl_dgrad (n × 3 floats). Either may be null, meaning zero.
   void Backward(const float* points, size_t n, const float* dl_df, const float* dl_dgrad);
+  // The same for the points of a ForwardForTraining of this field, from its batch, which it
+  // consumes (std::logic_error for a batch that is not a pending pass of this field).
+  void Backward(FieldBatch& batch, const float* dl_df, const float* dl_dgrad);
 
   const FieldOptions& options() const { return options_; }
   const SceneBox& domain() const { return domain_; }
@@ -89,8 +122,7 @@ class SdfField {
   ParameterGroupId hash_grid_;
   ParameterGroupId mlp_;
   std::unique_ptr<field_internal::FieldShape> shape_;
-  std::unique_ptr<field_internal::Workspace<float>> workspace_;
-  std::unique_ptr<field_internal::Workspace<float>> training_;  // ForwardForTraining's batch
+  std::unique_ptr<field_internal::Workspace<float>> workspace_;  // scratch of the other calls
 };
 
 }  // namespace semfield

@@ -9,7 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "semfield/core/error.h"
-#include "semfield/io/image.h"
+#include "semfield/io/image_file.h"
 #include "semfield/io/npz.h"
 
 namespace semfield {

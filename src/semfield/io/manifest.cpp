@@ -10,36 +10,6 @@
 
 namespace semfield {
 
-std::string_view ToString(DetectorType type) { return type == DetectorType::k4Q ? "4Q" : "3Q"; }
-
-std::string_view ToString(SpecimenClass specimen) {
-  switch (specimen) {
-    case SpecimenClass::kTPL:
-      return "TPL";
-    case SpecimenClass::kPollen:
-      return "pollen";
-    case SpecimenClass::kSiC:
-      return "SiC";
-    case SpecimenClass::kOther:
-      return "other";
-  }
-  throw std::logic_error("unknown SpecimenClass");
-}
-
-DetectorType ParseDetectorType(std::string_view text) {
-  if (text == "4Q") return DetectorType::k4Q;
-  if (text == "3Q") return DetectorType::k3Q;
-  throw InputError("unknown detector type '" + std::string(text) + "' (valid: 4Q, 3Q)");
-}
-
-SpecimenClass ParseSpecimenClass(std::string_view text) {
-  for (SpecimenClass s :
-       {SpecimenClass::kTPL, SpecimenClass::kPollen, SpecimenClass::kSiC, SpecimenClass::kOther})
-    if (text == ToString(s)) return s;
-  throw InputError("unknown specimen class '" + std::string(text) +
-                   "' (valid: TPL, pollen, SiC, other)");
-}
-
 int SegmentCount(DetectorType type) { return type == DetectorType::k4Q ? 4 : 3; }
 
 std::vector<double> DefaultSegmentAzimuthsDeg(DetectorType type) {
@@ -116,13 +86,14 @@ Manifest ReadManifest(const std::filesystem::path& path) {
       }
     };
     if (root["name"]) key_error("name", [&] { m.name = root["name"].as<std::string>(); });
-    if (root["projection"]) m.projection = ParseProjection(root["projection"].as<std::string>());
+    if (root["projection"])
+      m.projection = ParseEnum<Projection>(root["projection"].as<std::string>());
     if (root["pixel_size_um"])
       key_error("pixel_size_um", [&] { m.pixel_size_um = root["pixel_size_um"].as<double>(); });
     if (root["um_per_unit"])
       key_error("um_per_unit", [&] { m.um_per_unit = root["um_per_unit"].as<double>(); });
     if (root["detector"]) {
-      m.detector = ParseDetectorType(root["detector"].as<std::string>());
+      m.detector = ParseEnum<DetectorType>(root["detector"].as<std::string>());
       m.segment_azimuths_deg = DefaultSegmentAzimuthsDeg(m.detector);
     }
     if (root["segment_azimuths_deg"]) {
@@ -131,7 +102,7 @@ Manifest ReadManifest(const std::filesystem::path& path) {
       });
     }
     if (root["specimen_class"])
-      m.specimen = ParseSpecimenClass(root["specimen_class"].as<std::string>());
+      m.specimen = ParseEnum<SpecimenClass>(root["specimen_class"].as<std::string>());
     if (root["se_images"])
       key_error("se_images", [&] { m.se_images = root["se_images"].as<bool>(); });
     if (root["truth"]) key_error("truth", [&] { m.truth = root["truth"].as<std::string>(); });

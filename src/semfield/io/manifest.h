@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "semfield/core/camera.h"
+#include "semfield/core/enum_names.h"
 #include "semfield/core/scene_box.h"
 
 namespace semfield {
@@ -15,10 +16,20 @@ namespace semfield {
 enum class DetectorType { k4Q, k3Q };
 enum class SpecimenClass { kTPL, kPollen, kSiC, kOther };
 
-std::string_view ToString(DetectorType type);
-std::string_view ToString(SpecimenClass specimen);
-DetectorType ParseDetectorType(std::string_view text);    // "4Q" | "3Q"
-SpecimenClass ParseSpecimenClass(std::string_view text);  // "TPL" | "pollen" | "SiC" | "other"
+template <>
+struct EnumNames<DetectorType> {
+  static constexpr std::string_view kWhat = "detector type";
+  static constexpr EnumName<DetectorType> kNames[] = {{DetectorType::k4Q, "4Q"},
+                                                      {DetectorType::k3Q, "3Q"}};
+};
+template <>
+struct EnumNames<SpecimenClass> {
+  static constexpr std::string_view kWhat = "specimen class";
+  static constexpr EnumName<SpecimenClass> kNames[] = {{SpecimenClass::kTPL, "TPL"},
+                                                       {SpecimenClass::kPollen, "pollen"},
+                                                       {SpecimenClass::kSiC, "SiC"},
+                                                       {SpecimenClass::kOther, "other"}};
+};
 
 int SegmentCount(DetectorType type);
 // SPEC §1 defaults, degrees, counter-clockwise from image x with image y up:

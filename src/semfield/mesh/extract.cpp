@@ -16,13 +16,13 @@ constexpr int kBlock = 8;  // voxels per block side: one OpenVDB leaf node
 
 }  // namespace
 
-void ExtractionOptions::Check() const {
+void ExtractionOptions::Check(std::string_view prefix) const {
   if (resolution < 16 || resolution > 4096)
-    ThrowSettingError("extract.resolution", "must be in [16, 4096]");
+    ThrowSettingError(prefix, "resolution", "must be in [16, 4096]");
   if (coarse_resolution < 4 || coarse_resolution > 1024)
-    ThrowSettingError("extract.coarse_resolution", "must be in [4, 1024]");
-  if (!(margin >= 0)) ThrowSettingError("extract.margin", "must not be negative");
-  if (!(band >= 1)) ThrowSettingError("extract.band", "must be at least 1");
+    ThrowSettingError(prefix, "coarse_resolution", "must be in [4, 1024]");
+  if (!(margin >= 0 && margin <= 10)) ThrowSettingError(prefix, "margin", "must be in [0, 10]");
+  if (!(band >= 1 && band <= 1000)) ThrowSettingError(prefix, "band", "must be in [1, 1000]");
 }
 
 TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box,

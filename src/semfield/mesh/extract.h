@@ -4,9 +4,10 @@
 // bounding box of the coarse surface plus a margin, and evaluates the field only in blocks
 // the surface can reach (the field is close to 1-Lipschitz), not at all 134 M grid points.
 #include <cstdint>
-#include <functional>
+#include <string_view>
 
 #include "semfield/core/scene_box.h"
+#include "semfield/core/sdf_function.h"
 #include "semfield/core/triangle_mesh.h"
 
 namespace semfield {
@@ -20,7 +21,7 @@ struct ExtractionOptions {
   // whose gradient norm exceeds 1 a little).
   double band = 2.0;
 
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 struct ExtractionStats {
@@ -31,8 +32,6 @@ struct ExtractionStats {
   double voxel_size = 0;          // of the fine grid, in the box's units
   SceneBox fine_box;
 };
-
-using SdfFunction = std::function<void(const float* points, std::size_t n, float* sdf)>;
 
 // The surface f = 0 inside `box` (coordinates of the box), triangles oriented with normals
 // along ∇f (outwards for a field negative inside). Empty if f does not change sign.

@@ -16,22 +16,22 @@ bool Positive(double v) { return std::isfinite(v) && v > 0; }
 
 }  // namespace
 
-void DetectorGeometry::Check() const {
+void DetectorGeometry::Check(std::string_view prefix) const {
   if (segment_azimuths_deg.empty())
-    ThrowSettingError("detector.segment_azimuths_deg", "need at least one segment");
+    ThrowSettingError(prefix, "segment_azimuths_deg", "need at least one segment");
   for (double a : segment_azimuths_deg)
-    if (!std::isfinite(a)) ThrowSettingError("detector.segment_azimuths_deg", "must be finite");
-  if (!Positive(inner_radius_mm)) ThrowSettingError("detector.inner_radius_mm", "must be > 0");
+    if (!std::isfinite(a)) ThrowSettingError(prefix, "segment_azimuths_deg", "must be finite");
+  if (!Positive(inner_radius_mm)) ThrowSettingError(prefix, "inner_radius_mm", "must be > 0");
   if (!Positive(outer_radius_mm) || outer_radius_mm <= inner_radius_mm)
-    ThrowSettingError("detector.outer_radius_mm", "must exceed the inner radius");
+    ThrowSettingError(prefix, "outer_radius_mm", "must exceed the inner radius");
   if (!std::isfinite(below_pole_piece_mm) || below_pole_piece_mm < 0)
-    ThrowSettingError("detector.below_pole_piece_mm", "must be >= 0");
+    ThrowSettingError(prefix, "below_pole_piece_mm", "must be >= 0");
   if (!Positive(working_distance_mm) || working_distance_mm <= below_pole_piece_mm)
-    ThrowSettingError("detector.working_distance_mm",
+    ThrowSettingError(prefix, "working_distance_mm",
                       "must exceed the detector's distance below the pole piece");
-  if (!std::isfinite(gap_deg) || gap_deg < 0) ThrowSettingError("detector.gap_deg", "must be >= 0");
+  if (!std::isfinite(gap_deg) || gap_deg < 0) ThrowSettingError(prefix, "gap_deg", "must be >= 0");
   if (!(AzimuthWidthRad() > 0))
-    ThrowSettingError("detector.gap_deg",
+    ThrowSettingError(prefix, "gap_deg",
                       "leaves no azimuth for the segments (segments too close or gap too wide)");
 }
 
@@ -74,24 +74,24 @@ LambertianResponse SegmentLambertianResponse(const DetectorGeometry& detector) {
   return {2 * std::sin(w / 2) * (primitive(a2) - primitive(a1)), (w / 2) * (sin2(a2) - sin2(a1))};
 }
 
-void SimulatedBseOptions::Check() const {
+void SimulatedBseOptions::Check(std::string_view prefix) const {
   if (!Positive(brightest) || brightest > 1)
-    ThrowSettingError("bse.brightest", "must lie in (0, 1]");
+    ThrowSettingError(prefix, "brightest", "must lie in (0, 1]");
   if (dark_offsets.empty() || gains.empty())
-    ThrowSettingError("bse.gains", "need at least one gain and one dark offset");
+    ThrowSettingError(prefix, "gains", "need at least one gain and one dark offset");
   for (double c : dark_offsets)
     if (!std::isfinite(c) || c < 0 || c >= brightest)
-      ThrowSettingError("bse.dark_offsets", "must lie in [0, brightest)");
+      ThrowSettingError(prefix, "dark_offsets", "must lie in [0, brightest)");
   for (double g : gains)
-    if (!Positive(g)) ThrowSettingError("bse.gains", "must be positive");
+    if (!Positive(g)) ThrowSettingError(prefix, "gains", "must be positive");
   for (double v : p)
-    if (!std::isfinite(v)) ThrowSettingError("bse.p", "must be finite");
+    if (!std::isfinite(v)) ThrowSettingError(prefix, "p", "must be finite");
 }
 
 BseParameters SimulatedBseParameters(const DetectorGeometry& detector,
                                      const SimulatedBseOptions& options) {
-  detector.Check();
-  options.Check();
+  detector.Check("detector.");
+  options.Check("bse.");
   const LambertianResponse response = SegmentLambertianResponse(detector);
   const int segments = detector.SegmentCount();
   BseParameters params;

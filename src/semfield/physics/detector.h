@@ -8,6 +8,7 @@
 // SPEC §6 (x right, y up in the image, z toward the detector), where a surface whose normal
 // leans toward azimuth φ_i faces segment i.
 #include <array>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -25,7 +26,7 @@ struct DetectorGeometry {
   double working_distance_mm = 8.5;  // pole piece to specimen
   double gap_deg = 3.0;              // dead azimuth between neighbouring segments
 
-  void Check() const;  // InputError naming the setting
+  void Check(std::string_view prefix = {}) const;  // InputError naming the setting
 
   int SegmentCount() const { return static_cast<int>(segment_azimuths_deg.size()); }
   double PolarMinRad() const;  // a₁ = atan(inner / (WD − below)) ≈ 15.9°
@@ -60,7 +61,7 @@ struct SimulatedBseOptions {
   // Small tilt dependence of the backscatter yield, θ in radians.
   std::array<double, 4> p{0.04, -0.06, 0.02, 0.0};
 
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 BseParameters SimulatedBseParameters(const DetectorGeometry& detector,
                                      const SimulatedBseOptions& options);

@@ -78,25 +78,25 @@ FloatImage GaussianBlur(const FloatImage& image, double sigma) {
 
 }  // namespace
 
-void SeOptions::Check() const {
-  if (!NonNegative(gain)) ThrowSettingError("se.gain", "must be >= 0");
-  if (!NonNegative(exponent)) ThrowSettingError("se.exponent", "must be >= 0");
+void SeOptions::Check(std::string_view prefix) const {
+  if (!NonNegative(gain)) ThrowSettingError(prefix, "gain", "must be >= 0");
+  if (!NonNegative(exponent)) ThrowSettingError(prefix, "exponent", "must be >= 0");
   if (!NonNegative(max_tilt_deg) || max_tilt_deg >= 89.0)
-    ThrowSettingError("se.max_tilt_deg", "must lie in [0, 89) degrees");
-  if (!NonNegative(edge_gain)) ThrowSettingError("se.edge_gain", "must be >= 0");
+    ThrowSettingError(prefix, "max_tilt_deg", "must lie in [0, 89) degrees");
+  if (!NonNegative(edge_gain)) ThrowSettingError(prefix, "edge_gain", "must be >= 0");
   if (!(edge_length_um > 0) || !std::isfinite(edge_length_um))
-    ThrowSettingError("se.edge_length_um", "must be > 0");
+    ThrowSettingError(prefix, "edge_length_um", "must be > 0");
   if (!(edge_step_um > 0) || !std::isfinite(edge_step_um))
-    ThrowSettingError("se.edge_step_um", "must be > 0");
-  if (!NonNegative(edge_blur_um)) ThrowSettingError("se.edge_blur_um", "must be >= 0");
-  if (!NonNegative(side_gain)) ThrowSettingError("se.side_gain", "must be >= 0");
+    ThrowSettingError(prefix, "edge_step_um", "must be > 0");
+  if (!NonNegative(edge_blur_um)) ThrowSettingError(prefix, "edge_blur_um", "must be >= 0");
+  if (!NonNegative(side_gain)) ThrowSettingError(prefix, "side_gain", "must be >= 0");
   if (!std::isfinite(side_polar_deg) || !std::isfinite(side_azimuth_deg))
-    ThrowSettingError("se.side_polar_deg", "must be finite");
+    ThrowSettingError(prefix, "side_polar_deg", "must be finite");
   if (!NonNegative(texture_amplitude) || texture_amplitude >= 1)
-    ThrowSettingError("se.texture_amplitude", "must lie in [0, 1)");
+    ThrowSettingError(prefix, "texture_amplitude", "must lie in [0, 1)");
   if (!(texture_wavelength_um > 0) || !std::isfinite(texture_wavelength_um))
-    ThrowSettingError("se.texture_wavelength_um", "must be > 0");
-  if (!NonNegative(noise_sigma)) ThrowSettingError("se.noise_sigma", "must be >= 0");
+    ThrowSettingError(prefix, "texture_wavelength_um", "must be > 0");
+  if (!NonNegative(noise_sigma)) ThrowSettingError(prefix, "noise_sigma", "must be >= 0");
 }
 
 double SeAlbedo(const SeOptions& options, const Eigen::Vector3d& point_um, std::uint64_t seed) {
@@ -108,7 +108,7 @@ double SeAlbedo(const SeOptions& options, const Eigen::Vector3d& point_um, std::
 }
 
 FloatImage RenderSeSignal(const SeOptions& options, const SeInputs& in) {
-  options.Check();
+  options.Check("se.");
   const FloatImage& nx = *in.normal_x;
   const FloatImage& ny = *in.normal_y;
   const FloatImage& nz = *in.normal_z;

@@ -7,6 +7,7 @@
 // with θ the angle between the normal and the beam, δ₀ a fine albedo texture fixed to the
 // surface, s the direction of the Everhart–Thornley detector at the side of the chamber.
 #include <cstdint>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -29,7 +30,7 @@ struct SeOptions {
   double texture_wavelength_um = 0.6;  // finest feature of δ₀
   double noise_sigma = 2.0 / 255.0;    // additive Gaussian noise, intensity units
 
-  void Check() const;  // InputError naming the setting
+  void Check(std::string_view prefix = {}) const;  // InputError naming the setting
 };
 
 // Albedo δ₀ at a surface point (µm): 1 + amplitude·(two octaves of 3D value noise in

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <stdexcept>
 
 #include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
@@ -10,16 +12,18 @@
 
 namespace semfield {
 
-void OccupancyOptions::Check() const {
+void OccupancyOptions::Check(std::string_view prefix) const {
   if (resolution < 1 || resolution > 1024)
-    ThrowSettingError("occupancy.resolution", "must be in [1, 1024]");
-  if (!(threshold >= 0 && threshold < 1))
-    ThrowSettingError("occupancy.threshold", "must be in [0, 1)");
-  if (!(decay >= 0 && decay <= 1)) ThrowSettingError("occupancy.decay", "must be in [0, 1]");
-  if (update_interval < 1) ThrowSettingError("occupancy.update_interval", "must be at least 1");
-  if (warmup_steps < 0) ThrowSettingError("occupancy.warmup_steps", "must be >= 0");
-  if (!(stop_transmittance >= 0 && stop_transmittance < 1))
-    ThrowSettingError("occupancy.stop_transmittance", "must be in [0, 1)");
+    ThrowSettingError(prefix, "resolution", "must be in [1, 1024]");
+  if (!(threshold >= 0 && threshold <= 0.999))
+    ThrowSettingError(prefix, "threshold", "must be in [0, 0.999]");
+  if (!(decay >= 0 && decay <= 1)) ThrowSettingError(prefix, "decay", "must be in [0, 1]");
+  if (update_interval < 1 || update_interval > 1000000)
+    ThrowSettingError(prefix, "update_interval", "must be in [1, 1000000]");
+  if (warmup_steps < 0 || warmup_steps > 1000000)
+    ThrowSettingError(prefix, "warmup_steps", "must be in [0, 1000000]");
+  if (!(stop_transmittance >= 0 && stop_transmittance <= 0.999))
+    ThrowSettingError(prefix, "stop_transmittance", "must be in [0, 0.999]");
 }
 
 OccupancyGrid::OccupancyGrid(const SceneBox& box, const OccupancyOptions& options)
@@ -34,7 +38,7 @@ OccupancyGrid::OccupancyGrid(const SceneBox& box, const OccupancyOptions& option
   inside_.assign(cells, 0);
 }
 
-void OccupancyGrid::Update(const SdfBatch& sdf, double s, double step, std::mt19937_64& rng,
+void OccupancyGrid::Update(const SdfFunction& sdf, double s, double step, std::mt19937_64& rng,
                            bool all_cells) {
   const int R = options_.resolution;
   const std::size_t cells = values_.size();
@@ -129,8 +133,17 @@ double OccupancyGrid::OccupiedFraction() const {
   return static_cast<double>(std::count(occupied_.begin(), occupied_.end(), 1)) / occupied_.size();
 }
 
-double OccupancyGrid::InsideFraction() const {
-  return static_cast<double>(std::count(inside_.begin(), inside_.end(), 1)) / inside_.size();
+std::vector<std::byte> OccupancyGrid::State() const {
+  std::vector<std::byte> state(StateSize());
+  std::memcpy(state.data(), values_.data(), values_.size() * sizeof(float));
+  std::memcpy(state.data() + values_.size() * sizeof(float), inside_.data(), inside_.size());
+  return state;
+}
+
+void OccupancyGrid::SetState(std::span<const std::byte> state) {
+  if (state.size() != StateSize()) throw std::logic_error("OccupancyGrid::SetState: wrong size");
+  std::memcpy(values_.data(), state.data(), values_.size() * sizeof(float));
+  std::memcpy(inside_.data(), state.data() + values_.size() * sizeof(float), inside_.size());
 }
 
 }  // namespace semfield

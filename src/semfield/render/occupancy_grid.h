@@ -4,13 +4,15 @@
 // estimator does for NeuS. It also marks the cells its last visit found deep inside the solid,
 // where a ray ends (see OccupancyOptions::stop_transmittance).
 #include <cstdint>
-#include <functional>
 #include <random>
+#include <span>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "semfield/core/scene_box.h"
+#include "semfield/core/sdf_function.h"
 
 namespace semfield {
 
@@ -21,9 +23,8 @@ struct OccupancyOptions {
   // a cell then takes ~120 visits to forget an alpha of 0.5, longer than our 3000 steps
   // (after step 256 a cell is visited every 2–4 updates), so the early, blurry field's cells
   // stay occupied to the end: at step 3000 of the terrace, 62 % of the cells against 16 %
-  // for a fresh refresh. 0.8 forgets in ~28 visits and, on the full-size terrace at the
-  // default budget, gives 0.134 µm Chamfer and 7.3° normal error against 0.139 µm and 8.3°
-  // in the same time (bench/README.md "Reconstruction").
+  // for a fresh refresh. 0.8 forgets in ~28 visits and is more accurate in the same time
+  // (measured: bench/README.md "Reconstruction").
   double decay = 0.8;
   int update_interval = 16;  // training steps between updates
   // Updates before this training step visit every cell; later ones, as nerfacc's, a quarter
@@ -37,14 +38,11 @@ struct OccupancyOptions {
   // Without it a third of a step's samples lay behind the surface. 0 turns it off.
   double stop_transmittance = 1e-4;
 
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 class OccupancyGrid {
  public:
-  // Evaluates the SDF at n points (xyz interleaved, training units).
-  using SdfBatch = std::function<void(const float* points, std::size_t n, float* sdf)>;
-
   OccupancyGrid(const SceneBox& box, const OccupancyOptions& options);
 
   // One refresh: each visited cell's value becomes max(decay·value, α), with α the NeuS
@@ -56,7 +54,7 @@ class OccupancyGrid {
   // surface; this is our addition to nerfacc's rule, which can lose thin surfaces at high s.
   // A visited cell's inside mark is set anew from the same SDF value (no average: a mark must
   // follow the current field).
-  void Update(const SdfBatch& sdf, double s, double step, std::mt19937_64& rng,
+  void Update(const SdfFunction& sdf, double s, double step, std::mt19937_64& rng,
               bool all_cells = true);
 
   // What a ray does at p: skip an empty cell, sample an occupied one, end in one marked
@@ -66,14 +64,18 @@ class OccupancyGrid {
   bool Occupied(const Eigen::Vector3d& p) const { return occupied_[CellOf(p)]; }
   bool Inside(const Eigen::Vector3d& p) const { return inside_[CellOf(p)]; }
   double OccupiedFraction() const;
-  double InsideFraction() const;
   const SceneBox& box() const { return box_; }
   int resolution() const { return options_.resolution; }
-  // Raw cell values and inside marks, for checkpoints (RefreshBits after setting values).
-  std::vector<float>& values() { return values_; }
-  const std::vector<float>& values() const { return values_; }
-  std::vector<std::uint8_t>& inside() { return inside_; }
+  std::size_t CellCount() const { return values_.size(); }
   const std::vector<std::uint8_t>& inside() const { return inside_; }
+
+  // The grid's state for checkpoints: the cells' float values (native byte order), then their
+  // inside marks, one byte each. SetState takes a state of StateSize() bytes (std::logic_error
+  // otherwise) and leaves the occupied flags as they were until RefreshBits derives them from
+  // the values (which a grid that has never been updated must not do: it starts all occupied).
+  std::size_t StateSize() const { return values_.size() * (sizeof(float) + 1); }
+  std::vector<std::byte> State() const;
+  void SetState(std::span<const std::byte> state);
   void RefreshBits();
 
  private:

@@ -8,8 +8,8 @@
 
 namespace semfield {
 
-void MarchOptions::Check() const {
-  if (!(step > 0) || !std::isfinite(step)) ThrowSettingError("render.step", "must be positive");
+void MarchOptions::Check(std::string_view prefix) const {
+  if (!(step >= 1e-6 && step <= 10)) ThrowSettingError(prefix, "step", "must be in [1e-6, 10]");
 }
 
 void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGrid* grid,

@@ -2,6 +2,7 @@
 // Stratified marching of rays through the scene box with empty-space skipping (SPEC §5).
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "semfield/core/camera.h"
@@ -15,7 +16,7 @@ struct MarchOptions {
   double step = 0.0474;
   bool stratified = true;  // one random offset in [0, Δ) per ray (training); else Δ/2
 
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 // Samples of many rays, ray r owning samples [ray_begin[r], ray_begin[r + 1]).

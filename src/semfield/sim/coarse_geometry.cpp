@@ -13,18 +13,18 @@
 
 namespace semfield {
 
-void CoarseGeometryOptions::Check() const {
+void CoarseGeometryOptions::Check(std::string_view prefix) const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  if (!positive(voxel_um)) ThrowSettingError("coarse.voxel_um", "must be > 0");
-  if (!std::isfinite(blur_um) || blur_um < 0) ThrowSettingError("coarse.blur_um", "must be >= 0");
+  if (!positive(voxel_um)) ThrowSettingError(prefix, "voxel_um", "must be > 0");
+  if (!std::isfinite(blur_um) || blur_um < 0) ThrowSettingError(prefix, "blur_um", "must be >= 0");
   if (!std::isfinite(noise_amplitude_um) || noise_amplitude_um < 0)
-    ThrowSettingError("coarse.noise_amplitude_um", "must be >= 0");
+    ThrowSettingError(prefix, "noise_amplitude_um", "must be >= 0");
   if (!positive(noise_wavelength_um))
-    ThrowSettingError("coarse.noise_wavelength_um", "must be > 0");
-  if (holes < 0) ThrowSettingError("coarse.holes", "must be >= 0");
-  if (!positive(hole_radius_um)) ThrowSettingError("coarse.hole_radius_um", "must be > 0");
+    ThrowSettingError(prefix, "noise_wavelength_um", "must be > 0");
+  if (holes < 0) ThrowSettingError(prefix, "holes", "must be >= 0");
+  if (!positive(hole_radius_um)) ThrowSettingError(prefix, "hole_radius_um", "must be > 0");
   if (!(hole_fraction >= 0 && hole_fraction < 1))
-    ThrowSettingError("coarse.hole_fraction", "must be in [0, 1)");
+    ThrowSettingError(prefix, "hole_fraction", "must be in [0, 1)");
 }
 
 namespace {
@@ -212,7 +212,7 @@ class DisplacementField {
 TriangleMesh MakeCoarseGeometry(const RayCaster& truth, const Eigen::AlignedBox3d& region,
                                 const Eigen::AlignedBox3d& specimen,
                                 const CoarseGeometryOptions& options, std::uint64_t seed) {
-  options.Check();
+  options.Check("coarse.");
   if (region.isEmpty()) throw std::logic_error("empty coarse-geometry region");
   Grid grid;
   grid.spacing = options.voxel_um;

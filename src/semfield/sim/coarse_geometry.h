@@ -5,13 +5,14 @@
 // displaced by a smooth random 3D vector field, with optional holes; rendered to each
 // view's depth_map with a conf_map.
 #include <cstdint>
+#include <string_view>
 
 #include <Eigen/Geometry>
 
 #include "semfield/core/camera.h"
 #include "semfield/core/image.h"
 #include "semfield/core/triangle_mesh.h"
-#include "semfield/sim/ray_caster.h"
+#include "semfield/geometry/ray_caster.h"
 
 namespace semfield {
 
@@ -25,7 +26,7 @@ struct CoarseGeometryOptions {
   // Further holes until at least this fraction of the specimen part's area is cut away.
   double hole_fraction = 0;
 
-  void Check() const;  // InputError naming the setting
+  void Check(std::string_view prefix = {}) const;  // InputError naming the setting
 };
 
 // Builds the coarse surface of `truth` (closed parts; with its substrate, everything below

@@ -11,7 +11,7 @@ namespace semfield {
 
 SegmentShadowSampler::SegmentShadowSampler(const DetectorGeometry& detector,
                                            const Eigen::Matrix3d& R_w2c, int rays_per_segment) {
-  detector.Check();
+  detector.Check("detector.");
   if (rays_per_segment < 1) ThrowSettingError("shadow_rays", "must be >= 1");
   strata_u_ = std::max(1, static_cast<int>(std::floor(std::sqrt(rays_per_segment))));
   strata_v_ = std::max(1, rays_per_segment / strata_u_);

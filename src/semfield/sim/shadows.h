@@ -9,8 +9,8 @@
 
 #include <Eigen/Core>
 
+#include "semfield/geometry/ray_caster.h"
 #include "semfield/physics/detector.h"
-#include "semfield/sim/ray_caster.h"
 
 namespace semfield {
 

@@ -12,41 +12,41 @@
 #include <nlohmann/json.hpp>
 
 #include "semfield/core/error.h"
+#include "semfield/geometry/ray_caster.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/npz.h"
-#include "semfield/sim/ray_caster.h"
 #include "semfield/sim/specimens.h"
-#include "semfield/sim/view_renderer.h"
+#include "semfield/sim/view_synthesis.h"
 
 namespace semfield {
 
 namespace fs = std::filesystem;
 
-void SimulationOptions::Check() const {
-  if (width < 1 || height < 1) ThrowSettingError("size", "image size must be positive");
+void SimulationOptions::Check(std::string_view prefix) const {
+  if (width < 1 || height < 1) ThrowSettingError(prefix, "size", "image size must be positive");
   if (!std::isfinite(pixel_size_um) || pixel_size_um < 0)
-    ThrowSettingError("pixel_size_um", "must be >= 0 (0: automatic)");
+    ThrowSettingError(prefix, "pixel_size_um", "must be >= 0 (0: automatic)");
   if (!(fill_fraction > 0) || fill_fraction > 1)
-    ThrowSettingError("fill_fraction", "must lie in (0, 1]");
+    ThrowSettingError(prefix, "fill_fraction", "must lie in (0, 1]");
   if (!(pinhole_distance_widths > 1) || !std::isfinite(pinhole_distance_widths))
-    ThrowSettingError("pinhole_distance_widths", "must be > 1");
-  stage.Check();
+    ThrowSettingError(prefix, "pinhole_distance_widths", "must be > 1");
+  stage.Check(std::string(prefix) + "stage.");
   for (const ViewTilt& v : views)
     if (!std::isfinite(v.tilt_deg) || std::abs(v.tilt_deg) > 90)
-      ThrowSettingError("views", "tilts must lie within [-90, 90] degrees");
-  detector.Check();
+      ThrowSettingError(prefix, "views", "tilts must lie within [-90, 90] degrees");
+  detector.Check(std::string(prefix) + "detector.");
   if (detector.SegmentCount() != SegmentCount(detector_type))
-    ThrowSettingError("segment_azimuths_deg",
+    ThrowSettingError(prefix, "segment_azimuths_deg",
                       std::to_string(detector.SegmentCount()) + " azimuths for a " +
                           std::string(ToString(detector_type)) + " detector");
-  bse.Check();
-  if (shadow_rays_per_segment < 1) ThrowSettingError("shadow_rays", "must be >= 1");
+  bse.Check(std::string(prefix) + "bse.");
+  if (shadow_rays_per_segment < 1) ThrowSettingError(prefix, "shadow_rays", "must be >= 1");
   if (!std::isfinite(bse_noise_sigma) || bse_noise_sigma < 0)
-    ThrowSettingError("bse_noise_sigma", "must be >= 0");
-  se.Check();
-  coarse.Check();
+    ThrowSettingError(prefix, "bse_noise_sigma", "must be >= 0");
+  se.Check(std::string(prefix) + "se.");
+  coarse.Check(std::string(prefix) + "coarse.");
 }
 
 namespace {

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "semfield/core/camera.h"
@@ -59,7 +60,7 @@ struct SimulationOptions {
   bool substrate = true;  // the specimen stands on the plane z = 0
   std::uint64_t seed = 1;
 
-  void Check() const;  // InputError naming the setting
+  void Check(std::string_view prefix = {}) const;  // InputError naming the setting
 };
 
 // The cameras Simulate uses for `specimen`: the stage poses about the centre of its bounds.

@@ -276,28 +276,6 @@ TriangleMesh SiliconCarbide(const SpecimenOptions& o) {
 
 }  // namespace
 
-std::string_view ToString(ProceduralSpecimen specimen) {
-  switch (specimen) {
-    case ProceduralSpecimen::kTerrace:
-      return "terrace";
-    case ProceduralSpecimen::kWoodpile:
-      return "woodpile";
-    case ProceduralSpecimen::kPollen:
-      return "pollen";
-    case ProceduralSpecimen::kSiC:
-      return "sic";
-  }
-  throw std::logic_error("unknown ProceduralSpecimen");
-}
-
-ProceduralSpecimen ParseProceduralSpecimen(std::string_view text) {
-  for (ProceduralSpecimen s : {ProceduralSpecimen::kTerrace, ProceduralSpecimen::kWoodpile,
-                               ProceduralSpecimen::kPollen, ProceduralSpecimen::kSiC})
-    if (text == ToString(s)) return s;
-  throw InputError("unknown specimen '" + std::string(text) +
-                   "' (valid: terrace, woodpile, pollen, sic)");
-}
-
 SpecimenClass ClassOf(ProceduralSpecimen specimen) {
   switch (specimen) {
     case ProceduralSpecimen::kTerrace:
@@ -311,17 +289,17 @@ SpecimenClass ClassOf(ProceduralSpecimen specimen) {
   throw std::logic_error("unknown ProceduralSpecimen");
 }
 
-void SpecimenOptions::Check() const {
-  if (!(scale > 0) || !std::isfinite(scale)) ThrowSettingError("specimen.scale", "must be > 0");
+void SpecimenOptions::Check(std::string_view prefix) const {
+  if (!(scale > 0) || !std::isfinite(scale)) ThrowSettingError(prefix, "scale", "must be > 0");
   if (!(layer_height_um > 0) || !std::isfinite(layer_height_um))
-    ThrowSettingError("specimen.layer_height_um", "must be > 0");
+    ThrowSettingError(prefix, "layer_height_um", "must be > 0");
   if (sphere_subdivisions < 1 || sphere_subdivisions > 9)
-    ThrowSettingError("specimen.sphere_subdivisions", "must lie in 1..9");
-  if (azimuth_segments < 8) ThrowSettingError("specimen.azimuth_segments", "must be >= 8");
+    ThrowSettingError(prefix, "sphere_subdivisions", "must lie in 1..9");
+  if (azimuth_segments < 8) ThrowSettingError(prefix, "azimuth_segments", "must be >= 8");
 }
 
 TriangleMesh MakeSpecimen(ProceduralSpecimen specimen, const SpecimenOptions& options) {
-  options.Check();
+  options.Check("specimen.");
   switch (specimen) {
     case ProceduralSpecimen::kTerrace:
       return Terrace(options);

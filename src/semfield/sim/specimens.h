@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include "semfield/core/enum_names.h"
 #include "semfield/core/triangle_mesh.h"
 #include "semfield/io/manifest.h"
 
@@ -20,9 +21,15 @@ enum class ProceduralSpecimen {
   kSiC,       // faceted SiC particle (~45 µm) with curved fracture steps on some facets
 };
 
-std::string_view ToString(ProceduralSpecimen specimen);
-// "terrace" | "woodpile" | "pollen" | "sic"; anything else is an InputError listing them.
-ProceduralSpecimen ParseProceduralSpecimen(std::string_view text);
+template <>
+struct EnumNames<ProceduralSpecimen> {
+  static constexpr std::string_view kWhat = "specimen";
+  static constexpr EnumName<ProceduralSpecimen> kNames[] = {
+      {ProceduralSpecimen::kTerrace, "terrace"},
+      {ProceduralSpecimen::kWoodpile, "woodpile"},
+      {ProceduralSpecimen::kPollen, "pollen"},
+      {ProceduralSpecimen::kSiC, "sic"}};
+};
 SpecimenClass ClassOf(ProceduralSpecimen specimen);  // picks the loss defaults (SPEC §7)
 
 struct SpecimenOptions {
@@ -32,7 +39,7 @@ struct SpecimenOptions {
   int azimuth_segments = 512;    // terrace: segments around the axis
   std::uint64_t seed = 1;        // spine, ridge and facet placement
 
-  void Check() const;  // InputError naming the setting
+  void Check(std::string_view prefix = {}) const;  // InputError naming the setting
 };
 
 TriangleMesh MakeSpecimen(ProceduralSpecimen specimen, const SpecimenOptions& options);

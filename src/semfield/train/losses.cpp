@@ -72,8 +72,7 @@ double BseRegularizer(const BseParameters& params, double weight, BseParameters&
 
 BseLossResult BseLoss(std::span<const BseRay> rays, const BseForwardModel& model,
                       const BseParameters& params, const BseLossOptions& options, double weight,
-                      std::span<float> d_normal, BseParameters& d_params,
-                      std::span<std::uint8_t> keep_mask) {
+                      std::span<float> d_normal, BseParameters& d_params) {
   const int K = model.SegmentCount();
   BseLossResult result;
   result.total = static_cast<std::int64_t>(rays.size()) * K;
@@ -117,9 +116,25 @@ BseLossResult BseLoss(std::span<const BseRay> rays, const BseForwardModel& model
     }
     for (int c = 0; c < 3; ++c) d_normal[3 * r + c] = static_cast<float>(d_n[c]);
   }
-  if (!keep_mask.empty()) std::copy(keep.begin(), keep.end(), keep_mask.begin());
   if (result.kept) result.loss /= result.kept;
   return result;
+}
+
+double NormalTargetLoss(std::span<const Eigen::Vector3d> rendered, std::span<const float> target,
+                        double weight, std::span<float> d_normal) {
+  std::int64_t used = 0;
+  for (std::size_t r = 0; r < rendered.size(); ++r) used += !std::isnan(target[3 * r]);
+  double loss = 0;
+  for (std::size_t r = 0; r < rendered.size(); ++r) {
+    for (int k = 0; k < 3; ++k) d_normal[3 * r + k] = 0.0f;
+    if (std::isnan(target[3 * r])) continue;
+    for (int k = 0; k < 3; ++k) {
+      const double diff = rendered[r][k] - target[3 * r + k];
+      loss += std::abs(diff) / used;
+      d_normal[3 * r + k] = static_cast<float>(weight * Sign(diff) / used);
+    }
+  }
+  return loss;
 }
 
 }  // namespace semfield

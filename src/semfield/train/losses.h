@@ -50,10 +50,14 @@ struct BseLossResult {
 };
 
 // Writes weight·∂L/∂n̂ per ray into d_normal (3 per ray) and adds weight·∂L/∂Φ to d_params.
-// If keep_mask is given (rays × K bytes), it receives 1 for each kept pair.
 BseLossResult BseLoss(std::span<const BseRay> rays, const BseForwardModel& model,
                       const BseParameters& params, const BseLossOptions& options, double weight,
-                      std::span<float> d_normal, BseParameters& d_params,
-                      std::span<std::uint8_t> keep_mask = {});
+                      std::span<float> d_normal, BseParameters& d_params);
+
+// The single-view ablation's term in place of L_BSE (SPEC §6): mean over rays with a target of
+// the L1 distance Σ_k |n̂_k − t_k| between rendered normal and target normal (3 floats per
+// ray; NaN: no target). Writes weight·∂L/∂n̂ into d_normal (3 per ray; 0 without a target).
+double NormalTargetLoss(std::span<const Eigen::Vector3d> rendered, std::span<const float> target,
+                        double weight, std::span<float> d_normal);
 
 }  // namespace semfield

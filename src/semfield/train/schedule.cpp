@@ -15,24 +15,33 @@ double LearningRateSchedule::Factor(int step) const {
   return std::pow(final_factor, progress);
 }
 
-void LearningRateSchedule::Check() const {
-  if (total_steps < 1) ThrowSettingError("train.steps", "must be at least 1");
-  if (warmup_steps < 0) ThrowSettingError("train.lr_warmup_steps", "must not be negative");
-  if (!(warmup_start > 0 && warmup_start <= 1))
-    ThrowSettingError("train.lr_warmup_start", "must be in (0, 1]");
-  if (!(final_factor > 0 && final_factor <= 1))
-    ThrowSettingError("train.lr_final_factor", "must be in (0, 1]");
+void LearningRateSchedule::Check(std::string_view prefix) const {
+  if (total_steps < 1) throw std::logic_error("LearningRateSchedule: total_steps < 1");
+  if (warmup_steps < 0 || warmup_steps > 10000000)
+    ThrowSettingError(prefix, "warmup_steps", "must be in [0, 10000000]");
+  if (!(warmup_start >= 1e-9 && warmup_start <= 1))
+    ThrowSettingError(prefix, "warmup_start", "must be in [1e-9, 1]");
+  if (!(final_factor >= 1e-9 && final_factor <= 1))
+    ThrowSettingError(prefix, "final_factor", "must be in [1e-9, 1]");
 }
 
 double CosAnneal::Ratio(int step) const {
-  return anneal_end <= 0 ? 1.0 : std::min(1.0, static_cast<double>(step) / anneal_end);
+  return end_step <= 0 ? 1.0 : std::min(1.0, static_cast<double>(step) / end_step);
 }
 
-void RayBudgetOptions::Check() const {
-  if (initial_rays < 1) ThrowSettingError("render.initial_rays", "must be at least 1");
-  if (max_rays < initial_rays)
-    ThrowSettingError("render.max_rays", "must be at least initial_rays");
-  if (target_samples < 1) ThrowSettingError("render.target_samples", "must be at least 1");
+void CosAnneal::Check(std::string_view prefix) const {
+  if (end_step < 0 || end_step > 100000000)
+    ThrowSettingError(prefix, "end_step", "must be in [0, 100000000]");
+}
+
+void RayBudgetOptions::Check(std::string_view prefix) const {
+  constexpr int kMostRays = 1 << 24;
+  if (initial_rays < 1 || initial_rays > kMostRays)
+    ThrowSettingError(prefix, "initial_rays", "must be in [1, 16777216]");
+  if (max_rays < initial_rays || max_rays > kMostRays)
+    ThrowSettingError(prefix, "max_rays", "must be in [initial_rays, 16777216]");
+  if (target_samples < 1 || target_samples > std::int64_t{1} << 40)
+    ThrowSettingError(prefix, "target_samples", "must be in [1, 2^40]");
 }
 
 RayBudget::RayBudget(const RayBudgetOptions& options)
@@ -59,17 +68,18 @@ LossWeights LossWeights::For(SpecimenClass specimen) {
   return w;
 }
 
-void LossWeights::Check() const {
-  auto non_negative = [](double v, const char* key) {
-    if (!(v >= 0) || !std::isfinite(v)) ThrowSettingError(key, "must be a finite number >= 0");
+void LossWeights::Check(std::string_view prefix) const {
+  auto non_negative = [&](double v, std::string_view name) {
+    if (!(v >= 0) || !std::isfinite(v))
+      ThrowSettingError(prefix, name, "must be a finite number >= 0");
   };
-  non_negative(depth, "loss.depth");
-  non_negative(eikonal, "loss.eikonal");
-  non_negative(bse, "loss.bse");
-  non_negative(reg, "loss.reg");
-  non_negative(sparse, "loss.sparse");
-  if (!(shadow_alpha > 0) || !std::isfinite(shadow_alpha))
-    ThrowSettingError("loss.shadow_alpha", "must be positive");
+  non_negative(depth, "depth");
+  non_negative(eikonal, "eikonal");
+  non_negative(bse, "bse");
+  non_negative(reg, "reg");
+  non_negative(sparse, "sparse");
+  if (!(shadow_alpha >= 1e-9) || !std::isfinite(shadow_alpha))
+    ThrowSettingError(prefix, "shadow_alpha", "must be a finite number >= 1e-9");
 }
 
 }  // namespace semfield

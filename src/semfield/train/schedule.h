@@ -2,6 +2,7 @@
 // Step schedules of SPEC §5 and §7: the learning-rate factor, the cos-anneal ratio, the
 // dynamic ray budget, and the loss weights by specimen class.
 #include <cstdint>
+#include <string_view>
 
 #include "semfield/io/manifest.h"
 
@@ -16,27 +17,28 @@ struct LearningRateSchedule {
   double final_factor = 0.1;
 
   double Factor(int step) const;
-  void Check() const;
+  // total_steps is the run's step count, checked where that is set.
+  void Check(std::string_view prefix = {}) const;
 };
 
-// a = min(1, step / anneal_end): 0 uses the half-relu "soft" cosine, 1 the true one.
+// a = min(1, step / end_step): 0 uses the half-relu "soft" cosine, 1 the true one.
 struct CosAnneal {
-  int anneal_end = 20000;
+  int end_step = 20000;
   double Ratio(int step) const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 // SPEC §5: start with initial_rays per step; after each step
 // rays ← min(0.9·rays + 0.1·rays·(target_samples / samples_used), max_rays).
-// target_samples defaults to ¼ of SPEC's 256 × 1024: on the full-size terrace (37 views of
-// 1024 × 768, 3000 steps) it reaches the full budget's accuracy (the max_rays cap binds at
-// both once rays end inside the solid) and keeps the whole reconstruction within 10 minutes
-// on 2 cores (bench/README.md).
+// target_samples defaults to ¼ of SPEC's 256 × 1024: it reaches the full budget's accuracy
+// (the max_rays cap binds at both once rays end inside the solid) in far less time
+// (measured: bench/README.md "Reconstruction").
 struct RayBudgetOptions {
   int initial_rays = 256;
   int max_rays = 8192;
   std::int64_t target_samples = 64 * 1024;
 
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 class RayBudget {
@@ -65,7 +67,7 @@ struct LossWeights {
 
   // TPL (and "other"): the TPL row; pollen and SiC: λ₁ = 0.1, λ_s = 0.02, α = 0.5.
   static LossWeights For(SpecimenClass specimen);
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 }  // namespace semfield

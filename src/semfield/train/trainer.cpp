@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <fstream>
 #include <random>
 
@@ -10,7 +9,6 @@
 
 #include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
-#include "semfield/field/parameter_file.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/render/compositing.h"
 #include "semfield/render/ray_marcher.h"
@@ -21,224 +19,228 @@ namespace {
 
 // Per-step streams derived from (seed, step, purpose), so a resumed run draws exactly what
 // the uninterrupted one did.
-std::uint64_t StreamSeed(std::uint64_t seed, int step, int purpose) {
+enum StreamPurpose { kRayPick = 0, kJitter = 1, kOccupancy = 2 };
+std::uint64_t StreamSeed(std::uint64_t seed, int step, StreamPurpose purpose) {
   return counter_random::Hash(seed, static_cast<std::uint64_t>(step), purpose);
-}
-
-// Φ is stored flat as [c (K), d (K), e (K), p₁..p₄].
-void UnpackBse(std::span<const float> flat, int K, BseParameters& p) {
-  p.c.assign(flat.begin(), flat.begin() + K);
-  p.d.assign(flat.begin() + K, flat.begin() + 2 * K);
-  p.e.assign(flat.begin() + 2 * K, flat.begin() + 3 * K);
-  for (int k = 0; k < 4; ++k) p.p[k] = flat[3 * K + k];
-}
-void PackBseGradient(const BseParameters& g, int K, std::span<float> flat) {
-  for (int i = 0; i < K; ++i) {
-    flat[i] += static_cast<float>(g.c[i]);
-    flat[K + i] += static_cast<float>(g.d[i]);
-    flat[2 * K + i] += static_cast<float>(g.e[i]);
-  }
-  for (int k = 0; k < 4; ++k) flat[3 * K + k] += static_cast<float>(g.p[k]);
 }
 
 constexpr char kStateFile[] = "state.json";
 constexpr char kParamsFile[] = "params.bin";
-constexpr char kOccupancyFile[] = "occupancy.bin";
 constexpr char kCheckpointFormat[] = "semfield-checkpoint/2";  // 2: occupancy inside marks
 
 }  // namespace
 
-Trainer::Trainer(const Dataset& dataset, const ReconstructionOptions& options)
-    : dataset_(dataset),
+// The step's rays and what the dataset says about their pixels.
+struct Trainer::RayBatch {
+  std::vector<Ray> rays;
+  std::vector<int> view, pixel;          // pixel: row · width + col
+  std::vector<float> depth, confidence;  // coarse depth target (NaN: none) and its confidence
+  int size() const { return static_cast<int>(rays.size()); }
+};
+
+// The rays rendered: their samples, the field there, and the composited depth and normal.
+struct Trainer::RenderedBatch {
+  RaySampleBatch samples;
+  std::vector<float> sdf, gradient;  // per sample; gradient 3 per sample
+  std::vector<float> depth;          // per ray
+  std::vector<Eigen::Vector3d> normal;
+
+  RaySamplesView<float> Ray(int r) const {
+    const std::int64_t b = samples.ray_begin[r];
+    return {sdf.data() + b, gradient.data() + 3 * b, samples.t.data() + b, samples.step.data() + b,
+            static_cast<int>(samples.ray_begin[r + 1] - b)};
+  }
+};
+
+// λ-weighted derivatives of L with respect to the rendered quantities and the samples.
+struct Trainer::LossGradients {
+  std::vector<float> depth, normal;            // per ray (normal: 3 per ray)
+  std::vector<float> sdf_direct, grad_direct;  // per sample, from the sample terms
+  BseParameters bse;                           // ∂L/∂Φ
+};
+
+Trainer::Trainer(Model& model, const TrainingOptions& options)
+    : model_(model),
       options_(options),
-      weights_(options.weights.value_or(LossWeights::For(dataset.manifest.specimen))),
-      scene_(PrepareTrainingScene(dataset, DatasetSceneBox(dataset, options.scene_box),
-                                  options.training_half_extent,
-                                  options.gradient_mode == GradientMode::kSingleView)),
+      weights_(options.WeightsFor(model.dataset().manifest.specimen)),
       adam_(AdamOptions{.lazy_rows = options.lazy_adam}),
-      occupancy_(scene_.training_box, options.occupancy),
-      budget_(options.rays),
-      bse_model_(dataset.manifest.segment_azimuths_deg) {
+      budget_(options.rays) {
   options_.Check();
+  weights_.Check("loss.");
   options_.schedule.total_steps = options_.steps;
-  field_ = std::make_unique<SdfField>(options_.field, scene_.training_box, store_);
-  variance_group_ = store_.AddGroup("variance", 1, {options_.s_learning_rate, 0.0, 0});
-  store_.values(variance_group_)[0] = static_cast<float>(options_.initial_variance);
-  const int K = dataset.SegmentCount();
-  // Physical parameters get no weight decay: shrinking a detector gain towards 0 has no
-  // meaning. The learning rate stays 0 until the BSE warm-up ends.
-  bse_group_ = store_.AddGroup("bse", 3 * K + 4, {0.0, 0.0, 0});
-  const BseParameters initial = BseParameters::Initial(K);
-  auto flat = store_.values(bse_group_);
-  for (int i = 0; i < K; ++i) flat[i] = static_cast<float>(initial.c[i]);
 }
-
-Trainer::~Trainer() = default;
-
-BseParameters Trainer::bse_parameters() const {
-  BseParameters p = BseParameters::Initial(dataset_.SegmentCount());
-  UnpackBse(store_.values(bse_group_), dataset_.SegmentCount(), p);
-  return p;
-}
-
-double Trainer::s() const { return std::exp(10.0 * store_.values(variance_group_)[0]); }
 
 void Trainer::UpdateOccupancy() {
-  std::mt19937_64 rng(StreamSeed(options_.seed, step_, 2));
-  occupancy_.Update([&](const float* p, std::size_t n, float* f) { field_->Forward(p, n, f); }, s(),
-                    options_.march.step, rng, step_ < options_.occupancy.warmup_steps);
+  std::mt19937_64 rng(StreamSeed(options_.seed, step(), kOccupancy));
+  model_.occupancy().Update(model_.Sdf(), model_.s(), options_.march.step, rng,
+                            step() < options_.occupancy.warmup_steps);
 }
 
-StepStats Trainer::Step() {
-  const auto start = std::chrono::steady_clock::now();
-  if (step_ % options_.occupancy.update_interval == 0) UpdateOccupancy();
-  StepStats stats;
-  stats.step = step_;
-  const int K = dataset_.SegmentCount();
-  const bool bse_on = step_ >= options_.bse_start_step;
-  const double s_value = s();
-  const NeusSettings neus{s_value, options_.anneal.Ratio(step_)};
-
-  // Rays: view and pixel uniformly at random (SPEC §5).
+// View and pixel uniformly at random (SPEC §5).
+Trainer::RayBatch Trainer::SampleRays() const {
+  const TrainingScene& scene = model_.scene();
   const int R = budget_.rays();
-  std::mt19937_64 rng(StreamSeed(options_.seed, step_, 0));
-  std::uniform_int_distribution<int> pick_view(0, static_cast<int>(scene_.views.size()) - 1);
-  std::uniform_int_distribution<int> pick_col(0, scene_.width - 1), pick_row(0, scene_.height - 1);
-  std::vector<Ray> rays(R);
-  std::vector<int> ray_view(R), ray_pixel(R);
-  std::vector<float> target(R), confidence(R);
+  std::mt19937_64 rng(StreamSeed(options_.seed, step(), kRayPick));
+  std::uniform_int_distribution<int> pick_view(0, static_cast<int>(scene.views.size()) - 1);
+  std::uniform_int_distribution<int> pick_col(0, scene.width - 1), pick_row(0, scene.height - 1);
+  RayBatch batch;
+  batch.rays.resize(R);
+  batch.view.resize(R);
+  batch.pixel.resize(R);
+  batch.depth.resize(R);
+  batch.confidence.resize(R);
   for (int r = 0; r < R; ++r) {
     const int v = pick_view(rng), col = pick_col(rng), row = pick_row(rng);
-    rays[r] = scene_.PixelRay(v, col, row);
-    ray_view[r] = v;
-    ray_pixel[r] = row * scene_.width + col;
-    target[r] = scene_.views[v].depth(row, col);
-    confidence[r] = scene_.views[v].confidence(row, col);
+    batch.rays[r] = scene.PixelRay(v, col, row);
+    batch.view[r] = v;
+    batch.pixel[r] = row * scene.width + col;
+    batch.depth[r] = scene.views[v].depth(row, col);
+    batch.confidence[r] = scene.views[v].confidence(row, col);
   }
-  RaySampleBatch batch;
-  MarchRays(rays, scene_.training_box, &occupancy_, options_.march,
-            StreamSeed(options_.seed, step_, 1), batch);
-  const std::size_t N = batch.SampleCount();
-  std::vector<float> sdf(N), gradient(3 * N);
-  // Keeps the batch's encoding, so that Backward below fetches no table entry again.
-  field_->ForwardForTraining(batch.position.data(), N, sdf.data(), gradient.data());
+  return batch;
+}
 
-  auto samples_of = [&](int r) {
-    const std::int64_t b = batch.ray_begin[r];
-    return RaySamplesView<float>{sdf.data() + b, gradient.data() + 3 * b, batch.t.data() + b,
-                                 batch.step.data() + b,
-                                 static_cast<int>(batch.ray_begin[r + 1] - b)};
-  };
-  std::vector<float> depth(R);
-  std::vector<Eigen::Vector3d> normal(R);
+void Trainer::Render(const RayBatch& rays, RenderedBatch& out) {
+  MarchRays(rays.rays, model_.scene().training_box, &model_.occupancy(), options_.march,
+            StreamSeed(options_.seed, step(), kJitter), out.samples);
+  const std::size_t N = out.samples.SampleCount();
+  out.sdf.resize(N);
+  out.gradient.resize(3 * N);
+  model_.field().ForwardForTraining(out.samples.position.data(), N, out.sdf.data(),
+                                    out.gradient.data(), field_batch_);
+  const int R = rays.size();
+  const NeusSettings neus = model_.neus();
+  out.depth.resize(R);
+  out.normal.resize(R);
 #pragma omp parallel for schedule(dynamic, 16)
   for (int r = 0; r < R; ++r) {
-    const auto c = CompositeRay<float>(samples_of(r), rays[r].direction.cast<float>(), neus);
-    depth[r] = c.depth;
-    normal[r] = c.Normal().cast<double>();
+    const auto c = CompositeRay<float>(out.Ray(r), rays.rays[r].direction.cast<float>(), neus);
+    out.depth[r] = c.depth;
+    out.normal[r] = c.Normal().cast<double>();
   }
+}
 
-  // Losses and their gradients with respect to the rendered quantities and the samples.
-  std::vector<float> d_depth(R, 0.0f), d_normal(3 * static_cast<std::size_t>(R), 0.0f);
-  std::vector<float> d_sdf_direct(N, 0.0f), d_grad_direct(3 * N, 0.0f);
-  stats.depth = DepthLoss(depth, target, confidence, weights_.depth, d_depth);
-  stats.eikonal = EikonalLoss(gradient, weights_.eikonal, d_grad_direct);
-  stats.sparse = SparsityLoss(sdf, weights_.sparse, d_sdf_direct);
-  BseParameters bse_params = bse_parameters();
-  BseParameters d_bse = BseParameters::Initial(K);
-  d_bse.c.assign(K, 0.0);
-  if (bse_on && weights_.bse > 0) {
+Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const RenderedBatch& rendered,
+                                              StepStats& stats) const {
+  const TrainingScene& scene = model_.scene();
+  const int R = rays.size();
+  const std::size_t N = rendered.samples.SampleCount();
+  const int K = model_.bse_model().SegmentCount();
+  LossGradients g;
+  g.depth.assign(R, 0.0f);
+  g.normal.assign(3 * static_cast<std::size_t>(R), 0.0f);
+  g.sdf_direct.assign(N, 0.0f);
+  g.grad_direct.assign(3 * N, 0.0f);
+  g.bse = BseParameters::Initial(K);
+  g.bse.c.assign(K, 0.0);
+  stats.depth = DepthLoss(rendered.depth, rays.depth, rays.confidence, weights_.depth, g.depth);
+  stats.eikonal = EikonalLoss(rendered.gradient, weights_.eikonal, g.grad_direct);
+  stats.sparse = SparsityLoss(rendered.sdf, weights_.sparse, g.sdf_direct);
+  if (step() >= options_.bse_start_step && weights_.bse > 0) {
     std::vector<int> bse_rays;
     for (int r = 0; r < R; ++r)
-      if (scene_.views[ray_view[r]].HasBse()) bse_rays.push_back(r);
+      if (scene.views[rays.view[r]].HasBse()) bse_rays.push_back(r);
     if (options_.gradient_mode == GradientMode::kSingleView) {
-      // L1 between rendered and target normal (SPEC §6 single-view ablation).
-      std::int64_t used = 0;
-      for (int r : bse_rays)
-        used += !std::isnan(scene_.views[ray_view[r]].normal_target[3 * ray_pixel[r]]);
+      std::vector<Eigen::Vector3d> normals;
+      std::vector<float> targets, d_target_normal(3 * bse_rays.size());
       for (int r : bse_rays) {
-        const float* t = scene_.views[ray_view[r]].normal_target.data() + 3 * ray_pixel[r];
-        if (std::isnan(t[0])) continue;
-        for (int k = 0; k < 3; ++k) {
-          const double diff = normal[r][k] - t[k];
-          stats.normal += std::abs(diff) / used;
-          d_normal[3 * r + k] = static_cast<float>(weights_.bse * ((diff > 0) - (diff < 0)) / used);
-        }
+        normals.push_back(rendered.normal[r]);
+        const float* t = scene.views[rays.view[r]].normal_target.data() + 3 * rays.pixel[r];
+        targets.insert(targets.end(), t, t + 3);
       }
+      stats.normal = NormalTargetLoss(normals, targets, weights_.bse, d_target_normal);
       stats.bse = stats.normal;
+      for (std::size_t j = 0; j < bse_rays.size(); ++j)
+        for (int k = 0; k < 3; ++k) g.normal[3 * bse_rays[j] + k] = d_target_normal[3 * j + k];
     } else {
       std::vector<float> observed(bse_rays.size() * K);
-      std::vector<BseRay> bse_inputs;
+      std::vector<BseRay> inputs;
       for (std::size_t j = 0; j < bse_rays.size(); ++j) {
         const int r = bse_rays[j];
-        const TrainingView& view = scene_.views[ray_view[r]];
-        for (int i = 0; i < K; ++i) observed[j * K + i] = view.segments[i].data()[ray_pixel[r]];
-        bse_inputs.push_back({normal[r], &view.camera->R(), observed.data() + j * K});
+        const TrainingView& view = scene.views[rays.view[r]];
+        for (int i = 0; i < K; ++i) observed[j * K + i] = view.segments[i].data()[rays.pixel[r]];
+        inputs.push_back({rendered.normal[r], &view.camera->R(), observed.data() + j * K});
       }
       BseLossOptions bse_options;
-      bse_options.shadow_mask = options_.shadow_mask && step_ >= options_.shadow_mask_start_step;
+      bse_options.shadow_mask = options_.shadow_mask && step() >= options_.shadow_mask_start_step;
       bse_options.shadow_alpha = weights_.shadow_alpha;
       bse_options.simplified = options_.gradient_mode == GradientMode::kSimplified;
+      const BseParameters params = model_.bse_parameters();
       std::vector<float> d_bse_normal(3 * bse_rays.size());
-      const BseLossResult result = BseLoss(bse_inputs, bse_model_, bse_params, bse_options,
-                                           weights_.bse, d_bse_normal, d_bse);
+      const BseLossResult result = BseLoss(inputs, model_.bse_model(), params, bse_options,
+                                           weights_.bse, d_bse_normal, g.bse);
       stats.bse = result.loss;
       stats.bse_kept_fraction = result.total ? static_cast<double>(result.kept) / result.total : 0;
       for (std::size_t j = 0; j < bse_rays.size(); ++j)
-        for (int k = 0; k < 3; ++k) d_normal[3 * bse_rays[j] + k] = d_bse_normal[3 * j + k];
-      if (weights_.reg > 0) stats.reg = BseRegularizer(bse_params, weights_.reg, d_bse);
+        for (int k = 0; k < 3; ++k) g.normal[3 * bse_rays[j] + k] = d_bse_normal[3 * j + k];
+      if (weights_.reg > 0) stats.reg = BseRegularizer(params, weights_.reg, g.bse);
     }
   }
   stats.loss = weights_.depth * stats.depth + weights_.eikonal * stats.eikonal +
                weights_.sparse * stats.sparse + weights_.bse * stats.bse + weights_.reg * stats.reg;
+  return g;
+}
 
-  // Backward: renderer per ray, then the field once for all samples.
+// The renderer per ray, then the field once for all samples; s and Φ; one AdamW step.
+void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const LossGradients& losses) {
+  const int R = rays.size();
+  const std::size_t N = rendered.samples.SampleCount();
+  const NeusSettings neus = model_.neus();
   std::vector<float> d_sdf(N), d_grad(3 * N);
   double d_s = 0;
 #pragma omp parallel for schedule(dynamic, 16) reduction(+ : d_s)
   for (int r = 0; r < R; ++r) {
-    const std::int64_t b = batch.ray_begin[r];
-    const Eigen::Vector3f dn(d_normal[3 * r], d_normal[3 * r + 1], d_normal[3 * r + 2]);
+    const std::int64_t b = rendered.samples.ray_begin[r];
+    const Eigen::Vector3f dn(losses.normal[3 * r], losses.normal[3 * r + 1],
+                             losses.normal[3 * r + 2]);
     double ray_ds = 0;
-    CompositeRayBackward<float>(samples_of(r), rays[r].direction.cast<float>(), neus, d_depth[r],
-                                dn, 0.0f, d_sdf.data() + b, d_grad.data() + 3 * b, &ray_ds);
+    CompositeRayBackward<float>(rendered.Ray(r), rays.rays[r].direction.cast<float>(), neus,
+                                losses.depth[r], dn, 0.0f, d_sdf.data() + b, d_grad.data() + 3 * b,
+                                &ray_ds);
     d_s += ray_ds;
   }
-  for (std::size_t i = 0; i < N; ++i) d_sdf[i] += d_sdf_direct[i];
-  for (std::size_t i = 0; i < 3 * N; ++i) d_grad[i] += d_grad_direct[i];
-  field_->Backward(batch.position.data(), N, d_sdf.data(), d_grad.data());
-  store_.gradients(variance_group_)[0] += static_cast<float>(d_s * 10.0 * s_value);  // s = e^{10v}
-  if (bse_on) PackBseGradient(d_bse, K, store_.gradients(bse_group_));
+  for (std::size_t i = 0; i < N; ++i) d_sdf[i] += losses.sdf_direct[i];
+  for (std::size_t i = 0; i < 3 * N; ++i) d_grad[i] += losses.grad_direct[i];
+  model_.field().Backward(field_batch_, d_sdf.data(), d_grad.data());
+  ParameterStore& store = model_.parameters();
+  store.gradients(model_.variance_group())[0] +=
+      static_cast<float>(d_s * 10.0 * neus.s);  // s = e^{10v}
+  const bool bse_on = step() >= options_.bse_start_step;
+  if (bse_on) model_.AddBseGradient(losses.bse);
+  store.set_learning_rate(model_.bse_group(), bse_on ? options_.bse_learning_rate : 0.0);
+  adam_.Step(store, options_.schedule.Factor(step()));
+}
 
-  store_.set_learning_rate(bse_group_, bse_on ? options_.bse_learning_rate : 0.0);
-  stats.lr_factor = options_.schedule.Factor(step_);
-  adam_.Step(store_, stats.lr_factor);
+StepStats Trainer::Step() {
+  const auto start = std::chrono::steady_clock::now();
+  if (step() % options_.occupancy.update_interval == 0) UpdateOccupancy();
+  StepStats stats;
+  stats.step = step();
+  stats.s = model_.s();
+  const RayBatch rays = SampleRays();
+  RenderedBatch rendered;
+  Render(rays, rendered);
+  const LossGradients losses = ComputeLosses(rays, rendered, stats);
+  Backward(rays, rendered, losses);
+  const std::size_t N = rendered.samples.SampleCount();
   budget_.Update(static_cast<std::int64_t>(N));
 
-  stats.rays = R;
+  stats.rays = rays.size();
   stats.samples = static_cast<std::int64_t>(N);
-  stats.s = s_value;
-  stats.occupied_fraction = occupancy_.OccupiedFraction();
+  stats.lr_factor = options_.schedule.Factor(step());
+  stats.occupied_fraction = model_.occupancy().OccupiedFraction();
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  ++step_;
+  model_.set_step(step() + 1);
   return stats;
 }
 
 void Trainer::SaveCheckpoint(const std::filesystem::path& folder) const {
-  std::filesystem::create_directories(folder);
-  SaveParameters(folder / kParamsFile, store_, &adam_);
-  // occupancy.bin: the cells' float values, then their inside marks, one byte each.
-  const auto& values = occupancy_.values();
-  const auto& inside = occupancy_.inside();
-  std::vector<std::byte> occupancy(values.size() * sizeof(float) + inside.size());
-  std::memcpy(occupancy.data(), values.data(), values.size() * sizeof(float));
-  std::memcpy(occupancy.data() + values.size() * sizeof(float), inside.data(), inside.size());
-  WriteFileAtomically(folder / kOccupancyFile, occupancy);
+  model_.Save(folder, &adam_);
   nlohmann::json state = {{"format", kCheckpointFormat},
-                          {"step", step_},
+                          {"step", step()},
                           {"adam_step", adam_.step_count()},
                           {"ray_budget", budget_.state()},
-                          {"occupancy_cells", values.size()},
+                          {"occupancy_cells", model_.occupancy().CellCount()},
                           {"steps", options_.steps},
                           {"seed", options_.seed}};
   WriteTextAtomically(folder / kStateFile, state.dump(2) + "\n");
@@ -246,34 +248,38 @@ void Trainer::SaveCheckpoint(const std::filesystem::path& folder) const {
 
 void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
   const auto state_path = folder / kStateFile;
-  nlohmann::json state;
+  struct {
+    int step;
+    std::int64_t adam_step;
+    double ray_budget;
+    std::size_t occupancy_cells;
+  } state;
   try {
     std::ifstream in(state_path);
     if (!in) ThrowFileError(state_path, "missing (not a checkpoint folder)");
-    state = nlohmann::json::parse(in);
-    if (state.at("format") != kCheckpointFormat)
+    const nlohmann::json json = nlohmann::json::parse(in);
+    if (json.at("format") != kCheckpointFormat)
       ThrowFileError(state_path, "format is not " + std::string(kCheckpointFormat) +
                                      " (written by another version of semfield)");
-    if (state.at("seed").get<std::uint64_t>() != options_.seed)
+    if (json.at("seed").get<std::uint64_t>() != options_.seed)
       ThrowFileError(state_path, "was written with another seed; resume needs the same settings");
+    state = {json.at("step").get<int>(), json.at("adam_step").get<std::int64_t>(),
+             json.at("ray_budget").get<double>(), json.at("occupancy_cells").get<std::size_t>()};
   } catch (const nlohmann::json::exception& e) {
     ThrowFileError(state_path, std::string("corrupt: ") + e.what());
   }
-  const std::vector<std::byte> occupancy = ReadFileBytes(folder / kOccupancyFile);
-  const std::size_t cells = occupancy_.values().size();
-  if (occupancy.size() != cells * (sizeof(float) + 1) ||
-      state["occupancy_cells"].get<std::size_t>() != cells)
-    ThrowFileError(folder / kOccupancyFile, "does not match the occupancy grid's size");
+  if (state.step < 0) ThrowFileError(state_path, "corrupt: negative step");
+  if (state.occupancy_cells != model_.occupancy().CellCount())
+    ThrowFileError(folder / "occupancy.bin", "does not match the occupancy grid's size");
   AdamW adam = adam_;
-  LoadParameters(folder / kParamsFile, store_, &adam);
-  if (adam.step_count() != state["adam_step"].get<std::int64_t>())
+  model_.Load(folder, &adam);
+  if (adam.step_count() != state.adam_step)
     ThrowFileError(folder / kParamsFile, "belongs to another step than state.json");
   adam_ = std::move(adam);
-  std::memcpy(occupancy_.values().data(), occupancy.data(), cells * sizeof(float));
-  std::memcpy(occupancy_.inside().data(), occupancy.data() + cells * sizeof(float), cells);
-  step_ = state["step"].get<int>();
-  if (step_ > 0) occupancy_.RefreshBits();  // at step 0 the grid has not been updated yet
-  budget_.set_state(state["ray_budget"].get<double>());
+  model_.set_step(state.step);
+  // At step 0 the grid has not been updated yet: its cells start occupied.
+  if (state.step > 0) model_.occupancy().RefreshBits();
+  budget_.set_state(state.ray_budget);
 }
 
 }  // namespace semfield

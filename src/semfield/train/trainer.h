@@ -1,20 +1,16 @@
 #pragma once
-// The NFH-SEM optimisation (SPEC §5–§7): one Step() samples rays across all views, marches
-// them, evaluates the field with its input gradient, composites depth and normal, applies
-// the losses, and back-propagates through the renderer and the field into one AdamW step.
-// Sampling, rendering, losses and the optimiser live in their own modules; this class only
-// drives them and owns the state a checkpoint must keep.
+// The NFH-SEM optimisation (SPEC §5–§7) of a Model. One Step() samples rays across all views,
+// renders them (marching, the field with its input gradient, compositing), applies the
+// losses and back-propagates through the renderer and the field into one AdamW step; each of
+// these is a function of its own in trainer.cpp. The trainer owns what a checkpoint keeps
+// beyond the model: the optimiser's moments and the ray budget.
 #include <cstdint>
 #include <filesystem>
-#include <memory>
 
 #include "semfield/field/adam.h"
-#include "semfield/field/parameter_store.h"
 #include "semfield/field/sdf_field.h"
-#include "semfield/physics/bse_model.h"
-#include "semfield/render/occupancy_grid.h"
-#include "semfield/train/reconstruction_options.h"
-#include "semfield/train/training_views.h"
+#include "semfield/train/model.h"
+#include "semfield/train/training_options.h"
 
 namespace semfield {
 
@@ -33,43 +29,42 @@ struct StepStats {
 
 class Trainer {
  public:
-  // The dataset must outlive the trainer (views point into it).
-  Trainer(const Dataset& dataset, const ReconstructionOptions& options);
-  ~Trainer();
+  // The model must outlive the trainer; `options` are those the model was built with.
+  Trainer(Model& model, const TrainingOptions& options);
 
   StepStats Step();
-  int step() const { return step_; }
-  bool Done() const { return step_ >= options_.steps; }
+  int step() const { return model_.step(); }
+  bool Done() const { return step() >= options_.steps; }
 
-  // Checkpoint folder: params.bin (field, s, Φ and AdamW state), occupancy.bin, state.json
-  // (written last). Loading checks that the three belong together and match the settings.
+  const Model& model() const { return model_; }
+  const TrainingOptions& options() const { return options_; }
+  const LossWeights& weights() const { return weights_; }  // resolved for the specimen class
+
+  // Checkpoint folder: the model's files (params.bin with the AdamW moments, occupancy.bin),
+  // then state.json (step, optimiser step, ray budget, seed). Loading checks that they belong
+  // together and to these settings (InputError naming the file); after a failed load the
+  // trainer and its model are to be discarded.
   void SaveCheckpoint(const std::filesystem::path& folder) const;
   void LoadCheckpoint(const std::filesystem::path& folder);
 
-  const SdfField& field() const { return *field_; }
-  const TrainingScene& scene() const { return scene_; }
-  const LossWeights& weights() const { return weights_; }
-  const ReconstructionOptions& options() const { return options_; }
-  const BseForwardModel& bse_model() const { return bse_model_; }
-  BseParameters bse_parameters() const;
-  double s() const;
-  const OccupancyGrid& occupancy() const { return occupancy_; }
-
  private:
-  void UpdateOccupancy();
+  struct RayBatch;
+  struct RenderedBatch;
+  struct LossGradients;
 
-  const Dataset& dataset_;
-  ReconstructionOptions options_;
+  void UpdateOccupancy();
+  RayBatch SampleRays() const;
+  void Render(const RayBatch& rays, RenderedBatch& rendered);
+  LossGradients ComputeLosses(const RayBatch& rays, const RenderedBatch& rendered,
+                              StepStats& stats) const;
+  void Backward(const RayBatch& rays, RenderedBatch& rendered, const LossGradients& losses);
+
+  Model& model_;
+  TrainingOptions options_;
   LossWeights weights_;
-  TrainingScene scene_;
-  ParameterStore store_;
-  std::unique_ptr<SdfField> field_;
-  ParameterGroupId variance_group_, bse_group_;
   AdamW adam_;
-  OccupancyGrid occupancy_;
   RayBudget budget_;
-  BseForwardModel bse_model_;
-  int step_ = 0;
+  FieldBatch field_batch_;  // the pass of the current step; its buffers serve every step
 };
 
 }  // namespace semfield

@@ -4,7 +4,7 @@
 #include <numbers>
 
 #include "semfield/core/error.h"
-#include "semfield/io/image.h"
+#include "semfield/io/image_file.h"
 
 namespace semfield {
 
@@ -64,6 +64,22 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
     scene.views.push_back(std::move(tv));
   }
   return scene;
+}
+
+std::vector<int> TrianglesSeen(const TrainingScene& scene, const RayCaster& surface, int stride) {
+  const int H = (scene.height + stride - 1) / stride, W = (scene.width + stride - 1) / stride;
+  std::vector<std::vector<int>> hits(scene.views.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::int64_t v = 0; v < static_cast<std::int64_t>(scene.views.size()); ++v)
+    for (int r = 0; r < H; ++r)
+      for (int c = 0; c < W; ++c) {
+        const RayHit hit =
+            surface.Intersect(scene.PixelRay(static_cast<int>(v), c * stride, r * stride));
+        if (hit.triangle >= 0) hits[v].push_back(hit.triangle);
+      }
+  std::vector<int> seen;
+  for (const auto& h : hits) seen.insert(seen.end(), h.begin(), h.end());
+  return seen;
 }
 
 }  // namespace semfield

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "semfield/core/scene_box.h"
+#include "semfield/geometry/ray_caster.h"
 #include "semfield/io/dataset.h"
 
 namespace semfield {
@@ -41,5 +42,9 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
 // degrees of Q1..Q4. Pairs: Q1–Q3 and Q2–Q4; a surface tilted towards a segment brightens it.
 Eigen::Vector3d SingleViewCameraNormal(const float values[4],
                                        const std::vector<double>& azimuths_deg);
+
+// The triangles of `surface` (training coordinates) that a ray through every stride-th
+// pixel of some view meets first (a triangle once per ray that meets it).
+std::vector<int> TrianglesSeen(const TrainingScene& scene, const RayCaster& surface, int stride);
 
 }  // namespace semfield

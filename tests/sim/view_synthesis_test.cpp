@@ -6,11 +6,11 @@
 #include <Eigen/Geometry>
 
 #include "semfield/core/stage.h"
+#include "semfield/geometry/ray_caster.h"
 #include "semfield/physics/bse_model.h"
 #include "semfield/physics/detector.h"
-#include "semfield/sim/ray_caster.h"
 #include "semfield/sim/shadows.h"
-#include "semfield/sim/view_renderer.h"
+#include "semfield/sim/view_synthesis.h"
 
 namespace semfield {
 namespace {

@@ -1,4 +1,4 @@
-#include "semfield/io/image.h"
+#include "semfield/io/image_file.h"
 
 #include <algorithm>
 #include <cmath>

@@ -4,14 +4,15 @@
 #include <atomic>
 #include <cstdint>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include "semfield/core/camera.h"
 #include "semfield/core/image.h"
+#include "semfield/geometry/ray_caster.h"
 #include "semfield/physics/bse_model.h"
 #include "semfield/physics/detector.h"
 #include "semfield/physics/se_model.h"
-#include "semfield/sim/ray_caster.h"
 
 namespace semfield {
 
@@ -30,7 +31,7 @@ struct ViewRenderOptions {
   bool shadow_early_out = false;
   std::uint64_t seed = 1;
 
-  void Check() const;
+  void Check(std::string_view prefix = {}) const;
 };
 
 struct ViewTruth {

@@ -1,4 +1,4 @@
-#include "semfield/sim/ray_caster.h"
+#include "semfield/geometry/ray_caster.h"
 
 #include <embree3/rtcore.h>
 

@@ -1,9 +1,10 @@
 #pragma once
-// Every setting of a reconstruction (SPEC §3–§7), with the SPEC defaults.
+// Every setting of the model and its training (SPEC §3–§7), with the SPEC defaults.
 #include <cstdint>
 #include <optional>
 #include <string_view>
 
+#include "semfield/core/enum_names.h"
 #include "semfield/core/scene_box.h"
 #include "semfield/field/sdf_field.h"
 #include "semfield/render/occupancy_grid.h"
@@ -18,10 +19,15 @@ enum class GradientMode {
   kSimplified,  // g ≡ 1, e ≡ 0: the pure sin θ·cos(φ − φ_i) difference model
   kSingleView,  // no forward model: per-view normal targets from difference-over-sum ratios
 };
-std::string_view ToString(GradientMode mode);
-GradientMode ParseGradientMode(std::string_view text);  // full | simplified | single-view
+template <>
+struct EnumNames<GradientMode> {
+  static constexpr std::string_view kWhat = "gradient mode";
+  static constexpr EnumName<GradientMode> kNames[] = {{GradientMode::kFull, "full"},
+                                                      {GradientMode::kSimplified, "simplified"},
+                                                      {GradientMode::kSingleView, "single-view"}};
+};
 
-struct ReconstructionOptions {
+struct TrainingOptions {
   int steps = 3000;
   std::uint64_t seed = 0;
   FieldOptions field;
@@ -30,7 +36,7 @@ struct ReconstructionOptions {
   RayBudgetOptions rays;
   LearningRateSchedule schedule;  // its total_steps follows `steps`
   CosAnneal anneal;
-  // Loss weights; unset: the defaults of the dataset's specimen class (SPEC §7).
+  // Loss weights; unset: the defaults of the dataset's specimen class (SPEC §7), see WeightsFor.
   std::optional<LossWeights> weights;
   GradientMode gradient_mode = GradientMode::kFull;
   bool shadow_mask = true;    // the adaptive shadow mask (SPEC §7)
@@ -43,7 +49,9 @@ struct ReconstructionOptions {
   double training_half_extent = 5.0;  // SPEC §3: the box's largest half-extent in training units
   SceneBoxOptions scene_box;
 
-  void Check() const;  // InputError naming the setting
+  // The weights a run uses: `weights`, or the specimen class's defaults when unset.
+  LossWeights WeightsFor(SpecimenClass specimen) const;
+  void Check() const;  // InputError naming the setting by its key (train.steps, field.levels, ...)
 };
 
 }  // namespace semfield

@@ -1,4 +1,4 @@
-#include "semfield/sim/view_renderer.h"
+#include "semfield/sim/view_synthesis.h"
 
 #include <algorithm>
 #include <array>
@@ -12,19 +12,19 @@
 
 namespace semfield {
 
-void ViewRenderOptions::Check() const {
-  detector.Check();
+void ViewRenderOptions::Check(std::string_view prefix) const {
+  detector.Check(std::string(prefix) + "detector.");
   bse.Check();
   if (bse.SegmentCount() != detector.SegmentCount())
-    ThrowSettingError("bse", "needs one parameter set per detector segment");
+    ThrowSettingError(prefix, "bse", "needs one parameter set per detector segment");
   if (detector.SegmentCount() > kMaxSegments)
-    ThrowSettingError("detector.segment_azimuths_deg",
+    ThrowSettingError(prefix, "detector.segment_azimuths_deg",
                       "at most " + std::to_string(kMaxSegments) + " segments");
-  if (shadow_rays_per_segment < 1) ThrowSettingError("shadow_rays", "must be >= 1");
+  if (shadow_rays_per_segment < 1) ThrowSettingError(prefix, "shadow_rays", "must be >= 1");
   if (!(bse_noise_sigma >= 0) || !std::isfinite(bse_noise_sigma))
-    ThrowSettingError("bse_noise_sigma", "must be >= 0");
-  if (!(shadow_offset_um > 0)) ThrowSettingError("shadow_offset_um", "must be > 0");
-  se.Check();
+    ThrowSettingError(prefix, "bse_noise_sigma", "must be >= 0");
+  if (!(shadow_offset_um > 0)) ThrowSettingError(prefix, "shadow_offset_um", "must be > 0");
+  se.Check(std::string(prefix) + "se.");
 }
 
 namespace {

@@ -1,4 +1,4 @@
-#include "semfield/train/view_renderer.h"
+#include "semfield/train/model.h"
 
 #include <algorithm>
 #include <limits>
@@ -8,22 +8,20 @@
 
 namespace semfield {
 
-std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray> rays,
-                                    const RayCaster* surface) {
+std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
+                                           const RayCaster* surface) const {
   constexpr std::size_t kBatch = 8192;
-  MarchOptions march = trainer.options().march;
-  march.stratified = false;
-  const NeusSettings neus{trainer.s(), trainer.options().anneal.Ratio(trainer.step())};
+  const NeusSettings neus = this->neus();
   RaySampleBatch batch;
   std::vector<float> sdf, gradient;
   // Composites rays[r] (within windows[r] if given) into out[r], for r in a batch.
   auto composite = [&](std::span<const Ray> part, std::span<const Eigen::Vector2f> windows,
                        RenderedRay* out) {
-    MarchRays(part, trainer.scene().training_box, &trainer.occupancy(), march, 0, batch, windows);
+    MarchRays(part, scene_.training_box, &occupancy_, march_, 0, batch, windows);
     const std::size_t n = batch.SampleCount();
     sdf.resize(n);
     gradient.resize(3 * n);
-    trainer.field().ForwardWithGradient(batch.position.data(), n, sdf.data(), gradient.data());
+    field_->ForwardWithGradient(batch.position.data(), n, sdf.data(), gradient.data());
 #pragma omp parallel for schedule(dynamic, 64)
     for (std::int64_t r = 0; r < static_cast<std::int64_t>(part.size()); ++r) {
       const std::int64_t b = batch.ray_begin[r];
@@ -47,7 +45,7 @@ std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray>
       composite(part, {}, out.data() + first);
       continue;
     }
-    const float before = static_cast<float>(kSurfaceWindowSteps * march.step);
+    const float before = static_cast<float>(kSurfaceWindowSteps * march_.step);
     windows.assign(part.size(), Eigen::Vector2f(1, 0));  // empty: the ray misses
     hit_t.assign(part.size(), 0);
 #pragma omp parallel for schedule(dynamic, 256)
@@ -76,29 +74,31 @@ std::vector<RenderedRay> RenderRays(const Trainer& trainer, std::span<const Ray>
   return out;
 }
 
-ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride, const RayCaster* surface) {
-  const TrainingScene& scene = trainer.scene();
+ViewMaps Model::RenderViewMaps(int view, const ViewMapOptions& options,
+                               const RayCaster* surface) const {
+  const TrainingScene& scene = scene_;
   const TrainingView& tv = scene.views[view];
+  const int stride = options.stride;
   const int H = (scene.height + stride - 1) / stride, W = (scene.width + stride - 1) / stride;
   std::vector<Ray> rays;
   rays.reserve(static_cast<std::size_t>(H) * W);
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) rays.push_back(scene.PixelRay(view, c * stride, r * stride));
-  const std::vector<RenderedRay> rendered = RenderRays(trainer, rays, surface);
+  const std::vector<RenderedRay> rendered = RenderRays(rays, surface);
 
   ViewMaps maps;
   maps.index = tv.index;
   maps.z_depth = FloatImage::Constant(H, W, NAN);
   maps.opacity.resize(H, W);
   for (auto& n : maps.normal) n = FloatImage::Constant(H, W, NAN);
-  const BseForwardModel& model = trainer.bse_model();
-  const BseParameters params = trainer.bse_parameters();
+  const BseForwardModel& model = bse_model_;
+  const BseParameters params = bse_parameters();
   const int K = model.SegmentCount();
   maps.predicted.assign(K, FloatImage::Constant(H, W, NAN));
   maps.shadow.assign(K, FloatImage::Constant(H, W, NAN));
   maps.mask.assign(K, FloatImage::Zero(H, W));
-  const double alpha = trainer.weights().shadow_alpha;
-  const bool masking = trainer.options().shadow_mask;
+  const double alpha = options.shadow_alpha;
+  const bool masking = options.shadow_mask;
   const Eigen::Vector3d axis = tv.camera->ViewDirection();
   for (int r = 0; r < H; ++r) {
     for (int c = 0; c < W; ++c) {
@@ -123,22 +123,6 @@ ViewMaps RenderViewMaps(const Trainer& trainer, int view, int stride, const RayC
     }
   }
   return maps;
-}
-
-std::vector<int> TrianglesSeen(const TrainingScene& scene, const RayCaster& surface, int stride) {
-  const int H = (scene.height + stride - 1) / stride, W = (scene.width + stride - 1) / stride;
-  std::vector<std::vector<int>> hits(scene.views.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (std::int64_t v = 0; v < static_cast<std::int64_t>(scene.views.size()); ++v)
-    for (int r = 0; r < H; ++r)
-      for (int c = 0; c < W; ++c) {
-        const RayHit hit =
-            surface.Intersect(scene.PixelRay(static_cast<int>(v), c * stride, r * stride));
-        if (hit.triangle >= 0) hits[v].push_back(hit.triangle);
-      }
-  std::vector<int> seen;
-  for (const auto& h : hits) seen.insert(seen.end(), h.begin(), h.end());
-  return seen;
 }
 
 }  // namespace semfield

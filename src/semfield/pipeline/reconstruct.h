@@ -1,0 +1,77 @@
+#pragma once
+// One `semfield reconstruct` as a library call (SPEC §5–§8), shaped like Ceres' Solve:
+// ReconstructionOptions → Reconstruct → ReconstructionSummary, with an observer for progress
+// and interruption. It trains the model (resuming from the output's checkpoint if asked),
+// extracts the zero level set, drops what no view sees, and writes every output of SPEC §8
+// into the output folder (docs/reconstruction.md lists them).
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "semfield/io/dataset.h"
+#include "semfield/mesh/extract.h"
+#include "semfield/train/trainer.h"
+#include "semfield/train/training_options.h"
+
+namespace semfield {
+
+struct ReconstructionOptions {
+  TrainingOptions training;
+  ExtractionOptions extract;
+  int checkpoint_every = 500;  // steps between checkpoints (0: only at the end and on a stop)
+  int log_every = 50;          // steps between progress reports and loss-history flushes
+  // Per-view output maps (SPEC §8) at every n-th pixel; 0: none. Rendering all 37 views at
+  // full size costs about as much as a few hundred training steps.
+  int view_map_stride = 1;
+  // Drop the mesh's connected components that no view sees (the ray through every second
+  // pixel of every view meets them nowhere first): surfaces the field forms inside the solid,
+  // where rays end and nothing trains it, and the underside of the substrate.
+  bool drop_unseen = true;
+  bool resume = false;  // continue from OUTPUT/checkpoint (same settings)
+
+  void Check() const;  // InputError naming the setting by its key (train.steps, extract.band, ...)
+};
+
+struct ReconstructionProgress {
+  int step = 0;  // steps done
+  int total_steps = 0;
+  const StepStats* last = nullptr;  // the step just done
+  double elapsed_seconds = 0;       // since this run (not the resumed one) started training
+  double eta_seconds = 0;           // of the remaining training steps, at this run's pace
+  double samples_per_second = 0;
+};
+
+// Called from the thread that runs Reconstruct.
+class ReconstructionObserver {
+ public:
+  virtual ~ReconstructionObserver() = default;
+  // After every log_every-th step and after the last one.
+  virtual void OnProgress(const ReconstructionProgress& progress) {}
+  // Asked after every step: true ends the run there, with a checkpoint to resume from.
+  virtual bool StopRequested() { return false; }
+};
+
+struct ReconstructionSummary {
+  enum class Termination { kFinished, kStopped };
+  Termination termination = Termination::kFinished;
+  int start_step = 0;  // 0, or the checkpoint's step when resumed
+  int end_step = 0;    // steps done when the run ended
+  int total_steps = 0;
+  std::int64_t samples = 0;  // field samples of this run's steps
+  double training_seconds = 0, seconds = 0;
+  StepStats last_step;
+  // Filled when the run finished (not when stopped):
+  std::size_t triangles = 0;
+  std::size_t triangles_extracted = 0;  // before unseen components were dropped
+  int components_kept = 0, components = 0;
+  ExtractionStats extraction;
+
+  std::string BriefReport() const;  // one line
+};
+
+// The dataset and the options are checked first (InputError naming the file or setting).
+ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Dataset& dataset,
+                                  const std::filesystem::path& output,
+                                  ReconstructionObserver* observer = nullptr);
+
+}  // namespace semfield

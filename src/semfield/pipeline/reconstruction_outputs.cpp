@@ -1,0 +1,171 @@
+#include "semfield/pipeline/reconstruction_outputs.h"
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "semfield/core/error.h"
+#include "semfield/io/atomic_file.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/image_file.h"
+#include "semfield/io/mesh_io.h"
+#include "semfield/io/npz.h"
+#include "semfield/mesh/mesh_ops.h"
+
+namespace semfield {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kHistoryHeader[] =
+    "step,loss,depth,eikonal,sparse,bse,reg,bse_kept,s,rays,samples,occupied,seconds";
+
+std::string HistoryRow(const StepStats& s) {
+  return fmt::format(
+      "{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.6g},{},{},{:.4f},{:.4f}\n", s.step,
+      s.loss, s.depth, s.eikonal, s.sparse, s.bse, s.reg, s.bse_kept_fraction, s.s, s.rays,
+      s.samples, s.occupied_fraction, s.seconds);
+}
+
+// The history's rows before `step`, after the header.
+std::string HistoryBefore(const fs::path& path, int step) {
+  std::ifstream in(path);
+  std::string line, kept = std::string(kHistoryHeader) + "\n";
+  if (step == 0) return kept;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    int row_step = 0;
+    try {
+      row_step = std::stoi(line.substr(0, line.find(',')));
+    } catch (const std::exception&) {
+      ThrowFileError(path, "corrupt row '" + line + "'");
+    }
+    if (row_step >= step) break;
+    kept += line + "\n";
+  }
+  return kept;
+}
+
+// K images of equal size stacked as a (K, H, W) float32 array, or interleaved (H, W, K).
+NpyArray Stack(const std::vector<const FloatImage*>& images, bool interleaved) {
+  const std::int64_t K = static_cast<std::int64_t>(images.size()), H = images[0]->rows(),
+                     W = images[0]->cols();
+  NpyArray a;
+  a.type = NpyType::kFloat32;
+  a.shape = interleaved ? std::vector<std::int64_t>{H, W, K} : std::vector<std::int64_t>{K, H, W};
+  std::vector<float> values(static_cast<std::size_t>(K * H * W));
+  for (std::int64_t k = 0; k < K; ++k)
+    for (std::int64_t i = 0; i < H * W; ++i)
+      values[interleaved ? i * K + k : k * H * W + i] = images[k]->data()[i];
+  a.data.resize(values.size() * sizeof(float));
+  std::memcpy(a.data.data(), values.data(), a.data.size());
+  return a;
+}
+
+// Values in [lo, hi] to 8 bits for looking at; NaN is black.
+ByteImage Picture(const FloatImage& image, float lo, float hi) {
+  return ToByteImage(((image.array() - lo) / (hi - lo)).matrix());
+}
+
+}  // namespace
+
+LossHistory::LossHistory(const fs::path& path, int first_step) : path_(path) {
+  WriteTextAtomically(path, HistoryBefore(path, first_step));
+  out_.open(path, std::ios::app);
+  if (!out_) ThrowFileError(path, "cannot be opened for writing");
+}
+
+void LossHistory::Append(const StepStats& step) { out_ << HistoryRow(step); }
+
+void LossHistory::Flush() {
+  out_.flush();
+  if (!out_) ThrowFileError(path_, "write failed");
+}
+
+void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
+                 const fs::path& folder) {
+  WriteMesh(folder / "mesh.ply", mesh);
+  WriteMesh(folder / "mesh.obj", mesh);
+  if (um_per_unit) {
+    TriangleMesh um = mesh;
+    TransformVertices(um, *um_per_unit, Eigen::Vector3d::Zero());
+    WriteMesh(folder / "mesh_um.ply", um);
+  }
+}
+
+void WriteBseOutputs(const Model& model, const fs::path& folder) {
+  const BseParameters p = model.bse_parameters();
+  const BseForwardModel& bse = model.bse_model();
+  nlohmann::json j = {{"c", p.c},
+                      {"d", p.d},
+                      {"e", p.e},
+                      {"p", p.p},
+                      {"segment_azimuths_deg", nlohmann::json::array()}};
+  for (int i = 0; i < bse.SegmentCount(); ++i)
+    j["segment_azimuths_deg"].push_back(bse.AzimuthRad(i) * 180 / std::numbers::pi);
+  WriteTextAtomically(folder / "bse_parameters.json", j.dump(2) + "\n");
+  // F_i(θ, φ_i) for θ in [0°, 60°): the learned forward-model curves (SPEC §8).
+  std::ostringstream csv;
+  csv << "theta_deg";
+  for (int i = 0; i < bse.SegmentCount(); ++i) csv << ",Q" << i + 1;
+  csv << "\n";
+  for (int deg = 0; deg < 60; ++deg) {
+    csv << deg;
+    for (int i = 0; i < bse.SegmentCount(); ++i)
+      csv << "," << bse.Evaluate(p, i, deg * std::numbers::pi / 180, bse.AzimuthRad(i));
+    csv << "\n";
+  }
+  WriteTextAtomically(folder / "bse_curves.csv", csv.str());
+}
+
+void WriteViewMaps(const ViewMaps& maps, const fs::path& folder) {
+  const std::string stem = ViewFileStem(maps.index);
+  const int K = static_cast<int>(maps.predicted.size());
+  NpzArchive archive;
+  archive["depth_map"] = FromFloatImage(maps.z_depth);
+  archive["opacity"] = FromFloatImage(maps.opacity);
+  archive["normal_map"] = Stack({&maps.normal[0], &maps.normal[1], &maps.normal[2]}, true);
+  std::vector<const FloatImage*> predicted, shadow, mask;
+  for (int q = 0; q < K; ++q) {
+    predicted.push_back(&maps.predicted[q]);
+    shadow.push_back(&maps.shadow[q]);
+    mask.push_back(&maps.mask[q]);
+  }
+  archive["bse_predicted"] = Stack(predicted, false);
+  archive["shadow_map"] = Stack(shadow, false);
+  archive["shadow_mask"] = Stack(mask, false);
+  WriteNpz(folder / (stem + ".npz"), archive);
+
+  float lo = INFINITY, hi = -INFINITY;
+  for (Eigen::Index i = 0; i < maps.z_depth.size(); ++i) {
+    const float z = maps.z_depth.data()[i];
+    if (std::isnan(z)) continue;
+    lo = std::min(lo, z);
+    hi = std::max(hi, z);
+  }
+  // Near is bright, as in a height map seen from the detector.
+  if (lo < hi) WriteGreyImage(folder / (stem + "_depth.png"), Picture(maps.z_depth, hi, lo));
+  const int H = static_cast<int>(maps.z_depth.rows()), W = static_cast<int>(maps.z_depth.cols());
+  std::vector<std::uint8_t> rgb(3 * static_cast<std::size_t>(H) * W, 0);
+  for (int k = 0; k < 3; ++k) {
+    const ByteImage channel = Picture(maps.normal[k], -1.0f, 1.0f);
+    for (int i = 0; i < H * W; ++i) rgb[3 * i + k] = channel.data()[i];
+  }
+  WriteRgbImage(folder / (stem + "_normal.png"), W, H, rgb);
+  for (int q = 0; q < K; ++q) {
+    const std::string segment = "_Q" + std::to_string(q + 1);
+    WriteGreyImage(folder / (stem + segment + "_predicted.png"),
+                   Picture(maps.predicted[q], 0.0f, 1.0f));
+    // ψ̂ is small where the model fits: ×4 so that shadows stand out.
+    WriteGreyImage(folder / (stem + segment + "_shadow.png"), Picture(maps.shadow[q], 0.0f, 0.25f));
+    WriteGreyImage(folder / (stem + segment + "_mask.png"), Picture(maps.mask[q], 0.0f, 1.0f));
+  }
+}
+
+}  // namespace semfield

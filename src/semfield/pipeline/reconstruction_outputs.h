@@ -1,0 +1,40 @@
+#pragma once
+// The files a reconstruction writes into its output folder (SPEC §8; docs/reconstruction.md).
+// Each is written under a temporary name and renamed into place, except the loss history,
+// which grows by one row per step.
+#include <filesystem>
+#include <fstream>
+#include <optional>
+
+#include "semfield/core/triangle_mesh.h"
+#include "semfield/train/model.h"
+#include "semfield/train/trainer.h"
+
+namespace semfield {
+
+// loss_history.csv: one row per step of StepStats (the header and the row format live
+// together in its .cpp). Opening for a resumed run keeps the rows before `first_step` and
+// drops the rest, so that the history continues seamlessly.
+class LossHistory {
+ public:
+  LossHistory(const std::filesystem::path& path, int first_step);
+  void Append(const StepStats& step);
+  void Flush();
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+};
+
+// mesh.ply and mesh.obj in scene units; mesh_um.ply when µm per scene unit is known.
+void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
+                 const std::filesystem::path& folder);
+
+// bse_parameters.json (Φ̂ and the segment azimuths) and bse_curves.csv (F_i(θ, φ_i; Φ̂) for
+// θ = 0…59°).
+void WriteBseOutputs(const Model& model, const std::filesystem::path& folder);
+
+// views/NNN.npz (the maps as arrays) and NNN_*.png (as pictures) of one view.
+void WriteViewMaps(const ViewMaps& maps, const std::filesystem::path& folder);
+
+}  // namespace semfield

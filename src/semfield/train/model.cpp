@@ -1,0 +1,86 @@
+#include "semfield/train/model.h"
+
+#include <cmath>
+
+#include "semfield/core/error.h"
+#include "semfield/field/parameter_file.h"
+#include "semfield/io/atomic_file.h"
+
+namespace semfield {
+namespace {
+
+constexpr char kParamsFile[] = "params.bin";
+constexpr char kOccupancyFile[] = "occupancy.bin";
+
+}  // namespace
+
+Model::Model(const Dataset& dataset, const TrainingOptions& options)
+    : dataset_(dataset),
+      scene_(PrepareTrainingScene(dataset, DatasetSceneBox(dataset, options.scene_box),
+                                  options.training_half_extent,
+                                  options.gradient_mode == GradientMode::kSingleView)),
+      march_(options.march),
+      anneal_(options.anneal),
+      occupancy_(scene_.training_box, options.occupancy),
+      bse_model_(dataset.manifest.segment_azimuths_deg) {
+  march_.stratified = false;
+  field_ = std::make_unique<SdfField>(options.field, scene_.training_box, store_);
+  variance_group_ = store_.AddGroup("variance", 1, {options.s_learning_rate, 0.0, 0});
+  store_.values(variance_group_)[0] = static_cast<float>(options.initial_variance);
+  const int K = dataset.SegmentCount();
+  // Physical parameters get no weight decay: shrinking a detector gain towards 0 has no
+  // meaning. The learning rate stays 0 until the trainer's BSE warm-up ends.
+  bse_group_ = store_.AddGroup("bse", 3 * K + 4, {0.0, 0.0, 0});
+  const BseParameters initial = BseParameters::Initial(K);
+  auto flat = store_.values(bse_group_);
+  for (int i = 0; i < K; ++i) flat[i] = static_cast<float>(initial.c[i]);
+}
+
+Model::~Model() = default;
+
+SdfFunction Model::Sdf() const {
+  return [this](const float* p, std::size_t n, float* f) { field_->Forward(p, n, f); };
+}
+
+double Model::s() const { return std::exp(10.0 * store_.values(variance_group_)[0]); }
+
+NeusSettings Model::neus() const { return {s(), anneal_.Ratio(step_)}; }
+
+BseParameters Model::bse_parameters() const {
+  const int K = bse_model_.SegmentCount();
+  const auto flat = store_.values(bse_group_);
+  BseParameters p = BseParameters::Initial(K);
+  p.c.assign(flat.begin(), flat.begin() + K);
+  p.d.assign(flat.begin() + K, flat.begin() + 2 * K);
+  p.e.assign(flat.begin() + 2 * K, flat.begin() + 3 * K);
+  for (int k = 0; k < 4; ++k) p.p[k] = flat[3 * K + k];
+  return p;
+}
+
+void Model::AddBseGradient(const BseParameters& g) {
+  const int K = bse_model_.SegmentCount();
+  auto flat = store_.gradients(bse_group_);
+  for (int i = 0; i < K; ++i) {
+    flat[i] += static_cast<float>(g.c[i]);
+    flat[K + i] += static_cast<float>(g.d[i]);
+    flat[2 * K + i] += static_cast<float>(g.e[i]);
+  }
+  for (int k = 0; k < 4; ++k) flat[3 * K + k] += static_cast<float>(g.p[k]);
+}
+
+void Model::Save(const std::filesystem::path& folder, const AdamW* optimiser) const {
+  std::filesystem::create_directories(folder);
+  SaveParameters(folder / kParamsFile, store_, optimiser);
+  WriteFileAtomically(folder / kOccupancyFile, occupancy_.State());
+}
+
+void Model::Load(const std::filesystem::path& folder, AdamW* optimiser) {
+  const std::filesystem::path occupancy_path = folder / kOccupancyFile;
+  const std::vector<std::byte> occupancy = ReadFileBytes(occupancy_path);
+  if (occupancy.size() != occupancy_.StateSize())
+    ThrowFileError(occupancy_path, "does not match the occupancy grid's size");
+  LoadParameters(folder / kParamsFile, store_, optimiser);  // all or nothing
+  occupancy_.SetState(occupancy);
+}
+
+}  // namespace semfield

@@ -1,0 +1,122 @@
+#pragma once
+// The learned state of a reconstruction and what can be drawn from it: the SDF field
+// (SPEC §4), NeuS's s (§5), the BSE forward model's Φ (§6) and the occupancy grid, over the
+// training scene of one dataset. Rendering is const and deterministic (no jitter); changing
+// the state is the Trainer's job.
+#include <array>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "semfield/core/sdf_function.h"
+#include "semfield/field/adam.h"
+#include "semfield/field/parameter_store.h"
+#include "semfield/field/sdf_field.h"
+#include "semfield/geometry/ray_caster.h"
+#include "semfield/physics/bse_model.h"
+#include "semfield/render/compositing.h"
+#include "semfield/render/occupancy_grid.h"
+#include "semfield/train/training_options.h"
+#include "semfield/train/training_views.h"
+
+namespace semfield {
+
+struct RenderedRay {
+  float depth = 0;  // distance along the ray, training units
+  float opacity = 0;
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();  // unit, world
+};
+
+struct ViewMapOptions {
+  int stride = 1;           // every stride-th pixel of the view
+  bool shadow_mask = true;  // the mask maps apply the adaptive shadow mask (SPEC §7)
+  double shadow_alpha = 0.25;
+};
+
+// SPEC §8 per-view outputs of a trained reconstruction, at every `stride`-th pixel.
+struct ViewMaps {
+  int index = 0;
+  FloatImage z_depth;  // scene units, NaN where the ray found no surface
+  FloatImage opacity;
+  std::array<FloatImage, 3> normal;   // world normal x, y, z
+  std::vector<FloatImage> predicted;  // F_i(n̂; Φ̂) per segment, NaN where θ ≥ 60°
+  std::vector<FloatImage> shadow;     // ψ̂_i = |F_i(n̂; Φ̂) − b_i| (NaN without BSE images)
+  std::vector<FloatImage> mask;  // 1 where the pair would enter L_BSE (θ < 60° and the shadow mask)
+};
+
+// With `surface` (the extracted zero level set, training coordinates), for the maps at full
+// image size, each ray is composited from kSurfaceWindowSteps marching steps before where it
+// first meets that surface (a ray that misses it gets opacity 0): first only to as many steps
+// past it, which absorbs a ray of a trained, sharp field at a third of the whole ray's cost,
+// and, for a ray left with more than kSurfaceWindowLeak transmittance, again to the end of the
+// box. Only the empty space in front of the surface is skipped.
+inline constexpr int kSurfaceWindowSteps = 6;
+inline constexpr float kSurfaceWindowLeak = 1e-3f;
+
+class Model {
+ public:
+  // The dataset must outlive the model (the scene's views point into it). Reads the options'
+  // field, march, occupancy, anneal, initial_variance, scene box and training_half_extent,
+  // and gradient_mode (single-view needs the per-view normal targets).
+  Model(const Dataset& dataset, const TrainingOptions& options);
+  ~Model();
+  Model(const Model&) = delete;
+  Model& operator=(const Model&) = delete;
+
+  const Dataset& dataset() const { return dataset_; }
+  const TrainingScene& scene() const { return scene_; }
+  const SdfField& field() const { return *field_; }
+  SdfField& field() { return *field_; }
+  SdfFunction Sdf() const;  // the field's f(x), training coordinates
+  double s() const;         // NeuS's s = exp(10·v)
+  const BseForwardModel& bse_model() const { return bse_model_; }
+  BseParameters bse_parameters() const;  // Φ
+  const OccupancyGrid& occupancy() const { return occupancy_; }
+  OccupancyGrid& occupancy() { return occupancy_; }
+
+  // The training step the model has reached: it sets the cos-anneal ratio (SPEC §5) with
+  // which the model renders.
+  int step() const { return step_; }
+  void set_step(int step) { step_ = step; }
+  NeusSettings neus() const;
+
+  // One flat store: the field's groups, "variance" (v, with s = exp(10·v)) and "bse" (Φ as
+  // [c (K), d (K), e (K), p₁..p₄]).
+  ParameterStore& parameters() { return store_; }
+  const ParameterStore& parameters() const { return store_; }
+  ParameterGroupId variance_group() const { return variance_group_; }
+  ParameterGroupId bse_group() const { return bse_group_; }
+  // Adds ∂L/∂Φ to the "bse" group's gradients.
+  void AddBseGradient(const BseParameters& gradient);
+
+  // The model's files in `folder`: params.bin (the store, and the optimiser's moments when one
+  // is given: parameter_file.h) and occupancy.bin (OccupancyGrid::State). Load checks that
+  // they fit this model and changes nothing when they do not (InputError naming the file).
+  // The step is not part of them (the trainer's state holds it).
+  void Save(const std::filesystem::path& folder, const AdamW* optimiser = nullptr) const;
+  void Load(const std::filesystem::path& folder, AdamW* optimiser = nullptr);
+
+  // Depth, opacity and normal along rays in training coordinates, marched and composited as
+  // in training, in batches to bound memory; `surface`: see kSurfaceWindowSteps.
+  std::vector<RenderedRay> RenderRays(std::span<const Ray> rays,
+                                      const RayCaster* surface = nullptr) const;
+  ViewMaps RenderViewMaps(int view, const ViewMapOptions& options,
+                          const RayCaster* surface = nullptr) const;
+
+ private:
+  const Dataset& dataset_;
+  TrainingScene scene_;
+  MarchOptions march_;
+  CosAnneal anneal_;
+  ParameterStore store_;
+  std::unique_ptr<SdfField> field_;
+  ParameterGroupId variance_group_, bse_group_;
+  OccupancyGrid occupancy_;
+  BseForwardModel bse_model_;
+  int step_ = 0;
+};
+
+}  // namespace semfield

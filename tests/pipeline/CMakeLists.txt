@@ -1,0 +1,1 @@
+semfield_add_test(pipeline_test SOURCES reconstruct_test.cpp)

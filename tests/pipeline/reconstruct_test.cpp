@@ -1,0 +1,128 @@
+#include "semfield/pipeline/reconstruct.h"
+
+#include <gtest/gtest.h>
+
+#include "semfield/core/error.h"
+#include "semfield/io/mesh_io.h"
+#include "support/small_terrace.h"
+#include "support/temp_dir.h"
+
+namespace semfield {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::Slurp;
+
+class ReconstructCall : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    StagePlanOptions stage;
+    stage.tilt_min_deg = -15;
+    stage.tilt_max_deg = 15;
+    stage.tilt_step_deg = 15;
+    testing::SimulateSmallTerrace(dir_->path() / "data", stage);
+    dataset_ = new Dataset(ReadDataset(dir_->path() / "data"));
+  }
+  static void TearDownTestSuite() {
+    delete dataset_;
+    delete dir_;
+  }
+  static ReconstructionOptions Small() {
+    ReconstructionOptions o;
+    o.training.steps = 30;
+    o.training.bse_start_step = 10;
+    o.training.shadow_mask_start_step = 20;
+    o.training.field.log2_table_size = 12;
+    o.training.rays.target_samples = 8192;
+    o.training.occupancy.resolution = 32;
+    o.extract.resolution = 64;
+    o.log_every = 10;
+    o.checkpoint_every = 0;
+    o.view_map_stride = 4;
+    return o;
+  }
+  static testing::TempDir* dir_;
+  static Dataset* dataset_;
+};
+testing::TempDir* ReconstructCall::dir_ = nullptr;
+Dataset* ReconstructCall::dataset_ = nullptr;
+
+// Reports progress every log_every steps; stops when asked after `stop_after` steps.
+class Recorder : public ReconstructionObserver {
+ public:
+  explicit Recorder(int stop_after = -1) : stop_after_(stop_after) {}
+  void OnProgress(const ReconstructionProgress& p) override { reports.push_back(p); }
+  bool StopRequested() override { return ++steps_seen_ == stop_after_; }
+  std::vector<ReconstructionProgress> reports;
+
+ private:
+  int stop_after_;
+  int steps_seen_ = 0;
+};
+
+TEST_F(ReconstructCall, ReportsProgressAndResumesAStoppedRunToTheSameResult) {
+  const fs::path straight = dir_->path() / "straight";
+  Recorder recorder;
+  const ReconstructionSummary a = Reconstruct(Small(), *dataset_, straight, &recorder);
+  EXPECT_EQ(a.termination, ReconstructionSummary::Termination::kFinished);
+  EXPECT_EQ(a.end_step, 30);
+  EXPECT_GT(a.triangles, 0u);
+  EXPECT_EQ(ReadMesh(straight / "mesh.ply").triangles.size(), a.triangles);
+  ASSERT_EQ(recorder.reports.size(), 3u);  // steps 10, 20, 30
+  EXPECT_EQ(recorder.reports[0].step, 10);
+  EXPECT_EQ(recorder.reports[2].step, 30);
+  EXPECT_EQ(recorder.reports[2].eta_seconds, 0.0);
+  EXPECT_GT(recorder.reports[0].eta_seconds, 0.0);
+  EXPECT_GT(recorder.reports[0].samples_per_second, 0.0);
+  for (const char* file : {"mesh.obj", "bse_parameters.json", "bse_curves.csv", "loss_history.csv",
+                           "views/001.npz", "checkpoint/state.json"})
+    EXPECT_TRUE(fs::exists(straight / file)) << file;
+
+  const fs::path resumed = dir_->path() / "resumed";
+  Recorder stopper(12);
+  const ReconstructionSummary b = Reconstruct(Small(), *dataset_, resumed, &stopper);
+  EXPECT_EQ(b.termination, ReconstructionSummary::Termination::kStopped);
+  EXPECT_EQ(b.end_step, 12);
+  EXPECT_FALSE(fs::exists(resumed / "mesh.ply"));
+  EXPECT_TRUE(fs::exists(resumed / "checkpoint/state.json"));
+  ReconstructionOptions resume = Small();
+  resume.resume = true;
+  const ReconstructionSummary c = Reconstruct(resume, *dataset_, resumed);
+  EXPECT_EQ(c.start_step, 12);
+  EXPECT_EQ(c.end_step, 30);
+  EXPECT_EQ(Slurp(resumed / "mesh.ply"), Slurp(straight / "mesh.ply"));
+  EXPECT_EQ(Slurp(resumed / "bse_parameters.json"), Slurp(straight / "bse_parameters.json"));
+}
+
+// Range errors name the setting as a user sets it (docs/reconstruction.md), whichever
+// options struct holds it.
+TEST_F(ReconstructCall, BadSettingsNameTheirKeys) {
+  auto expect_key = [&](const std::function<void(ReconstructionOptions&)>& spoil,
+                        const std::string& key) {
+    ReconstructionOptions o = Small();
+    spoil(o);
+    try {
+      Reconstruct(o, *dataset_, dir_->path() / "never");
+      ADD_FAILURE() << key << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("setting '" + key + "'"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(dir_->path() / "never"));
+  };
+  expect_key([](auto& o) { o.training.steps = 0; }, "train.steps");
+  expect_key([](auto& o) { o.training.field.levels = 0; }, "field.levels");
+  expect_key([](auto& o) { o.training.field.learning_rate = -1; }, "field.learning_rate");
+  expect_key([](auto& o) { o.training.march.step = 0; }, "render.step");
+  expect_key([](auto& o) { o.training.rays.max_rays = 1; }, "render.max_rays");
+  expect_key([](auto& o) { o.training.anneal.end_step = -1; }, "render.anneal_end_step");
+  expect_key([](auto& o) { o.training.schedule.final_factor = 2; }, "train.lr_final_factor");
+  expect_key([](auto& o) { o.training.occupancy.decay = 2; }, "occupancy.decay");
+  expect_key([](auto& o) { o.training.scene_box.margin = -1; }, "scene.margin");
+  expect_key([](auto& o) { o.training.weights = LossWeights{.depth = -1}; }, "loss.depth");
+  expect_key([](auto& o) { o.extract.band = 0; }, "extract.band");
+  expect_key([](auto& o) { o.view_map_stride = -1; }, "output.view_map_stride");
+}
+
+}  // namespace
+}  // namespace semfield
