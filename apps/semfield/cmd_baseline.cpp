@@ -16,6 +16,7 @@
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/mesh_io.h"
+#include "semfield/io/output_folder.h"
 #include "semfield/mesh/mesh_ops.h"
 
 namespace semfield::cli {
@@ -30,16 +31,18 @@ double Seconds(Clock::time_point since) {
 
 struct BaselineArgs {
   std::string dataset, output;
+  bool overwrite = false;
   TsdfOptions tsdf;
   PhotometricStereoOptions photometric;
 };
 
 // mesh.ply in scene units, mesh_um.ply in µm when the manifest gives the scale, and
 // baseline.json; returns the seconds spent writing.
-double WriteResult(const fs::path& out, const Dataset& dataset, const TriangleMesh& mesh,
-                   nlohmann::json report, Clock::time_point started) {
+double WriteResult(const fs::path& out, bool overwrite, const Dataset& dataset,
+                   const TriangleMesh& mesh, nlohmann::json report, Clock::time_point started) {
   const auto start = Clock::now();
-  fs::create_directories(out);
+  OutputFolder folder(out, "baseline");
+  folder.StartFresh({"mesh.ply", "mesh_um.ply", "baseline.json"}, overwrite);
   WriteMesh(out / "mesh.ply", mesh);
   if (dataset.manifest.um_per_unit) {
     TriangleMesh um = mesh;
@@ -87,7 +90,7 @@ int RunTsdf(const BaselineArgs& args) {
         {"activation", stats.seconds_activation},
         {"fusion", stats.seconds_fusion},
         {"meshing", stats.seconds_meshing}}}};
-  WriteResult(args.output, dataset, mesh, report, started);
+  WriteResult(args.output, args.overwrite, dataset, mesh, report, started);
   spdlog::info(
       "TSDF of {} views: voxel {:.4g} scene units, band ±{:.4g}; {} blocks of 8³ fused; {} "
       "triangles; {:.2f} s; wrote {}",
@@ -123,7 +126,7 @@ int RunPhotometric(const BaselineArgs& args) {
         {"slopes", r.seconds_slopes},
         {"integration", r.seconds_integration},
         {"meshing", r.seconds_meshing}}}};
-  WriteResult(args.output, dataset, r.mesh, report, started);
+  WriteResult(args.output, args.overwrite, dataset, r.mesh, report, started);
   spdlog::info(
       "photometric stereo on view {} ({} segments, gain {:.3f}): {} of {} pixels meshed, {} "
       "triangles; {:.2f} s; wrote {}",
@@ -144,6 +147,7 @@ Command AddBaselineCommand(CLI::App& app) {
       "tsdf", "Coarse geometry alone: the depth maps fused into a TSDF and meshed");
   tsdf->add_option("dataset", args->dataset, "Dataset folder")->required();
   tsdf->add_option("-o,--output", args->output, "Output folder")->required();
+  tsdf->add_flag("--overwrite", args->overwrite, "Replace another command's outputs there");
   tsdf->add_option("--voxel-size", args->tsdf.voxel_size,
                    "Voxel edge, scene units (0: max(scene box / 512, pixel footprint))")
       ->capture_default_str();
@@ -154,6 +158,7 @@ Command AddBaselineCommand(CLI::App& app) {
       "photometric", "Single-view BSE photometric stereo with Frankot-Chellappa integration");
   photometric->add_option("dataset", args->dataset, "Dataset folder")->required();
   photometric->add_option("-o,--output", args->output, "Output folder")->required();
+  photometric->add_flag("--overwrite", args->overwrite, "Replace another command's outputs there");
   photometric->add_option("--view", args->photometric.view, "1-based view (0: the top view)")
       ->capture_default_str();
   photometric

@@ -1,5 +1,6 @@
 // `semfield reconstruct DATASET -o OUT`: parse the settings, run the library's Reconstruct,
-// report progress; Ctrl-C stops at the end of a step with a checkpoint.
+// report progress; Ctrl-C or SIGTERM stops it at the next step with a checkpoint (or after the
+// extraction, or a view's maps), resumable with --resume.
 #include <atomic>
 #include <csignal>
 
@@ -7,19 +8,18 @@
 
 #include "commands.h"
 #include "reconstruct_config.h"
-#include "semfield/io/atomic_file.h"
 #include "semfield/pipeline/reconstruct.h"
 
 namespace semfield::cli {
 namespace {
 
-std::atomic<bool> g_interrupted{false};
-extern "C" void OnInterrupt(int) { g_interrupted = true; }
+std::atomic<int> g_signal{0};
+extern "C" void OnSignal(int signal) { g_signal = signal; }
 
 struct ReconstructArgs {
   std::string dataset, output, config;
   std::vector<std::string> overrides;
-  bool resume = false;
+  bool resume = false, overwrite = false;
 };
 
 class ProgressLog : public ReconstructionObserver {
@@ -32,7 +32,7 @@ class ProgressLog : public ReconstructionObserver {
         p.step, p.total_steps, s.loss, s.depth, s.eikonal, s.bse, s.s, s.rays,
         p.samples_per_second / 1e3, p.eta_seconds);
   }
-  bool StopRequested() override { return g_interrupted; }
+  bool StopRequested() override { return g_signal != 0; }
 };
 
 int RunReconstruct(const ReconstructArgs& args) {
@@ -42,18 +42,19 @@ int RunReconstruct(const ReconstructArgs& args) {
   if (!args.config.empty()) ApplyConfigFile(options, args.config);
   for (const std::string& o : args.overrides) ApplyOverride(options, o);
   options.resume = args.resume;
-  options.Check();
-  WriteTextAtomically(std::filesystem::path(args.output) / "config.yaml", DumpConfig(options));
+  options.overwrite = args.overwrite;
+  options.settings_record = DumpConfig(options);
 
-  g_interrupted = false;
-  const auto previous = std::signal(SIGINT, OnInterrupt);
+  g_signal = 0;
+  const auto previous_int = std::signal(SIGINT, OnSignal);
+  const auto previous_term = std::signal(SIGTERM, OnSignal);
   ProgressLog log;
   const ReconstructionSummary summary = Reconstruct(options, dataset, args.output, &log);
-  std::signal(SIGINT, previous);
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
   if (summary.termination == ReconstructionSummary::Termination::kStopped) {
-    spdlog::warn("interrupted at step {}: checkpoint saved; continue with --resume",
-                 summary.end_step);
-    return 130;
+    spdlog::warn("interrupted: {}", summary.BriefReport());
+    return 128 + g_signal;
   }
   spdlog::info("{}", summary.BriefReport());
   return 0;
@@ -68,7 +69,9 @@ Command AddReconstructCommand(CLI::App& app) {
   cmd->add_option("dataset", args->dataset, "Dataset folder")->required();
   cmd->add_option("-o,--output", args->output, "Output folder")->required();
   cmd->add_option("--config", args->config, "YAML file of settings (dotted keys or nested maps)");
-  cmd->add_flag("--resume", args->resume, "Continue from OUTPUT/checkpoint");
+  cmd->add_flag("--resume", args->resume, "Continue from OUTPUT's newest complete checkpoint");
+  cmd->add_flag("--overwrite", args->overwrite,
+                "Start afresh in an OUTPUT that holds an earlier run (removes its outputs)");
   cmd->add_option("overrides", args->overrides,
                   "Settings as key=value, e.g. train.steps=500 loss.bse=0");
   return {cmd, [args] { return RunReconstruct(*args); }};

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "semfield/core/error.h"
 #include "semfield/io/mesh_io.h"
+#include "semfield/io/output_folder.h"
 #include "semfield/sim/simulate.h"
 #include "semfield/sim/specimens.h"
 
@@ -21,6 +22,7 @@ struct SimulateArgs {
   std::string mesh_unit = "um";
   double mesh_scale = 1.0;
   std::string output;
+  bool overwrite = false;
   std::string projection = "orthographic";
   std::string detector = "4Q";
   std::vector<double> azimuths;
@@ -90,6 +92,10 @@ int RunSimulate(SimulateArgs& args) {
     options.specimen_class = ParseEnum<SpecimenClass>(args.specimen_class);
   spdlog::info("specimen '{}': {} triangles", options.name, specimen.triangles.size());
 
+  options.Check();
+  OutputFolder folder(args.output, "simulate");
+  folder.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "truth"},
+                    args.overwrite);
   const auto start = std::chrono::steady_clock::now();
   const SimulationSummary summary =
       Simulate(specimen, options, args.output,
@@ -120,6 +126,8 @@ Command AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--mesh-scale", args->mesh_scale, "Extra scale applied to the mesh")
       ->capture_default_str();
   cmd->add_option("-o,--output", args->output, "Output dataset folder")->required();
+  cmd->add_flag("--overwrite", args->overwrite,
+                "Replace what another command or the user left in the folder");
   cmd->add_option("--size", args->size, "Image WIDTH HEIGHT (pixels)")
       ->expected(2)
       ->capture_default_str();

@@ -1,2 +1,2 @@
 semfield_add_test(io_test SOURCES npy_test.cpp dataset_test.cpp manifest_test.cpp image_test.cpp
-                  sample_dataset.cpp)
+                  output_folder_test.cpp sample_dataset.cpp)

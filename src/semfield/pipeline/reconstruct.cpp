@@ -1,5 +1,6 @@
 #include "semfield/pipeline/reconstruct.h"
 
+#include <algorithm>
 #include <chrono>
 #include <future>
 #include <optional>
@@ -9,6 +10,8 @@
 
 #include "semfield/core/error.h"
 #include "semfield/geometry/ray_caster.h"
+#include "semfield/io/atomic_file.h"
+#include "semfield/io/output_folder.h"
 #include "semfield/mesh/mesh_ops.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
 
@@ -22,8 +25,46 @@ double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
+// A run's checkpoints, one complete unit at a time: a new one is written into
+// checkpoint.partial and renamed to checkpoint; the one before waits as checkpoint.previous
+// until then. A process killed at any moment leaves at least one complete checkpoint once
+// the first is written.
+constexpr char kCheckpoint[] = "checkpoint";
+constexpr char kPartial[] = "checkpoint.partial";
+constexpr char kPrevious[] = "checkpoint.previous";
+
+void SaveCheckpoint(const Trainer& trainer, const fs::path& output) {
+  const fs::path current = output / kCheckpoint, partial = output / kPartial,
+                 previous = output / kPrevious;
+  fs::remove_all(partial);
+  trainer.SaveCheckpoint(partial);
+  if (fs::exists(current)) {
+    fs::remove_all(previous);
+    fs::rename(current, previous);
+  }
+  fs::rename(partial, current);
+  fs::remove_all(previous);
+}
+
+// The folder's complete checkpoints, newest first.
+std::vector<fs::path> CheckpointsNewestFirst(const fs::path& output) {
+  std::vector<std::pair<int, fs::path>> found;
+  for (const char* name : {kCheckpoint, kPartial, kPrevious})
+    if (const auto step = Trainer::CheckpointStep(output / name))
+      found.emplace_back(*step, output / name);
+  std::stable_sort(found.begin(), found.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<fs::path> paths;
+  for (const auto& [step, path] : found) paths.push_back(path);
+  return paths;
+}
+
+bool StopRequested(ReconstructionObserver* observer) {
+  return observer && observer->StopRequested();
+}
+
 // Training until done or stopped; checkpoints on the way and at the end.
-void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::path& checkpoint,
+void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::path& output,
            LossHistory& history, ReconstructionObserver* observer, ReconstructionSummary& summary) {
   const auto start = Clock::now();
   const int total = options.training.steps;
@@ -44,12 +85,13 @@ void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::pat
                               .eta_seconds = elapsed / done * (total - trainer.step()),
                               .samples_per_second = summary.samples / elapsed});
     }
-    const bool stop = observer && observer->StopRequested();
+    const bool stop = StopRequested(observer);
     if (stop || (options.checkpoint_every > 0 && trainer.step() % options.checkpoint_every == 0))
-      trainer.SaveCheckpoint(checkpoint);
+      SaveCheckpoint(trainer, output);
     if (stop) {
       history.Flush();
       summary.termination = ReconstructionSummary::Termination::kStopped;
+      summary.stopped_in = ReconstructionSummary::Phase::kTraining;
       break;
     }
   }
@@ -81,9 +123,10 @@ TriangleMesh ExtractMesh(const ReconstructionOptions& options, const Model& mode
 }
 
 // Every view's maps, each compressed and written while the next one renders. `surface`: the
-// extracted mesh in training coordinates.
-void WriteAllViewMaps(const ReconstructionOptions& options, const Trainer& trainer,
-                      const RayCaster& surface, const fs::path& folder) {
+// extracted mesh in training coordinates. False if stopped after a view.
+bool WriteAllViewMaps(const ReconstructionOptions& options, const Trainer& trainer,
+                      const RayCaster& surface, const fs::path& folder,
+                      ReconstructionObserver* observer) {
   const Model& model = trainer.model();
   const ViewMapOptions map_options{.stride = options.view_map_stride,
                                    .shadow_mask = options.training.shadow_mask,
@@ -96,8 +139,61 @@ void WriteAllViewMaps(const ReconstructionOptions& options, const Trainer& train
     writing = std::async(std::launch::async,
                          [&folder, maps = std::move(maps)] { WriteViewMaps(maps, folder); });
     spdlog::info("view maps {}/{}", v + 1, views);
+    if (v + 1 < views && StopRequested(observer)) {
+      writing.get();
+      return false;
+    }
   }
   if (writing.valid()) writing.get();
+  return true;
+}
+
+// Readies the locked folder for the run (docs/reliability.md).
+void PrepareOutputFolder(const ReconstructionOptions& options, OutputFolder& folder) {
+  const std::vector<std::string> outputs = {"config.yaml",
+                                            "loss_history.csv",
+                                            kCheckpoint,
+                                            kPartial,
+                                            kPrevious,
+                                            "mesh.ply",
+                                            "mesh.obj",
+                                            "mesh_um.ply",
+                                            "bse_parameters.json",
+                                            "bse_curves.csv",
+                                            "views"};
+  if (options.resume) {
+    folder.Record(outputs);
+    return;
+  }
+  for (const char* name : {kCheckpoint, kPartial, kPrevious})
+    if (!options.overwrite && fs::exists(folder.path() / name))
+      ThrowFileError(folder.path(),
+                     "holds the checkpoint of an earlier run: continue it with --resume, or "
+                     "start afresh with --overwrite (which removes that run's outputs)");
+  folder.StartFresh(outputs, options.overwrite);
+}
+
+// The newest checkpoint that loads; older ones when a newer one is damaged, saying so.
+fs::path ResumeNewest(const Dataset& dataset, const ReconstructionOptions& options,
+                      const fs::path& output, std::unique_ptr<Model>& model,
+                      std::unique_ptr<Trainer>& trainer) {
+  const std::vector<fs::path> candidates = CheckpointsNewestFirst(output);
+  if (candidates.empty())
+    ThrowFileError(output / kCheckpoint, "no complete checkpoint to resume from");
+  std::string failures;
+  for (const fs::path& candidate : candidates) {
+    try {
+      trainer->LoadCheckpoint(candidate);
+      if (!failures.empty())
+        spdlog::warn("resuming from the older checkpoint {}: {}", candidate.string(), failures);
+      return candidate;
+    } catch (const InputError& e) {
+      failures += std::string(failures.empty() ? "" : "; ") + e.what();
+      model = std::make_unique<Model>(dataset, options.training);  // a failed load spoils them
+      trainer = std::make_unique<Trainer>(*model, options.training);
+    }
+  }
+  throw InputError("cannot resume: " + failures);
 }
 
 }  // namespace
@@ -111,12 +207,16 @@ void ReconstructionOptions::Check() const {
     ThrowSettingError("train.", "log_every", "must be in [1, 10000000]");
   if (view_map_stride < 0 || view_map_stride > 1024)
     ThrowSettingError("output.", "view_map_stride", "must be in [0, 1024]");
+  if (resume && overwrite) throw InputError("--resume and --overwrite exclude each other");
 }
 
 std::string ReconstructionSummary::BriefReport() const {
   if (termination == Termination::kStopped)
-    return fmt::format("stopped at step {} of {} after {:.0f} s of training", end_step, total_steps,
-                       training_seconds);
+    return fmt::format("stopped at step {} of {} ({}); continue with --resume", end_step,
+                       total_steps,
+                       stopped_in == Phase::kTraining     ? "checkpoint saved"
+                       : stopped_in == Phase::kExtraction ? "after the extraction"
+                                                          : "during the view maps");
   return fmt::format(
       "{} steps ({} in this run) in {:.0f} s of training, {:.0f} s in all; final loss {:.4f}; "
       "mesh of {} triangles",
@@ -127,20 +227,22 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
                                   const fs::path& output, ReconstructionObserver* observer) {
   const auto start = Clock::now();
   options.Check();
-  fs::create_directories(output);
-  Model model(dataset, options.training);
-  Trainer trainer(model, options.training);
-  const fs::path checkpoint = output / "checkpoint";
-  if (options.resume) {
-    trainer.LoadCheckpoint(checkpoint);
-    spdlog::info("resumed from {} at step {}", checkpoint.string(), trainer.step());
-  }
+  OutputFolder folder(output, "reconstruct");
+  PrepareOutputFolder(options, folder);
+  auto model = std::make_unique<Model>(dataset, options.training);
+  auto trainer = std::make_unique<Trainer>(*model, options.training);
   ReconstructionSummary summary;
-  summary.start_step = trainer.step();
-  summary.end_step = trainer.step();
+  if (options.resume) {
+    summary.resumed_from = ResumeNewest(dataset, options, output, model, trainer);
+    spdlog::info("resumed from {} at step {}", summary.resumed_from.string(), trainer->step());
+  }
+  if (!options.settings_record.empty())
+    WriteTextAtomically(output / "config.yaml", options.settings_record);
+  summary.start_step = trainer->step();
+  summary.end_step = trainer->step();
   summary.total_steps = options.training.steps;
-  LossHistory history(output / "loss_history.csv", trainer.step());
-  const TrainingScene& scene = model.scene();
+  LossHistory history(output / "loss_history.csv", trainer->step());
+  const TrainingScene& scene = model->scene();
   spdlog::info(
       "{} views of {}x{} px, {} segments; scene box [{:.4g} {:.4g} {:.4g}]–[{:.4g} {:.4g} {:.4g}]; "
       "{} steps",
@@ -148,14 +250,21 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
       scene.scene_box.lo.y(), scene.scene_box.lo.z(), scene.scene_box.hi.x(),
       scene.scene_box.hi.y(), scene.scene_box.hi.z(), options.training.steps);
 
-  Train(options, trainer, checkpoint, history, observer, summary);
+  auto stopped = [&](ReconstructionSummary::Phase phase) {
+    summary.termination = ReconstructionSummary::Termination::kStopped;
+    summary.stopped_in = phase;
+    summary.seconds = SecondsSince(start);
+    return summary;
+  };
+  Train(options, *trainer, output, history, observer, summary);
   if (summary.termination == ReconstructionSummary::Termination::kStopped) {
     summary.seconds = SecondsSince(start);
     return summary;
   }
-  trainer.SaveCheckpoint(checkpoint);
+  SaveCheckpoint(*trainer, output);
 
-  TriangleMesh mesh = ExtractMesh(options, model, summary);
+  TriangleMesh mesh = ExtractMesh(options, *model, summary);
+  if (StopRequested(observer)) return stopped(ReconstructionSummary::Phase::kExtraction);
   // The view maps at full image size are cast against the surface (training coordinates).
   std::optional<RayCaster> surface;
   if (options.view_map_stride > 0) surface.emplace(mesh, false);
@@ -165,8 +274,9 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
                mesh.triangles.size(), summary.extraction.fine_points,
                summary.extraction.dense_points,
                100.0 * summary.extraction.fine_points / summary.extraction.dense_points);
-  WriteBseOutputs(model, output);
-  if (surface) WriteAllViewMaps(options, trainer, *surface, output / "views");
+  WriteBseOutputs(*model, output);
+  if (surface && !WriteAllViewMaps(options, *trainer, *surface, output / "views", observer))
+    return stopped(ReconstructionSummary::Phase::kViewMaps);
   summary.seconds = SecondsSince(start);
   spdlog::info("wrote {}", output.string());
   return summary;

@@ -27,7 +27,14 @@ struct ReconstructionOptions {
   // pixel of every view meets them nowhere first): surfaces the field forms inside the solid,
   // where rays end and nothing trains it, and the underside of the substrate.
   bool drop_unseen = true;
-  bool resume = false;  // continue from OUTPUT/checkpoint (same settings)
+  // The output folder (docs/reliability.md): a fresh run refuses a folder that holds a
+  // checkpoint; `resume` continues from its newest complete checkpoint (same settings);
+  // `overwrite` first removes every output an earlier run recorded there.
+  bool resume = false;
+  bool overwrite = false;
+  // Written as config.yaml once the folder is locked and a resume has loaded: the settings as
+  // the caller states them (the CLI: every key with its value, as YAML); empty: none.
+  std::string settings_record;
 
   void Check() const;  // InputError naming the setting by its key (train.steps, extract.band, ...)
 };
@@ -47,15 +54,19 @@ class ReconstructionObserver {
   virtual ~ReconstructionObserver() = default;
   // After every log_every-th step and after the last one.
   virtual void OnProgress(const ReconstructionProgress& progress) {}
-  // Asked after every step: true ends the run there, with a checkpoint to resume from.
+  // Asked after every step, after the extraction and after each view's maps: true ends the
+  // run there (in training with a checkpoint); --resume then continues it.
   virtual bool StopRequested() { return false; }
 };
 
 struct ReconstructionSummary {
   enum class Termination { kFinished, kStopped };
+  enum class Phase { kTraining, kExtraction, kViewMaps, kDone };
   Termination termination = Termination::kFinished;
-  int start_step = 0;  // 0, or the checkpoint's step when resumed
-  int end_step = 0;    // steps done when the run ended
+  Phase stopped_in = Phase::kDone;     // where a stopped run stopped
+  std::filesystem::path resumed_from;  // the checkpoint a resumed run loaded
+  int start_step = 0;                  // 0, or the checkpoint's step when resumed
+  int end_step = 0;                    // steps done when the run ended
   int total_steps = 0;
   std::int64_t samples = 0;  // field samples of this run's steps
   double training_seconds = 0, seconds = 0;

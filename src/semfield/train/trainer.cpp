@@ -246,6 +246,18 @@ void Trainer::SaveCheckpoint(const std::filesystem::path& folder) const {
   WriteTextAtomically(folder / kStateFile, state.dump(2) + "\n");
 }
 
+std::optional<int> Trainer::CheckpointStep(const std::filesystem::path& folder) {
+  std::ifstream in(folder / kStateFile);
+  if (!in) return std::nullopt;
+  try {
+    const nlohmann::json json = nlohmann::json::parse(in);
+    if (json.at("format") != kCheckpointFormat) return std::nullopt;
+    return json.at("step").get<int>();
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;
+  }
+}
+
 void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
   const auto state_path = folder / kStateFile;
   struct {

@@ -6,6 +6,7 @@
 // beyond the model: the optimiser's moments and the ray budget.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 
 #include "semfield/field/adam.h"
 #include "semfield/field/sdf_field.h"
@@ -46,6 +47,10 @@ class Trainer {
   // trainer and its model are to be discarded.
   void SaveCheckpoint(const std::filesystem::path& folder) const;
   void LoadCheckpoint(const std::filesystem::path& folder);
+  // The step a checkpoint folder holds, from its state.json (written last, so a folder that
+  // has one is complete unless its files were damaged); nullopt if it has none or an
+  // unreadable one.
+  static std::optional<int> CheckpointStep(const std::filesystem::path& folder);
 
  private:
   struct RayBatch;

@@ -1,0 +1,207 @@
+// The output-folder contract and checkpoints as one unit (docs/reliability.md), as a user
+// meets them: reused folders, kills at random moments, SIGTERM.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "run_semfield.h"
+#include "support/temp_dir.h"
+
+namespace semfield {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::RunSemfield;
+using testing::Slurp;
+
+// semfield with `arguments` (split at spaces) in the background, output into `log`.
+pid_t Spawn(const std::string& arguments, const fs::path& log) {
+  std::vector<std::string> words = {SEMFIELD_CLI};
+  std::istringstream in(arguments);
+  for (std::string w; in >> w;) words.push_back(w);
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t io;
+  posix_spawn_file_actions_init(&io);
+  posix_spawn_file_actions_addopen(&io, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&io, 1, 2);
+  pid_t pid = 0;
+  const int status = posix_spawn(&pid, SEMFIELD_CLI, &io, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&io);
+  return status == 0 ? pid : -1;
+}
+
+// Waits until the log shows `text` (or 120 s pass).
+bool WaitForLog(const fs::path& log, const std::string& text) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (Slurp(log).find(text) == std::string::npos) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
+// The step of the newest complete checkpoint in `out` (−1: none).
+int CheckpointStep(const fs::path& out) {
+  int newest = -1;
+  for (const char* name : {"checkpoint", "checkpoint.partial", "checkpoint.previous"}) {
+    const std::string state = Slurp(out / name / "state.json");
+    const std::size_t at = state.find("\"step\": ");
+    if (at != std::string::npos) newest = std::max(newest, std::stoi(state.substr(at + 8)));
+  }
+  return newest;
+}
+
+class CliReliability : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    const testing::CliResult r =
+        testing::SimulateTinyTerrace(Data(), "--tilt-min -15 --tilt-max 15 --tilt-step 15");
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static std::string Data() { return (dir_->path() / "data").string(); }
+  static std::string Reconstruct(const fs::path& out, const std::string& more = "") {
+    return "reconstruct " + Data() + " -o " + out.string() +
+           " train.steps=40 train.bse_start_step=10 train.shadow_mask_start_step=20"
+           " field.log2_table_size=12 render.target_samples=8192 occupancy.resolution=32"
+           " extract.resolution=64 train.log_every=5 output.view_map_stride=4 " +
+           more;
+  }
+  static testing::TempDir* dir_;
+};
+testing::TempDir* CliReliability::dir_ = nullptr;
+
+// Problem 1 of the reliability issue: a second run into a folder that holds a checkpoint
+// silently replaced it. Now it is refused, and the checkpoint is untouched.
+TEST_F(CliReliability, AFreshRunDoesNotReplaceAnEarlierRunsCheckpoint) {
+  const fs::path out = dir_->path() / "rerun";
+  ASSERT_EQ(RunSemfield(Reconstruct(out)).status, 0);
+  const std::string state = Slurp(out / "checkpoint/state.json");
+  const testing::CliResult again = RunSemfield(Reconstruct(out, "train.steps=8"));
+  EXPECT_EQ(again.status, 2) << again.output;
+  EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
+  EXPECT_EQ(Slurp(out / "checkpoint/state.json"), state);
+  const testing::CliResult overwrite = RunSemfield(Reconstruct(out, "train.steps=8 --overwrite"));
+  ASSERT_EQ(overwrite.status, 0) << overwrite.output;
+  EXPECT_NE(Slurp(out / "checkpoint/state.json"), state);
+}
+
+// Problem 3: a baseline written over a reconstruction's folder kept its views and Φ̂, which
+// `eval` then scored as the baseline's.
+TEST_F(CliReliability, ABaselineDoesNotMixWithAReconstructionsOutputs) {
+  const fs::path out = dir_->path() / "mixed";
+  ASSERT_EQ(RunSemfield(Reconstruct(out)).status, 0);
+  const std::string tsdf = "baseline tsdf " + Data() + " -o " + out.string();
+  const testing::CliResult refused = RunSemfield(tsdf);
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("semfield reconstruct"), std::string::npos) << refused.output;
+  EXPECT_TRUE(fs::exists(out / "views/001.npz"));
+  const testing::CliResult replaced = RunSemfield(tsdf + " --overwrite");
+  ASSERT_EQ(replaced.status, 0) << replaced.output;
+  for (const char* stale : {"views", "bse_parameters.json", "checkpoint", "mesh.obj"})
+    EXPECT_FALSE(fs::exists(out / stale)) << stale;
+  EXPECT_TRUE(fs::exists(out / "baseline.json"));
+}
+
+// Problem 3, simulate: re-simulating into a dataset folder left a mixed dataset.
+TEST_F(CliReliability, SimulatingAgainReplacesTheWholeDataset) {
+  const fs::path out = dir_->path() / "resimulated";
+  ASSERT_EQ(testing::SimulateTinyTerrace(out.string(), "--views none:0,x:-20,x:20").status, 0);
+  ASSERT_EQ(testing::SimulateTinyTerrace(out.string(), "--views none:0,y:10").status, 0);
+  int cameras = 0;
+  for (const auto& entry : fs::directory_iterator(out / "camera"))
+    cameras += entry.is_regular_file();
+  EXPECT_EQ(cameras, 2);
+  EXPECT_EQ(RunSemfield("info " + out.string()).status, 0);
+}
+
+// Problems 5 and 7: one run at a time per folder; SIGTERM (a scheduler's time limit) stops
+// with a checkpoint like Ctrl-C.
+TEST_F(CliReliability, ASecondRunWaitsItsTurnAndSigtermLeavesACheckpoint) {
+  const fs::path out = dir_->path() / "busy", log = dir_->path() / "busy.log";
+  const pid_t pid = Spawn(Reconstruct(out, "train.steps=100000 train.checkpoint_every=0"), log);
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitForLog(log, "step    10/")) << Slurp(log);
+  const testing::CliResult second = RunSemfield(Reconstruct(out, "--resume"));
+  EXPECT_EQ(second.status, 2) << second.output;
+  EXPECT_NE(second.output.find("another semfield run"), std::string::npos) << second.output;
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM) << Slurp(log);
+  EXPECT_NE(Slurp(log).find("continue with --resume"), std::string::npos) << Slurp(log);
+  EXPECT_TRUE(fs::exists(out / "checkpoint/state.json"));
+}
+
+// Fault injection: a run killed with SIGKILL at random moments — inside training steps and
+// their checkpoint writes (one every step), in extraction and view maps — and resumed each
+// time ends with the same mesh and Φ̂ as a run left alone.
+TEST_F(CliReliability, KilledAtRandomAndResumedEqualsUninterrupted) {
+  // Progress every step, so that a kill can be aimed at any step.
+  const std::string settings = "train.checkpoint_every=1 train.log_every=1";
+  const fs::path straight = dir_->path() / "alone";
+  const auto start = std::chrono::steady_clock::now();
+  const testing::CliResult alone = RunSemfield(Reconstruct(straight, settings));
+  ASSERT_EQ(alone.status, 0) << alone.output;
+  const double run_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+
+  const fs::path out = dir_->path() / "killed", log = dir_->path() / "killed.log";
+  std::mt19937 rng(2026);
+  int kills = 0, attempts = 0;
+  std::string reached;  // the newest checkpoint's step after each kill
+  while (kills < 24 && ++attempts < 200) {
+    const int step = CheckpointStep(out);
+    const pid_t pid =
+        Spawn(Reconstruct(out, settings + (step >= 0 ? " --resume" : " --overwrite")), log);
+    ASSERT_GT(pid, 0);
+    if (step < 40) {
+      // Somewhere in one of the next few steps: its compute or its checkpoint write.
+      const int target = std::uniform_int_distribution<int>(step + 1, std::min(step + 6, 40))(rng);
+      char line[32];
+      std::snprintf(line, sizeof line, "step %5d/40", target);
+      WaitForLog(log, line);
+      std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(
+          std::uniform_real_distribution<double>(0, run_ms / 40)(rng)));
+    } else {
+      // Trained: in the final checkpoint, the extraction or the view maps.
+      WaitForLog(log, "segments; scene box");
+      std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(
+          std::uniform_real_distribution<double>(0, run_ms / 3)(rng)));
+    }
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (WIFSIGNALED(status)) {
+      ++kills;
+      reached += " " + std::to_string(CheckpointStep(out));
+      continue;
+    }
+    // Finished before the kill: it must have succeeded.
+    ASSERT_TRUE(WIFEXITED(status));
+    ASSERT_EQ(WEXITSTATUS(status), 0) << Slurp(log);
+  }
+  EXPECT_GE(kills, 20) << attempts << " attempts";
+  const testing::CliResult last = RunSemfield(
+      Reconstruct(out, settings + (CheckpointStep(out) >= 0 ? " --resume" : " --overwrite")));
+  ASSERT_EQ(last.status, 0) << last.output;
+  EXPECT_TRUE(Slurp(out / "mesh.ply") == Slurp(straight / "mesh.ply"));
+  EXPECT_EQ(Slurp(out / "bse_parameters.json"), Slurp(straight / "bse_parameters.json"));
+  std::printf("%d kills in %d attempts (run of %.0f ms alone); checkpoint step after each:%s\n",
+              kills, attempts, run_ms, reached.c_str());
+}
+
+}  // namespace
+}  // namespace semfield
