@@ -11,6 +11,7 @@ semfield="${SEMFIELD_BUILD_DIR:-$root/build}/apps/semfield/semfield"
 "$semfield" simulate --specimen terrace --size 256 192 -o "$out/terrace"
 "$semfield" info "$out/terrace"
 # The defaults: 3000 steps of SPEC §5–§7, 65536 samples per step (docs/reconstruction.md).
-"$semfield" reconstruct "$out/terrace" -o "$out/reconstruction"
+# --overwrite: a second demo run replaces the first one's reconstruction.
+"$semfield" reconstruct "$out/terrace" -o "$out/reconstruction" --overwrite
 echo "demo: mesh in $out/reconstruction/mesh.ply (µm: mesh_um.ply), per-view maps in"
 echo "      $out/reconstruction/views/, learned detector model in bse_parameters.json"

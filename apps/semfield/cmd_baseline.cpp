@@ -15,6 +15,7 @@
 #include "semfield/core/error.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
+#include "semfield/io/dataset_fingerprint.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/output_folder.h"
 #include "semfield/mesh/mesh_ops.h"
@@ -42,7 +43,10 @@ double WriteResult(const fs::path& out, bool overwrite, const Dataset& dataset,
                    const TriangleMesh& mesh, nlohmann::json report, Clock::time_point started) {
   const auto start = Clock::now();
   OutputFolder folder(out, "baseline");
-  folder.StartFresh({"mesh.ply", "mesh_um.ply", "baseline.json"}, overwrite);
+  // metrics.json: `semfield eval`'s score of the folder, stale after a new run.
+  folder.StartFresh({"mesh.ply", "mesh_um.ply", "baseline.json", "metrics.json", "dataset.json"},
+                    overwrite);
+  WriteDatasetRecord(dataset, out);
   WriteMesh(out / "mesh.ply", mesh);
   if (dataset.manifest.um_per_unit) {
     TriangleMesh um = mesh;

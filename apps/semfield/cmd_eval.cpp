@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
@@ -14,6 +15,7 @@
 #include "semfield/eval/surface_metrics.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
+#include "semfield/io/dataset_fingerprint.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/npz.h"
 
@@ -80,6 +82,20 @@ int RunEval(const EvalArgs& args) {
   if (!dataset.manifest.truth)
     ThrowFileError(truth_root / "scene.yaml", "names no truth folder (not a simulated dataset)");
   const fs::path truth = truth_root / *dataset.manifest.truth;
+  std::string made_from;
+  if (const auto recorded = ReadDatasetRecord(result, &made_from)) {
+    const std::vector<std::string> differences =
+        recorded->Differences(DatasetFingerprint::Of(dataset), "the result's", "the truth's");
+    if (!differences.empty())
+      ThrowFileError(result, "was made from " + made_from + ", not from " + truth_root.string() +
+                                 ": " + differences.front() +
+                                 " (score a result against the dataset it was made from)");
+  } else {
+    spdlog::warn(
+        "{} records no dataset (made before semfield wrote dataset.json): the truth "
+        "is taken to belong to it",
+        result.string());
+  }
   const double um = dataset.manifest.um_per_unit.value_or(1.0);
   // What some view sees is what a reconstruction can recover: the truth counts only where a
   // view's ray reaches it, so that the substrate under the specimen and faces hidden in the

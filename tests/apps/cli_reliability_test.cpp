@@ -97,6 +97,54 @@ TEST_F(CliReliability, AFreshRunDoesNotReplaceAnEarlierRunsCheckpoint) {
   EXPECT_NE(Slurp(out / "checkpoint/state.json"), state);
 }
 
+// Problem 4: --resume checked neither the dataset nor most settings, and a failed resume
+// still rewrote config.yaml. Now every difference is listed and nothing is written.
+TEST_F(CliReliability, AResumeMustMatchTheDatasetAndTheSettings) {
+  const fs::path out = dir_->path() / "resume_check";
+  ASSERT_EQ(RunSemfield(Reconstruct(out, "train.steps=10")).status, 0);
+  const std::string config = Slurp(out / "config.yaml");
+  const fs::path other = dir_->path() / "other_data";
+  ASSERT_EQ(
+      testing::SimulateTinyTerrace(other.string(), "--views none:0,x:-20,x:20,y:-20,y:20").status,
+      0);
+  const testing::CliResult wrong_data =
+      RunSemfield("reconstruct " + other.string() + " -o " + out.string() +
+                  " train.steps=10 train.bse_start_step=10 train.shadow_mask_start_step=20"
+                  " field.log2_table_size=12 render.target_samples=8192 occupancy.resolution=32"
+                  " extract.resolution=64 --resume");
+  EXPECT_EQ(wrong_data.status, 2) << wrong_data.output;
+  EXPECT_NE(wrong_data.output.find("the dataset: "), std::string::npos) << wrong_data.output;
+  EXPECT_NE(wrong_data.output.find("differ"), std::string::npos) << wrong_data.output;
+  const testing::CliResult wrong_settings =
+      RunSemfield(Reconstruct(out, "train.steps=10 loss.bse=0 field.hidden=32 --resume"));
+  EXPECT_EQ(wrong_settings.status, 2) << wrong_settings.output;
+  EXPECT_NE(wrong_settings.output.find("loss.bse 1 in the checkpoint, 0 now"), std::string::npos)
+      << wrong_settings.output;
+  EXPECT_NE(wrong_settings.output.find("field.hidden 64 in the checkpoint, 32 now"),
+            std::string::npos)
+      << wrong_settings.output;
+  const testing::CliResult fewer = RunSemfield(Reconstruct(out, "train.steps=5 --resume"));
+  EXPECT_EQ(fewer.status, 2) << fewer.output;
+  EXPECT_NE(fewer.output.find("below the 10 steps done"), std::string::npos) << fewer.output;
+  EXPECT_EQ(Slurp(out / "config.yaml"), config);  // no failed resume rewrote it
+  // Output-only settings may change, and train.steps may grow.
+  const testing::CliResult longer =
+      RunSemfield(Reconstruct(out, "train.steps=20 train.log_every=2 field.threads=1 --resume"));
+  EXPECT_EQ(longer.status, 0) << longer.output;
+  EXPECT_NE(longer.output.find("at step 10"), std::string::npos) << longer.output;
+
+  // Problem 8: eval scored a result against any truth. Now it must be the result's dataset.
+  const testing::CliResult foreign =
+      RunSemfield("eval " + out.string() + " --truth " + other.string());
+  EXPECT_EQ(foreign.status, 2) << foreign.output;
+  EXPECT_NE(foreign.output.find("was made from"), std::string::npos) << foreign.output;
+  EXPECT_NE(foreign.output.find(other.string()), std::string::npos) << foreign.output;
+  EXPECT_FALSE(fs::exists(out / "metrics.json"));
+  // Its own dataset passes that check (this result's quarter-size view maps fail a later one).
+  const testing::CliResult own = RunSemfield("eval " + out.string() + " --truth " + Data());
+  EXPECT_EQ(own.output.find("was made from"), std::string::npos) << own.output;
+}
+
 // Problem 3: a baseline written over a reconstruction's folder kept its views and Φ̂, which
 // `eval` then scored as the baseline's.
 TEST_F(CliReliability, ABaselineDoesNotMixWithAReconstructionsOutputs) {

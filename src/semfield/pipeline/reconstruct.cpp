@@ -11,6 +11,7 @@
 #include "semfield/core/error.h"
 #include "semfield/geometry/ray_caster.h"
 #include "semfield/io/atomic_file.h"
+#include "semfield/io/dataset_fingerprint.h"
 #include "semfield/io/output_folder.h"
 #include "semfield/mesh/mesh_ops.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
@@ -150,6 +151,7 @@ bool WriteAllViewMaps(const ReconstructionOptions& options, const Trainer& train
 
 // Readies the locked folder for the run (docs/reliability.md).
 void PrepareOutputFolder(const ReconstructionOptions& options, OutputFolder& folder) {
+  // metrics.json: `semfield eval`'s score of this folder, stale after a new run.
   const std::vector<std::string> outputs = {"config.yaml",
                                             "loss_history.csv",
                                             kCheckpoint,
@@ -160,7 +162,9 @@ void PrepareOutputFolder(const ReconstructionOptions& options, OutputFolder& fol
                                             "mesh_um.ply",
                                             "bse_parameters.json",
                                             "bse_curves.csv",
-                                            "views"};
+                                            "views",
+                                            "metrics.json",
+                                            "dataset.json"};
   if (options.resume) {
     folder.Record(outputs);
     return;
@@ -238,6 +242,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
   }
   if (!options.settings_record.empty())
     WriteTextAtomically(output / "config.yaml", options.settings_record);
+  WriteDatasetRecord(dataset, output);
   summary.start_step = trainer->step();
   summary.end_step = trainer->step();
   summary.total_steps = options.training.steps;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <random>
 
 #include <nlohmann/json.hpp>
@@ -26,7 +27,8 @@ std::uint64_t StreamSeed(std::uint64_t seed, int step, StreamPurpose purpose) {
 
 constexpr char kStateFile[] = "state.json";
 constexpr char kParamsFile[] = "params.bin";
-constexpr char kCheckpointFormat[] = "semfield-checkpoint/2";  // 2: occupancy inside marks
+// 2: occupancy inside marks; 3: the dataset's fingerprint and the state's settings.
+constexpr char kCheckpointFormat[] = "semfield-checkpoint/3";
 
 }  // namespace
 
@@ -64,7 +66,8 @@ Trainer::Trainer(Model& model, const TrainingOptions& options)
       options_(options),
       weights_(options.WeightsFor(model.dataset().manifest.specimen)),
       adam_(AdamOptions{.lazy_rows = options.lazy_adam}),
-      budget_(options.rays) {
+      budget_(options.rays),
+      dataset_fingerprint_(DatasetFingerprint::Of(model.dataset())) {
   options_.Check();
   weights_.Check("loss.");
   options_.schedule.total_steps = options_.steps;
@@ -242,7 +245,9 @@ void Trainer::SaveCheckpoint(const std::filesystem::path& folder) const {
                           {"ray_budget", budget_.state()},
                           {"occupancy_cells", model_.occupancy().CellCount()},
                           {"steps", options_.steps},
-                          {"seed", options_.seed}};
+                          {"seed", options_.seed},
+                          {"dataset", dataset_fingerprint_.ToJson()},
+                          {"settings", options_.StateSettings(weights_)}};
   WriteTextAtomically(folder / kStateFile, state.dump(2) + "\n");
 }
 
@@ -265,6 +270,8 @@ void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
     std::int64_t adam_step;
     double ray_budget;
     std::size_t occupancy_cells;
+    DatasetFingerprint dataset;
+    std::map<std::string, std::string> settings;
   } state;
   try {
     std::ifstream in(state_path);
@@ -273,14 +280,37 @@ void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
     if (json.at("format") != kCheckpointFormat)
       ThrowFileError(state_path, "format is not " + std::string(kCheckpointFormat) +
                                      " (written by another version of semfield)");
-    if (json.at("seed").get<std::uint64_t>() != options_.seed)
-      ThrowFileError(state_path, "was written with another seed; resume needs the same settings");
-    state = {json.at("step").get<int>(), json.at("adam_step").get<std::int64_t>(),
-             json.at("ray_budget").get<double>(), json.at("occupancy_cells").get<std::size_t>()};
+    state = {json.at("step").get<int>(),
+             json.at("adam_step").get<std::int64_t>(),
+             json.at("ray_budget").get<double>(),
+             json.at("occupancy_cells").get<std::size_t>(),
+             DatasetFingerprint::FromJson(json.at("dataset")),
+             json.at("settings").get<std::map<std::string, std::string>>()};
   } catch (const nlohmann::json::exception& e) {
     ThrowFileError(state_path, std::string("corrupt: ") + e.what());
   }
   if (state.step < 0) ThrowFileError(state_path, "corrupt: negative step");
+  // Everything that makes this run another than the checkpoint's, at once.
+  std::vector<std::string> differences =
+      state.dataset.Differences(dataset_fingerprint_, "the checkpoint", "this dataset");
+  if (!differences.empty()) differences.front() = "the dataset: " + differences.front();
+  const std::map<std::string, std::string> settings = options_.StateSettings(weights_);
+  for (const auto& [key, value] : settings) {
+    const auto it = state.settings.find(key);
+    const std::string was = it == state.settings.end() ? "unset" : it->second;
+    if (was != value)
+      differences.push_back(key + " " + was + " in the checkpoint, " + value + " now");
+  }
+  if (state.step > options_.steps)
+    differences.push_back("train.steps " + std::to_string(options_.steps) + " is below the " +
+                          std::to_string(state.step) + " steps done");
+  if (!differences.empty()) {
+    std::string list;
+    for (const std::string& d : differences) list += (list.empty() ? "" : "; ") + d;
+    ThrowFileError(state_path, "belongs to another run: " + list +
+                                   " (resume needs the same dataset and settings; only "
+                                   "train.steps may grow)");
+  }
   if (state.occupancy_cells != model_.occupancy().CellCount())
     ThrowFileError(folder / "occupancy.bin", "does not match the occupancy grid's size");
   AdamW adam = adam_;

@@ -10,6 +10,7 @@
 
 #include "semfield/field/adam.h"
 #include "semfield/field/sdf_field.h"
+#include "semfield/io/dataset_fingerprint.h"
 #include "semfield/train/model.h"
 #include "semfield/train/training_options.h"
 
@@ -42,9 +43,11 @@ class Trainer {
   const LossWeights& weights() const { return weights_; }  // resolved for the specimen class
 
   // Checkpoint folder: the model's files (params.bin with the AdamW moments, occupancy.bin),
-  // then state.json (step, optimiser step, ray budget, seed). Loading checks that they belong
-  // together and to these settings (InputError naming the file); after a failed load the
-  // trainer and its model are to be discarded.
+  // then state.json (step, optimiser step, ray budget, the dataset's fingerprint and the
+  // state's settings, TrainingOptions::StateSettings). Loading checks that the files belong
+  // together, that the dataset is the same and the settings too, but for `steps`, which may
+  // grow (InputError listing every difference); after a failed load the trainer and its
+  // model are to be discarded.
   void SaveCheckpoint(const std::filesystem::path& folder) const;
   void LoadCheckpoint(const std::filesystem::path& folder);
   // The step a checkpoint folder holds, from its state.json (written last, so a folder that
@@ -70,6 +73,7 @@ class Trainer {
   AdamW adam_;
   RayBudget budget_;
   FieldBatch field_batch_;  // the pass of the current step; its buffers serve every step
+  DatasetFingerprint dataset_fingerprint_;
 };
 
 }  // namespace semfield
