@@ -1,6 +1,7 @@
 // semfield command line: parse, bind to the library's Options, run, report.
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -21,7 +22,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every mistake on the command line is a usage error, 2.
+    return app.exit(e) == 0 ? 0 : 2;
   }
   spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
   spdlog::set_pattern("[%H:%M:%S] %^%l%$ %v");
@@ -30,6 +32,11 @@ int main(int argc, char** argv) {
       if (command.subcommand->parsed()) return command.run();
     }
   } catch (const semfield::InputError& e) {
+    std::fprintf(stderr, "semfield: error: %s\n", e.what());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the user gave that the OS refuses (a symlink loop, a folder where a file should
+    // be, no permission, a full disk): input, not a bug. what() names the path(s) and reason.
     std::fprintf(stderr, "semfield: error: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {

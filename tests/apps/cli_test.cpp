@@ -47,6 +47,22 @@ TEST(Cli, InfoFailsOnAnInvalidDataset) {
   EXPECT_NE(r.output.find("Q2/002.png"), std::string::npos) << r.output;
 }
 
+// Problem 9 of the reliability issue: command-line mistakes exited 104/105, and paths the OS
+// refuses (a symlink loop) were internal errors (exit 3).
+TEST(Cli, UsageAndFilesystemErrorsExitTwoWithTheReason) {
+  const testing::CliResult unknown = RunSemfield("plan --no-such-flag");
+  EXPECT_EQ(unknown.status, 2) << unknown.output;
+  const testing::CliResult missing = RunSemfield("reconstruct");
+  EXPECT_EQ(missing.status, 2) << missing.output;
+  EXPECT_EQ(RunSemfield("--help").status, 0);
+  testing::TempDir dir;
+  std::filesystem::create_symlink(dir / "loop", dir / "loop");
+  const testing::CliResult loop = RunSemfield("info " + (dir / "loop").string());
+  EXPECT_EQ(loop.status, 2) << loop.output;
+  EXPECT_NE(loop.output.find("loop"), std::string::npos) << loop.output;
+  EXPECT_EQ(loop.output.find("internal error"), std::string::npos) << loop.output;
+}
+
 TEST(Cli, PlanPrintsThirtySevenPoses) {
   const testing::CliResult r = RunSemfield("plan --format csv");
   ASSERT_EQ(r.status, 0) << r.output;

@@ -139,6 +139,15 @@ TEST(Npz, RoundTripAndTruncation) {
   WriteFileAtomically(dir / "corrupt.npz", corrupt);
   EXPECT_THROW(ReadNpz(dir / "corrupt.npz"), InputError);
   EXPECT_THROW(ReadNpz(dir / "missing.npz"), InputError);
+  // A zero-byte file says so (it used to read as an archive without arrays).
+  WriteFileAtomically(dir / "empty.npz", {});
+  try {
+    ReadNpz(dir / "empty.npz");
+    FAIL() << "a zero-byte npz was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("empty.npz: empty file (0 bytes)"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

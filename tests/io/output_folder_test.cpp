@@ -85,6 +85,22 @@ TEST(OutputFolder, AnotherCommandsOutputsOrUnrecordedFilesNeedOverwrite) {
   EXPECT_FALSE(fs::exists(other / "camera"));
 }
 
+// Problem 9: temporaries of a killed write were never cleaned up.
+TEST(OutputFolder, TakingTheFolderRemovesTheTemporariesOfKilledWrites) {
+  testing::TempDir dir;
+  Touch(dir / ".mesh.ply.tmp123456");
+  Touch(dir / "views/.001.npz.tmp42");
+  Touch(dir / "checkpoint.partial/params.bin.tmp");
+  Touch(dir / ".notes.tmpfile");  // the user's, not semfield's pattern
+  Touch(dir / "mesh.ply");
+  OutputFolder folder(dir.path(), "reconstruct");
+  EXPECT_FALSE(fs::exists(dir / ".mesh.ply.tmp123456"));
+  EXPECT_FALSE(fs::exists(dir / "views/.001.npz.tmp42"));
+  EXPECT_FALSE(fs::exists(dir / "checkpoint.partial/params.bin.tmp"));
+  EXPECT_TRUE(fs::exists(dir / ".notes.tmpfile"));
+  EXPECT_TRUE(fs::exists(dir / "mesh.ply"));
+}
+
 TEST(OutputFolder, AManifestPathOutsideTheFolderIsIgnored) {
   testing::TempDir dir;
   Touch(dir / "keep/precious.txt");

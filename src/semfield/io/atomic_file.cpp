@@ -1,5 +1,7 @@
 #include "semfield/io/atomic_file.h"
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <string>
@@ -33,7 +35,7 @@ void WriteFileAtomically(const fs::path& path, std::span<const std::byte> bytes)
     out.write(reinterpret_cast<const char*>(bytes.data()),
               static_cast<std::streamsize>(bytes.size()));
     out.close();
-    if (!out) ThrowFileError(path, "could not write");
+    if (!out) ThrowFileError(path, std::string("could not write: ") + std::strerror(errno));
   });
 }
 

@@ -29,6 +29,7 @@ std::string ZipErrorString(int code) {
 }  // namespace
 
 NpzArchive ParseNpz(std::span<const std::byte> bytes, const std::string& what) {
+  if (bytes.empty()) throw InputError(what + ": empty file (0 bytes), not an npz archive");
   zip_error_t error;
   zip_error_init(&error);
   zip_source_t* source = zip_source_buffer_create(bytes.data(), bytes.size(), 0, &error);

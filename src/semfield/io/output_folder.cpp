@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <regex>
 
 #include <nlohmann/json.hpp>
 
@@ -50,6 +51,7 @@ OutputFolder::OutputFolder(const fs::path& path, std::string command)
       ThrowFileError(path_, "another semfield run is writing into this folder");
     ThrowFileError(lock, std::string("cannot lock: ") + std::strerror(error));
   }
+  RemoveStaleTemporaries();
   const fs::path manifest = path_ / kManifestFile;
   if (!fs::exists(manifest)) return;
   try {
@@ -66,6 +68,20 @@ OutputFolder::OutputFolder(const fs::path& path, std::string command)
     ::close(lock_fd_);
     throw;
   }
+}
+
+void OutputFolder::RemoveStaleTemporaries() const {
+  // The names io/atomic_file.cpp and field/parameter_file.cpp write to before renaming.
+  static const std::regex temporary(R"(^\..+\.tmp[0-9]+$|^.+\.bin\.tmp$)");
+  std::error_code ec;
+  std::vector<fs::path> stale;
+  for (auto it = fs::recursive_directory_iterator(path_, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (it.depth() >= 2) it.disable_recursion_pending();
+    if (it->is_regular_file(ec) && std::regex_match(it->path().filename().string(), temporary))
+      stale.push_back(it->path());
+  }
+  for (const fs::path& p : stale) fs::remove(p, ec);
 }
 
 OutputFolder::~OutputFolder() {

@@ -14,7 +14,10 @@ namespace semfield {
 class OutputFolder {
  public:
   // Creates the folder if needed and locks it; InputError naming the folder if another
-  // process holds it, or if it cannot be created or locked (with the OS's reason).
+  // process holds it, or if it cannot be created or locked (with the OS's reason). Then
+  // removes the temporary files that writes of a killed run left (".NAME.tmpDIGITS",
+  // "NAME.bin.tmp"), in the folder and its subfolders: with the lock held no one else
+  // writes them.
   OutputFolder(const std::filesystem::path& path, std::string command);
   ~OutputFolder();  // releases the lock
   OutputFolder(const OutputFolder&) = delete;
@@ -38,6 +41,7 @@ class OutputFolder {
 
  private:
   void WriteManifest() const;
+  void RemoveStaleTemporaries() const;
 
   std::filesystem::path path_;
   std::string command_, previous_command_;
