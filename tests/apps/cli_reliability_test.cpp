@@ -1,8 +1,6 @@
 // The output-folder contract and checkpoints as one unit (docs/reliability.md), as a user
 // meets them: reused folders, kills at random moments, SIGTERM.
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 
 #include <chrono>
@@ -21,34 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 using testing::RunSemfield;
 using testing::Slurp;
-
-// semfield with `arguments` (split at spaces) in the background, output into `log`.
-pid_t Spawn(const std::string& arguments, const fs::path& log) {
-  std::vector<std::string> words = {SEMFIELD_CLI};
-  std::istringstream in(arguments);
-  for (std::string w; in >> w;) words.push_back(w);
-  std::vector<char*> argv;
-  for (std::string& w : words) argv.push_back(w.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t io;
-  posix_spawn_file_actions_init(&io);
-  posix_spawn_file_actions_addopen(&io, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&io, 1, 2);
-  pid_t pid = 0;
-  const int status = posix_spawn(&pid, SEMFIELD_CLI, &io, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&io);
-  return status == 0 ? pid : -1;
-}
-
-// Waits until the log shows `text` (or 120 s pass).
-bool WaitForLog(const fs::path& log, const std::string& text) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (Slurp(log).find(text) == std::string::npos) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return true;
-}
+using testing::Spawn;
+using testing::WaitForLog;
 
 // The step of the newest complete checkpoint in `out` (−1: none).
 int CheckpointStep(const fs::path& out) {

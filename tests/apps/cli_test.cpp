@@ -7,9 +7,6 @@
 #include <string>
 #include <thread>
 
-#include <fcntl.h>
-#include <spawn.h>
-
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -107,24 +104,11 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
 
   // The same run, stopped with Ctrl-C (SIGINT) once it is stepping, then resumed.
   const std::filesystem::path resumed = dir_->path() / "resumed";
-  const std::string log = (dir_->path() / "interrupted.log").string();
-  std::vector<std::string> words = {SEMFIELD_CLI, "reconstruct", Data(), "-o", resumed.string()};
-  std::istringstream settings(kSmall);
-  for (std::string w; settings >> w;) words.push_back(w);
-  std::vector<char*> argv;
-  for (std::string& w : words) argv.push_back(w.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t io;
-  posix_spawn_file_actions_init(&io);
-  posix_spawn_file_actions_addopen(&io, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&io, 1, 2);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, SEMFIELD_CLI, &io, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&io);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (Slurp(log).find("step    10/40") == std::string::npos &&
-         std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const std::filesystem::path log = dir_->path() / "interrupted.log";
+  const pid_t pid =
+      testing::Spawn("reconstruct " + Data() + " -o " + resumed.string() + kSmall, log);
+  ASSERT_GT(pid, 0);
+  testing::WaitForLog(log, "step    10/40");
   kill(pid, SIGINT);
   int status = 0;
   waitpid(pid, &status, 0);

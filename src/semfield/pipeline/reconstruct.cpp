@@ -92,7 +92,6 @@ void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::pat
     if (stop) {
       history.Flush();
       summary.termination = ReconstructionSummary::Termination::kStopped;
-      summary.stopped_in = ReconstructionSummary::Phase::kTraining;
       break;
     }
   }
@@ -262,10 +261,8 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
     return summary;
   };
   Train(options, *trainer, output, history, observer, summary);
-  if (summary.termination == ReconstructionSummary::Termination::kStopped) {
-    summary.seconds = SecondsSince(start);
-    return summary;
-  }
+  if (summary.termination == ReconstructionSummary::Termination::kStopped)
+    return stopped(ReconstructionSummary::Phase::kTraining);
   SaveCheckpoint(*trainer, output);
 
   TriangleMesh mesh = ExtractMesh(options, *model, summary);
