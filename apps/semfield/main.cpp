@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <new>
 
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -38,6 +39,15 @@ int main(int argc, char** argv) {
     // A path the user gave that the OS refuses (a symlink loop, a folder where a file should
     // be, no permission, a full disk): input, not a bug. what() names the path(s) and reason.
     std::fprintf(stderr, "semfield: error: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    // The memory estimates refuse what cannot fit before a run starts; this is what is left:
+    // other programs took the memory meanwhile, or an estimate fell short.
+    std::fprintf(stderr,
+                 "semfield: error: out of memory (other programs may have taken it since the "
+                 "run's estimate, or the estimate fell short); free memory or lower the sizes "
+                 "(render.target_samples, field.log2_table_size, extract.resolution, eval "
+                 "--samples), then run again (--resume continues training)\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "semfield: internal error: %s\n", e.what());

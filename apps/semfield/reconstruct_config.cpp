@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "semfield/core/error.h"
+#include "semfield/io/yaml_file.h"
 
 namespace semfield::cli {
 namespace {
@@ -151,21 +152,30 @@ void Flatten(const YAML::Node& node, const std::string& prefix,
 
 }  // namespace
 
-void ApplyConfigFile(ReconstructionOptions& config, const std::filesystem::path& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path.string());
-  } catch (const YAML::Exception& e) {
-    ThrowFileError(path, std::string("cannot read config: ") + e.what());
-  }
+namespace {
+
+void ApplyConfig(ReconstructionOptions& config, const YAML::Node& root, const std::string& what) {
   std::vector<std::pair<std::string, std::string>> entries;
   try {
     if (!root.IsNull()) Flatten(root, "", entries);
     Registry registry = MakeRegistry(config);
     for (const auto& [key, value] : entries) Set(registry, key, value);
   } catch (const InputError& e) {
-    ThrowFileError(path, e.what());
+    throw InputError(what + ": " + e.what());
+  } catch (const YAML::Exception& e) {
+    throw InputError(what + ": " + e.what());
   }
+}
+
+}  // namespace
+
+void ApplyConfigFile(ReconstructionOptions& config, const std::filesystem::path& path) {
+  ApplyConfig(config, ReadYamlFile(path), path.string());
+}
+
+void ApplyConfigText(ReconstructionOptions& config, std::string_view text,
+                     const std::string& what) {
+  ApplyConfig(config, ParseYaml(text, what), what);
 }
 
 void ApplyOverride(ReconstructionOptions& config, const std::string& assignment) {

@@ -4,6 +4,7 @@
 // parsed here; their ranges are checked by ReconstructionOptions::Check.
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "semfield/pipeline/reconstruct.h"
 
@@ -13,6 +14,9 @@ namespace semfield::cli {
 // Nested maps are flattened to dotted keys. Unknown keys and unreadable values are
 // InputErrors naming the file and the key.
 void ApplyConfigFile(ReconstructionOptions& options, const std::filesystem::path& path);
+// The same from a document in memory; `what` names it in messages.
+void ApplyConfigText(ReconstructionOptions& options, std::string_view text,
+                     const std::string& what);
 // "key=value"; the error names the key and lists the valid keys when it is unknown.
 void ApplyOverride(ReconstructionOptions& options, const std::string& assignment);
 // Every key with its current value, as YAML (written next to the results).

@@ -158,6 +158,51 @@ TEST_F(CliReconstruct, BadSettingsAndDatasetsAreClearErrors) {
                "checkpoint");
 }
 
+// Settings whose memory cannot fit are refused before the run takes its folder, naming the
+// setting and the estimate (they used to end in std::bad_alloc or SIGABRT after minutes);
+// so is a config file of aliases that expand without bound.
+TEST_F(CliReconstruct, WhatCannotFitInMemoryIsRefusedBeforeAnythingIsWritten) {
+  const std::filesystem::path out = dir_->path() / "too_big";
+  auto expect_refused = [&](const std::string& args, const std::string& environment,
+                            const std::string& mention) {
+    const testing::CliResult r = RunSemfield(args, environment);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(mention), std::string::npos) << args << "\n" << r.output;
+    EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << args;
+  };
+  const std::string run = "reconstruct " + Data() + " -o " + out.string() + kSmall;
+  // The case, on whatever this machine has.
+  expect_refused(run + " render.max_rays=16777216 render.target_samples=1099511627776", "",
+                 "setting 'render.target_samples' (one step's samples");
+  expect_refused(run + " field.log2_table_size=22 field.levels=24 field.features=8",
+                 "SEMFIELD_MEMORY_LIMIT=2G", "setting 'field.log2_table_size' (hash-grid tables");
+  expect_refused(run + " occupancy.resolution=1024", "SEMFIELD_MEMORY_LIMIT=2G",
+                 "setting 'occupancy.resolution'");
+  expect_refused(run + " extract.resolution=4096", "SEMFIELD_MEMORY_LIMIT=1G",
+                 "setting 'extract.resolution'");
+  std::string bomb = "a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1]\n";
+  for (int level = 1; level <= 9; ++level) {
+    bomb += "a" + std::to_string(level) + ": &a" + std::to_string(level) + " [";
+    for (int i = 0; i < 9; ++i) bomb += (i ? ", *a" : "*a") + std::to_string(level - 1);
+    bomb += "]\n";
+  }
+  std::ofstream(dir_->path() / "bomb.yaml") << bomb;
+  expect_refused(run + " --config " + (dir_->path() / "bomb.yaml").string(), "",
+                 "bomb.yaml: more than 100000 YAML nodes");
+
+  // eval: the samples of both surfaces.
+  const std::filesystem::path result = dir_->path() / "tiny_result";
+  const testing::CliResult made = RunSemfield("reconstruct " + Data() + " -o " + result.string() +
+                                              kSmall + " train.steps=2 output.view_map_stride=0");
+  ASSERT_EQ(made.status, 0) << made.output;
+  const testing::CliResult eval =
+      RunSemfield("eval " + result.string() + " --truth " + Data() + " --samples 2000000000");
+  EXPECT_EQ(eval.status, 2) << eval.output;
+  EXPECT_NE(eval.output.find("setting 'eval.samples' (samples of both surfaces"), std::string::npos)
+      << eval.output;
+}
+
 // Every key that config.yaml lists, set to a value no setting accepts, is refused with exit 2
 // and a message naming that key: the ranges are checked once (ReconstructionOptions::Check),
 // under the names the user typed, and nothing is written.

@@ -22,8 +22,9 @@ struct CliResult {
   std::string output;  // stdout and stderr
 };
 
-inline CliResult RunSemfield(const std::string& arguments) {
-  const std::string command = std::string(SEMFIELD_CLI) + " " + arguments + " 2>&1";
+// `environment`: assignments for the shell to put before the program ("A=1 B=2").
+inline CliResult RunSemfield(const std::string& arguments, const std::string& environment = "") {
+  const std::string command = environment + " " + SEMFIELD_CLI + " " + arguments + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return {-1, ""};
   std::string output;

@@ -66,6 +66,23 @@ TEST(FieldInit, ZeroLevelSetIsTheSphereOfTheGeometricInit) {
 
 // Outside the box the encoding is clamped: f stays continuous across the box face, and
 // outside it varies only through the 2u − 1 input.
+// The sizes a memory estimate uses, in closed form for the SPEC grid: levels of 32, 42, 55
+// and 73 cells are dense ((n + 1)³ vertices ≤ 2^19), the other 12 hashed at 2^19 rows; the
+// MLP has 64 × 35 weights, gains and biases for its hidden layer, 64 + 2 for its output.
+TEST(FieldSize, SizeOfIsWhatTheFieldAllocates) {
+  const FieldOptions options;
+  const SdfField::Size size = SdfField::SizeOf(options);
+  const std::size_t rows =
+      33 * 33 * 33 + 43 * 43 * 43 + 56 * 56 * 56 + 74 * 74 * 74 + 12 * (1 << 19);
+  EXPECT_EQ(size.table_rows, rows);
+  EXPECT_EQ(size.parameters, 2 * rows + 64 * 35 + 3 * 64 + 2);
+  EXPECT_EQ(size.training_bytes_per_point, (9 + 4 * 32) * sizeof(float));
+  ParameterStore store;
+  const SdfField field(options, kBox, store);
+  EXPECT_EQ(store.size(), size.parameters);
+  EXPECT_EQ(store.group(field.hash_grid_group()).rows(), size.table_rows);
+}
+
 TEST(FieldDomain, PointsOutsideTheBoxAreClampedForTheEncoding) {
   ParameterStore store;
   FieldOptions options;

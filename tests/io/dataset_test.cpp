@@ -125,7 +125,7 @@ TEST_F(BadDataset, ImageSizeDiffersFromCamera) {
 
 TEST_F(BadDataset, CorruptImage) {
   std::ofstream(dir / "Q1" / "004.png") << "this is not a png";
-  EXPECT_ERROR_MENTIONS(dir.path(), "Q1/004.png", "not a readable image");
+  EXPECT_ERROR_MENTIONS(dir.path(), "Q1/004.png", "is not a PNG file");
 }
 
 TEST_F(BadDataset, TruncatedNpz) {

@@ -69,5 +69,44 @@ TEST(Manifest, BadValuesNameTheKey) {
   EXPECT_NE(Error("specimen_class: rock\n").find("TPL, pollen, SiC, other"), std::string::npos);
 }
 
+// The "billion laughs": nine levels of aliases to nine aliases each expand to 9^9 nodes from
+// a few hundred bytes. It is refused after a bounded walk (it used to take gigabytes).
+std::string AliasBomb(const std::string& key) {
+  std::string text = "a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int level = 1; level <= 9; ++level) {
+    const std::string previous = "*a" + std::to_string(level - 1);
+    text += "a" + std::to_string(level) + ": &a" + std::to_string(level) + " [";
+    for (int i = 0; i < 9; ++i) text += (i ? ", " : "") + previous;
+    text += "]\n";
+  }
+  return text + key + ": *a9\n";
+}
+
+TEST(Manifest, AliasExpansionIsBounded) {
+  try {
+    ParseManifest(AliasBomb("name"), "bomb.yaml");
+    FAIL() << "an alias bomb was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bomb.yaml: more than 100000 YAML nodes"),
+              std::string::npos)
+        << e.what();
+  }
+  // Aliases within the bound are YAML as usual.
+  const Manifest m = ParseManifest(
+      "detector: 3Q\nsegment_azimuths_deg: &s [80, 200, 320]\n"
+      "name: n\n",
+      "small.yaml");
+  EXPECT_EQ(m.segment_azimuths_deg, (std::vector<double>{80, 200, 320}));
+  testing::TempDir dir;
+  std::ofstream(dir / "big.yaml") << "name: " << std::string(2 << 20, 'x') << "\n";
+  try {
+    ReadManifest(dir / "big.yaml");
+    FAIL() << "a 2 MB manifest was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("more than a settings file holds"), std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace semfield

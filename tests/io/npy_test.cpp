@@ -8,6 +8,7 @@
 #include "semfield/core/error.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/npz.h"
+#include "support/memory_limit.h"
 #include "support/temp_dir.h"
 
 namespace semfield {
@@ -139,6 +140,19 @@ TEST(Npz, RoundTripAndTruncation) {
   WriteFileAtomically(dir / "corrupt.npz", corrupt);
   EXPECT_THROW(ReadNpz(dir / "corrupt.npz"), InputError);
   EXPECT_THROW(ReadNpz(dir / "missing.npz"), InputError);
+  // An entry whose array header declares more data than the entry holds is corrupt, found
+  // from the header alone (it used to inflate the declared size first).
+  NpzArchive forged;
+  forged["depth_map"] = FromFloatImage(FloatImage::Zero(4, 4));
+  forged["depth_map"].shape = {16000, 16000};
+  WriteNpz(dir / "forged.npz", forged);
+  try {
+    ReadNpz(dir / "forged.npz");
+    FAIL() << "a forged shape was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("but its array needs 1024000128"), std::string::npos)
+        << e.what();
+  }
   // A zero-byte file says so (it used to read as an archive without arrays).
   WriteFileAtomically(dir / "empty.npz", {});
   try {
@@ -146,6 +160,26 @@ TEST(Npz, RoundTripAndTruncation) {
     FAIL() << "a zero-byte npz was read";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("empty.npz: empty file (0 bytes)"), std::string::npos)
+        << e.what();
+  }
+}
+
+// An archive whose arrays do not fit in the memory left is refused before they are inflated
+// (a 30 KB file of 16 MB of zeros, under an 8 MB limit).
+TEST(Npz, ArraysBeyondTheMemoryAvailableAreRefused) {
+  testing::TempDir dir;
+  NpzArchive archive;
+  archive["depth_map"] = FromFloatImage(FloatImage::Zero(2000, 2000));
+  WriteNpz(dir / "zeros.npz", archive);
+  ASSERT_LT(std::filesystem::file_size(dir / "zeros.npz"), 100000u);
+  EXPECT_EQ(ReadNpz(dir / "zeros.npz").at("depth_map").data.size(), 16000000u);
+  testing::MemoryLimit limit("8M");
+  try {
+    ReadNpz(dir / "zeros.npz");
+    FAIL() << "16 MB of arrays were read under an 8 MB limit";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("zeros.npz: its arrays declare 0.01 GiB, more than the"),
+              std::string::npos)
         << e.what();
   }
 }

@@ -129,6 +129,58 @@ TEST_F(SmallTerrace, CorruptCheckpointIsRejected) {
   EXPECT_EQ(Probe(model), before);
 }
 
+// However many rays the budget allows, a step marches no more than twice its sample target
+// (plus one ray): the memory estimate relies on it. The rays past it are dropped.
+TEST_F(SmallTerrace, AStepsSamplesAreHeldToTwiceTheTarget) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  TrainingOptions options = SmallOptions(2);
+  options.rays.initial_rays = options.rays.max_rays = 8192;
+  options.rays.target_samples = 3000;
+  Model model(dataset, options);
+  Trainer trainer(model, options);
+  const StepStats stats = trainer.Step();
+  const double longest_ray = 2 * std::sqrt(3.0) * 5 / options.march.step + 2;
+  EXPECT_LE(stats.samples, 6000);
+  EXPECT_GT(stats.samples, 6000 - longest_ray);
+  EXPECT_LT(stats.rays, 8192);
+  EXPECT_GT(stats.rays, 6000 / longest_ray);
+  EXPECT_TRUE(std::isfinite(stats.loss));
+  // The estimate counts the step at that bound: twice the samples, twice the bytes.
+  auto samples_item = [&](const TrainingOptions& o) {
+    const MemoryEstimate estimate = EstimateTrainingMemory(o, dataset);
+    for (const auto& item : estimate.items())
+      if (item.setting == "render.target_samples") return item.bytes;
+    return 0.0;
+  };
+  TrainingOptions doubled = options;
+  doubled.rays.target_samples *= 2;
+  EXPECT_NEAR(samples_item(doubled) / samples_item(options), 2.0, 0.1);
+}
+
+// Depth the renderer cannot reach is no target: values meant as "none" (−1e30) are dropped
+// and counted; a scene box away from the data is refused before anything trains.
+TEST_F(SmallTerrace, DepthOutsideTheSceneBoxIsNoTarget) {
+  Dataset dataset = ReadDataset(dir_->path());
+  const TrainingOptions options = SmallOptions(2);
+  dataset.views[0].depth(3, 4) = -1e30f;
+  dataset.views[2].depth(10, 20) = 1e30f;
+  const Model model(dataset, options);
+  EXPECT_EQ(model.scene().depth_outside_box, 2);
+  EXPECT_TRUE(std::isnan(model.scene().views[0].depth(3, 4)));
+  EXPECT_TRUE(std::isnan(model.scene().views[2].depth(10, 20)));
+  EXPECT_FALSE(std::isnan(model.scene().views[0].depth(3, 5)));
+
+  const SceneBox box = DatasetSceneBox(dataset, options.scene_box);
+  const Eigen::Vector3d shift(0, 0, 10 * (box.hi - box.lo).maxCoeff());
+  dataset.manifest.scene_box = SceneBox{box.lo + shift, box.hi + shift};
+  try {
+    const Model far(dataset, options);
+    ADD_FAILURE() << "a scene box away from the data was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not where the data is"), std::string::npos) << e.what();
+  }
+}
+
 // The ablations of SPEC §6 train what they say: `simplified` learns c and d and keeps g ≡ 1,
 // e ≡ 0; `single-view` learns no detector model and pulls the normals towards its targets.
 TEST_F(SmallTerrace, GradientModesLearnWhatTheyClaim) {

@@ -154,9 +154,19 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, const SceneBox& region, i
   return out;
 }
 
+MemoryEstimate EstimateSurfaceMetricMemory(const SurfaceMetricOptions& options) {
+  options.Check("eval.");
+  MemoryEstimate estimate;
+  // Per sample and surface: point and normal (grown by doubling), the batch they were drawn
+  // in, the tree's index and nodes, the nearest neighbour, its distance and angle.
+  estimate.Add("eval.samples", "samples of both surfaces with their search trees",
+               2.0 * options.samples * 210);
+  return estimate;
+}
+
 SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const TriangleMesh& truth,
                                const SurfaceMetricOptions& options) {
-  options.Check("eval.");
+  EstimateSurfaceMetricMemory(options).CheckFits(AvailableMemoryBytes(), "the surface metrics");
   SurfaceMetrics m;
   m.region = options.region ? *options.region : RegionOfInterest(truth);
   const SurfaceSamples rec = SampleSurface(reconstruction, m.region, options.samples, options.seed);

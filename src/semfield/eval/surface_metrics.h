@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "semfield/core/camera.h"
+#include "semfield/core/memory_budget.h"
 #include "semfield/core/scene_box.h"
 #include "semfield/core/triangle_mesh.h"
 
@@ -57,6 +58,10 @@ struct SurfaceMetrics {
   double normal_error_median_deg = 0;
   SceneBox region;
 };
+
+// The memory CompareSurfaces takes beyond the meshes: both surfaces' samples with their
+// normals, search trees and distances (~420 bytes per sample and surface pair).
+MemoryEstimate EstimateSurfaceMetricMemory(const SurfaceMetricOptions& options);
 
 SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const TriangleMesh& truth,
                                const SurfaceMetricOptions& options = {});

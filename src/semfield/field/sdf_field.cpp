@@ -103,6 +103,14 @@ void Initialise(const field_internal::FieldShape& shape, uint64_t seed, std::spa
 
 }  // namespace
 
+SdfField::Size SdfField::SizeOf(const FieldOptions& options) {
+  const field_internal::FieldShape shape = field_internal::MakeShape(options);
+  const std::size_t encoded = static_cast<std::size_t>(shape.levels) * shape.features;
+  // The batch's unit, centred and slope (3 each), encoding (E) and Jacobian (3E) per point.
+  return {shape.table_rows, shape.table_rows * shape.features + shape.mlp_size,
+          (9 + 4 * encoded) * sizeof(float)};
+}
+
 SdfField::SdfField(const FieldOptions& options, const SceneBox& domain, ParameterStore& store)
     : options_(options),
       domain_(domain),

@@ -110,6 +110,14 @@ class SdfField {
   // consumes (std::logic_error for a batch that is not a pending pass of this field).
   void Backward(FieldBatch& batch, const float* dl_df, const float* dl_dgrad);
 
+  // The sizes of a field with these options, known before one is made (memory estimates).
+  struct Size {
+    std::size_t table_rows = 0;                // hash-grid rows, all levels
+    std::size_t parameters = 0;                // floats of "hash_grid" and "mlp"
+    std::size_t training_bytes_per_point = 0;  // a FieldBatch's encoding of one point
+  };
+  static Size SizeOf(const FieldOptions& options);
+
   const FieldOptions& options() const { return options_; }
   const SceneBox& domain() const { return domain_; }
   ParameterGroupId hash_grid_group() const { return hash_grid_; }

@@ -97,6 +97,33 @@ DatasetReport InspectDataset(const Dataset& dataset) {
         "scale unknown (no um_per_unit): results are reported in scene units only");
   report.scene_box_from_manifest = dataset.manifest.scene_box.has_value();
   report.scene_box = DatasetSceneBox(dataset);
+  // Depth whose point lies outside the box: outliers, values meant as "none" (−1e30, 0), or
+  // a box set apart from the data. Training uses none of it as targets.
+  std::int64_t depth_pixels = 0, outside = 0;
+  for (std::size_t v = 0; v < dataset.views.size(); ++v) {
+    const View& view = dataset.views[v];
+    const FloatImage distance = RayDistanceDepth(view.camera, view.depth);
+    std::int64_t view_outside = 0, view_pixels = 0;
+    for (int row = 0; row < distance.rows(); ++row)
+      for (int col = 0; col < distance.cols(); ++col) {
+        const float d = distance(row, col);
+        if (std::isnan(d)) continue;
+        ++view_pixels;
+        view_outside += !report.scene_box.Contains(view.camera.PixelCentreRay(col, row).At(d));
+      }
+    report.views[v].depth_outside_box = view_outside;
+    depth_pixels += view_pixels;
+    outside += view_outside;
+    if (view_outside > 0)
+      report.warnings.push_back(fmt::format(
+          "view {:03d}: {} coarse depth pixels ({:.2g} %) lie outside the scene box (outliers, or "
+          "values meant as none?); they are not used as depth targets",
+          view.index, view_outside, 100.0 * view_outside / view_pixels));
+  }
+  if (depth_pixels > 0 && outside > 0.99 * depth_pixels)
+    report.warnings.push_back(
+        "the scene box holds under 1 % of the coarse depth points: it is not where the data is, "
+        "and reconstruct will refuse it");
   return report;
 }
 

@@ -1,5 +1,6 @@
 #pragma once
 // What `semfield info` tells about a dataset: the facts and anything suspicious.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -11,10 +12,11 @@ struct ViewReport {
   int index = 0;
   bool has_bse = false;
   bool has_se = false;
-  double depth_coverage = 0;      // fraction of pixels with coarse depth
-  double mean_confidence = 0;     // over pixels with depth
-  double tilt_deg = 0;            // angle between this view's axis and the mean axis
-  double saturated_fraction = 0;  // BSE pixels at 0 or 255, worst segment
+  double depth_coverage = 0;           // fraction of pixels with coarse depth
+  double mean_confidence = 0;          // over pixels with depth
+  double tilt_deg = 0;                 // angle between this view's axis and the mean axis
+  double saturated_fraction = 0;       // BSE pixels at 0 or 255, worst segment
+  std::int64_t depth_outside_box = 0;  // coarse depth pixels whose point is outside the box
 };
 
 struct DatasetReport {

@@ -1,14 +1,24 @@
 #pragma once
 // Image files (PNG through OpenCV) and the BSE preprocessing of SPEC §2.
+#include <cstddef>
+#include <cstdint>
 #include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
 
 #include "semfield/core/image.h"
 
 namespace semfield {
 
-// An 8-bit grey image. A colour PNG of grey pixels (some microscopes save those) is
-// converted; 16-bit and unreadable files are an InputError naming the file.
+// An 8-bit grey PNG. A colour or palette PNG of grey, opaque pixels (some microscopes save
+// those) is its grey; a colour image, transparency, 16-bit samples, another format under the
+// name (a JPEG named .png), a size beyond kMostImageSide or memory, and unreadable files are
+// an InputError naming the file.
 ByteImage ReadGreyImage(const std::filesystem::path& path);
+// The same from the file's bytes; `what` names it in messages.
+ByteImage DecodeGreyImage(std::span<const std::byte> bytes, const std::string& what);
+inline constexpr std::uint32_t kMostImageSide = 65536;
 
 // Written atomically. The format follows the extension (.png recommended).
 void WriteGreyImage(const std::filesystem::path& path, const ByteImage& image);

@@ -7,6 +7,7 @@
 
 #include "semfield/core/error.h"
 #include "semfield/io/atomic_file.h"
+#include "semfield/io/yaml_file.h"
 
 namespace semfield {
 
@@ -49,14 +50,10 @@ Eigen::Vector3d ReadVector3(const YAML::Node& node, const std::string& key) {
 
 }  // namespace
 
-Manifest ReadManifest(const std::filesystem::path& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path.string());
-  } catch (const YAML::Exception& e) {
-    ThrowFileError(path, std::string("cannot parse: ") + e.what());
-  }
-  if (!root.IsMap()) ThrowFileError(path, "must hold a mapping of keys");
+namespace {
+
+Manifest FromYaml(const YAML::Node& root, const std::string& what) {
+  if (!root.IsMap()) throw InputError(what + ": must hold a mapping of keys");
   static const std::set<std::string> kKeys = {"format",
                                               "name",
                                               "projection",
@@ -114,11 +111,21 @@ Manifest ReadManifest(const std::filesystem::path& path) {
     }
     m.Check();
   } catch (const InputError& e) {
-    ThrowFileError(path, e.what());
+    throw InputError(what + ": " + e.what());
   } catch (const YAML::Exception& e) {
-    ThrowFileError(path, e.what());
+    throw InputError(what + ": " + e.what());
   }
   return m;
+}
+
+}  // namespace
+
+Manifest ParseManifest(std::string_view text, const std::string& what) {
+  return FromYaml(ParseYaml(text, what), what);
+}
+
+Manifest ReadManifest(const std::filesystem::path& path) {
+  return FromYaml(ReadYamlFile(path), path.string());
 }
 
 void WriteManifest(const std::filesystem::path& path, const Manifest& m) {

@@ -57,6 +57,8 @@ std::optional<std::filesystem::path> FindManifest(const std::filesystem::path& d
 // Unknown keys and bad values are InputErrors naming the file and the key. JSON is read
 // with the same parser (JSON documents are YAML).
 Manifest ReadManifest(const std::filesystem::path& path);
+// The same from a document in memory; `what` names it in messages.
+Manifest ParseManifest(std::string_view text, const std::string& what);
 void WriteManifest(const std::filesystem::path& path, const Manifest& manifest);  // YAML, atomic
 
 }  // namespace semfield

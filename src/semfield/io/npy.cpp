@@ -1,5 +1,6 @@
 #include "semfield/io/npy.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cstring>
 #include <limits>
@@ -185,22 +186,22 @@ std::string NpyArray::ShapeString() const {
   return s + ")";
 }
 
-NpyArray ParseNpy(std::span<const std::byte> bytes, const std::string& what) {
-  if (bytes.size() < kMagicSize + 4 || std::memcmp(bytes.data(), kMagic, kMagicSize) != 0)
+NpyHeader ParseNpyHeader(std::span<const std::byte> prefix, const std::string& what) {
+  if (prefix.size() < kMagicSize + 4 || std::memcmp(prefix.data(), kMagic, kMagicSize) != 0)
     Fail(what, "not an npy array (bad magic)");
-  const int major = std::to_integer<int>(bytes[6]);
+  const int major = std::to_integer<int>(prefix[6]);
   if (major < 1 || major > 3) Fail(what, "unsupported npy format version " + std::to_string(major));
   const int length_bytes = major == 1 ? 2 : 4;
   const size_t header_start = 8 + length_bytes;
-  if (bytes.size() < header_start) Fail(what, "npy header truncated");
-  const size_t header_length = ReadLittleEndian(bytes.data() + 8, length_bytes);
-  if (bytes.size() < header_start + header_length) Fail(what, "npy header truncated");
-  const std::string_view header(reinterpret_cast<const char*>(bytes.data() + header_start),
-                                header_length);
+  if (prefix.size() < header_start) Fail(what, "npy header truncated");
+  const size_t header_length = ReadLittleEndian(prefix.data() + 8, length_bytes);
+  if (header_start + header_length > kMostNpyHeaderBytes)
+    Fail(what, "npy header of " + std::to_string(header_length) + " bytes is implausibly long");
+  if (prefix.size() < header_start + header_length) Fail(what, "npy header truncated");
+  const std::string_view text(reinterpret_cast<const char*>(prefix.data() + header_start),
+                              header_length);
   NpyArray array;
-  HeaderParser(header, what).Parse(array);
-
-  const size_t element = Info(array.type).size;
+  HeaderParser(text, what).Parse(array);
   constexpr std::int64_t kMaxElements = std::int64_t{1} << 34;  // 16 G: beyond any image stack
   std::int64_t count = 1;
   for (std::int64_t d : array.shape) {
@@ -208,14 +209,19 @@ NpyArray ParseNpy(std::span<const std::byte> bytes, const std::string& what) {
       Fail(what, "npy shape " + array.ShapeString() + " is too large");
     count *= d;
   }
-  const size_t data_start = header_start + header_length;
-  const size_t expected = static_cast<size_t>(count) * element;
-  if (bytes.size() - data_start != expected) {
-    Fail(what, "npy data holds " + std::to_string(bytes.size() - data_start) + " bytes, shape " +
-                   array.ShapeString() + " of " + Info(array.type).descr + " needs " +
-                   std::to_string(expected) + " (truncated or corrupt)");
+  return {array.type, array.fortran_order, std::move(array.shape), header_start + header_length,
+          static_cast<size_t>(count) * Info(array.type).size};
+}
+
+NpyArray ParseNpy(std::span<const std::byte> bytes, const std::string& what) {
+  NpyHeader header = ParseNpyHeader(bytes.first(std::min(bytes.size(), kMostNpyHeaderBytes)), what);
+  NpyArray array{header.type, header.fortran_order, std::move(header.shape), {}};
+  if (bytes.size() - header.header_bytes != header.data_bytes) {
+    Fail(what, "npy data holds " + std::to_string(bytes.size() - header.header_bytes) +
+                   " bytes, shape " + array.ShapeString() + " of " + Info(array.type).descr +
+                   " needs " + std::to_string(header.data_bytes) + " (truncated or corrupt)");
   }
-  array.data.assign(bytes.begin() + data_start, bytes.end());
+  array.data.assign(bytes.begin() + header.header_bytes, bytes.end());
   return array;
 }
 

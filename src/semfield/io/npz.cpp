@@ -1,11 +1,13 @@
 #include "semfield/io/npz.h"
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
 #include <zip.h>
 
 #include "semfield/core/error.h"
+#include "semfield/core/memory_budget.h"
 #include "semfield/io/atomic_file.h"
 
 namespace semfield {
@@ -45,6 +47,7 @@ NpzArchive ParseNpz(std::span<const std::byte> bytes, const std::string& what) {
   zip_error_fini(&error);
   auto fail = [&](const std::string& problem) { throw InputError(what + ": " + problem); };
   NpzArchive archive;
+  double inflated = 0;  // bytes of the arrays read so far
   const zip_int64_t entries = zip_get_num_entries(zip.get(), 0);
   for (zip_int64_t i = 0; i < entries; ++i) {
     zip_stat_t stat;
@@ -61,17 +64,38 @@ NpzArchive ParseNpz(std::span<const std::byte> bytes, const std::string& what) {
       fail("entry '" + name + "' claims an impossible size (corrupt archive)");
     std::unique_ptr<zip_file_t, ZipFileCloser> file(zip_fopen_index(zip.get(), i, 0));
     if (!file) fail("cannot open entry '" + name + "': " + zip_strerror(zip.get()));
-    std::vector<std::byte> data(stat.size);
-    zip_uint64_t done = 0;
-    while (done < stat.size) {
-      const zip_int64_t got = zip_fread(file.get(), data.data() + done, stat.size - done);
-      if (got <= 0)
-        fail("entry '" + name + "' is truncated or corrupt: " + zip_file_strerror(file.get()));
-      done += static_cast<zip_uint64_t>(got);
+    auto read = [&](std::byte* into, zip_uint64_t count) {
+      for (zip_uint64_t done = 0; done < count;) {
+        const zip_int64_t got = zip_fread(file.get(), into + done, count - done);
+        if (got <= 0)
+          fail("entry '" + name + "' is truncated or corrupt: " + zip_file_strerror(file.get()));
+        done += static_cast<zip_uint64_t>(got);
+      }
+    };
+    // The header first: the shape it declares must be what the entry's size says, and must
+    // fit in memory, before the data is inflated.
+    std::vector<std::byte> prefix(std::min<zip_uint64_t>(stat.size, kMostNpyHeaderBytes));
+    read(prefix.data(), prefix.size());
+    const std::string array_what = what + ":" + name.substr(0, name.size() - 4);
+    NpyHeader header = ParseNpyHeader(prefix, array_what);
+    if (header.header_bytes + header.data_bytes != stat.size) {
+      fail("entry '" + name + "' declares " + std::to_string(stat.size) +
+           " bytes but its array needs " + std::to_string(header.header_bytes + header.data_bytes) +
+           " (corrupt archive)");
     }
+    inflated += static_cast<double>(header.data_bytes);
+    if (const auto available = AvailableMemoryBytes(); inflated > static_cast<double>(available)) {
+      fail("its arrays declare " + GiB(inflated) + ", more than the " +
+           GiB(static_cast<double>(available)) + " of memory available (corrupt or too large)");
+    }
+    NpyArray array{header.type, header.fortran_order, std::move(header.shape), {}};
+    array.data.resize(header.data_bytes);
+    const std::size_t in_prefix = prefix.size() - header.header_bytes;
+    std::copy(prefix.begin() + header.header_bytes, prefix.end(), array.data.begin());
+    read(array.data.data() + in_prefix, array.data.size() - in_prefix);
     name.resize(name.size() - 4);
     if (archive.count(name)) fail("entry '" + name + ".npy' appears twice");
-    archive.emplace(name, ParseNpy(data, what + ":" + name));
+    archive.emplace(name, std::move(array));
   }
   return archive;
 }

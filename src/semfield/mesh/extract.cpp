@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <openvdb/openvdb.h>
@@ -23,6 +24,27 @@ void ExtractionOptions::Check(std::string_view prefix) const {
     ThrowSettingError(prefix, "coarse_resolution", "must be in [4, 1024]");
   if (!(margin >= 0 && margin <= 10)) ThrowSettingError(prefix, "margin", "must be in [0, 10]");
   if (!(band >= 1 && band <= 1000)) ThrowSettingError(prefix, "band", "must be in [1, 1000]");
+}
+
+MemoryEstimate EstimateExtractionMemory(const ExtractionOptions& options, std::string_view prefix) {
+  options.Check(prefix);
+  const std::string key = std::string(prefix);
+  MemoryEstimate estimate;
+  const double n = options.resolution;
+  const double coarse = std::pow(options.coarse_resolution + 1.0, 3);
+  estimate.Add(key + "coarse_resolution", "the coarse pass's grid", coarse * 4 * sizeof(float));
+  // Per block of the fine box: centre, value, two marks, its sign, its index.
+  const double blocks = std::pow(n / kBlock + 1, 3);
+  // Surface of kFaces box faces: its blocks (three layers with the dilation and the band) hold
+  // OpenVDB leaves and the batch's points; its voxels become ~2 vertices and ~4 triangles,
+  // which the mesh, its components and the ray caster of the visibility pass keep (~120 B).
+  constexpr double kFaces = 4;
+  const double surface_blocks = kFaces * 3 * std::pow(n / kBlock, 2);
+  const double surface_voxels = kFaces * n * n;
+  estimate.Add(
+      key + "resolution", "the fine grid's blocks, voxels and the mesh",
+      blocks * 32 + surface_blocks * kBlock * kBlock * kBlock * 6 + surface_voxels * 4 * 120);
+  return estimate;
 }
 
 TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box,

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "semfield/core/memory_budget.h"
 #include "semfield/core/scene_box.h"
 #include "semfield/core/sdf_function.h"
 #include "semfield/core/triangle_mesh.h"
@@ -35,6 +36,12 @@ struct ExtractionStats {
 
 // The surface f = 0 inside `box` (coordinates of the box), triangles oriented with normals
 // along ∇f (outwards for a field negative inside). Empty if f does not change sign.
+// The memory ExtractSurface and the mesh's later processing take: the dense block grid
+// over the fine box at its largest (the whole box), and the surface's voxels and triangles
+// for a surface of a few box faces' area (a wrinkled specimen has more). `prefix` is where
+// the options' keys live ("extract.").
+MemoryEstimate EstimateExtractionMemory(const ExtractionOptions& options, std::string_view prefix);
+
 TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box,
                             const ExtractionOptions& options, ExtractionStats* stats = nullptr);
 

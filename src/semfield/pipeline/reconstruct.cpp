@@ -226,10 +226,24 @@ std::string ReconstructionSummary::BriefReport() const {
       end_step, end_step - start_step, training_seconds, seconds, last_step.loss, triangles);
 }
 
+MemoryEstimate EstimateReconstructionMemory(const ReconstructionOptions& options,
+                                            const Dataset& dataset) {
+  options.Check();
+  MemoryEstimate estimate = EstimateTrainingMemory(options.training, dataset);
+  estimate.Add(EstimateExtractionMemory(options.extract, "extract."));
+  estimate.Add(EstimateViewMapMemory(options.training, dataset, options.view_map_stride));
+  return estimate;
+}
+
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Dataset& dataset,
                                   const fs::path& output, ReconstructionObserver* observer) {
   const auto start = Clock::now();
   options.Check();
+  const MemoryEstimate memory = EstimateReconstructionMemory(options, dataset);
+  const std::int64_t available = AvailableMemoryBytes();
+  memory.CheckFits(available, "this reconstruction");
+  spdlog::info("memory: an estimated {} at most, {} available", GiB(memory.TotalBytes()),
+               GiB(static_cast<double>(available)));
   OutputFolder folder(output, "reconstruct");
   PrepareOutputFolder(options, folder);
   auto model = std::make_unique<Model>(dataset, options.training);
@@ -253,6 +267,10 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
       scene.views.size(), scene.width, scene.height, dataset.SegmentCount(), scene.scene_box.lo.x(),
       scene.scene_box.lo.y(), scene.scene_box.lo.z(), scene.scene_box.hi.x(),
       scene.scene_box.hi.y(), scene.scene_box.hi.z(), options.training.steps);
+  if (scene.depth_outside_box > 0) {
+    spdlog::warn("{} of {} coarse depth pixels lie outside the scene box: no depth targets there",
+                 scene.depth_outside_box, scene.depth_targets);
+  }
 
   auto stopped = [&](ReconstructionSummary::Phase phase) {
     summary.termination = ReconstructionSummary::Termination::kStopped;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <string>
 
+#include "semfield/core/memory_budget.h"
 #include "semfield/io/dataset.h"
 #include "semfield/mesh/extract.h"
 #include "semfield/train/trainer.h"
@@ -38,6 +39,12 @@ struct ReconstructionOptions {
 
   void Check() const;  // InputError naming the setting by its key (train.steps, extract.band, ...)
 };
+
+// What a reconstruction with these options will take of memory at most: training, the
+// extraction and the view maps (Reconstruct refuses one that does not fit what is available,
+// naming the setting that takes most, before it writes anything).
+MemoryEstimate EstimateReconstructionMemory(const ReconstructionOptions& options,
+                                            const Dataset& dataset);
 
 struct ReconstructionProgress {
   int step = 0;  // steps done

@@ -12,6 +12,15 @@ void MarchOptions::Check(std::string_view prefix) const {
   if (!(step >= 1e-6 && step <= 10)) ThrowSettingError(prefix, "step", "must be in [1e-6, 10]");
 }
 
+void RaySampleBatch::KeepFirstRays(std::size_t n) {
+  if (n >= RayCount()) return;
+  ray_begin.resize(n + 1);
+  const auto samples = static_cast<std::size_t>(ray_begin.back());
+  t.resize(samples);
+  step.resize(samples);
+  position.resize(3 * samples);
+}
+
 void MarchRays(std::span<const Ray> rays, const SceneBox& box, const OccupancyGrid* grid,
                const MarchOptions& options, std::uint64_t seed, RaySampleBatch& out,
                std::span<const Eigen::Vector2f> windows) {

@@ -28,6 +28,7 @@ struct RaySampleBatch {
 
   std::size_t RayCount() const { return ray_begin.empty() ? 0 : ray_begin.size() - 1; }
   std::size_t SampleCount() const { return t.size(); }
+  void KeepFirstRays(std::size_t n);  // drops the rays from n on with their samples
 };
 
 // Rays in training coordinates. Deterministic for a seed, whatever the thread count: each

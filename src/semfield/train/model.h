@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "semfield/core/memory_budget.h"
 #include "semfield/core/sdf_function.h"
 #include "semfield/field/adam.h"
 #include "semfield/field/parameter_store.h"
@@ -55,6 +56,11 @@ struct ViewMaps {
 // box. Only the empty space in front of the surface is skipped.
 inline constexpr int kSurfaceWindowSteps = 6;
 inline constexpr float kSurfaceWindowLeak = 1e-3f;
+
+// The memory RenderViewMaps takes for one view of this dataset at this stride: its rays,
+// the maps, and one rendering batch of samples.
+MemoryEstimate EstimateViewMapMemory(const TrainingOptions& options, const Dataset& dataset,
+                                     int stride);
 
 class Model {
  public:

@@ -1,6 +1,7 @@
 #include "semfield/train/model.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "semfield/render/compositing.h"
@@ -8,9 +9,31 @@
 
 namespace semfield {
 
+namespace {
+constexpr std::size_t kRenderBatch = 8192;  // rays marched and evaluated together
+}  // namespace
+
+MemoryEstimate EstimateViewMapMemory(const TrainingOptions& options, const Dataset& dataset,
+                                     int stride) {
+  MemoryEstimate estimate;
+  if (stride <= 0) return estimate;
+  const double pixels = std::ceil(static_cast<double>(dataset.Width()) / stride) *
+                        std::ceil(static_cast<double>(dataset.Height()) / stride);
+  // Per pixel: the ray, its window and result; the maps (depth, opacity, normal, and three
+  // per segment).
+  const double per_pixel = sizeof(Ray) + sizeof(RenderedRay) + 3 * sizeof(float) +
+                           (5.0 + 3 * dataset.SegmentCount()) * sizeof(float);
+  estimate.Add("output.view_map_stride", "one view's maps", pixels * per_pixel);
+  const double longest_ray =
+      std::ceil(2 * std::sqrt(3.0) * options.training_half_extent / options.march.step) + 2;
+  // A batch's samples: t, Δ, position, f, ∇f (9 floats), and their per-ray buffers.
+  estimate.Add("render.step", "a rendering batch's samples",
+               kRenderBatch * longest_ray * (9 + 3) * sizeof(float));
+  return estimate;
+}
+
 std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
                                            const RayCaster* surface) const {
-  constexpr std::size_t kBatch = 8192;
   const NeusSettings neus = this->neus();
   RaySampleBatch batch;
   std::vector<float> sdf, gradient;
@@ -39,8 +62,9 @@ std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
   std::vector<Eigen::Vector2f> rest_windows;
   std::vector<std::size_t> rest_index;
   std::vector<RenderedRay> rest_out;
-  for (std::size_t first = 0; first < rays.size(); first += kBatch) {
-    const std::span<const Ray> part = rays.subspan(first, std::min(kBatch, rays.size() - first));
+  for (std::size_t first = 0; first < rays.size(); first += kRenderBatch) {
+    const std::span<const Ray> part =
+        rays.subspan(first, std::min(kRenderBatch, rays.size() - first));
     if (!surface) {
       composite(part, {}, out.data() + first);
       continue;

@@ -1,5 +1,6 @@
 #include "semfield/train/trainer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -38,6 +39,11 @@ struct Trainer::RayBatch {
   std::vector<int> view, pixel;          // pixel: row · width + col
   std::vector<float> depth, confidence;  // coarse depth target (NaN: none) and its confidence
   int size() const { return static_cast<int>(rays.size()); }
+  void KeepFirst(int n) {
+    for (auto* v : {&view, &pixel}) v->resize(n);
+    for (auto* v : {&depth, &confidence}) v->resize(n);
+    rays.resize(n);
+  }
 };
 
 // The rays rendered: their samples, the field there, and the composited depth and normal.
@@ -60,6 +66,41 @@ struct Trainer::LossGradients {
   std::vector<float> sdf_direct, grad_direct;  // per sample, from the sample terms
   BseParameters bse;                           // ∂L/∂Φ
 };
+
+MemoryEstimate EstimateTrainingMemory(const TrainingOptions& options, const Dataset& dataset) {
+  options.Check();
+  MemoryEstimate estimate;
+  const SdfField::Size field = SdfField::SizeOf(options.field);
+  // Values, gradients, two Adam moments and the checkpoint writer's copy; a flag per row.
+  estimate.Add("field.log2_table_size",
+               "hash-grid tables, gradients and Adam moments (with field.levels, field.features)",
+               5.0 * sizeof(float) * field.parameters + field.table_rows);
+  const double cells = std::pow(static_cast<double>(options.occupancy.resolution), 3);
+  // Per cell: the alpha average and two marks, and an update's point and value.
+  estimate.Add("occupancy.resolution", "occupancy grid", cells * (sizeof(float) + 2 + 16));
+  // The longest ray crosses the training box's diagonal, at most 2√3 half-extents.
+  const double longest_ray =
+      std::ceil(2 * std::sqrt(3.0) * options.training_half_extent / options.march.step) + 2;
+  const double samples =
+      kMostSamplesPerTarget * static_cast<double>(options.rays.target_samples) + longest_ray;
+  // Per sample: the batch's encoding, t, Δ and position (5 floats), f and ∇f, their direct
+  // loss gradients and the back-propagated ones (3 × 4 floats).
+  estimate.Add("render.target_samples", "one step's samples: field encodings and gradients",
+               samples * (field.training_bytes_per_point + 17 * sizeof(float)));
+  // Before the cap, each ray's samples are marched into its own buffers (t and Δ, grown by
+  // doubling); per ray, the batch's ray, pixel, targets and rendered values.
+  estimate.Add("render.max_rays", "one step's rays as marched",
+               options.rays.max_rays * (longest_ray * 2 * sizeof(float) * 1.5 + 256.0));
+  const double pixels = static_cast<double>(dataset.Width()) * dataset.Height();
+  double per_pixel = 2 * sizeof(float);  // depth and confidence
+  if (!dataset.views.empty() && dataset.views.front().HasBse()) {
+    per_pixel += dataset.SegmentCount() * sizeof(float);
+    if (options.gradient_mode == GradientMode::kSingleView) per_pixel += 3 * sizeof(float);
+  }
+  estimate.Add("", "the dataset's " + std::to_string(dataset.views.size()) + " training views",
+               static_cast<double>(dataset.views.size()) * pixels * per_pixel);
+  return estimate;
+}
 
 Trainer::Trainer(Model& model, const TrainingOptions& options)
     : model_(model),
@@ -103,9 +144,18 @@ Trainer::RayBatch Trainer::SampleRays() const {
   return batch;
 }
 
-void Trainer::Render(const RayBatch& rays, RenderedBatch& out) {
+void Trainer::Render(RayBatch& rays, RenderedBatch& out) {
   MarchRays(rays.rays, model_.scene().training_box, &model_.occupancy(), options_.march,
             StreamSeed(options_.seed, step(), kJitter), out.samples);
+  const std::int64_t most = kMostSamplesPerTarget * options_.rays.target_samples;
+  if (static_cast<std::int64_t>(out.samples.SampleCount()) > most) {
+    const auto& begin = out.samples.ray_begin;
+    const int kept =
+        std::max<int>(1, static_cast<int>(std::upper_bound(begin.begin() + 1, begin.end(), most) -
+                                          (begin.begin() + 1)));
+    rays.KeepFirst(kept);
+    out.samples.KeepFirstRays(kept);
+  }
   const std::size_t N = out.samples.SampleCount();
   out.sdf.resize(N);
   out.gradient.resize(3 * N);
@@ -220,7 +270,7 @@ StepStats Trainer::Step() {
   StepStats stats;
   stats.step = step();
   stats.s = model_.s();
-  const RayBatch rays = SampleRays();
+  RayBatch rays = SampleRays();
   RenderedBatch rendered;
   Render(rays, rendered);
   const LossGradients losses = ComputeLosses(rays, rendered, stats);

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "semfield/core/memory_budget.h"
 #include "semfield/field/adam.h"
 #include "semfield/field/sdf_field.h"
 #include "semfield/io/dataset_fingerprint.h"
@@ -28,6 +29,17 @@ struct StepStats {
   double occupied_fraction = 0;
   double seconds = 0;
 };
+
+// A step's samples are held to this many times render.target_samples (plus one ray's
+// worth): the rays past that are dropped, which keeps the batch uniform (the rays are
+// drawn at random) and bounds a step's memory by the target rather than by max_rays × the
+// longest ray. The ray budget keeps samples near the target, so this seldom binds.
+inline constexpr int kMostSamplesPerTarget = 2;
+
+// The memory a model and its trainer take for these options and this dataset: the
+// parameters with their gradients and moments, the occupancy grid, the training views and
+// one step's rays and samples at their bounds.
+MemoryEstimate EstimateTrainingMemory(const TrainingOptions& options, const Dataset& dataset);
 
 class Trainer {
  public:
@@ -62,7 +74,7 @@ class Trainer {
 
   void UpdateOccupancy();
   RayBatch SampleRays() const;
-  void Render(const RayBatch& rays, RenderedBatch& rendered);
+  void Render(RayBatch& rays, RenderedBatch& rendered);
   LossGradients ComputeLosses(const RayBatch& rays, const RenderedBatch& rendered,
                               StepStats& stats) const;
   void Backward(const RayBatch& rays, RenderedBatch& rendered, const LossGradients& losses);

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <fmt/format.h>
+
 #include "semfield/core/error.h"
 #include "semfield/io/image_file.h"
 
@@ -45,6 +47,21 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
     tv.index = view.index;
     tv.camera = &view.camera;
     tv.depth = RayDistanceDepth(view.camera, view.depth) * static_cast<float>(scene.frame.scale);
+    // A target the renderer cannot reach (its point outside the box: an outlier, a value
+    // such as −1e30 meant as "none", or a box set apart from the data) is no target.
+    for (int r = 0; r < scene.height; ++r) {
+      for (int c = 0; c < scene.width; ++c) {
+        float& d = tv.depth(r, c);
+        if (std::isnan(d)) continue;
+        ++scene.depth_targets;
+        const Ray ray = view.camera.PixelCentreRay(c, r);
+        const Eigen::Vector3d p = scene.frame.ToTraining(ray.origin) + double{d} * ray.direction;
+        if (!scene.training_box.Contains(p)) {
+          d = NAN;
+          ++scene.depth_outside_box;
+        }
+      }
+    }
     tv.confidence = view.confidence;
     for (const ByteImage& segment : view.segments) tv.segments.push_back(PrepareBseImage(segment));
     if (with_normal_targets && tv.HasBse()) {
@@ -62,6 +79,16 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
       }
     }
     scene.views.push_back(std::move(tv));
+  }
+  // Under 1 % inside: the box is not where the data is.
+  if (scene.depth_targets > 0 && scene.depth_outside_box > 0.99 * scene.depth_targets) {
+    const auto& b = scene_box;
+    throw InputError(fmt::format(
+        "the scene box [{:.4g} {:.4g} {:.4g}]–[{:.4g} {:.4g} {:.4g}] holds {} of the {} coarse "
+        "depth points of the views: it is not where the data is (check scene_box in "
+        "scene.yaml, or leave it out to have it computed)",
+        b.lo.x(), b.lo.y(), b.lo.z(), b.hi.x(), b.hi.y(), b.hi.z(),
+        scene.depth_targets - scene.depth_outside_box, scene.depth_targets));
   }
   return scene;
 }

@@ -28,6 +28,9 @@ struct TrainingScene {
   SceneBox training_box;  // the scene box in training units
   std::vector<TrainingView> views;
   int width = 0, height = 0;
+  // Coarse depth pixels of all views, and those whose point lies outside the scene box
+  // (not used as targets).
+  std::int64_t depth_targets = 0, depth_outside_box = 0;
 
   // Ray through pixel (col, row) centre of view v, in training coordinates.
   Ray PixelRay(int view, int col, int row) const;
