@@ -33,10 +33,14 @@ int RunInfo(const std::string& path) {
   fmt::print("specimen     {}\n", ToString(m.specimen));
   fmt::print("SE images    {}\n", m.se_images ? "yes" : "no");
   fmt::print("truth        {}\n", m.truth ? *m.truth : "none");
-  const SceneBox& b = report.scene_box;
-  fmt::print("scene box    [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] ({})\n", b.lo.x(),
-             b.hi.x(), b.lo.y(), b.hi.y(), b.lo.z(), b.hi.z(),
-             report.scene_box_from_manifest ? "from scene.yaml" : "from coarse depth");
+  if (report.scene_box) {
+    const SceneBox& b = *report.scene_box;
+    fmt::print("scene box    [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] ({})\n",
+               b.lo.x(), b.hi.x(), b.lo.y(), b.hi.y(), b.lo.z(), b.hi.z(),
+               report.scene_box_from_manifest ? "from scene.yaml" : "from coarse depth");
+  } else {
+    fmt::print("scene box    unknown (no coarse depth yet)\n");
+  }
   fmt::print("\nview  BSE  SE  tilt°   depth%  conf   clipped%\n");
   for (const ViewReport& v : report.views) {
     fmt::print("{:03d}   {:3}  {:2}  {:5.1f}  {:6.1f}  {:.3f}  {:6.2f}\n", v.index,

@@ -2,12 +2,15 @@
 // mesh file (SPEC §9).
 #include <chrono>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
+#include "semfield/acquisition/vendor_tiffs.h"
 #include "semfield/core/error.h"
+#include "semfield/io/dataset.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/output_folder.h"
 #include "semfield/sim/simulate.h"
@@ -29,6 +32,8 @@ struct SimulateArgs {
   std::vector<int> size{1024, 768};
   std::string views;
   std::string specimen_class;
+  std::string tiff;  // vendor of the TIFFs to write too
+  int tiff_bits = 16;
   SpecimenOptions specimen_options;
   SimulationOptions options;
 };
@@ -93,8 +98,18 @@ int RunSimulate(SimulateArgs& args) {
   spdlog::info("specimen '{}': {} triangles", options.name, specimen.triangles.size());
 
   options.Check();
+  std::optional<VendorTiffOptions> tiff;
+  if (!args.tiff.empty()) {
+    tiff.emplace();
+    tiff->vendor = ParseEnum<Vendor>(args.tiff);
+    tiff->bits = args.tiff_bits;
+    if (!options.views.empty() || !options.stage.single_axis)
+      ThrowSettingError("tiff",
+                        "vendor TIFFs need the stage plan of a single-axis stage: add "
+                        "--single-axis-stage (and no --views)");
+  }
   OutputFolder folder(args.output, "simulate");
-  folder.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "truth"},
+  folder.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "truth", "tiff"},
                     args.overwrite);
   const auto start = std::chrono::steady_clock::now();
   const SimulationSummary summary =
@@ -108,6 +123,11 @@ int RunSimulate(SimulateArgs& args) {
       args.output, summary.views, options.width, options.height, summary.pixel_size_um,
       summary.coarse_triangles, seconds, summary.seconds_scene, summary.seconds_coarse,
       summary.seconds_views, summary.seconds_writing);
+  if (tiff) {
+    tiff->pixel_size_um = summary.pixel_size_um;
+    WriteVendorTiffs(ReadDataset(args.output), *tiff, std::filesystem::path(args.output) / "tiff");
+    spdlog::info("wrote the acquisition as {} TIFFs into {}/tiff", args.tiff, args.output);
+  }
   return 0;
 }
 
@@ -141,6 +161,13 @@ Command AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--tilt-min", o.stage.tilt_min_deg, "Lowest stage tilt, degrees")
       ->capture_default_str();
   cmd->add_option("--tilt-max", o.stage.tilt_max_deg, "Highest stage tilt, degrees")
+      ->capture_default_str();
+  cmd->add_flag("--single-axis-stage", o.stage.single_axis,
+                "Second series on a stage with one tilt axis: rotated 90°, then tilted about x");
+  cmd->add_option("--tiff", args->tiff,
+                  "Also write the acquisition as a microscope's TIFFs into OUT/tiff: zeiss, fei "
+                  "or tescan (needs --single-axis-stage)");
+  cmd->add_option("--tiff-bits", args->tiff_bits, "Bits per sample of those TIFFs: 8 or 16")
       ->capture_default_str();
   cmd->add_option("--tilt-step", o.stage.tilt_step_deg, "Stage tilt step, degrees")
       ->capture_default_str();

@@ -18,5 +18,6 @@ Command AddReconstructCommand(CLI::App& app);
 Command AddEvalCommand(CLI::App& app);
 Command AddSimulateCommand(CLI::App& app);
 Command AddBaselineCommand(CLI::App& app);
+Command AddImportCommand(CLI::App& app);
 
 }  // namespace semfield::cli

@@ -60,6 +60,38 @@ TEST(Cli, UsageAndFilesystemErrorsExitTwoWithTheReason) {
   EXPECT_EQ(loop.output.find("internal error"), std::string::npos) << loop.output;
 }
 
+// The acquisition as a microscope hands it over (simulated FEI TIFFs of a 3Q detector, on a
+// single-axis stage), imported and inspected from the command line; reconstruct then says
+// that coarse geometry is missing.
+TEST(Cli, ImportThenInfoOnSimulatedVendorTiffs) {
+  testing::TempDir dir;
+  const testing::CliResult sim = RunSemfield(
+      "simulate --specimen terrace --size 48 36 --tilt-min -15 --tilt-max 15 --tilt-step 15 "
+      "--shadow-rays 4 --detector 3Q --single-axis-stage --tiff fei -o " +
+      (dir / "sim").string());
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  const testing::CliResult imported =
+      RunSemfield("import " + (dir / "sim" / "tiff").string() + " -o " + (dir / "data").string());
+  ASSERT_EQ(imported.status, 0) << imported.output;
+  EXPECT_NE(imported.output.find("5 views of 48x36 px"), std::string::npos) << imported.output;
+  const testing::CliResult info = RunSemfield("info " + (dir / "data").string());
+  ASSERT_EQ(info.status, 0) << info.output;
+  EXPECT_NE(info.output.find("3Q-BSE"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("no view has coarse depth (cameras only)"), std::string::npos)
+      << info.output;
+  const testing::CliResult rec = RunSemfield("reconstruct " + (dir / "data").string() + " -o " +
+                                             (dir / "rec").string() + " train.steps=2");
+  EXPECT_EQ(rec.status, 2) << rec.output;
+  EXPECT_NE(rec.output.find("coarse"), std::string::npos) << rec.output;
+  // A folder of files without metadata: the error names the file and the field.
+  std::filesystem::create_directories(dir / "bare");
+  std::ofstream(dir / "bare" / "x.tif") << "not a tiff";
+  const testing::CliResult bare =
+      RunSemfield("import " + (dir / "bare").string() + " -o " + (dir / "bare_out").string());
+  EXPECT_EQ(bare.status, 2) << bare.output;
+  EXPECT_NE(bare.output.find("x.tif: not a readable TIFF file"), std::string::npos) << bare.output;
+}
+
 TEST(Cli, PlanPrintsThirtySevenPoses) {
   const testing::CliResult r = RunSemfield("plan --format csv");
   ASSERT_EQ(r.status, 0) << r.output;

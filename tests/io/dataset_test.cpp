@@ -6,6 +6,7 @@
 
 #include "sample_dataset.h"
 #include "semfield/core/error.h"
+#include "semfield/io/dataset_report.h"
 #include "semfield/io/image_file.h"
 #include "semfield/io/npz.h"
 #include "support/temp_dir.h"
@@ -204,6 +205,32 @@ TEST(DepthConversion, PinholeRayDistance) {
   const Camera ortho(Projection::kOrthographic, OrthographicIntrinsics(0.1, 4, 2),
                      Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), 4, 2);
   EXPECT_EQ(RayDistanceDepth(ortho, z)(0, 3), 10.0f);
+}
+
+// `info` tells of depth that cannot be a surface in the box (it used to pass silently and
+// train to a loss of 1e27): per view, with the count.
+TEST(DatasetReport, DepthOutsideTheSceneBoxIsReportedPerView) {
+  Dataset dataset = testing::MakeSampleDataset();
+  const DatasetReport clean = InspectDataset(dataset);
+  dataset.views[1].depth(2, 3) = -1e30f;
+  dataset.views[1].depth(5, 7) = 1e30f;
+  const DatasetReport report = InspectDataset(dataset);
+  EXPECT_EQ(report.views[1].depth_outside_box, clean.views[1].depth_outside_box + 2);
+  EXPECT_EQ(report.views[0].depth_outside_box, clean.views[0].depth_outside_box);
+  bool warned = false;
+  for (const std::string& w : report.warnings)
+    warned |= w.find("view 002: " + std::to_string(report.views[1].depth_outside_box) +
+                     " coarse depth pixels") != std::string::npos;
+  EXPECT_TRUE(warned);
+
+  // A box from the manifest away from every depth point: info says reconstruct will refuse.
+  const SceneBox box = *report.scene_box;
+  const Eigen::Vector3d shift(10 * (box.hi - box.lo).maxCoeff(), 0, 0);
+  dataset.manifest.scene_box = SceneBox{box.lo + shift, box.hi + shift};
+  bool refused = false;
+  for (const std::string& w : InspectDataset(dataset).warnings)
+    refused |= w.find("reconstruct will refuse it") != std::string::npos;
+  EXPECT_TRUE(refused);
 }
 
 TEST(Dataset, SceneBoxContainsTheSpecimen) {

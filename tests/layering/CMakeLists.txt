@@ -4,6 +4,7 @@
 set(module_include "${PROJECT_BINARY_DIR}/module_include")
 set(probe_core "semfield/core/error.h")
 set(probe_io "semfield/io/dataset.h")
+set(probe_acquisition "semfield/acquisition/import.h")
 set(probe_field "semfield/field/sdf_field.h")
 set(probe_physics "semfield/physics/bse_model.h")
 set(probe_geometry "semfield/geometry/ray_caster.h")

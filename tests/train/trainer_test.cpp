@@ -157,6 +157,22 @@ TEST_F(SmallTerrace, AStepsSamplesAreHeldToTwiceTheTarget) {
   EXPECT_NEAR(samples_item(doubled) / samples_item(options), 2.0, 0.1);
 }
 
+// A step whose rays meet no occupied cell (an empty grid, as a corrupt checkpoint's fuzzed
+// occupancy had it) trains on nothing and stays finite; it used to throw a logic_error.
+TEST_F(SmallTerrace, AStepWithoutSamplesIsFinite) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  const TrainingOptions options = SmallOptions(4);
+  Model model(dataset, options);
+  Trainer trainer(model, options);
+  trainer.Step();
+  model.occupancy().SetState(std::vector<std::byte>(model.occupancy().StateSize()));
+  model.occupancy().RefreshBits();
+  const StepStats stats = trainer.Step();
+  EXPECT_EQ(stats.samples, 0);
+  EXPECT_TRUE(std::isfinite(stats.loss)) << stats.loss;
+  EXPECT_EQ(model.occupancy().OccupiedFraction(), 0);
+}
+
 // Depth the renderer cannot reach is no target: values meant as "none" (−1e30) are dropped
 // and counted; a scene box away from the data is refused before anything trains.
 TEST_F(SmallTerrace, DepthOutsideTheSceneBoxIsNoTarget) {

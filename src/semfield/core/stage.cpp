@@ -41,9 +41,17 @@ std::vector<StagePose> PlanStagePoses(const StagePlanOptions& options) {
       pose.view = static_cast<int>(poses.size()) + 1;
       pose.axis = untilted ? TiltAxis::kNone : axis;
       pose.tilt_deg = untilted ? 0.0 : tilt;
-      const Eigen::Matrix3d stage =
-          Eigen::AngleAxisd(pose.tilt_deg * std::numbers::pi / 180.0, rotation_axis)
-              .toRotationMatrix();
+      Eigen::Matrix3d stage;
+      if (options.single_axis && axis == TiltAxis::kY && !untilted) {
+        pose.rotation_deg = 90;
+        stage =
+            Eigen::AngleAxisd(pose.tilt_deg * std::numbers::pi / 180.0, Eigen::Vector3d::UnitX())
+                .toRotationMatrix() *
+            Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      } else {
+        stage = Eigen::AngleAxisd(pose.tilt_deg * std::numbers::pi / 180.0, rotation_axis)
+                    .toRotationMatrix();
+      }
       pose.R = UntiltedRotation() * stage;
       pose.t = -pose.R * options.rotation_centre + Eigen::Vector3d(0, 0, options.distance);
       poses.push_back(pose);

@@ -35,6 +35,10 @@ struct StagePlanOptions {
   // Distance from the camera origin (pinhole centre, or the ray-origin plane of an
   // orthographic camera) to the rotation centre along the beam, in scene units.
   double distance = 100.0;
+  // The second series as a stage with one tilt axis takes it: rotated by 90° about its
+  // normal, then tilted about x (R = R₀·R_x(tilt)·R_z(90°); the image turns with the
+  // specimen), instead of tilted about y.
+  bool single_axis = false;
 
   void Check(std::string_view prefix = {}) const;  // throws InputError naming the bad setting
 };
@@ -43,7 +47,8 @@ struct StagePose {
   int view = 0;  // 1-based, the NNN of camera/NNN.npz
   TiltAxis axis = TiltAxis::kNone;
   double tilt_deg = 0.0;
-  Eigen::Matrix3d R;  // world-to-camera
+  double rotation_deg = 0.0;  // stage rotation before the tilt (single-axis stage)
+  Eigen::Matrix3d R;          // world-to-camera
   Eigen::Vector3d t;
 };
 

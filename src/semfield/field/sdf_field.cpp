@@ -145,7 +145,8 @@ FieldBatch& FieldBatch::operator=(FieldBatch&&) noexcept = default;
 
 void SdfField::ForwardForTraining(const float* points, size_t n, float* f, float* grad,
                                   FieldBatch& batch) const {
-  if (!grad) throw std::logic_error("SdfField::ForwardForTraining needs the gradient output");
+  if (!grad && n > 0)
+    throw std::logic_error("SdfField::ForwardForTraining needs the gradient output");
   const field_internal::FieldParams<float> params{store_.values(hash_grid_).data(),
                                                   store_.values(mlp_).data()};
   batch.field_ = nullptr;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <exception>
 #include <map>
+#include <optional>
+#include <utility>
 
 #include <spdlog/spdlog.h>
 
@@ -40,20 +42,36 @@ std::map<int, fs::path> NumberedFiles(const fs::path& folder, const std::string&
 }
 
 void CheckSameSize(const fs::path& path, Eigen::Index rows, Eigen::Index cols, const View& view) {
-  if (rows != view.depth.rows() || cols != view.depth.cols()) {
-    ThrowFileError(path, "image is " + std::to_string(cols) + "x" + std::to_string(rows) +
-                             " but the camera's depth_map is " + std::to_string(view.depth.cols()) +
-                             "x" + std::to_string(view.depth.rows()));
+  if (rows != view.camera.height() || cols != view.camera.width()) {
+    ThrowFileError(
+        path, "image is " + std::to_string(cols) + "x" + std::to_string(rows) +
+                  " but the camera's " + (view.HasDepth() ? "depth_map is " : "other images are ") +
+                  std::to_string(view.camera.width()) + "x" + std::to_string(view.camera.height()));
   }
 }
 
-View ReadView(const fs::path& npz_path, int index, Projection projection) {
+View ReadView(const fs::path& npz_path, int index, Projection projection, const fs::path& root) {
   const NpzArchive archive = ReadNpz(npz_path);
   const std::string prefix = npz_path.string() + ":";
   const Eigen::MatrixXd K =
       ToMatrix(RequireArray(archive, "intrinsic_mat", npz_path), prefix + "intrinsic_mat", 3, 3);
   const Eigen::MatrixXd Rt =
       ToMatrix(RequireArray(archive, "extrinsic_mat", npz_path), prefix + "extrinsic_mat", 3, 4);
+  if (!archive.count("depth_map") && !archive.count("conf_map")) {
+    // Cameras only (an imported acquisition before coarse geometry): the images give the size.
+    const std::string stem = ViewFileStem(index) + ".png";
+    std::optional<std::pair<int, int>> size;
+    for (const char* folder : {"Q1", "SE"})
+      if (!size && fs::exists(root / folder / stem)) size = ReadPngSize(root / folder / stem);
+    if (!size)
+      ThrowFileError(npz_path, "has no depth_map, and no Q1 or SE image gives the view's size");
+    try {
+      Camera camera(projection, K, Rt.leftCols<3>(), Rt.col(3), size->first, size->second);
+      return View{index, std::move(camera), {}, {}, {}, std::nullopt};
+    } catch (const InputError& e) {
+      ThrowFileError(npz_path, e.what());
+    }
+  }
   FloatImage depth =
       ToFloatImage(RequireArray(archive, "depth_map", npz_path), prefix + "depth_map");
   FloatImage conf = ToFloatImage(RequireArray(archive, "conf_map", npz_path), prefix + "conf_map");
@@ -112,7 +130,7 @@ Dataset ReadDataset(const fs::path& root) {
           "missing: views must be numbered 1.." + std::to_string(cameras.rbegin()->first) +
               " without gaps");
     }
-    dataset.views.push_back(ReadView(path, number, dataset.manifest.projection));
+    dataset.views.push_back(ReadView(path, number, dataset.manifest.projection, root));
   }
 
   // Segment folders: Q1..Q3 always, Q4 for 4Q. The folders present decide the detector
@@ -205,8 +223,10 @@ void WriteDataset(const Dataset& dataset, const fs::path& root) {
       NpzArchive archive;
       archive["intrinsic_mat"] = FromMatrix(view.camera.K());
       archive["extrinsic_mat"] = FromMatrix(view.camera.Extrinsic());
-      archive["depth_map"] = FromFloatImage(view.depth);
-      archive["conf_map"] = FromFloatImage(view.confidence);
+      if (view.HasDepth()) {
+        archive["depth_map"] = FromFloatImage(view.depth);
+        archive["conf_map"] = FromFloatImage(view.confidence);
+      }
       WriteNpz(root / "camera" / (stem + ".npz"), archive);
       for (size_t q = 0; q < view.segments.size(); ++q)
         WriteGreyImage(root / ("Q" + std::to_string(q + 1)) / (stem + ".png"), view.segments[q]);
@@ -232,6 +252,10 @@ FloatImage RayDistanceDepth(const Camera& camera, const FloatImage& z_depth) {
 
 SceneBox DatasetSceneBox(const Dataset& dataset, const SceneBoxOptions& options) {
   if (dataset.manifest.scene_box) return *dataset.manifest.scene_box;
+  if (!dataset.HasCoarseDepth())
+    ThrowFileError(dataset.root,
+                   "no view has coarse depth (cameras only) and scene.yaml gives no "
+                   "scene_box: the scene box is unknown");
   std::vector<DepthView> views;
   for (const View& view : dataset.views) views.push_back({&view.camera, &view.depth});
   return SceneBoxFromDepth(views, options);

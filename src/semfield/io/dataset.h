@@ -27,6 +27,9 @@ struct View {
   std::optional<ByteImage> se;
 
   bool HasBse() const { return !segments.empty(); }
+  // False for a view with cameras only (camera/NNN.npz without depth_map and conf_map, as
+  // `semfield import` writes them before coarse geometry): depth and confidence are empty.
+  bool HasDepth() const { return depth.size() > 0; }
 };
 
 struct Dataset {
@@ -35,6 +38,11 @@ struct Dataset {
   std::vector<View> views;  // views[i].index == i + 1
 
   int SegmentCount() const { return semfield::SegmentCount(manifest.detector); }
+  bool HasCoarseDepth() const {  // some view has coarse depth
+    for (const View& v : views)
+      if (v.HasDepth()) return true;
+    return false;
+  }
   int Width() const { return views.empty() ? 0 : views.front().camera.width(); }
   int Height() const { return views.empty() ? 0 : views.front().camera.height(); }
 };

@@ -37,7 +37,7 @@ DatasetReport InspectDataset(const Dataset& dataset) {
       ++valid;
       confidence += view.confidence.data()[i];
     }
-    r.depth_coverage = static_cast<double>(valid) / view.depth.size();
+    r.depth_coverage = view.HasDepth() ? static_cast<double>(valid) / view.depth.size() : 0;
     r.mean_confidence = valid ? confidence / valid : 0;
     r.tilt_deg =
         Degrees(std::acos(std::clamp(view.camera.ViewDirection().dot(mean_axis), -1.0, 1.0)));
@@ -50,7 +50,7 @@ DatasetReport InspectDataset(const Dataset& dataset) {
     report.bse_views += r.has_bse;
 
     const std::string name = fmt::format("view {:03d}", view.index);
-    if (r.depth_coverage < kLowCoverage)
+    if (view.HasDepth() && r.depth_coverage < kLowCoverage)
       report.warnings.push_back(fmt::format("{}: coarse depth covers only {:.1f} % of the image",
                                             name, 100 * r.depth_coverage));
     if (valid && r.mean_confidence == 0)
@@ -96,6 +96,11 @@ DatasetReport InspectDataset(const Dataset& dataset) {
     report.warnings.push_back(
         "scale unknown (no um_per_unit): results are reported in scene units only");
   report.scene_box_from_manifest = dataset.manifest.scene_box.has_value();
+  if (!dataset.HasCoarseDepth()) {
+    report.warnings.push_back(
+        "no view has coarse depth (cameras only): reconstruct needs coarse geometry first");
+    if (!report.scene_box_from_manifest) return report;
+  }
   report.scene_box = DatasetSceneBox(dataset);
   // Depth whose point lies outside the box: outliers, values meant as "none" (−1e30, 0), or
   // a box set apart from the data. Training uses none of it as targets.
@@ -109,12 +114,12 @@ DatasetReport InspectDataset(const Dataset& dataset) {
         const float d = distance(row, col);
         if (std::isnan(d)) continue;
         ++view_pixels;
-        view_outside += !report.scene_box.Contains(view.camera.PixelCentreRay(col, row).At(d));
+        view_outside += !report.scene_box->Contains(view.camera.PixelCentreRay(col, row).At(d));
       }
     report.views[v].depth_outside_box = view_outside;
     depth_pixels += view_pixels;
     outside += view_outside;
-    if (view_outside > 0)
+    if (view_outside > 0 && view_pixels > 0)
       report.warnings.push_back(fmt::format(
           "view {:03d}: {} coarse depth pixels ({:.2g} %) lie outside the scene box (outliers, or "
           "values meant as none?); they are not used as depth targets",

@@ -1,6 +1,7 @@
 #pragma once
 // What `semfield info` tells about a dataset: the facts and anything suspicious.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,7 @@ struct ViewReport {
 struct DatasetReport {
   std::vector<ViewReport> views;
   int bse_views = 0;
-  SceneBox scene_box;
+  std::optional<SceneBox> scene_box;  // unknown for cameras only without scene.yaml's box
   bool scene_box_from_manifest = false;
   std::vector<std::string> warnings;  // suspicious, not invalid
 };

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <initializer_list>
 #include <string>
 
@@ -102,6 +103,21 @@ ByteImage DecodeGreyImage(std::span<const std::byte> bytes, const std::string& w
     }
   }
   return image;
+}
+
+std::pair<int, int> ReadPngSize(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowFileError(path, "cannot open for reading");
+  std::vector<std::byte> header(33);
+  in.read(reinterpret_cast<char*>(header.data()), 33);
+  if (in.gcount() < 33 || std::memcmp(header.data(), kPngSignature, 8) != 0 ||
+      BigEndian32(header.data() + 12) != 0x49484452)
+    ThrowFileError(path, "is not a PNG image");
+  const std::uint32_t width = BigEndian32(header.data() + 16),
+                      height = BigEndian32(header.data() + 20);
+  if (width == 0 || height == 0 || width > kMostImageSide || height > kMostImageSide)
+    ThrowFileError(path, "PNG declares an implausible size");
+  return {static_cast<int>(width), static_cast<int>(height)};
 }
 
 ByteImage ReadGreyImage(const std::filesystem::path& path) {

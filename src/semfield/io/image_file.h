@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "semfield/core/image.h"
@@ -19,6 +20,8 @@ ByteImage ReadGreyImage(const std::filesystem::path& path);
 // The same from the file's bytes; `what` names it in messages.
 ByteImage DecodeGreyImage(std::span<const std::byte> bytes, const std::string& what);
 inline constexpr std::uint32_t kMostImageSide = 65536;
+// (width, height) of a PNG, from its header alone.
+std::pair<int, int> ReadPngSize(const std::filesystem::path& path);
 
 // Written atomically. The format follows the extension (.png recommended).
 void WriteGreyImage(const std::filesystem::path& path, const ByteImage& image);

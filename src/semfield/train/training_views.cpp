@@ -33,6 +33,10 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
   if (with_normal_targets && dataset.manifest.detector != DetectorType::k4Q)
     ThrowSettingError("train.gradient_mode",
                       "single-view needs a 4Q-BSE dataset (it pairs opposite quadrants)");
+  if (!dataset.HasCoarseDepth())
+    throw InputError(dataset.root.string() +
+                     ": no view has coarse depth (cameras only, as imported): reconstruct needs "
+                     "coarse geometry, depth_map and conf_map in camera/NNN.npz");
   TrainingScene scene;
   scene.scene_box = scene_box;
   scene.frame = TrainingFrame::For(scene_box, half_extent);
@@ -46,7 +50,9 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
     TrainingView tv;
     tv.index = view.index;
     tv.camera = &view.camera;
-    tv.depth = RayDistanceDepth(view.camera, view.depth) * static_cast<float>(scene.frame.scale);
+    tv.depth = view.HasDepth() ? FloatImage(RayDistanceDepth(view.camera, view.depth) *
+                                            static_cast<float>(scene.frame.scale))
+                               : FloatImage::Constant(scene.height, scene.width, NAN);
     // A target the renderer cannot reach (its point outside the box: an outlier, a value
     // such as −1e30 meant as "none", or a box set apart from the data) is no target.
     for (int r = 0; r < scene.height; ++r) {
@@ -62,7 +68,7 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
         }
       }
     }
-    tv.confidence = view.confidence;
+    tv.confidence = view.HasDepth() ? view.confidence : FloatImage::Zero(scene.height, scene.width);
     for (const ByteImage& segment : view.segments) tv.segments.push_back(PrepareBseImage(segment));
     if (with_normal_targets && tv.HasBse()) {
       const Eigen::Matrix3d to_world = view.camera.R().transpose() * flip;

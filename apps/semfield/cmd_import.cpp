@@ -1,0 +1,68 @@
+// `semfield import TIFF_DIR -o DATASET`: a microscope's TIFFs to a dataset with cameras
+// (docs/import.md).
+#include <filesystem>
+#include <optional>
+
+#include <spdlog/spdlog.h>
+
+#include "commands.h"
+#include "semfield/acquisition/import.h"
+#include "semfield/core/error.h"
+
+namespace semfield::cli {
+namespace {
+
+struct ImportArgs {
+  std::string folder, output, views_csv, detector, projection = "orthographic", specimen_class;
+  std::vector<double> azimuths;
+  int crop_bottom = -1;
+  std::string name;
+  bool overwrite = false;
+};
+
+int RunImport(const ImportArgs& args) {
+  ImportOptions options;
+  if (!args.detector.empty()) options.detector = ParseEnum<DetectorType>(args.detector);
+  options.projection = ParseEnum<Projection>(args.projection);
+  options.segment_azimuths_deg = args.azimuths;
+  if (args.crop_bottom >= 0) options.crop_bottom = args.crop_bottom;
+  if (!args.views_csv.empty()) options.views_csv = args.views_csv;
+  if (!args.specimen_class.empty())
+    options.specimen = ParseEnum<SpecimenClass>(args.specimen_class);
+  options.name = args.name;
+  options.overwrite = args.overwrite;
+  const ImportSummary summary = ImportAcquisition(args.folder, options, args.output);
+  spdlog::info("read {} files: {} views of {}x{} px at {:.5g} µm/px, {}-BSE{}",
+               summary.files.size(), summary.views, summary.width, summary.height,
+               summary.pixel_size_um, ToString(summary.detector),
+               summary.se_images ? " and SE" : "");
+  for (const std::string& assumption : summary.assumptions) spdlog::warn("assumed: {}", assumption);
+  spdlog::info("wrote {} (cameras only: coarse geometry comes next; see import_report.json)",
+               args.output);
+  return 0;
+}
+
+}  // namespace
+
+Command AddImportCommand(CLI::App& app) {
+  auto args = std::make_shared<ImportArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "import",
+      "A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN) to a dataset with cameras");
+  cmd->add_option("folder", args->folder, "Folder of .tif files (and views.csv)")->required();
+  cmd->add_option("-o,--output", args->output, "Dataset folder to write")->required();
+  cmd->add_flag("--overwrite", args->overwrite,
+                "Replace what another command or the user left in the folder");
+  cmd->add_option("--views", args->views_csv, "views.csv (default: FOLDER/views.csv if present)");
+  cmd->add_option("--detector", args->detector, "4Q or 3Q (default: 4Q if a Q4 image exists)");
+  cmd->add_option("--azimuths", args->azimuths, "Segment azimuths, degrees (default: SPEC §1)");
+  cmd->add_option("--projection", args->projection, "orthographic, or pinhole (f = WD / pixel)")
+      ->capture_default_str();
+  cmd->add_option("--crop-bottom", args->crop_bottom,
+                  "Rows of data bar to crop (default: from the metadata)");
+  cmd->add_option("--specimen-class", args->specimen_class, "TPL, pollen, SiC or other");
+  cmd->add_option("--name", args->name, "Dataset name (default: the folder's)");
+  return {cmd, [args] { return RunImport(*args); }};
+}
+
+}  // namespace semfield::cli

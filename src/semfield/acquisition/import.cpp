@@ -1,0 +1,484 @@
+#include "semfield/acquisition/import.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "semfield/acquisition/tiff_file.h"
+#include "semfield/core/error.h"
+#include "semfield/core/stage.h"
+#include "semfield/io/atomic_file.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/output_folder.h"
+
+namespace semfield {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string Trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
+}
+
+// views.csv: a header naming the columns, then one line per file. `file` is required; the
+// other columns supply or override the metadata.
+const std::vector<std::string> kTableColumns = {"file",
+                                                "view",
+                                                "channel",
+                                                "tilt_deg",
+                                                "rotation_deg",
+                                                "pixel_size_um",
+                                                "working_distance_mm",
+                                                "crop_bottom"};
+
+struct TableRow {
+  int line = 0;
+  std::map<std::string, std::string> values;  // non-empty cells by column
+};
+
+std::map<std::string, TableRow> ReadViewsTable(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) ThrowFileError(path, "cannot open for reading");
+  std::map<std::string, TableRow> rows;
+  std::vector<std::string> columns;
+  std::string text;
+  for (int line = 1; std::getline(in, text); ++line) {
+    text = Trim(text);
+    if (text.empty() || text[0] == '#') continue;
+    std::vector<std::string> cells;
+    std::stringstream cells_in(text);
+    for (std::string cell; std::getline(cells_in, cell, ',');) cells.push_back(Trim(cell));
+    if (columns.empty()) {
+      for (const std::string& c : cells) {
+        if (std::find(kTableColumns.begin(), kTableColumns.end(), Lower(c)) == kTableColumns.end())
+          ThrowFileError(path, fmt::format("line {}: unknown column '{}' (columns: {})", line, c,
+                                           fmt::join(kTableColumns, ", ")));
+        columns.push_back(Lower(c));
+      }
+      if (std::find(columns.begin(), columns.end(), "file") == columns.end())
+        ThrowFileError(path, "the header names no 'file' column");
+      continue;
+    }
+    if (cells.size() > columns.size())
+      ThrowFileError(path, fmt::format("line {}: {} cells, the header names {} columns", line,
+                                       cells.size(), columns.size()));
+    TableRow row{line, {}};
+    for (std::size_t i = 0; i < cells.size(); ++i)
+      if (!cells[i].empty()) row.values[columns[i]] = cells[i];
+    if (!row.values.count("file")) ThrowFileError(path, fmt::format("line {}: no file", line));
+    const std::string file = row.values["file"];
+    if (rows.count(file))
+      ThrowFileError(path,
+                     fmt::format("line {}: {} is also on line {}", line, file, rows[file].line));
+    rows.emplace(file, std::move(row));
+  }
+  return rows;
+}
+
+double TableNumber(const TableRow& row, const std::string& column, const fs::path& table) {
+  const std::string& text = row.values.at(column);
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0' || !std::isfinite(v))
+    ThrowFileError(table, fmt::format("line {}: {} '{}' is not a number", row.line, column, text));
+  return v;
+}
+
+// A token SE or Q1..Q4 of the file name ("pollen_Q3_010.tif").
+std::optional<Channel> ChannelFromName(const fs::path& path) {
+  std::string stem = path.stem().string(), token;
+  std::optional<Channel> found;
+  for (std::size_t i = 0; i <= stem.size(); ++i) {
+    if (i < stem.size() && std::isalnum(static_cast<unsigned char>(stem[i]))) {
+      token += stem[i];
+      continue;
+    }
+    if (auto c = ParseChannel(token)) found = c;
+    token.clear();
+  }
+  return found;
+}
+
+// The views.csv line that would supply `field` for this file, for error messages.
+std::string SuggestedLine(const fs::path& file, const std::string& field, const char* example) {
+  return fmt::format("add it to views.csv, e.g. the header 'file,{}' and the line '{},{}'", field,
+                     file.filename().string(), example);
+}
+
+struct LoadedFile {
+  ImportedFile info;
+  TiffImage image;  // cropped, transposed back
+  double tilt = 0, rotation = 0, pixel = 0;
+  std::optional<double> working_distance_um;
+  std::string group;  // the view it belongs to
+};
+
+LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>& table,
+                    const fs::path& table_path, const ImportOptions& options,
+                    std::vector<std::string>& assumptions) {
+  LoadedFile f;
+  f.info.path = path;
+  f.image = ReadTiff(path);
+  // The vendor by its tag; TESCAN may also write a sidecar .hdr.
+  std::optional<Vendor> vendor;
+  std::string text;
+  for (const auto& [tag, v] :
+       {std::pair{kZeissTag, Vendor::kZeiss}, std::pair{kThermoFisherTag, Vendor::kThermoFisher},
+        std::pair{kTescanTag, Vendor::kTescan}}) {
+    if (!vendor && f.image.texts.count(tag)) {
+      vendor = v;
+      text = f.image.texts.at(tag);
+    }
+  }
+  const fs::path sidecar = fs::path(path).replace_extension(".hdr");
+  if (!vendor && fs::exists(sidecar)) {
+    vendor = Vendor::kTescan;
+    std::ifstream in(sidecar, std::ios::binary);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  AcquisitionMetadata& m = f.info.metadata;
+  if (vendor) {
+    m = ParseMetadata(*vendor, text, path.string());
+    f.info.vendor = std::string(ToString(*vendor));
+  } else {
+    f.info.vendor = "none";
+  }
+  // views.csv first, then the metadata, then the file name.
+  const auto row_it = table.find(path.filename().string());
+  const TableRow* row = row_it == table.end() ? nullptr : &row_it->second;
+  auto from_table = [&](const char* column) -> bool {
+    if (!row || !row->values.count(column)) return false;
+    f.info.from_table.push_back(column);
+    return true;
+  };
+  if (from_table("tilt_deg")) m.tilt_deg = TableNumber(*row, "tilt_deg", table_path);
+  if (from_table("rotation_deg")) m.rotation_deg = TableNumber(*row, "rotation_deg", table_path);
+  if (from_table("pixel_size_um")) m.pixel_size_um = TableNumber(*row, "pixel_size_um", table_path);
+  if (from_table("working_distance_mm"))
+    m.working_distance_mm = TableNumber(*row, "working_distance_mm", table_path);
+  if (from_table("channel")) {
+    m.channel = ParseChannel(row->values.at("channel"));
+    if (!m.channel)
+      ThrowFileError(table_path, fmt::format("line {}: channel '{}' is not SE or Q1..Q4", row->line,
+                                             row->values.at("channel")));
+  }
+  if (!m.channel) m.channel = ChannelFromName(path);
+  if (!m.channel)
+    ThrowFileError(path,
+                   "which detector signal this is (SE, Q1..Q4) is in neither the metadata nor "
+                   "the file name; " +
+                       SuggestedLine(path, "channel", "Q1"));
+  f.info.channel = *m.channel;
+  if (!m.pixel_size_um)
+    ThrowFileError(
+        path, "no pixel size in the metadata; " + SuggestedLine(path, "pixel_size_um", "0.05"));
+  if (!(*m.pixel_size_um > 0))
+    ThrowFileError(path, fmt::format("pixel size {} µm is not positive", *m.pixel_size_um));
+  if (!m.tilt_deg)
+    ThrowFileError(path, "no stage tilt in the metadata; " + SuggestedLine(path, "tilt_deg", "10"));
+  if (!m.rotation_deg) {
+    m.rotation_deg = 0;
+    assumptions.push_back(path.filename().string() + ": no stage rotation; 0° assumed");
+  }
+  if (m.tilt_correction.value_or(false))
+    ThrowFileError(path,
+                   "was taken with tilt correction on (the scan is stretched to undo the "
+                   "tilt's foreshortening): the camera model needs the raw scan");
+  if (std::abs(m.scan_rotation_deg.value_or(0)) > 1e-9)
+    ThrowFileError(path, fmt::format("scan rotation {}°: not supported (it turns the image against "
+                                     "the BSE segments); acquire with scan rotation 0",
+                                     *m.scan_rotation_deg));
+  f.tilt = *m.tilt_deg;
+  f.rotation = *m.rotation_deg;
+  f.pixel = *m.pixel_size_um;
+  if (m.working_distance_mm) f.working_distance_um = *m.working_distance_mm * 1e3;
+
+  // A file re-saved by another program may hold the image transposed against the size the
+  // microscope recorded.
+  TiffImage& image = f.image;
+  // (The data bar, below the image, then lies to its right: the width may exceed the height
+  // the microscope recorded.)
+  if (m.image_width && m.image_height && *m.image_width != *m.image_height &&
+      image.height == *m.image_width && image.width >= *m.image_height &&
+      image.width != *m.image_width) {
+    TiffImage t = image;
+    std::swap(t.width, t.height);
+    for (int r = 0; r < t.height; ++r)
+      for (int c = 0; c < t.width; ++c)
+        t.pixels[static_cast<std::size_t>(r) * t.width + c] = image.at(c, r);
+    image = std::move(t);
+    f.info.transposed = true;
+  }
+  int rows = image.height;
+  if (options.crop_bottom || (row && row->values.count("crop_bottom"))) {
+    const double crop = row && row->values.count("crop_bottom")
+                            ? TableNumber(*row, "crop_bottom", table_path)
+                            : *options.crop_bottom;
+    rows = image.height - static_cast<int>(crop);
+  } else if (m.image_height && *m.image_height < image.height) {
+    rows = *m.image_height;
+  } else if (m.data_bar_rows && *m.data_bar_rows > 0) {
+    rows = image.height - *m.data_bar_rows;
+  }
+  if (rows < 1 || rows > image.height)
+    ThrowFileError(path,
+                   fmt::format("cropping the data bar leaves {} of {} rows", rows, image.height));
+  f.info.cropped_rows = image.height - rows;
+  image.height = rows;
+  image.pixels.resize(static_cast<std::size_t>(rows) * image.width);
+
+  if (row && row->values.count("view")) {
+    f.group = "view " + row->values.at("view");
+    f.info.from_table.push_back("view");
+  } else {
+    f.group = fmt::format("tilt {:.3f}°, rotation {:.3f}°", f.tilt, f.rotation);
+  }
+  return f;
+}
+
+// The linear map of a set of images to 8 bits: [lo, hi] of their values.
+std::pair<double, double> Range(const std::vector<const TiffImage*>& images) {
+  if (images.empty()) return {0, 255};
+  std::uint16_t lo = 65535, hi = 0;
+  bool sixteen = false;
+  for (const TiffImage* image : images) {
+    sixteen |= image->bits == 16;
+    for (std::uint16_t v : image->pixels) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  }
+  if (!sixteen) return {0, 255};  // 8-bit images stay as they are
+  return {lo, std::max<double>(hi, lo + 1)};
+}
+
+ByteImage To8Bit(const TiffImage& image, std::pair<double, double> range) {
+  ByteImage out(image.height, image.width);
+  const auto [lo, hi] = range;
+  for (int r = 0; r < image.height; ++r)
+    for (int c = 0; c < image.width; ++c)
+      out(r, c) = static_cast<std::uint8_t>(
+          std::clamp(std::lround(255.0 * (image.at(r, c) - lo) / (hi - lo)), 0L, 255L));
+  return out;
+}
+
+}  // namespace
+
+Camera StageCamera(Projection projection, double tilt_deg, double rotation_deg, double pixel_um,
+                   int width, int height, double working_distance_um) {
+  const double deg = std::numbers::pi / 180;
+  const Eigen::Matrix3d R =
+      UntiltedRotation() *
+      Eigen::AngleAxisd(tilt_deg * deg, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+      Eigen::AngleAxisd(rotation_deg * deg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  Eigen::Matrix3d K = OrthographicIntrinsics(pixel_um, width, height);
+  double distance = 2 * std::hypot(width, height) * pixel_um;  // clear of any specimen in view
+  if (projection == Projection::kPinhole) {
+    distance = working_distance_um;
+    K(0, 0) = K(1, 1) = working_distance_um / pixel_um;
+  }
+  return Camera(projection, K, R, Eigen::Vector3d(0, 0, distance), width, height);
+}
+
+ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& options,
+                                const fs::path& output) {
+  if (!fs::is_directory(folder)) ThrowFileError(folder, "is not a folder of TIFF files");
+  if (options.crop_bottom && *options.crop_bottom < 0)
+    ThrowSettingError("--crop-bottom", "must be >= 0 rows");
+  std::vector<fs::path> paths;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    const std::string ext = Lower(entry.path().extension().string());
+    if (entry.is_regular_file() && (ext == ".tif" || ext == ".tiff")) paths.push_back(entry.path());
+  }
+  std::sort(paths.begin(), paths.end());
+  if (paths.empty()) ThrowFileError(folder, "holds no .tif or .tiff files");
+  const fs::path table_path = options.views_csv.value_or(folder / "views.csv");
+  std::map<std::string, TableRow> table;
+  if (options.views_csv || fs::exists(table_path)) table = ReadViewsTable(table_path);
+  for (const auto& [file, row] : table)
+    if (!fs::exists(folder / file))
+      ThrowFileError(table_path,
+                     fmt::format("line {}: {} is not in {}", row.line, file, folder.string()));
+
+  ImportSummary summary;
+  std::vector<LoadedFile> files;
+  for (const fs::path& path : paths)
+    files.push_back(LoadFile(path, table, table_path, options, summary.assumptions));
+
+  // One pixel size and image size for the dataset.
+  const LoadedFile& first = files.front();
+  for (const LoadedFile& f : files) {
+    if (std::abs(f.pixel - first.pixel) > 1e-6 * first.pixel)
+      ThrowFileError(f.info.path,
+                     fmt::format("pixel size {:.6g} µm, but {} has {:.6g} µm: one "
+                                 "dataset needs one magnification",
+                                 f.pixel, first.info.path.filename().string(), first.pixel));
+    if (f.image.bits != first.image.bits)
+      ThrowFileError(f.info.path, fmt::format("{}-bit, but {} is {}-bit: one dataset needs one bit "
+                                              "depth (one 8-bit map for all)",
+                                              f.image.bits, first.info.path.filename().string(),
+                                              first.image.bits));
+    if (f.image.width != first.image.width || f.image.height != first.image.height)
+      ThrowFileError(f.info.path,
+                     fmt::format("image is {}x{} (without the data bar), but {} is {}x{}",
+                                 f.image.width, f.image.height, first.info.path.filename().string(),
+                                 first.image.width, first.image.height));
+  }
+  int highest = 0;
+  for (const LoadedFile& f : files) highest = std::max(highest, f.info.channel.segment);
+  const DetectorType detector =
+      options.detector.value_or(highest == 4 ? DetectorType::k4Q : DetectorType::k3Q);
+  const int segments = SegmentCount(detector);
+  if (highest == 0) ThrowFileError(folder, "no file is a BSE segment (all are SE images)");
+
+  // Views in the order of their first file.
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<LoadedFile*>> groups;
+  for (LoadedFile& f : files) {
+    if (!groups.count(f.group)) order.push_back(f.group);
+    groups[f.group].push_back(&f);
+  }
+  std::vector<const TiffImage*> bse_images, se_images;
+  for (const LoadedFile& f : files)
+    (f.info.channel.se ? se_images : bse_images).push_back(&f.image);
+  const auto bse_range = Range(bse_images), se_range = Range(se_images);
+  summary.bse_lo = bse_range.first;
+  summary.bse_hi = bse_range.second;
+  summary.se_lo = se_range.first;
+  summary.se_hi = se_range.second;
+
+  Dataset dataset;
+  dataset.manifest.name = options.name.empty() ? folder.filename().string() : options.name;
+  dataset.manifest.projection = options.projection;
+  dataset.manifest.um_per_unit = 1.0;
+  if (options.projection == Projection::kOrthographic) dataset.manifest.pixel_size_um = first.pixel;
+  dataset.manifest.detector = detector;
+  dataset.manifest.segment_azimuths_deg = options.segment_azimuths_deg.empty()
+                                              ? DefaultSegmentAzimuthsDeg(detector)
+                                              : options.segment_azimuths_deg;
+  if (options.segment_azimuths_deg.empty())
+    summary.assumptions.push_back(
+        fmt::format("segment azimuths: the {} defaults of SPEC §1", ToString(detector)));
+  dataset.manifest.specimen = options.specimen;
+  for (std::size_t v = 0; v < order.size(); ++v) {
+    const std::vector<LoadedFile*>& members = groups[order[v]];
+    const LoadedFile& lead = *members.front();
+    std::vector<const LoadedFile*> by_segment(segments + 1, nullptr);
+    const LoadedFile* se = nullptr;
+    for (LoadedFile* f : members) {
+      f->info.view = static_cast<int>(v) + 1;
+      if (std::abs(f->tilt - lead.tilt) > 1e-3 || std::abs(f->rotation - lead.rotation) > 1e-3)
+        ThrowFileError(f->info.path,
+                       fmt::format("in {} with {}, but at tilt {}°, rotation {}° against {}°, {}°",
+                                   order[v], lead.info.path.filename().string(), f->tilt,
+                                   f->rotation, lead.tilt, lead.rotation));
+      const Channel c = f->info.channel;
+      if (c.segment > segments)
+        ThrowFileError(f->info.path,
+                       fmt::format("is segment Q{}, but the detector is {} ({} segments)",
+                                   c.segment, ToString(detector), segments));
+      const LoadedFile*& slot = c.se ? se : by_segment[c.segment];
+      if (slot)
+        ThrowFileError(f->info.path,
+                       fmt::format("{} of {} again (also {}): give views.csv a view column",
+                                   c.Name(), order[v], slot->info.path.filename().string()));
+      slot = f;
+    }
+    if (options.projection == Projection::kPinhole && !lead.working_distance_um)
+      ThrowFileError(lead.info.path,
+                     "no working distance in the metadata (a pinhole camera's distance); " +
+                         SuggestedLine(lead.info.path, "working_distance_mm", "8.5"));
+    View view{
+        static_cast<int>(v) + 1,
+        StageCamera(options.projection, lead.tilt, lead.rotation, first.pixel, first.image.width,
+                    first.image.height, lead.working_distance_um.value_or(0)),
+        {},
+        {},
+        {},
+        std::nullopt};
+    for (int q = 1; q <= segments; ++q) {
+      if (!by_segment[q]) {
+        ThrowFileError(lead.info.path,
+                       fmt::format("{} has no Q{} image (a {} detector has {} segments; "
+                                   "files of this view: {})",
+                                   order[v], q, ToString(detector), segments, members.size()));
+      }
+      view.segments.push_back(To8Bit(by_segment[q]->image, bse_range));
+    }
+    if (se) view.se = To8Bit(se->image, se_range);
+    summary.se_images |= se != nullptr;
+    dataset.views.push_back(std::move(view));
+  }
+
+  OutputFolder out(output, "import");
+  out.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "import_report.json"},
+                 options.overwrite);
+  WriteDataset(dataset, output);
+
+  summary.views = static_cast<int>(dataset.views.size());
+  summary.detector = detector;
+  summary.pixel_size_um = first.pixel;
+  summary.width = first.image.width;
+  summary.height = first.image.height;
+  nlohmann::json report;
+  report["format"] = "semfield-import/1";
+  report["source"] = fs::absolute(folder).string();
+  report["views"] = summary.views;
+  report["detector"] = std::string(ToString(detector));
+  report["projection"] = std::string(ToString(options.projection));
+  report["pixel_size_um"] = summary.pixel_size_um;
+  report["image_size"] = {summary.width, summary.height};
+  report["bse_8bit_map"] = {{"lo", summary.bse_lo}, {"hi", summary.bse_hi}};
+  report["se_8bit_map"] = {{"lo", summary.se_lo}, {"hi", summary.se_hi}};
+  report["assumptions"] = summary.assumptions;
+  for (const LoadedFile& f : files) {
+    summary.files.push_back(f.info);
+    const AcquisitionMetadata& m = f.info.metadata;
+    nlohmann::json entry = {{"file", f.info.path.filename().string()},
+                            {"vendor", f.info.vendor},
+                            {"view", f.info.view},
+                            {"channel", f.info.channel.Name()},
+                            {"tilt_deg", f.tilt},
+                            {"rotation_deg", f.rotation},
+                            {"pixel_size_um", f.pixel},
+                            {"cropped_rows", f.info.cropped_rows},
+                            {"transposed", f.info.transposed},
+                            {"from_views_csv", f.info.from_table},
+                            {"bits", f.image.bits},
+                            {"detector", m.detector},
+                            {"acquired", m.acquired}};
+    if (m.working_distance_mm) entry["working_distance_mm"] = *m.working_distance_mm;
+    if (m.voltage_kv) entry["voltage_kv"] = *m.voltage_kv;
+    if (m.magnification) entry["magnification"] = *m.magnification;
+    nlohmann::json fields = nlohmann::json::object();
+    for (const auto& [key, value] : m.fields) {
+      // Latin-1 text (ZEISS units) is not valid UTF-8: keep ASCII, mark the rest.
+      std::string ascii;
+      for (unsigned char c : value) ascii += c < 0x80 ? static_cast<char>(c) : '?';
+      fields[key] = ascii;
+    }
+    entry["metadata"] = std::move(fields);
+    report["files"].push_back(std::move(entry));
+  }
+  out.Record({"import_report.json"});
+  WriteTextAtomically(output / "import_report.json", report.dump(2) + "\n");
+  return summary;
+}
+
+}  // namespace semfield

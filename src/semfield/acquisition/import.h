@@ -1,0 +1,75 @@
+#pragma once
+// `semfield import` (docs/import.md): a folder of the TIFFs a microscope wrote at known
+// stage tilts → a dataset in the SPEC §2 layout with nominal cameras from the files' own
+// metadata, and no coarse depth yet (camera/NNN.npz holds the cameras only).
+//
+// Files are grouped into views (same stage tilt and rotation, or the view column of
+// views.csv) and channels (SE, BSE segments Q1..Q4, from the vendor's detector fields, else
+// views.csv, else the file name: a token SE or Q1..Q4); the data bar is cropped; 16-bit
+// images become 8-bit by one linear map for all BSE images (and one for the SE images), so
+// that the segments' relative gains survive. Cameras are those of a eucentric single-axis
+// stage that also rotates: world origin at the eucentric point, z up;
+// R = diag(1, −1, −1)·R_x(tilt)·R_z(rotation) (core/stage.h); orthographic with the pixel
+// size (µm, um_per_unit 1), or pinhole with f = WD / pixel and the centre WD away.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "semfield/acquisition/vendor_metadata.h"
+#include "semfield/core/camera.h"
+#include "semfield/io/manifest.h"
+
+namespace semfield {
+
+struct ImportOptions {
+  std::optional<DetectorType> detector;      // unset: 4Q if any file is a Q4, else 3Q
+  std::vector<double> segment_azimuths_deg;  // empty: the detector type's SPEC §1 defaults
+  Projection projection = Projection::kOrthographic;
+  std::optional<int> crop_bottom;  // data bar rows, overriding the metadata
+  // views.csv: per-file values that override or supply the metadata (docs/import.md); unset:
+  // FOLDER/views.csv when it exists.
+  std::optional<std::filesystem::path> views_csv;
+  SpecimenClass specimen = SpecimenClass::kOther;
+  std::string name;        // unset: the folder's name
+  bool overwrite = false;  // the output folder contract of docs/reliability.md
+};
+
+// What was read from one file and what it became.
+struct ImportedFile {
+  std::filesystem::path path;
+  std::string vendor;  // "zeiss", "fei", "tescan", or "none"
+  AcquisitionMetadata metadata;
+  Channel channel;
+  int view = 0;                         // 1-based, in the dataset
+  std::vector<std::string> from_table;  // fields views.csv supplied
+  bool transposed = false;              // stored transposed relative to the vendor's size
+  int cropped_rows = 0;
+};
+
+struct ImportSummary {
+  int views = 0;
+  DetectorType detector = DetectorType::k4Q;
+  double pixel_size_um = 0;
+  int width = 0, height = 0;
+  bool se_images = false;
+  std::vector<ImportedFile> files;
+  std::vector<std::string> assumptions;  // what was not in the files and was assumed
+  // The 8-bit maps: 8-bit = round(255 · (value − lo) / (hi − lo)).
+  double bse_lo = 0, bse_hi = 255, se_lo = 0, se_hi = 255;
+};
+
+// Reads every .tif/.tiff in `folder`, writes the dataset into `output` (with
+// import_report.json). InputError naming the file and the field for anything missing or
+// inconsistent: no pixel size or tilt (with the views.csv line that would supply it), an
+// unknown channel, a tilt-corrected image, a scan rotation, mixed pixel or image sizes, two
+// images of one channel in one view, a view without all the segments.
+ImportSummary ImportAcquisition(const std::filesystem::path& folder, const ImportOptions& options,
+                                const std::filesystem::path& output);
+
+// The camera of a view at this stage tilt and rotation (degrees), for an image of
+// width × height pixels of pixel_um; `working_distance_um` places a pinhole's centre.
+Camera StageCamera(Projection projection, double tilt_deg, double rotation_deg, double pixel_um,
+                   int width, int height, double working_distance_um);
+
+}  // namespace semfield

@@ -1,0 +1,169 @@
+#include "semfield/acquisition/tiff_file.h"
+
+#include <tiffio.h>
+
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <mutex>
+
+#include "semfield/core/error.h"
+#include "semfield/io/atomic_file.h"
+
+namespace semfield {
+namespace {
+
+thread_local std::string last_tiff_error;
+
+void OnTiffError(const char* module, const char* format, va_list args) {
+  char text[512];
+  std::vsnprintf(text, sizeof text, format, args);
+  last_tiff_error = text;
+}
+void OnTiffWarning(const char*, const char*, va_list) {}  // unknown tags and the like
+
+TIFFExtendProc previous_extender = nullptr;
+
+// The vendor tags as text fields (passed with their count), so that they can be written and
+// are read back the same way whatever type a vendor's file gives them.
+void ExtendTags(TIFF* tif) {
+  static const TIFFFieldInfo kFields[] = {
+      {kZeissTag, TIFF_VARIABLE2, TIFF_VARIABLE2, TIFF_ASCII, FIELD_CUSTOM, 1, 1,
+       const_cast<char*>("ZeissSmartSEM")},
+      {kThermoFisherTag, TIFF_VARIABLE2, TIFF_VARIABLE2, TIFF_ASCII, FIELD_CUSTOM, 1, 1,
+       const_cast<char*>("ThermoFisherMetadata")},
+      {kTescanTag, TIFF_VARIABLE2, TIFF_VARIABLE2, TIFF_ASCII, FIELD_CUSTOM, 1, 1,
+       const_cast<char*>("TescanMetadata")},
+  };
+  TIFFMergeFieldInfo(tif, kFields, sizeof kFields / sizeof kFields[0]);
+  if (previous_extender) previous_extender(tif);
+}
+
+void SetUpLibtiff() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    TIFFSetErrorHandler(OnTiffError);
+    TIFFSetWarningHandler(OnTiffWarning);
+    previous_extender = TIFFSetTagExtender(ExtendTags);
+  });
+}
+
+struct TiffCloser {
+  void operator()(TIFF* tif) const { TIFFClose(tif); }
+};
+
+[[noreturn]] void Fail(const std::filesystem::path& path, const std::string& what) {
+  const std::string reason = last_tiff_error.empty() ? "" : " (" + last_tiff_error + ")";
+  last_tiff_error.clear();
+  ThrowFileError(path, what + reason);
+}
+
+}  // namespace
+
+TiffImage ReadTiff(const std::filesystem::path& path) {
+  SetUpLibtiff();
+  if (!std::filesystem::exists(path)) ThrowFileError(path, "file does not exist");
+  last_tiff_error.clear();
+  std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(path.c_str(), "r"));
+  if (!tif) Fail(path, "not a readable TIFF file");
+  std::uint32_t width = 0, height = 0;
+  std::uint16_t bits = 1, samples = 1, planar = PLANARCONFIG_CONTIG;
+  TIFFGetField(tif.get(), TIFFTAG_IMAGEWIDTH, &width);
+  TIFFGetField(tif.get(), TIFFTAG_IMAGELENGTH, &height);
+  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_BITSPERSAMPLE, &bits);
+  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_SAMPLESPERPIXEL, &samples);
+  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_PLANARCONFIG, &planar);
+  if (width == 0 || height == 0 || width > 65536 || height > 65536)
+    Fail(path, "image size " + std::to_string(width) + "x" + std::to_string(height) +
+                   " is not plausible");
+  if (bits != 8 && bits != 16)
+    Fail(path, std::to_string(bits) + "-bit samples; expected 8- or 16-bit grey");
+  if (TIFFIsTiled(tif.get())) Fail(path, "tiled TIFF; microscopes write strips (re-save it)");
+  if (samples != 1 && (samples > 4 || planar != PLANARCONFIG_CONTIG))
+    Fail(path, std::to_string(samples) + " samples per pixel; expected grey");
+
+  TiffImage image;
+  image.width = static_cast<int>(width);
+  image.height = static_cast<int>(height);
+  image.bits = bits;
+  image.pixels.resize(static_cast<std::size_t>(width) * height);
+  const tmsize_t line_bytes = TIFFScanlineSize(tif.get());
+  if (line_bytes < static_cast<tmsize_t>(width) * samples * (bits / 8))
+    Fail(path, "scanline size disagrees with the image size");
+  std::vector<std::uint8_t> line(static_cast<std::size_t>(line_bytes));
+  for (std::uint32_t row = 0; row < height; ++row) {
+    if (TIFFReadScanline(tif.get(), line.data(), row) < 0)
+      Fail(path, "truncated or corrupt at row " + std::to_string(row));
+    for (std::uint32_t col = 0; col < width; ++col) {
+      std::uint16_t value[4] = {0, 0, 0, 0};
+      for (int s = 0; s < samples; ++s) {
+        const std::size_t i = static_cast<std::size_t>(col) * samples + s;
+        if (bits == 8) {
+          value[s] = line[i];
+        } else {
+          std::memcpy(&value[s], &line[2 * i], 2);  // libtiff gives native byte order
+        }
+      }
+      // Colour files of grey pixels are their grey; an alpha sample (the fourth) is ignored.
+      for (int s = 1; s < std::min<int>(samples, 3); ++s)
+        if (value[s] != value[0])
+          Fail(path, "is a colour image (pixel " + std::to_string(col) + "," + std::to_string(row) +
+                         "); expected grey");
+      image.pixels[static_cast<std::size_t>(row) * width + col] = value[0];
+    }
+  }
+  for (const int tag : {kZeissTag, kThermoFisherTag, kTescanTag}) {
+    std::uint32_t count = 0;
+    const char* text = nullptr;
+    if (TIFFGetField(tif.get(), static_cast<ttag_t>(tag), &count, &text) == 1 && text &&
+        count > 0) {
+      std::string value(text, count);
+      while (!value.empty() && value.back() == '\0') value.pop_back();
+      image.texts[tag] = std::move(value);
+    }
+  }
+  return image;
+}
+
+void WriteTiff(const std::filesystem::path& path, const TiffImage& image) {
+  SetUpLibtiff();
+  if ((image.bits != 8 && image.bits != 16) || image.width <= 0 || image.height <= 0 ||
+      image.pixels.size() != static_cast<std::size_t>(image.width) * image.height)
+    throw std::logic_error("WriteTiff: bad image");
+  WriteAtomically(path, [&](const std::filesystem::path& temporary) {
+    last_tiff_error.clear();
+    std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(temporary.c_str(), "w"));
+    if (!tif) Fail(path, "cannot create TIFF");
+    TIFFSetField(tif.get(), TIFFTAG_IMAGEWIDTH, static_cast<std::uint32_t>(image.width));
+    TIFFSetField(tif.get(), TIFFTAG_IMAGELENGTH, static_cast<std::uint32_t>(image.height));
+    TIFFSetField(tif.get(), TIFFTAG_BITSPERSAMPLE, static_cast<std::uint16_t>(image.bits));
+    TIFFSetField(tif.get(), TIFFTAG_SAMPLESPERPIXEL, static_cast<std::uint16_t>(1));
+    TIFFSetField(tif.get(), TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+    TIFFSetField(tif.get(), TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+    TIFFSetField(tif.get(), TIFFTAG_COMPRESSION, COMPRESSION_NONE);
+    TIFFSetField(tif.get(), TIFFTAG_ROWSPERSTRIP, TIFFDefaultStripSize(tif.get(), 0));
+    for (const auto& [tag, text] : image.texts) {
+      // With its NUL, as an ASCII field's count includes it.
+      TIFFSetField(tif.get(), static_cast<ttag_t>(tag), static_cast<std::uint32_t>(text.size() + 1),
+                   text.c_str());
+    }
+    const int bytes = image.bits / 8;
+    std::vector<std::uint8_t> line(static_cast<std::size_t>(image.width) * bytes);
+    for (int row = 0; row < image.height; ++row) {
+      for (int col = 0; col < image.width; ++col) {
+        const std::uint16_t v = image.at(row, col);
+        if (bytes == 1) {
+          line[col] = static_cast<std::uint8_t>(v);
+        } else {
+          std::memcpy(&line[2 * col], &v, 2);
+        }
+      }
+      if (TIFFWriteScanline(tif.get(), line.data(), static_cast<std::uint32_t>(row)) < 0)
+        Fail(path, "cannot write row " + std::to_string(row));
+    }
+    if (!TIFFWriteDirectory(tif.get())) Fail(path, "cannot write the TIFF directory");
+  });
+}
+
+}  // namespace semfield

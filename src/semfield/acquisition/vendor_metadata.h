@@ -1,0 +1,65 @@
+#pragma once
+// What a microscope records about an image, from its vendor's own text (docs/import.md lists
+// the fields each parser reads): one struct, filled as far as the text allows, by one
+// parser per vendor; and the same text written back, for the simulator's vendor files.
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "semfield/core/enum_names.h"
+
+namespace semfield {
+
+enum class Vendor { kZeiss, kThermoFisher, kTescan };
+template <>
+struct EnumNames<Vendor> {
+  static constexpr std::string_view kWhat = "vendor";
+  static constexpr EnumName<Vendor> kNames[] = {
+      {Vendor::kZeiss, "zeiss"}, {Vendor::kThermoFisher, "fei"}, {Vendor::kTescan, "tescan"}};
+};
+
+// Which detector signal an image is: the SE image or one BSE segment (1-based).
+struct Channel {
+  bool se = false;
+  int segment = 0;  // 1..4 for Q1..Q4 (3Q: segments A, B, C are 1, 2, 3); 0: not a segment
+
+  bool Known() const { return se || segment > 0; }
+  std::string Name() const;  // "SE", "Q2", or "unknown"
+};
+// "SE", "Q1".."Q4" (any case); nullopt for anything else.
+std::optional<Channel> ParseChannel(std::string_view text);
+
+struct AcquisitionMetadata {
+  Vendor vendor = Vendor::kZeiss;
+  std::optional<double> pixel_size_um;  // of the stored pixel
+  std::optional<double> tilt_deg;       // stage tilt
+  std::optional<double> rotation_deg;   // stage rotation about its normal
+  std::optional<double> working_distance_mm;
+  std::optional<double> voltage_kv;
+  std::optional<double> magnification;
+  std::optional<double> scan_rotation_deg;
+  std::optional<bool> tilt_correction;  // the vendor's tilt-corrected (foreshortening) scan
+  std::string detector;                 // the vendor's name of the signal ("SE2", "ABS")
+  std::optional<Channel> channel;
+  std::optional<int> image_width, image_height;  // the image without the data bar
+  std::optional<int> data_bar_rows;              // rows below the image
+  std::string acquired;                          // date and time as the vendor writes them
+  // Every field read, by the vendor's key, as its text: for the import report.
+  std::map<std::string, std::string> fields;
+};
+
+// ZEISS SmartSEM (TIFF tag 34118): Latin-1 or UTF-8 text, CRLF or LF; unlabelled numbers,
+// then pairs of a KEY line and a "Label = value unit" line. InputError ("<what>: ...") for
+// a value that does not read as its field's kind.
+AcquisitionMetadata ParseZeissMetadata(std::string_view text, const std::string& what);
+// Thermo Fisher / FEI (tag 34682): INI text, SI units (m, V, radians).
+AcquisitionMetadata ParseThermoFisherMetadata(std::string_view text, const std::string& what);
+// TESCAN (tag 50431 or the sidecar .hdr): INI text, [MAIN] and [SEM] sections.
+AcquisitionMetadata ParseTescanMetadata(std::string_view text, const std::string& what);
+AcquisitionMetadata ParseMetadata(Vendor vendor, std::string_view text, const std::string& what);
+
+// The vendor's text for these fields, as its microscope writes it (what the parsers read).
+std::string FormatMetadata(const AcquisitionMetadata& metadata);
+
+}  // namespace semfield

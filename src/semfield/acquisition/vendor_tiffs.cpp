@@ -1,0 +1,93 @@
+#include "semfield/acquisition/vendor_tiffs.h"
+
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "semfield/acquisition/tiff_file.h"
+#include "semfield/core/error.h"
+#include "semfield/core/stage.h"
+
+namespace semfield {
+namespace {
+
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+// The stage tilt and rotation of R = R₀·R_x(tilt)·R_z(rotation); nullopt if R is not of that
+// form (R₀ᵀR = [[c, −s, 0], [cₜs, cₜc, −sₜ], [sₜs, sₜc, cₜ]]).
+std::optional<std::pair<double, double>> TiltAndRotation(const Eigen::Matrix3d& R) {
+  const Eigen::Matrix3d M = UntiltedRotation().transpose() * R;
+  if (std::abs(M(0, 2)) > 1e-9) return std::nullopt;
+  return std::pair{std::atan2(-M(1, 2), M(2, 2)) * kDegPerRad,
+                   std::atan2(-M(0, 1), M(0, 0)) * kDegPerRad};
+}
+
+}  // namespace
+
+void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
+                      const std::filesystem::path& folder) {
+  if (options.bits != 8 && options.bits != 16)
+    throw InputError("vendor TIFFs: bits must be 8 or 16");
+  const double pixel = options.pixel_size_um > 0 ? options.pixel_size_um
+                                                 : dataset.manifest.pixel_size_um.value_or(0);
+  if (!(pixel > 0)) throw InputError("vendor TIFFs: the pixel size is unknown");
+  std::filesystem::create_directories(folder);
+  int file_number = 0;
+  for (const View& view : dataset.views) {
+    const auto pose = TiltAndRotation(view.camera.R());
+    if (!pose)
+      throw InputError(fmt::format(
+          "view {:03d} is tilted about the stage's y axis, which a single-axis stage with rotation "
+          "cannot reproduce: simulate with --single-axis-stage",
+          view.index));
+    const int width = view.camera.width(), height = view.camera.height();
+    const int bar = options.data_bar_rows >= 0 ? options.data_bar_rows : std::max(1, height / 12);
+    AcquisitionMetadata m;
+    m.vendor = options.vendor;
+    m.pixel_size_um = pixel;
+    m.tilt_deg = pose->first;
+    m.rotation_deg = pose->second;
+    m.working_distance_mm = view.camera.projection() == Projection::kPinhole
+                                ? view.camera.K()(0, 0) * pixel / 1e3
+                                : 8.5;
+    m.voltage_kv = options.voltage_kv;
+    m.magnification = 127e3 / (width * pixel);  // against a 127 mm wide print, as vendors do
+    m.scan_rotation_deg = 0;
+    m.tilt_correction = false;
+    m.image_width = width;
+    m.image_height = height;
+    m.data_bar_rows = bar;
+    auto write = [&](const ByteImage& image, Channel channel) {
+      m.channel = channel;
+      m.detector.clear();
+      m.acquired = fmt::format("2026-12-17 10:{:02d}:{:02d}", file_number / 60, file_number % 60);
+      ++file_number;
+      TiffImage tiff;
+      tiff.width = width;
+      tiff.height = height + bar;
+      tiff.bits = options.bits;
+      tiff.pixels.assign(static_cast<std::size_t>(tiff.width) * tiff.height, 0);
+      const int scale = options.bits == 16 ? 257 : 1;
+      for (int r = 0; r < height; ++r)
+        for (int c = 0; c < width; ++c)
+          tiff.pixels[static_cast<std::size_t>(r) * width + c] =
+              static_cast<std::uint16_t>(image(r, c) * scale);
+      // The data bar: bright lettering on black, nothing import may keep.
+      for (int r = height; r < tiff.height; ++r)
+        for (int c = 0; c < width; ++c)
+          tiff.pixels[static_cast<std::size_t>(r) * width + c] =
+              ((r + c / 3) % 5 == 0) ? static_cast<std::uint16_t>(255 * scale) : 0;
+      const int tag = options.vendor == Vendor::kZeiss          ? kZeissTag
+                      : options.vendor == Vendor::kThermoFisher ? kThermoFisherTag
+                                                                : kTescanTag;
+      tiff.texts[tag] = FormatMetadata(m);
+      WriteTiff(folder / fmt::format("{}_{}.tif", ViewFileStem(view.index), channel.Name()), tiff);
+    };
+    if (view.se) write(*view.se, Channel{true, 0});
+    for (std::size_t q = 0; q < view.segments.size(); ++q)
+      write(view.segments[q], Channel{false, static_cast<int>(q) + 1});
+  }
+}
+
+}  // namespace semfield

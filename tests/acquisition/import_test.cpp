@@ -1,0 +1,216 @@
+#include "semfield/acquisition/import.h"
+
+#include <cmath>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "sample_dataset.h"
+#include "semfield/acquisition/tiff_file.h"
+#include "semfield/acquisition/vendor_tiffs.h"
+#include "semfield/core/error.h"
+#include "semfield/io/dataset.h"
+#include "support/temp_dir.h"
+
+namespace semfield {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A small analytic acquisition on a single-axis stage (tilts −10°…10° about x), in µm.
+Dataset Acquisition(Projection projection, DetectorType detector) {
+  testing::SampleOptions o;
+  o.projection = projection;
+  o.detector = detector;
+  Dataset dataset = testing::MakeSampleDataset(o);
+  dataset.manifest.um_per_unit = 1;
+  return dataset;
+}
+
+std::string ErrorOf(const std::function<void()>& run) {
+  try {
+    run();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+bool Has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// The 8-bit map of import for 16-bit files of 8-bit × 257: the BSE images' range stretched.
+std::uint8_t Mapped(int v8, int lo8, int hi8) {
+  return static_cast<std::uint8_t>(std::lround(255.0 * (v8 - lo8) / (hi8 - lo8)));
+}
+
+void ExpectSameCameras(const Dataset& truth, const Dataset& imported) {
+  ASSERT_EQ(imported.views.size(), truth.views.size());
+  for (std::size_t v = 0; v < truth.views.size(); ++v) {
+    const Camera& a = truth.views[v].camera;
+    const Camera& b = imported.views[v].camera;
+    SCOPED_TRACE("view " + std::to_string(v + 1));
+    EXPECT_LT((a.R() - b.R()).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT(((a.K() - b.K()).array() / a.K().array().abs().max(1.0)).abs().maxCoeff(), 1e-9);
+    // Both are eucentric about the world origin; an orthographic camera's ray origins may lie
+    // on another plane along the beam.
+    EXPECT_LT(std::abs(a.t().x() - b.t().x()) + std::abs(a.t().y() - b.t().y()), 1e-9);
+    if (a.projection() == Projection::kPinhole) EXPECT_NEAR(a.t().z(), b.t().z(), 1e-9);
+    EXPECT_EQ(b.width(), a.width());
+    EXPECT_EQ(b.height(), a.height());
+  }
+}
+
+// simulate → vendor TIFFs (16-bit, a data bar) → import: the cameras equal the simulator's and
+// the images are the simulator's under import's one linear 8-bit map, for each vendor, both
+// projections and both detector layouts.
+TEST(Import, VendorTiffsRoundTrip) {
+  for (const Vendor vendor : {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan}) {
+    for (const Projection projection : {Projection::kOrthographic, Projection::kPinhole}) {
+      for (const DetectorType detector : {DetectorType::k4Q, DetectorType::k3Q}) {
+        SCOPED_TRACE(std::string(ToString(vendor)) + " " + std::string(ToString(projection)) + " " +
+                     std::string(ToString(detector)));
+        testing::TempDir dir;
+        const Dataset truth = Acquisition(projection, detector);
+        VendorTiffOptions tiff;
+        tiff.vendor = vendor;
+        tiff.pixel_size_um = 4.0 / truth.Width();  // MakeSampleDataset's pixel
+        WriteVendorTiffs(truth, tiff, dir / "tiff");
+        ImportOptions options;
+        options.projection = projection;
+        const ImportSummary summary = ImportAcquisition(dir / "tiff", options, dir / "dataset");
+        EXPECT_EQ(summary.detector, detector);
+        EXPECT_TRUE(summary.se_images);
+        const Dataset imported = ReadDataset(dir / "dataset");
+        EXPECT_FALSE(imported.HasCoarseDepth());
+        ExpectSameCameras(truth, imported);
+        int lo = 255, hi = 0;
+        for (const View& view : truth.views)
+          for (const ByteImage& s : view.segments) {
+            lo = std::min<int>(lo, s.minCoeff());
+            hi = std::max<int>(hi, s.maxCoeff());
+          }
+        for (std::size_t v = 0; v < truth.views.size(); ++v)
+          for (std::size_t q = 0; q < truth.views[v].segments.size(); ++q) {
+            const ByteImage& a = truth.views[v].segments[q];
+            const ByteImage& b = imported.views[v].segments[q];
+            ASSERT_EQ(b.rows(), a.rows());
+            for (Eigen::Index i = 0; i < a.size(); ++i)
+              ASSERT_EQ(b.data()[i], Mapped(a.data()[i], lo, hi))
+                  << "view " << v + 1 << " Q" << q + 1;
+          }
+        EXPECT_TRUE(fs::exists(dir / "dataset" / "import_report.json"));
+      }
+    }
+  }
+}
+
+class ImportProblems : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    truth_ = Acquisition(Projection::kOrthographic, DetectorType::k4Q);
+    VendorTiffOptions tiff;
+    tiff.vendor = Vendor::kZeiss;
+    tiff.pixel_size_um = truth_.views[0].camera.PixelSizeX();
+    WriteVendorTiffs(truth_, tiff, dir_ / "tiff");
+  }
+  // Rewrites one file through `edit`.
+  void Edit(const std::string& name, const std::function<void(TiffImage&)>& edit) {
+    TiffImage image = ReadTiff(dir_ / "tiff" / name);
+    edit(image);
+    WriteTiff(dir_ / "tiff" / name, image);
+  }
+  std::string& Text(TiffImage& image) { return image.texts.at(kZeissTag); }
+  ImportSummary Import(const ImportOptions& options = {}) {
+    return ImportAcquisition(dir_ / "tiff", options, dir_ / "dataset");
+  }
+
+  testing::TempDir dir_;
+  Dataset truth_;
+};
+
+// A file without a stage tilt names the file and the field, with the views.csv line that
+// would supply it; that line then does.
+TEST_F(ImportProblems, AMissingTiltIsNamedAndViewsCsvSuppliesIt) {
+  double tilt = 0;
+  Edit("002_Q1.tif", [&](TiffImage& image) {
+    std::string& text = Text(image);
+    const auto at = text.find("AP_STAGE_AT_T");
+    const auto value = text.find(" = ", at) + 3;
+    tilt = std::stod(text.substr(value));
+    text.erase(at, text.find("\r\n", text.find("\r\n", at) + 2) + 2 - at);
+  });
+  const std::string error = ErrorOf([&] { Import(); });
+  EXPECT_TRUE(Has(error, "002_Q1.tif: no stage tilt in the metadata")) << error;
+  EXPECT_TRUE(Has(error, "'file,tilt_deg' and the line '002_Q1.tif,10'")) << error;
+  std::ofstream(dir_ / "tiff" / "views.csv") << "file,tilt_deg\n002_Q1.tif," << tilt << "\n";
+  const ImportSummary summary = Import();
+  EXPECT_EQ(summary.views, 5);
+  ExpectSameCameras(truth_, ReadDataset(dir_ / "dataset"));
+}
+
+// A file another program re-saved transposed is turned back, and said so.
+TEST_F(ImportProblems, ATransposedFileIsTurnedBack) {
+  Edit("003_Q2.tif", [](TiffImage& image) {
+    TiffImage t = image;
+    std::swap(t.width, t.height);
+    for (int r = 0; r < t.height; ++r)
+      for (int c = 0; c < t.width; ++c) t.pixels[r * t.width + c] = image.at(c, r);
+    image = t;
+  });
+  const ImportSummary summary = Import();
+  bool said = false;
+  for (const ImportedFile& f : summary.files)
+    said |= f.transposed && f.path.filename() == "003_Q2.tif";
+  EXPECT_TRUE(said);
+  const Dataset imported = ReadDataset(dir_ / "dataset");
+  const Dataset reference = [&] {
+    testing::TempDir other;
+    VendorTiffOptions tiff;
+    tiff.pixel_size_um = truth_.views[0].camera.PixelSizeX();
+    WriteVendorTiffs(truth_, tiff, other / "tiff");
+    ImportAcquisition(other / "tiff", {}, other / "dataset");
+    return ReadDataset(other / "dataset");
+  }();
+  EXPECT_EQ(imported.views[2].segments[1], reference.views[2].segments[1]);
+}
+
+// --crop-bottom crops a data bar the metadata does not describe.
+TEST_F(ImportProblems, CropBottomOverridesTheMetadata) {
+  ImportOptions options;
+  options.crop_bottom = 10;
+  const ImportSummary summary = Import(options);
+  EXPECT_EQ(summary.height, truth_.Height() + truth_.Height() / 12 - 10);
+}
+
+TEST_F(ImportProblems, InconsistentAcquisitionsAreRefusedNamingTheFiles) {
+  auto expect = [&](const std::string& mention) {
+    const std::string error = ErrorOf([&] { Import(); });
+    EXPECT_TRUE(Has(error, mention)) << error;
+  };
+  // Another magnification.
+  Edit("004_SE.tif", [&](TiffImage& image) {
+    std::string& text = Text(image);
+    text.replace(text.find("Image Pixel Size = ") + 19, 1, "9");
+  });
+  expect("004_SE.tif: pixel size");
+  fs::remove(dir_ / "tiff" / "004_SE.tif");
+  // Tilt correction on.
+  Edit("001_SE.tif", [&](TiffImage& image) {
+    std::string& text = Text(image);
+    text.replace(text.find("Tilt Corrn. = Off"), 17, "Tilt Corrn. = On");
+  });
+  expect("001_SE.tif: was taken with tilt correction on");
+  fs::remove(dir_ / "tiff" / "001_SE.tif");
+  // Two Q1 images of one view.
+  fs::copy_file(dir_ / "tiff" / "002_Q1.tif", dir_ / "tiff" / "002_Q1_again.tif");
+  expect("Q1 of tilt");
+  fs::remove(dir_ / "tiff" / "002_Q1_again.tif");
+  // A view without one of its segments.
+  fs::remove(dir_ / "tiff" / "005_Q3.tif");
+  expect("has no Q3 image");
+}
+
+}  // namespace
+}  // namespace semfield

@@ -1,0 +1,120 @@
+#include "semfield/acquisition/vendor_metadata.h"
+
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "semfield/core/error.h"
+
+namespace semfield {
+namespace {
+
+// A SmartSEM tag as the microscope writes it: unlabelled numbers, then KEY / "Label = value"
+// pairs, CRLF, Latin-1 µ (0xB5) and ° (0xB0); the reference AP_PIXEL_SIZE differs from the
+// stored pixel.
+const std::string kZeiss =
+    "0\r\n0\r\n1\r\n2\r\nAP_PIXEL_SIZE\r\nPixel Size = 111.6 nm\r\nAP_IMAGE_PIXEL_SIZE\r\n"
+    "Image Pixel Size = 55.82 nm\r\nAP_STAGE_AT_T\r\nStage at T = -9.0 \xb0\r\nAP_STAGE_AT_R\r\n"
+    "Stage at R = 90.5 \xb0\r\nAP_WD\r\nWD = 8.5 mm\r\nAP_ACTUALKV\r\nEHT = 5.00 kV\r\nAP_MAG\r\n"
+    "Mag = 1.00 K X\r\nDP_DETECTOR_CHANNEL\r\nSignal A = 4QBSD\r\nDP_4QBSD_Q1\r\nQ1 = Off\r\n"
+    "DP_4QBSD_Q2\r\nQ2 = Off\r\nDP_4QBSD_Q3\r\nQ3 = On\r\nDP_4QBSD_Q4\r\nQ4 = Off\r\n"
+    "DP_IMAGE_STORE\r\nStore resolution = 2048 * 1536\r\nAP_SCANROTATION\r\n"
+    "Scan Rotation = 0.0 \xb0\r\nDP_TILT_CORRECTION\r\nTilt Corrn. = Off\r\nAP_DATE\r\n"
+    "Date :17 Dec 2026\r\nAP_TIME\r\nTime :10:11:12\r\nEND\r\n";
+
+TEST(VendorMetadata, ZeissFieldsByKey) {
+  const AcquisitionMetadata m = ParseZeissMetadata(kZeiss, "a.tif");
+  EXPECT_DOUBLE_EQ(*m.pixel_size_um, 0.05582);  // the stored pixel, not AP_PIXEL_SIZE
+  EXPECT_DOUBLE_EQ(*m.tilt_deg, -9.0);
+  EXPECT_DOUBLE_EQ(*m.rotation_deg, 90.5);
+  EXPECT_DOUBLE_EQ(*m.working_distance_mm, 8.5);
+  EXPECT_DOUBLE_EQ(*m.voltage_kv, 5.0);
+  EXPECT_DOUBLE_EQ(*m.magnification, 1000);
+  EXPECT_EQ(*m.image_width, 2048);
+  EXPECT_EQ(*m.image_height, 1536);
+  EXPECT_FALSE(*m.tilt_correction);
+  ASSERT_TRUE(m.channel);
+  EXPECT_EQ(m.channel->Name(), "Q3");
+  EXPECT_EQ(m.acquired, "17 Dec 2026 10:11:12");
+
+  // UTF-8 µ and °, LF line ends, an SE detector.
+  std::string utf8 =
+      "AP_IMAGE_PIXEL_SIZE\nImage Pixel Size = 0.25 \xc2\xb5m\nAP_STAGE_AT_T\nStage at T = 12 "
+      "\xc2\xb0\nDP_DETECTOR_CHANNEL\nSignal A = SE2\n";
+  const AcquisitionMetadata u = ParseZeissMetadata(utf8, "b.tif");
+  EXPECT_DOUBLE_EQ(*u.pixel_size_um, 0.25);
+  EXPECT_DOUBLE_EQ(*u.tilt_deg, 12);
+  EXPECT_TRUE(u.channel && u.channel->se);
+  EXPECT_FALSE(u.rotation_deg);
+
+  try {
+    ParseZeissMetadata("AP_WD\nWD = far mm\n", "c.tif");
+    FAIL() << "a bad number was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("c.tif: field AP_WD = 'far mm' is not a number"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(ParseZeissMetadata("AP_WD\nWD = 8 furlongs\n", "d.tif"), InputError);
+}
+
+TEST(VendorMetadata, ThermoFisherIniInSiUnits) {
+  const std::string fei =
+      "[User]\r\nDate=12/17/2026\r\nTime=10:11:12 AM\r\n[Beam]\r\nHV=10000\r\n[Stage]\r\n"
+      "StageT=0.17453292519943295\r\nStageR=-1.5707963267948966\r\nWorkingDistance=0.0101\r\n"
+      "[Scan]\r\nPixelWidth=2.5e-08\r\nPixelHeight=2.5e-08\r\n[Detectors]\r\nName=CBS\r\n"
+      "Mode=B\r\n[Image]\r\nResolutionX=1536\r\nResolutionY=1024\r\n[PrivateFei]\r\n"
+      "DatabarHeight=70\r\n[EBeam]\r\nTiltCorrectionIsOn=yes\r\n";
+  const AcquisitionMetadata m = ParseThermoFisherMetadata(fei, "f.tif");
+  EXPECT_DOUBLE_EQ(*m.pixel_size_um, 0.025);
+  EXPECT_NEAR(*m.tilt_deg, 10, 1e-12);
+  EXPECT_NEAR(*m.rotation_deg, -90, 1e-12);
+  EXPECT_DOUBLE_EQ(*m.working_distance_mm, 10.1);
+  EXPECT_DOUBLE_EQ(*m.voltage_kv, 10);
+  EXPECT_EQ(*m.data_bar_rows, 70);
+  EXPECT_EQ(*m.image_height, 1024);
+  EXPECT_TRUE(*m.tilt_correction);
+  EXPECT_EQ(m.channel->Name(), "Q2");
+  const AcquisitionMetadata etd =
+      ParseThermoFisherMetadata("[Detectors]\nName=ETD\nMode=SE\n", "g");
+  EXPECT_TRUE(etd.channel && etd.channel->se);
+  EXPECT_THROW(ParseThermoFisherMetadata("[Scan]\nPixelWidth=1e-8\nPixelHeight=2e-8\n", "h"),
+               InputError);
+}
+
+// What FormatMetadata writes, each vendor's parser reads back.
+TEST(VendorMetadata, FormatThenParseIsTheSame) {
+  for (const Vendor vendor : {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan}) {
+    for (const Channel channel : {Channel{true, 0}, Channel{false, 1}, Channel{false, 3}}) {
+      AcquisitionMetadata m;
+      m.vendor = vendor;
+      m.pixel_size_um = 0.123456789012;
+      m.tilt_deg = -37.5;
+      m.rotation_deg = 90;
+      m.working_distance_mm = 7.25;
+      m.voltage_kv = 3;
+      m.magnification = 2500;
+      m.image_width = 640;
+      m.image_height = 480;
+      m.data_bar_rows = 40;
+      m.channel = channel;
+      const AcquisitionMetadata back = ParseMetadata(vendor, FormatMetadata(m), "x");
+      SCOPED_TRACE(std::string(ToString(vendor)) + " " + channel.Name());
+      EXPECT_NEAR(*back.pixel_size_um, *m.pixel_size_um, 1e-12);
+      EXPECT_NEAR(*back.tilt_deg, *m.tilt_deg, 1e-9);
+      EXPECT_NEAR(*back.rotation_deg, *m.rotation_deg, 1e-9);
+      EXPECT_NEAR(*back.working_distance_mm, *m.working_distance_mm, 1e-12);
+      EXPECT_NEAR(*back.voltage_kv, 3, 1e-12);
+      ASSERT_TRUE(back.channel);
+      EXPECT_EQ(back.channel->Name(), channel.Name());
+      if (vendor == Vendor::kZeiss) {
+        EXPECT_EQ(*back.image_height, 480);
+      } else {
+        EXPECT_EQ(*back.data_bar_rows, 40);
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace semfield
