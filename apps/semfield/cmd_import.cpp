@@ -8,6 +8,9 @@
 #include "commands.h"
 #include "semfield/acquisition/import.h"
 #include "semfield/core/error.h"
+#include "semfield/geometry/ray_caster.h"
+#include "semfield/io/mesh_io.h"
+#include "semfield/sim/coarse_geometry.h"
 
 namespace semfield::cli {
 namespace {
@@ -17,6 +20,7 @@ struct ImportArgs {
   std::vector<double> azimuths;
   int crop_bottom = -1;
   std::string name;
+  std::string coarse_mesh, mesh_unit = "um", colmap;
   bool overwrite = false;
 };
 
@@ -31,6 +35,24 @@ int RunImport(const ImportArgs& args) {
     options.specimen = ParseEnum<SpecimenClass>(args.specimen_class);
   options.name = args.name;
   options.overwrite = args.overwrite;
+  if (!args.colmap.empty()) options.colmap_model = args.colmap;
+  if (!args.coarse_mesh.empty()) {
+    TriangleMesh mesh = ReadMesh(args.coarse_mesh);
+    const double um = MicrometresPerUnit(args.mesh_unit);
+    for (Eigen::Vector3d& v : mesh.vertices) v *= um;
+    options.coarse_depth = [mesh = std::move(mesh), &args](Dataset& dataset) {
+      const RayCaster caster(mesh, false);
+      for (View& view : dataset.views) {
+        CoarseDepth depth = RenderCoarseDepth(caster, view.camera);
+        if (!(depth.depth.array() == depth.depth.array()).any())
+          throw InputError(args.coarse_mesh + ": view " + ViewFileStem(view.index) +
+                           " does not see the mesh (it must lie in the dataset's frame: µm, "
+                           "origin at the eucentric point, z up)");
+        view.depth = std::move(depth.depth);
+        view.confidence = std::move(depth.confidence);
+      }
+    };
+  }
   const ImportSummary summary = ImportAcquisition(args.folder, options, args.output);
   spdlog::info("read {} files: {} views of {}x{} px at {:.5g} µm/px, {}-BSE{}",
                summary.files.size(), summary.views, summary.width, summary.height,
@@ -62,6 +84,14 @@ Command AddImportCommand(CLI::App& app) {
                   "Rows of data bar to crop (default: from the metadata)");
   cmd->add_option("--specimen-class", args->specimen_class, "TPL, pollen, SiC or other");
   cmd->add_option("--name", args->name, "Dataset name (default: the folder's)");
+  cmd->add_option("--colmap", args->colmap,
+                  "COLMAP text model (cameras.txt, images.txt) of these files: its cameras "
+                  "replace the nominal ones");
+  cmd->add_option("--coarse-mesh", args->coarse_mesh,
+                  "Coarse geometry as a mesh (.ply, .obj, .stl) in the dataset's frame: its "
+                  "depth and confidence are rendered into every view");
+  cmd->add_option("--mesh-unit", args->mesh_unit, "Unit of the mesh: nm, um, mm, m")
+      ->capture_default_str();
   return {cmd, [args] { return RunImport(*args); }};
 }
 

@@ -38,14 +38,6 @@ struct SimulateArgs {
   SimulationOptions options;
 };
 
-double MicrometresPerUnit(const std::string& unit) {
-  if (unit == "nm") return 1e-3;
-  if (unit == "um") return 1.0;
-  if (unit == "mm") return 1e3;
-  if (unit == "m") return 1e6;
-  ThrowSettingError("mesh-unit", "unknown unit '" + unit + "' (valid: nm, um, mm, m)");
-}
-
 // "x:-10,y:5,none:0" → the view list.
 std::vector<ViewTilt> ParseViews(const std::string& text) {
   std::vector<ViewTilt> views;
@@ -132,6 +124,14 @@ int RunSimulate(SimulateArgs& args) {
 }
 
 }  // namespace
+
+double MicrometresPerUnit(const std::string& unit) {
+  if (unit == "nm") return 1e-3;
+  if (unit == "um") return 1.0;
+  if (unit == "mm") return 1e3;
+  if (unit == "m") return 1e6;
+  ThrowSettingError("mesh-unit", "unknown unit '" + unit + "' (valid: nm, um, mm, m)");
+}
 
 Command AddSimulateCommand(CLI::App& app) {
   auto args = std::make_shared<SimulateArgs>();

@@ -2,6 +2,7 @@
 // Each subcommand registers its options on the CLI11 app and returns the action that runs
 // it once parsing has bound them.
 #include <functional>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -19,5 +20,8 @@ Command AddEvalCommand(CLI::App& app);
 Command AddSimulateCommand(CLI::App& app);
 Command AddBaselineCommand(CLI::App& app);
 Command AddImportCommand(CLI::App& app);
+
+// µm per unit of a mesh file ("nm", "um", "mm", "m"); InputError naming --mesh-unit otherwise.
+double MicrometresPerUnit(const std::string& unit);
 
 }  // namespace semfield::cli

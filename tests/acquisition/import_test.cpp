@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "sample_dataset.h"
 #include "semfield/acquisition/tiff_file.h"
@@ -104,6 +105,59 @@ TEST(Import, VendorTiffsRoundTrip) {
       }
     }
   }
+}
+
+// A COLMAP text model of the files (in COLMAP's own frame: here the cameras moved by a
+// similarity) replaces the nominal cameras, view by view, by file name.
+TEST(Import, ColmapCamerasReplaceTheNominalOnes) {
+  testing::TempDir dir;
+  const Dataset truth = Acquisition(Projection::kOrthographic, DetectorType::k4Q);
+  VendorTiffOptions tiff;
+  tiff.vendor = Vendor::kThermoFisher;
+  tiff.pixel_size_um = 4.0 / truth.Width();
+  WriteVendorTiffs(truth, tiff, dir / "tiff");
+  // COLMAP's frame: world rotated by 30° about z, scaled by 3, shifted.
+  const Eigen::Matrix3d W = Eigen::AngleAxisd(0.5236, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const double scale = 3;
+  const Eigen::Vector3d shift(1, -2, 0.5);
+  std::vector<Camera> expected;
+  fs::create_directories(dir / "colmap");
+  std::ofstream cameras(dir / "colmap" / "cameras.txt"), images(dir / "colmap" / "images.txt");
+  cameras << "# Camera list with one line of data per camera:\n";
+  images << "# Image list with two lines of data per image:\n";
+  for (const View& view : truth.views) {
+    // Points x_c = 3·W·x − shift of COLMAP's world, a pinhole of 5000 px focal length.
+    Eigen::Matrix3d K;
+    K << 5000, 0, 12.25, 0, 5001, 8.5, 0, 0, 1;
+    const Eigen::Matrix3d R = view.camera.R() * W.transpose();
+    const Eigen::Vector3d t = scale * view.camera.t() + R * shift;
+    expected.emplace_back(Projection::kPinhole, K, R, t, truth.Width(), truth.Height());
+    const Eigen::Quaterniond q(R);
+    cameras << view.index << " PINHOLE " << truth.Width() << " " << truth.Height()
+            << " 5000 5001 12.25 8.5\n";
+    images.precision(17);
+    images << view.index << " " << q.w() << " " << q.x() << " " << q.y() << " " << q.z() << " "
+           << t.x() << " " << t.y() << " " << t.z() << " " << view.index << " "
+           << ViewFileStem(view.index) << "_Q1.png\n\n";
+  }
+  cameras.close();
+  images.close();
+  ImportOptions options;
+  options.colmap_model = dir / "colmap";
+  ImportAcquisition(dir / "tiff", options, dir / "dataset");
+  const Dataset imported = ReadDataset(dir / "dataset");
+  EXPECT_EQ(imported.manifest.projection, Projection::kPinhole);
+  EXPECT_FALSE(imported.manifest.um_per_unit);
+  for (std::size_t v = 0; v < expected.size(); ++v) {
+    EXPECT_LT((imported.views[v].camera.R() - expected[v].R()).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((imported.views[v].camera.t() - expected[v].t()).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_EQ(imported.views[v].camera.K(), expected[v].K());
+  }
+  // A model that lacks a view is refused, naming it.
+  std::ofstream(dir / "colmap" / "images.txt") << "1 1 0 0 0 0 0 1 1 001_SE.png\n\n";
+  const std::string error =
+      ErrorOf([&] { ImportAcquisition(dir / "tiff", options, dir / "dataset"); });
+  EXPECT_TRUE(Has(error, "images.txt: registers none of the files of tilt")) << error;
 }
 
 class ImportProblems : public ::testing::Test {

@@ -8,10 +8,12 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 
 #include "run_semfield.h"
 #include "sample_dataset.h"
+#include "semfield/io/mesh_io.h"
 #include "semfield/io/npz.h"
 #include "support/temp_dir.h"
 
@@ -90,6 +92,38 @@ TEST(Cli, ImportThenInfoOnSimulatedVendorTiffs) {
       RunSemfield("import " + (dir / "bare").string() + " -o " + (dir / "bare_out").string());
   EXPECT_EQ(bare.status, 2) << bare.output;
   EXPECT_NE(bare.output.find("x.tif: not a readable TIFF file"), std::string::npos) << bare.output;
+}
+
+// TIFFs plus a coarse mesh in the dataset's frame (the simulator's coarse geometry, moved so
+// that the eucentric point is the origin): the imported dataset has depth in every view and
+// reconstructs.
+TEST(Cli, ImportWithACoarseMeshReconstructs) {
+  testing::TempDir dir;
+  const testing::CliResult sim = RunSemfield(
+      "simulate --specimen terrace --size 48 36 --tilt-min -15 --tilt-max 15 --tilt-step 15 "
+      "--shadow-rays 4 --no-se --single-axis-stage --tiff zeiss -o " +
+      (dir / "sim").string());
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  const nlohmann::json simulation =
+      nlohmann::json::parse(testing::Slurp(dir / "sim" / "truth" / "simulation.json"));
+  const Eigen::Vector3d centre(simulation["rotation_centre"][0], simulation["rotation_centre"][1],
+                               simulation["rotation_centre"][2]);
+  TriangleMesh coarse = ReadMesh(dir / "sim" / "truth" / "coarse_mesh.ply");
+  for (Eigen::Vector3d& v : coarse.vertices) v -= centre;
+  WriteMesh(dir / "coarse.ply", coarse);
+  const testing::CliResult imported =
+      RunSemfield("import " + (dir / "sim" / "tiff").string() + " -o " + (dir / "data").string() +
+                  " --coarse-mesh " + (dir / "coarse.ply").string());
+  ASSERT_EQ(imported.status, 0) << imported.output;
+  const testing::CliResult info = RunSemfield("info " + (dir / "data").string());
+  ASSERT_EQ(info.status, 0) << info.output;
+  EXPECT_NE(info.output.find("from coarse depth"), std::string::npos) << info.output;
+  const testing::CliResult rec = RunSemfield(
+      "reconstruct " + (dir / "data").string() + " -o " + (dir / "rec").string() +
+      " train.steps=4 field.log2_table_size=12 render.target_samples=4096 "
+      "occupancy.resolution=32 extract.resolution=64 output.view_map_stride=4");
+  ASSERT_EQ(rec.status, 0) << rec.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "rec" / "mesh_um.ply"));
 }
 
 TEST(Cli, PlanPrintsThirtySevenPoses) {

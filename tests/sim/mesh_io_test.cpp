@@ -59,6 +59,29 @@ TEST(MeshIo, ReadsAsciiPlyWithExtraPropertiesAndQuads) {
   EXPECT_EQ(mesh.vertices[2], Eigen::Vector3d(1, 1, 0));
 }
 
+// Element counts beyond what the file can hold (found by the mesh fuzzer: an element of no
+// properties and 66 trillion items looped for minutes) are cheap: skipped when there is
+// nothing to read, refused otherwise.
+TEST(MeshIo, PlyElementCountsAreBoundedByTheFile) {
+  testing::TempDir dir;
+  const std::string body =
+      "element vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\n";
+  WriteText(dir / "empty_element.ply", "ply\nformat ascii 1.0\nelement note 66666666666666\n" +
+                                           body + "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_EQ(ReadMesh(dir / "empty_element.ply").triangles.size(), 1u);
+  WriteText(dir / "huge.ply",
+            "ply\nformat binary_little_endian 1.0\nelement vertex 66666666666666\n"
+            "property float x\nproperty float y\nproperty float z\nend_header\n");
+  try {
+    ReadMesh(dir / "huge.ply");
+    FAIL() << "a huge element count was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("more than the file holds"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(MeshIo, ReadsObjCornersAndNegativeIndices) {
   testing::TempDir dir;
   WriteText(dir / "a.obj",

@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "semfield/acquisition/colmap_model.h"
 #include "semfield/acquisition/tiff_file.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stage.h"
@@ -278,6 +279,45 @@ ByteImage To8Bit(const TiffImage& image, std::pair<double, double> range) {
   return out;
 }
 
+// The cameras of a COLMAP model in place of the nominal ones, by the file names of each view.
+void UseColmapCameras(const fs::path& model, const std::vector<std::string>& order,
+                      const std::map<std::string, std::vector<LoadedFile*>>& groups,
+                      Dataset& dataset, ImportSummary& summary) {
+  const std::map<std::string, ColmapImage> images = ReadColmapModel(model);
+  std::map<std::string, const ColmapImage*> by_stem;
+  for (const auto& [name, image] : images) by_stem[fs::path(name).stem().string()] = &image;
+  bool distortion = false;
+  for (std::size_t v = 0; v < order.size(); ++v) {
+    const ColmapImage* found = nullptr;
+    for (const LoadedFile* f : groups.at(order[v])) {
+      const auto it = by_stem.find(f->info.path.stem().string());
+      if (it != by_stem.end()) found = it->second;
+    }
+    const LoadedFile& lead = *groups.at(order[v]).front();
+    if (!found)
+      ThrowFileError(model / "images.txt",
+                     fmt::format("registers none of the files of {} ({}, ...)", order[v],
+                                 lead.info.path.filename().string()));
+    View& view = dataset.views[v];
+    if (found->width != view.camera.width() || found->height != view.camera.height())
+      ThrowFileError(model / "cameras.txt",
+                     fmt::format("{}'s camera is {}x{}, the image (without the data bar) {}x{}",
+                                 lead.info.path.filename().string(), found->width, found->height,
+                                 view.camera.width(), view.camera.height()));
+    view.camera =
+        Camera(Projection::kPinhole, found->K, found->R, found->t, found->width, found->height);
+    distortion |= found->has_distortion;
+  }
+  dataset.manifest.projection = Projection::kPinhole;
+  dataset.manifest.pixel_size_um.reset();
+  dataset.manifest.um_per_unit.reset();
+  summary.assumptions.push_back("cameras from the COLMAP model " + model.string() +
+                                ": scene units are COLMAP's (µm per unit unknown)");
+  if (distortion)
+    summary.assumptions.push_back(
+        "the COLMAP cameras' lens distortion is dropped (semfield models none)");
+}
+
 }  // namespace
 
 Camera StageCamera(Projection projection, double tilt_deg, double rotation_deg, double pixel_um,
@@ -426,6 +466,9 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
     dataset.views.push_back(std::move(view));
   }
 
+  if (options.colmap_model)
+    UseColmapCameras(*options.colmap_model, order, groups, dataset, summary);
+  if (options.coarse_depth) options.coarse_depth(dataset);
   OutputFolder out(output, "import");
   out.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "import_report.json"},
                  options.overwrite);

@@ -12,12 +12,14 @@
 // R = diag(1, −1, −1)·R_x(tilt)·R_z(rotation) (core/stage.h); orthographic with the pixel
 // size (µm, um_per_unit 1), or pinhole with f = WD / pixel and the centre WD away.
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "semfield/acquisition/vendor_metadata.h"
 #include "semfield/core/camera.h"
+#include "semfield/io/dataset.h"
 #include "semfield/io/manifest.h"
 
 namespace semfield {
@@ -33,6 +35,13 @@ struct ImportOptions {
   SpecimenClass specimen = SpecimenClass::kOther;
   std::string name;        // unset: the folder's name
   bool overwrite = false;  // the output folder contract of docs/reliability.md
+  // A COLMAP text model (cameras.txt, images.txt) whose images are files of this folder
+  // (matched by file name, any extension): its calibrated pinhole cameras replace the nominal
+  // ones; the scale is then COLMAP's (um_per_unit unknown) and distortion is dropped.
+  std::optional<std::filesystem::path> colmap_model;
+  // Called with the dataset before it is written, to give its views coarse depth (the CLI's
+  // --coarse-mesh renders a mesh into every view); unset: cameras only.
+  std::function<void(Dataset&)> coarse_depth;
 };
 
 // What was read from one file and what it became.

@@ -298,6 +298,13 @@ TriangleMesh ReadPly(const fs::path& path) {
         if (element.properties[k].name == std::string(1, "xyz"[a])) xyz[a] = static_cast<int>(k);
     if (is_vertex && (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0))
       ThrowFileError(path, "PLY vertex element lacks x, y or z");
+    // Each item takes at least a byte per property: a count beyond the file is corrupt (and
+    // an element without properties holds nothing to read, however many items it declares).
+    if (element.properties.empty()) continue;
+    if (element.count > static_cast<std::int64_t>(bytes.size() - offset))
+      ThrowFileError(path, "PLY element '" + element.name + "' declares " +
+                               std::to_string(element.count) +
+                               " items, more than the file holds (truncated or corrupt)");
     for (std::int64_t i = 0; i < element.count; ++i) {
       Eigen::Vector3d v = Eigen::Vector3d::Zero();
       for (size_t k = 0; k < element.properties.size(); ++k) {
