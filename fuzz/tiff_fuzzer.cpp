@@ -34,7 +34,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const semfield::InputError&) {
   }
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  for (const Vendor vendor : {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan}) {
+  for (const Vendor vendor :
+       {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan, Vendor::kHitachi, Vendor::kJeol}) {
     try {
       const semfield::AcquisitionMetadata m = semfield::ParseMetadata(vendor, text, "fuzz");
       (void)semfield::FormatMetadata(m);

@@ -70,7 +70,7 @@ Command AddImportCommand(CLI::App& app) {
   auto args = std::make_shared<ImportArgs>();
   CLI::App* cmd = app.add_subcommand(
       "import",
-      "A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN) to a dataset with cameras");
+      "A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN, Hitachi, JEOL) to a dataset with cameras");
   cmd->add_option("folder", args->folder, "Folder of .tif files (and views.csv)")->required();
   cmd->add_option("-o,--output", args->output, "Dataset folder to write")->required();
   cmd->add_flag("--overwrite", args->overwrite,

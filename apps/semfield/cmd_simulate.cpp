@@ -165,8 +165,8 @@ Command AddSimulateCommand(CLI::App& app) {
   cmd->add_flag("--single-axis-stage", o.stage.single_axis,
                 "Second series on a stage with one tilt axis: rotated 90°, then tilted about x");
   cmd->add_option("--tiff", args->tiff,
-                  "Also write the acquisition as a microscope's TIFFs into OUT/tiff: zeiss, fei "
-                  "or tescan (needs --single-axis-stage)");
+                  "Also write the acquisition as a microscope's TIFFs into OUT/tiff: zeiss, fei, "
+                  "tescan, hitachi or jeol (needs --single-axis-stage)");
   cmd->add_option("--tiff-bits", args->tiff_bits, "Bits per sample of those TIFFs: 8 or 16")
       ->capture_default_str();
   cmd->add_option("--tilt-step", o.stage.tilt_step_deg, "Stage tilt step, degrees")

@@ -67,7 +67,8 @@ void ExpectSameCameras(const Dataset& truth, const Dataset& imported) {
 // the images are the simulator's under import's one linear 8-bit map, for each vendor, both
 // projections and both detector layouts.
 TEST(Import, VendorTiffsRoundTrip) {
-  for (const Vendor vendor : {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan}) {
+  for (const Vendor vendor :
+       {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan, Vendor::kHitachi, Vendor::kJeol}) {
     for (const Projection projection : {Projection::kOrthographic, Projection::kPinhole}) {
       for (const DetectorType detector : {DetectorType::k4Q, DetectorType::k3Q}) {
         SCOPED_TRACE(std::string(ToString(vendor)) + " " + std::string(ToString(projection)) + " " +

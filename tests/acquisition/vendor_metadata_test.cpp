@@ -83,8 +83,38 @@ TEST(VendorMetadata, ThermoFisherIniInSiUnits) {
 }
 
 // What FormatMetadata writes, each vendor's parser reads back.
+// Hitachi and JEOL sidecars as their software writes them.
+TEST(VendorMetadata, HitachiAndJeolSidecars) {
+  const AcquisitionMetadata h = ParseHitachiMetadata(
+      "[SemImageFile]\r\nInstructName=SU8230\r\nDataSize=1280x960\r\nPixelSize=19.84375\r\n"
+      "SignalName=SE(U)\r\nAcceleratingVoltage=5000 Volt\r\nWorkingDistance=8000 um\r\n"
+      "StagePositionR=0.5\r\nStagePositionT=-10\r\n",
+      "h.txt");
+  EXPECT_DOUBLE_EQ(*h.pixel_size_um, 0.01984375);
+  EXPECT_DOUBLE_EQ(*h.tilt_deg, -10);
+  EXPECT_DOUBLE_EQ(*h.rotation_deg, 0.5);
+  EXPECT_DOUBLE_EQ(*h.working_distance_mm, 8);
+  EXPECT_DOUBLE_EQ(*h.voltage_kv, 5);
+  EXPECT_EQ(*h.image_width, 1280);
+  EXPECT_TRUE(h.channel && h.channel->se);
+  const AcquisitionMetadata j = ParseJeolMetadata(
+      "$CM_FORMAT JEOL/SEM\n$CM_SIGNAL BEI2\n$CM_FULL_SIZE 1280 960\n$$SM_MICRON_BAR 128\n"
+      "$$SM_MICRON_MARKER 10um\n$CM_ACCEL_VOLT 15.0\n",
+      "j.txt");
+  EXPECT_DOUBLE_EQ(*j.pixel_size_um, 10.0 / 128);
+  EXPECT_EQ(*j.image_height, 960);
+  EXPECT_DOUBLE_EQ(*j.voltage_kv, 15);
+  EXPECT_EQ(j.channel->Name(), "Q2");
+  EXPECT_FALSE(j.tilt_deg);
+  EXPECT_EQ(SidecarVendor("x\n[SemImageFile]\n"), Vendor::kHitachi);
+  EXPECT_EQ(SidecarVendor("$CM_FORMAT JEOL/SEM\n"), Vendor::kJeol);
+  EXPECT_EQ(SidecarVendor("[MAIN]\nPixelSizeX=1e-8\n"), Vendor::kTescan);
+  EXPECT_FALSE(SidecarVendor("notes about the sample"));
+}
+
 TEST(VendorMetadata, FormatThenParseIsTheSame) {
-  for (const Vendor vendor : {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan}) {
+  for (const Vendor vendor :
+       {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan, Vendor::kHitachi, Vendor::kJeol}) {
     for (const Channel channel : {Channel{true, 0}, Channel{false, 1}, Channel{false, 3}}) {
       AcquisitionMetadata m;
       m.vendor = vendor;
@@ -101,16 +131,18 @@ TEST(VendorMetadata, FormatThenParseIsTheSame) {
       const AcquisitionMetadata back = ParseMetadata(vendor, FormatMetadata(m), "x");
       SCOPED_TRACE(std::string(ToString(vendor)) + " " + channel.Name());
       EXPECT_NEAR(*back.pixel_size_um, *m.pixel_size_um, 1e-12);
-      EXPECT_NEAR(*back.tilt_deg, *m.tilt_deg, 1e-9);
-      EXPECT_NEAR(*back.rotation_deg, *m.rotation_deg, 1e-9);
+      if (vendor != Vendor::kJeol) {  // JEOL's text holds no stage position
+        EXPECT_NEAR(*back.tilt_deg, *m.tilt_deg, 1e-9);
+        EXPECT_NEAR(*back.rotation_deg, *m.rotation_deg, 1e-9);
+      }
       EXPECT_NEAR(*back.working_distance_mm, *m.working_distance_mm, 1e-12);
       EXPECT_NEAR(*back.voltage_kv, 3, 1e-12);
       ASSERT_TRUE(back.channel);
       EXPECT_EQ(back.channel->Name(), channel.Name());
-      if (vendor == Vendor::kZeiss) {
-        EXPECT_EQ(*back.image_height, 480);
-      } else {
+      if (vendor == Vendor::kThermoFisher || vendor == Vendor::kTescan) {
         EXPECT_EQ(*back.data_bar_rows, 40);
+      } else {
+        EXPECT_EQ(*back.image_height, 480);  // the data bar lies below the recorded size
       }
     }
   }

@@ -147,11 +147,16 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
       text = f.image.texts.at(tag);
     }
   }
-  const fs::path sidecar = fs::path(path).replace_extension(".hdr");
-  if (!vendor && fs::exists(sidecar)) {
-    vendor = Vendor::kTescan;
+  // Else a sidecar: TESCAN's .hdr, Hitachi's or JEOL's .txt, told apart by their text.
+  for (const char* extension : {".hdr", ".txt"}) {
+    const fs::path sidecar = fs::path(path).replace_extension(extension);
+    if (vendor || !fs::exists(sidecar)) continue;
     std::ifstream in(sidecar, std::ios::binary);
-    text.assign(std::istreambuf_iterator<char>(in), {});
+    std::string sidecar_text((std::istreambuf_iterator<char>(in)), {});
+    if (const auto v = SidecarVendor(sidecar_text)) {
+      vendor = v;
+      text = std::move(sidecar_text);
+    }
   }
   AcquisitionMetadata& m = f.info.metadata;
   if (vendor) {

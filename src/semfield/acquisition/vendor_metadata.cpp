@@ -309,6 +309,119 @@ AcquisitionMetadata ParseTescanMetadata(std::string_view text, const std::string
   return m;
 }
 
+namespace {
+
+// A detector name's segment: a trailing digit 1..4 ("BSE2", "BEI3"); 0 if none.
+int TrailingSegment(std::string_view name) {
+  const std::string n = Lower(Trim(name));
+  return !n.empty() && n.back() >= '1' && n.back() <= '4' ? n.back() - '0' : 0;
+}
+
+std::optional<Channel> SegmentOfDetector(const std::string& name) {
+  if (const int segment = TrailingSegment(name)) return Channel{false, segment};
+  return std::nullopt;
+}
+
+std::optional<std::pair<int, int>> ReadSize(const std::string& text, const char* format) {
+  int w = 0, h = 0;
+  if (std::sscanf(text.c_str(), format, &w, &h) != 2 || w <= 0 || h <= 0) return std::nullopt;
+  return std::pair{w, h};
+}
+
+}  // namespace
+
+AcquisitionMetadata ParseHitachiMetadata(std::string_view text, const std::string& what) {
+  AcquisitionMetadata m;
+  m.vendor = Vendor::kHitachi;
+  m.fields = IniPairs(text);
+  auto get = [&](const char* key) -> const std::string* {
+    const auto it = m.fields.find(std::string("SemImageFile.") + key);
+    return it == m.fields.end() ? nullptr : &it->second;
+  };
+  if (auto v = get("PixelSize")) m.pixel_size_um = ReadQuantity(*v, "PixelSize", what).value * 1e-3;
+  if (auto v = get("StagePositionT")) m.tilt_deg = ReadQuantity(*v, "StagePositionT", what).value;
+  if (auto v = get("StagePositionR"))
+    m.rotation_deg = ReadQuantity(*v, "StagePositionR", what).value;
+  if (auto v = get("WorkingDistance")) {
+    Quantity q = ReadQuantity(*v, "WorkingDistance", what);
+    if (q.unit.empty()) q.unit = "um";
+    m.working_distance_mm = LengthInUm(q, "WorkingDistance", what) / 1e3;
+  }
+  if (auto v = get("AcceleratingVoltage"))
+    m.voltage_kv = ReadQuantity(*v, "AcceleratingVoltage", what).value / 1e3;
+  if (auto v = get("Magnification"))
+    m.magnification = ReadQuantity(*v, "Magnification", what).value;
+  if (auto v = get("DataSize")) {
+    const auto size = ReadSize(*v, "%dx%d");
+    if (!size) throw InputError(what + ": field DataSize = '" + *v + "' is not 'WIDTHxHEIGHT'");
+    m.image_width = size->first;
+    m.image_height = size->second;
+  }
+  if (auto v = get("SignalName")) {
+    m.detector = *v;
+    m.channel = Lower(*v).rfind("se", 0) == 0 ? std::optional<Channel>(Channel{true, 0})
+                                              : SegmentOfDetector(*v);
+  }
+  const std::string* date = get("Date");
+  const std::string* time = get("Time");
+  m.acquired = (date ? *date : "") + (date && time ? " " : "") + (time ? *time : "");
+  return m;
+}
+
+AcquisitionMetadata ParseJeolMetadata(std::string_view text, const std::string& what) {
+  AcquisitionMetadata m;
+  m.vendor = Vendor::kJeol;
+  for (std::string_view line : Lines(text)) {
+    line = Trim(line);
+    if (line.empty() || line[0] != '$') continue;
+    const auto space = line.find_first_of(" \t");
+    if (space == std::string_view::npos) continue;
+    m.fields.emplace(std::string(line.substr(0, space)), std::string(Trim(line.substr(space))));
+  }
+  auto get = [&](const char* key) -> const std::string* {
+    const auto it = m.fields.find(key);
+    return it == m.fields.end() ? nullptr : &it->second;
+  };
+  const std::string* marker = get("$$SM_MICRON_MARKER");
+  const std::string* bar = get("$$SM_MICRON_BAR");
+  if (marker && bar) {
+    Quantity length = ReadQuantity(*marker, "$$SM_MICRON_MARKER", what);
+    if (length.unit.empty()) length.unit = "um";
+    const double pixels = ReadQuantity(*bar, "$$SM_MICRON_BAR", what).value;
+    if (!(pixels > 0)) throw InputError(what + ": field $$SM_MICRON_BAR must be positive");
+    m.pixel_size_um = LengthInUm(length, "$$SM_MICRON_MARKER", what) / pixels;
+  }
+  if (auto v = get("$CM_FULL_SIZE")) {
+    const auto size = ReadSize(*v, "%d %d");
+    if (!size)
+      throw InputError(what + ": field $CM_FULL_SIZE = '" + *v + "' is not 'WIDTH HEIGHT'");
+    m.image_width = size->first;
+    m.image_height = size->second;
+  }
+  if (auto v = get("$CM_ACCEL_VOLT")) m.voltage_kv = ReadQuantity(*v, "$CM_ACCEL_VOLT", what).value;
+  if (auto v = get("$$SM_WD")) m.working_distance_mm = ReadQuantity(*v, "$$SM_WD", what).value;
+  if (auto v = get("$CM_MAG")) m.magnification = ReadQuantity(*v, "$CM_MAG", what).value;
+  if (auto v = get("$CM_SIGNAL")) {
+    m.detector = *v;
+    const std::string n = Lower(*v);
+    m.channel = n.rfind("sei", 0) == 0 || n == "se" ? std::optional<Channel>(Channel{true, 0})
+                                                    : SegmentOfDetector(*v);
+  }
+  const std::string* date = get("$CM_DATE");
+  const std::string* time = get("$CM_TIME");
+  m.acquired = (date ? *date : "") + (date && time ? " " : "") + (time ? *time : "");
+  return m;
+}
+
+std::optional<Vendor> SidecarVendor(std::string_view text) {
+  if (text.find("[SemImageFile]") != std::string_view::npos) return Vendor::kHitachi;
+  if (text.find("$CM_FORMAT") != std::string_view::npos ||
+      text.find("$$SM_MICRON_BAR") != std::string_view::npos)
+    return Vendor::kJeol;
+  if (text.find("[MAIN]") != std::string_view::npos) return Vendor::kTescan;
+  return std::nullopt;
+}
+
 AcquisitionMetadata ParseMetadata(Vendor vendor, std::string_view text, const std::string& what) {
   switch (vendor) {
     case Vendor::kZeiss:
@@ -317,6 +430,10 @@ AcquisitionMetadata ParseMetadata(Vendor vendor, std::string_view text, const st
       return ParseThermoFisherMetadata(text, what);
     case Vendor::kTescan:
       return ParseTescanMetadata(text, what);
+    case Vendor::kHitachi:
+      return ParseHitachiMetadata(text, what);
+    case Vendor::kJeol:
+      return ParseJeolMetadata(text, what);
   }
   throw std::logic_error("ParseMetadata: unknown vendor");
 }
@@ -391,6 +508,36 @@ std::string FormatMetadata(const AcquisitionMetadata& m) {
           "Detector=" +
           (channel.se ? std::string("SE") : "BSE" + std::to_string(std::max(channel.segment, 1))) +
           "\r\n";
+      break;
+    }
+    case Vendor::kHitachi: {
+      out += "[SemImageFile]\r\nInstructName=semfield\r\n";
+      out += fmt::format("DataSize={}x{}\r\nPixelSize={:.12g}\r\n", width, height, pixel_um * 1e3);
+      out += "SignalName=" +
+             (channel.se ? std::string("SE(U)")
+                         : "BSE" + std::to_string(std::max(channel.segment, 1))) +
+             "\r\n";
+      out += fmt::format("AcceleratingVoltage={:.12g} Volt\r\nMagnification={:.6g}\r\n", kv * 1e3,
+                         m.magnification.value_or(1000));
+      out += fmt::format(
+          "WorkingDistance={:.12g} um\r\nStagePositionR={:.17g}\r\nStagePositionT={:.17g}\r\n",
+          wd * 1e3, rotation, tilt);
+      out += "Time=" + m.acquired + "\r\n";
+      break;
+    }
+    case Vendor::kJeol: {
+      // A micron bar of 100 pixels; JEOL's text has no stage tilt.
+      out += "$CM_FORMAT JEOL/SEM\r\n$CM_VERSION 1.0\r\n";
+      out +=
+          "$CM_SIGNAL " +
+          (channel.se ? std::string("SEI") : "BEI" + std::to_string(std::max(channel.segment, 1))) +
+          "\r\n";
+      out += fmt::format("$CM_FULL_SIZE {} {}\r\n$CM_ACCEL_VOLT {:.12g}\r\n$CM_MAG {:.6g}\r\n",
+                         width, height, kv, m.magnification.value_or(1000));
+      out +=
+          fmt::format("$$SM_MICRON_BAR 100\r\n$$SM_MICRON_MARKER {:.15g}um\r\n$$SM_WD {:.12g}\r\n",
+                      100 * pixel_um, wd);
+      out += "$CM_TIME " + m.acquired + "\r\n";
       break;
     }
   }

@@ -11,12 +11,15 @@
 
 namespace semfield {
 
-enum class Vendor { kZeiss, kThermoFisher, kTescan };
+enum class Vendor { kZeiss, kThermoFisher, kTescan, kHitachi, kJeol };
 template <>
 struct EnumNames<Vendor> {
   static constexpr std::string_view kWhat = "vendor";
-  static constexpr EnumName<Vendor> kNames[] = {
-      {Vendor::kZeiss, "zeiss"}, {Vendor::kThermoFisher, "fei"}, {Vendor::kTescan, "tescan"}};
+  static constexpr EnumName<Vendor> kNames[] = {{Vendor::kZeiss, "zeiss"},
+                                                {Vendor::kThermoFisher, "fei"},
+                                                {Vendor::kTescan, "tescan"},
+                                                {Vendor::kHitachi, "hitachi"},
+                                                {Vendor::kJeol, "jeol"}};
 };
 
 // Which detector signal an image is: the SE image or one BSE segment (1-based).
@@ -57,9 +60,19 @@ AcquisitionMetadata ParseZeissMetadata(std::string_view text, const std::string&
 AcquisitionMetadata ParseThermoFisherMetadata(std::string_view text, const std::string& what);
 // TESCAN (tag 50431 or the sidecar .hdr): INI text, [MAIN] and [SEM] sections.
 AcquisitionMetadata ParseTescanMetadata(std::string_view text, const std::string& what);
+// Hitachi (sidecar FILE.txt, [SemImageFile]): PixelSize (nm), DataSize, StagePositionT/R,
+// WorkingDistance, AcceleratingVoltage, SignalName.
+AcquisitionMetadata ParseHitachiMetadata(std::string_view text, const std::string& what);
+// JEOL (sidecar FILE.txt): $$SM_MICRON_MARKER over $$SM_MICRON_BAR pixels gives the pixel
+// size; $CM_FULL_SIZE, $CM_SIGNAL, $CM_ACCEL_VOLT, $$SM_WD. No stage tilt (views.csv).
+AcquisitionMetadata ParseJeolMetadata(std::string_view text, const std::string& what);
 AcquisitionMetadata ParseMetadata(Vendor vendor, std::string_view text, const std::string& what);
+// The vendor that writes its metadata next to the image (TESCAN .hdr, Hitachi and JEOL
+// .txt), recognised by the text; nullopt for anything else.
+std::optional<Vendor> SidecarVendor(std::string_view text);
 
-// The vendor's text for these fields, as its microscope writes it (what the parsers read).
+// The vendor's text for these fields, as its microscope writes it (what the parsers read;
+// JEOL's has no stage tilt).
 std::string FormatMetadata(const AcquisitionMetadata& metadata);
 
 }  // namespace semfield

@@ -2,12 +2,16 @@
 
 #include <cmath>
 #include <numbers>
+#include <optional>
+#include <string>
+#include <utility>
 
 #include <fmt/format.h>
 
 #include "semfield/acquisition/tiff_file.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stage.h"
+#include "semfield/io/atomic_file.h"
 
 namespace semfield {
 namespace {
@@ -34,6 +38,7 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
   if (!(pixel > 0)) throw InputError("vendor TIFFs: the pixel size is unknown");
   std::filesystem::create_directories(folder);
   int file_number = 0;
+  std::string table = "file,tilt_deg,rotation_deg\n";
   for (const View& view : dataset.views) {
     const auto pose = TiltAndRotation(view.camera.R());
     if (!pose)
@@ -78,16 +83,31 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
         for (int c = 0; c < width; ++c)
           tiff.pixels[static_cast<std::size_t>(r) * width + c] =
               ((r + c / 3) % 5 == 0) ? static_cast<std::uint16_t>(255 * scale) : 0;
-      const int tag = options.vendor == Vendor::kZeiss          ? kZeissTag
-                      : options.vendor == Vendor::kThermoFisher ? kThermoFisherTag
-                                                                : kTescanTag;
-      tiff.texts[tag] = FormatMetadata(m);
-      WriteTiff(folder / fmt::format("{}_{}.tif", ViewFileStem(view.index), channel.Name()), tiff);
+      const std::string stem = fmt::format("{}_{}", ViewFileStem(view.index), channel.Name());
+      switch (options.vendor) {
+        case Vendor::kZeiss:
+          tiff.texts[kZeissTag] = FormatMetadata(m);
+          break;
+        case Vendor::kThermoFisher:
+          tiff.texts[kThermoFisherTag] = FormatMetadata(m);
+          break;
+        case Vendor::kTescan:
+          tiff.texts[kTescanTag] = FormatMetadata(m);
+          break;
+        case Vendor::kHitachi:
+        case Vendor::kJeol:
+          WriteTextAtomically(folder / (stem + ".txt"), FormatMetadata(m));
+          break;
+      }
+      WriteTiff(folder / (stem + ".tif"), tiff);
+      // JEOL's text holds no stage position: the table a user would write.
+      table += fmt::format("{}.tif,{:.17g},{:.17g}\n", stem, *m.tilt_deg, *m.rotation_deg);
     };
     if (view.se) write(*view.se, Channel{true, 0});
     for (std::size_t q = 0; q < view.segments.size(); ++q)
       write(view.segments[q], Channel{false, static_cast<int>(q) + 1});
   }
+  if (options.vendor == Vendor::kJeol) WriteTextAtomically(folder / "views.csv", table);
 }
 
 }  // namespace semfield

@@ -1,8 +1,9 @@
 #pragma once
 // A dataset's acquisition written back as the TIFFs a microscope would hand over — one file
 // per view and channel (NNN_SE.tif, NNN_Q1.tif, ...), 16-bit (8-bit × 257) or 8-bit, with
-// a data bar below the image and the vendor's metadata tag — so that `semfield import` can
-// be tested end to end on simulated data (`semfield simulate --tiff`).
+// a data bar below the image and the vendor's metadata (its TIFF tag; Hitachi and JEOL: a
+// sidecar NNN_Q1.txt, and for JEOL, whose text has no stage position, a views.csv) — so that
+// `semfield import` can be tested end to end on simulated data (`semfield simulate --tiff`).
 #include <filesystem>
 
 #include "semfield/acquisition/vendor_metadata.h"
