@@ -20,7 +20,7 @@ struct ImportArgs {
   std::vector<double> azimuths;
   int crop_bottom = -1;
   std::string name;
-  std::string coarse_mesh, mesh_unit = "um", colmap;
+  std::string coarse_mesh, mesh_unit = "um", colmap, metashape;
   bool overwrite = false;
 };
 
@@ -36,6 +36,7 @@ int RunImport(const ImportArgs& args) {
   options.name = args.name;
   options.overwrite = args.overwrite;
   if (!args.colmap.empty()) options.colmap_model = args.colmap;
+  if (!args.metashape.empty()) options.metashape_cameras = args.metashape;
   if (!args.coarse_mesh.empty()) {
     TriangleMesh mesh = ReadMesh(args.coarse_mesh);
     const double um = MicrometresPerUnit(args.mesh_unit);
@@ -68,9 +69,9 @@ int RunImport(const ImportArgs& args) {
 
 Command AddImportCommand(CLI::App& app) {
   auto args = std::make_shared<ImportArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "import",
-      "A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN, Hitachi, JEOL) to a dataset with cameras");
+  CLI::App* cmd = app.add_subcommand("import",
+                                     "A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN, "
+                                     "Hitachi, JEOL) to a dataset with cameras");
   cmd->add_option("folder", args->folder, "Folder of .tif files (and views.csv)")->required();
   cmd->add_option("-o,--output", args->output, "Dataset folder to write")->required();
   cmd->add_flag("--overwrite", args->overwrite,
@@ -87,6 +88,9 @@ Command AddImportCommand(CLI::App& app) {
   cmd->add_option("--colmap", args->colmap,
                   "COLMAP text model (cameras.txt, images.txt) of these files: its cameras "
                   "replace the nominal ones");
+  cmd->add_option("--metashape", args->metashape,
+                  "Agisoft Metashape camera export (XML) of these files: its cameras replace the "
+                  "nominal ones");
   cmd->add_option("--coarse-mesh", args->coarse_mesh,
                   "Coarse geometry as a mesh (.ply, .obj, .stl) in the dataset's frame: its "
                   "depth and confidence are rendered into every view");

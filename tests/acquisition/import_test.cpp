@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
@@ -159,6 +160,64 @@ TEST(Import, ColmapCamerasReplaceTheNominalOnes) {
   const std::string error =
       ErrorOf([&] { ImportAcquisition(dir / "tiff", options, dir / "dataset"); });
   EXPECT_TRUE(Has(error, "images.txt: registers none of the files of tilt")) << error;
+}
+
+// An Agisoft Metashape camera export (a chunk transform with rotation, translation and scale;
+// camera-to-chunk transforms; a sensor whose principal point is an offset from the centre)
+// gives each view its camera, by label.
+TEST(Import, MetashapeCamerasReplaceTheNominalOnes) {
+  testing::TempDir dir;
+  const Dataset truth = Acquisition(Projection::kPinhole, DetectorType::k4Q);
+  VendorTiffOptions tiff;
+  tiff.pixel_size_um = 4.0 / truth.Width();
+  WriteVendorTiffs(truth, tiff, dir / "tiff");
+  const Eigen::Matrix3d Rc =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Vector3d tc(5, -1, 2);
+  const double sc = 2.5;
+  const double f = 20.0 / tiff.pixel_size_um, cx = 0.75, cy = -0.5;
+  std::ostringstream xml;
+  xml.precision(17);
+  xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<document version=\"1.5.0\">\n <chunk>\n"
+      << "  <sensors><sensor id=\"0\" label=\"sem\" type=\"frame\"><resolution width=\""
+      << truth.Width() << "\" height=\"" << truth.Height() << "\"/><calibration type=\"frame\" "
+      << "class=\"adjusted\"><resolution width=\"" << truth.Width() << "\" height=\""
+      << truth.Height() << "\"/><f>" << f << "</f><cx>" << cx << "</cx><cy>" << cy
+      << "</cy></calibration></sensor></sensors>\n  <cameras>\n";
+  for (const View& view : truth.views) {
+    // R = R_camᵀR_cᵀ and t = −R·t_c − s·R_camᵀ·t_cam, solved for the camera's transform.
+    const Eigen::Matrix3d R_cam = Rc.transpose() * view.camera.R().transpose();
+    const Eigen::Vector3d t_cam = -R_cam * (view.camera.t() + view.camera.R() * tc) / sc;
+    xml << "   <camera id=\"" << view.index << "\" sensor_id=\"0\" label=\""
+        << ViewFileStem(view.index) << "_SE\"><transform>";
+    for (int r = 0; r < 3; ++r)
+      xml << R_cam(r, 0) << " " << R_cam(r, 1) << " " << R_cam(r, 2) << " " << t_cam[r] << " ";
+    xml << "0 0 0 1</transform></camera>\n";
+  }
+  xml << "   <camera id=\"99\" sensor_id=\"0\" label=\"not_aligned\"/>\n  </cameras>\n"
+      << "  <transform><rotation>";
+  for (int r = 0; r < 3; ++r) xml << Rc(r, 0) << " " << Rc(r, 1) << " " << Rc(r, 2) << " ";
+  xml << "</rotation><translation>" << tc.x() << " " << tc.y() << " " << tc.z()
+      << "</translation><scale>" << sc << "</scale></transform>\n </chunk>\n</document>\n";
+  std::ofstream(dir / "cameras.xml") << xml.str();
+  ImportOptions options;
+  options.metashape_cameras = dir / "cameras.xml";
+  ImportAcquisition(dir / "tiff", options, dir / "dataset");
+  const Dataset imported = ReadDataset(dir / "dataset");
+  for (std::size_t v = 0; v < truth.views.size(); ++v) {
+    const Camera& a = truth.views[v].camera;
+    const Camera& b = imported.views[v].camera;
+    EXPECT_LT((a.R() - b.R()).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((a.t() - b.t()).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_NEAR(b.K()(0, 0), f, 1e-9);
+    EXPECT_NEAR(b.K()(0, 2), 0.5 * truth.Width() + cx, 1e-12);
+    EXPECT_NEAR(b.K()(1, 2), 0.5 * truth.Height() + cy, 1e-12);
+  }
+  std::ofstream(dir / "broken.xml") << "<document><chunk><sensors>";
+  options.metashape_cameras = dir / "broken.xml";
+  const std::string error =
+      ErrorOf([&] { ImportAcquisition(dir / "tiff", options, dir / "dataset"); });
+  EXPECT_TRUE(Has(error, "broken.xml: not readable XML")) << error;
 }
 
 class ImportProblems : public ::testing::Test {

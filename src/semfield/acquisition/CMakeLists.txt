@@ -1,3 +1,3 @@
 semfield_add_module(acquisition
-  SOURCES tiff_file.cpp vendor_metadata.cpp import.cpp vendor_tiffs.cpp colmap_model.cpp
-  DEPS semfield_core semfield_io TIFF::TIFF nlohmann_json::nlohmann_json fmt::fmt)
+  SOURCES tiff_file.cpp vendor_metadata.cpp import.cpp vendor_tiffs.cpp calibrated_cameras.cpp
+  DEPS semfield_core semfield_io TIFF::TIFF pugixml::pugixml nlohmann_json::nlohmann_json fmt::fmt)

@@ -13,7 +13,7 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
-#include "semfield/acquisition/colmap_model.h"
+#include "semfield/acquisition/calibrated_cameras.h"
 #include "semfield/acquisition/tiff_file.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stage.h"
@@ -284,28 +284,28 @@ ByteImage To8Bit(const TiffImage& image, std::pair<double, double> range) {
   return out;
 }
 
-// The cameras of a COLMAP model in place of the nominal ones, by the file names of each view.
-void UseColmapCameras(const fs::path& model, const std::vector<std::string>& order,
-                      const std::map<std::string, std::vector<LoadedFile*>>& groups,
-                      Dataset& dataset, ImportSummary& summary) {
-  const std::map<std::string, ColmapImage> images = ReadColmapModel(model);
-  std::map<std::string, const ColmapImage*> by_stem;
+// Calibrated cameras (a COLMAP model's, a Metashape export's) in place of the nominal ones,
+// by the file names of each view; `source` is the file that listed them.
+void UseCalibratedCameras(const std::map<std::string, CalibratedCamera>& images,
+                          const fs::path& source, const std::vector<std::string>& order,
+                          const std::map<std::string, std::vector<LoadedFile*>>& groups,
+                          Dataset& dataset, ImportSummary& summary) {
+  std::map<std::string, const CalibratedCamera*> by_stem;
   for (const auto& [name, image] : images) by_stem[fs::path(name).stem().string()] = &image;
   bool distortion = false;
   for (std::size_t v = 0; v < order.size(); ++v) {
-    const ColmapImage* found = nullptr;
+    const CalibratedCamera* found = nullptr;
     for (const LoadedFile* f : groups.at(order[v])) {
       const auto it = by_stem.find(f->info.path.stem().string());
       if (it != by_stem.end()) found = it->second;
     }
     const LoadedFile& lead = *groups.at(order[v]).front();
     if (!found)
-      ThrowFileError(model / "images.txt",
-                     fmt::format("registers none of the files of {} ({}, ...)", order[v],
-                                 lead.info.path.filename().string()));
+      ThrowFileError(source, fmt::format("registers none of the files of {} ({}, ...)", order[v],
+                                         lead.info.path.filename().string()));
     View& view = dataset.views[v];
     if (found->width != view.camera.width() || found->height != view.camera.height())
-      ThrowFileError(model / "cameras.txt",
+      ThrowFileError(source,
                      fmt::format("{}'s camera is {}x{}, the image (without the data bar) {}x{}",
                                  lead.info.path.filename().string(), found->width, found->height,
                                  view.camera.width(), view.camera.height()));
@@ -316,11 +316,12 @@ void UseColmapCameras(const fs::path& model, const std::vector<std::string>& ord
   dataset.manifest.projection = Projection::kPinhole;
   dataset.manifest.pixel_size_um.reset();
   dataset.manifest.um_per_unit.reset();
-  summary.assumptions.push_back("cameras from the COLMAP model " + model.string() +
-                                ": scene units are COLMAP's (µm per unit unknown)");
+  summary.assumptions.push_back("cameras from " + source.string() +
+                                ": scene units are its own (µm per unit unknown)");
   if (distortion)
     summary.assumptions.push_back(
-        "the COLMAP cameras' lens distortion is dropped (semfield models none)");
+        "the calibrated cameras' lens distortion is dropped (semfield "
+        "models none)");
 }
 
 }  // namespace
@@ -471,8 +472,14 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
     dataset.views.push_back(std::move(view));
   }
 
+  if (options.colmap_model && options.metashape_cameras)
+    throw InputError("--colmap and --metashape exclude each other");
   if (options.colmap_model)
-    UseColmapCameras(*options.colmap_model, order, groups, dataset, summary);
+    UseCalibratedCameras(ReadColmapModel(*options.colmap_model),
+                         *options.colmap_model / "images.txt", order, groups, dataset, summary);
+  if (options.metashape_cameras)
+    UseCalibratedCameras(ReadMetashapeCameras(*options.metashape_cameras),
+                         *options.metashape_cameras, order, groups, dataset, summary);
   if (options.coarse_depth) options.coarse_depth(dataset);
   OutputFolder out(output, "import");
   out.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "import_report.json"},

@@ -39,6 +39,8 @@ struct ImportOptions {
   // (matched by file name, any extension): its calibrated pinhole cameras replace the nominal
   // ones; the scale is then COLMAP's (um_per_unit unknown) and distortion is dropped.
   std::optional<std::filesystem::path> colmap_model;
+  // The same from an Agisoft Metashape camera export (cameras XML), matched by camera label.
+  std::optional<std::filesystem::path> metashape_cameras;
   // Called with the dataset before it is written, to give its views coarse depth (the CLI's
   // --coarse-mesh renders a mesh into every view); unset: cameras only.
   std::function<void(Dataset&)> coarse_depth;
