@@ -8,8 +8,8 @@
 #include <thread>
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include "run_semfield.h"
 #include "sample_dataset.h"
@@ -118,10 +118,10 @@ TEST(Cli, ImportWithACoarseMeshReconstructs) {
   const testing::CliResult info = RunSemfield("info " + (dir / "data").string());
   ASSERT_EQ(info.status, 0) << info.output;
   EXPECT_NE(info.output.find("from coarse depth"), std::string::npos) << info.output;
-  const testing::CliResult rec = RunSemfield(
-      "reconstruct " + (dir / "data").string() + " -o " + (dir / "rec").string() +
-      " train.steps=4 field.log2_table_size=12 render.target_samples=4096 "
-      "occupancy.resolution=32 extract.resolution=64 output.view_map_stride=4");
+  const testing::CliResult rec =
+      RunSemfield("reconstruct " + (dir / "data").string() + " -o " + (dir / "rec").string() +
+                  " train.steps=4 field.log2_table_size=12 render.target_samples=4096 "
+                  "occupancy.resolution=32 extract.resolution=64 output.view_map_stride=4");
   ASSERT_EQ(rec.status, 0) << rec.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "rec" / "mesh_um.ply"));
 }

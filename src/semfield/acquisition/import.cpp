@@ -6,11 +6,9 @@
 #include <fstream>
 #include <iterator>
 #include <map>
-#include <numbers>
 #include <sstream>
 
 #include <fmt/format.h>
-#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "semfield/acquisition/calibrated_cameras.h"
@@ -328,11 +326,7 @@ void UseCalibratedCameras(const std::map<std::string, CalibratedCamera>& images,
 
 Camera StageCamera(Projection projection, double tilt_deg, double rotation_deg, double pixel_um,
                    int width, int height, double working_distance_um) {
-  const double deg = std::numbers::pi / 180;
-  const Eigen::Matrix3d R =
-      UntiltedRotation() *
-      Eigen::AngleAxisd(tilt_deg * deg, Eigen::Vector3d::UnitX()).toRotationMatrix() *
-      Eigen::AngleAxisd(rotation_deg * deg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d R = SingleAxisStageRotation(tilt_deg, rotation_deg);
   Eigen::Matrix3d K = OrthographicIntrinsics(pixel_um, width, height);
   double distance = 2 * std::hypot(width, height) * pixel_um;  // clear of any specimen in view
   if (projection == Projection::kPinhole) {

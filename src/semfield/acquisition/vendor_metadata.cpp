@@ -280,35 +280,6 @@ AcquisitionMetadata ParseThermoFisherMetadata(std::string_view text, const std::
   return m;
 }
 
-AcquisitionMetadata ParseTescanMetadata(std::string_view text, const std::string& what) {
-  AcquisitionMetadata m;
-  m.vendor = Vendor::kTescan;
-  m.fields = IniPairs(text);
-  const auto& f = m.fields;
-  auto has = [&](const char* key) { return f.count(key) > 0; };
-  auto number = [&](const char* key) { return IniNumber(f, key, what); };
-  if (has("MAIN.PixelSizeX")) m.pixel_size_um = number("MAIN.PixelSizeX") * 1e6;
-  if (has("MAIN.ImageStripSize")) m.data_bar_rows = static_cast<int>(number("MAIN.ImageStripSize"));
-  if (has("SEM.StageTilt")) m.tilt_deg = number("SEM.StageTilt");
-  if (has("SEM.StageRotation")) m.rotation_deg = number("SEM.StageRotation");
-  if (has("SEM.WD")) m.working_distance_mm = number("SEM.WD") * 1e3;
-  if (has("SEM.HV")) m.voltage_kv = number("SEM.HV") / 1e3;
-  if (has("SEM.ScanRotation")) m.scan_rotation_deg = number("SEM.ScanRotation");
-  if (has("SEM.Detector")) {
-    m.detector = f.at("SEM.Detector");
-    if (IsSeDetector(m.detector)) {
-      m.channel = Channel{true, 0};
-    } else if (const std::string d = Lower(m.detector);
-               !d.empty() && d.back() >= '1' && d.back() <= '4') {
-      m.channel = Channel{false, d.back() - '0'};
-    }
-  }
-  const auto date = f.find("MAIN.Date"), time = f.find("MAIN.Time");
-  if (date != f.end()) m.acquired = date->second;
-  if (time != f.end()) m.acquired += (m.acquired.empty() ? "" : " ") + time->second;
-  return m;
-}
-
 namespace {
 
 // A detector name's segment: a trailing digit 1..4 ("BSE2", "BEI3"); 0 if none.
@@ -329,6 +300,34 @@ std::optional<std::pair<int, int>> ReadSize(const std::string& text, const char*
 }
 
 }  // namespace
+
+AcquisitionMetadata ParseTescanMetadata(std::string_view text, const std::string& what) {
+  AcquisitionMetadata m;
+  m.vendor = Vendor::kTescan;
+  m.fields = IniPairs(text);
+  const auto& f = m.fields;
+  auto has = [&](const char* key) { return f.count(key) > 0; };
+  auto number = [&](const char* key) { return IniNumber(f, key, what); };
+  if (has("MAIN.PixelSizeX")) m.pixel_size_um = number("MAIN.PixelSizeX") * 1e6;
+  if (has("MAIN.ImageStripSize")) m.data_bar_rows = static_cast<int>(number("MAIN.ImageStripSize"));
+  if (has("SEM.StageTilt")) m.tilt_deg = number("SEM.StageTilt");
+  if (has("SEM.StageRotation")) m.rotation_deg = number("SEM.StageRotation");
+  if (has("SEM.WD")) m.working_distance_mm = number("SEM.WD") * 1e3;
+  if (has("SEM.HV")) m.voltage_kv = number("SEM.HV") / 1e3;
+  if (has("SEM.ScanRotation")) m.scan_rotation_deg = number("SEM.ScanRotation");
+  if (has("SEM.Detector")) {
+    m.detector = f.at("SEM.Detector");
+    if (IsSeDetector(m.detector)) {
+      m.channel = Channel{true, 0};
+    } else {
+      m.channel = SegmentOfDetector(m.detector);
+    }
+  }
+  const auto date = f.find("MAIN.Date"), time = f.find("MAIN.Time");
+  if (date != f.end()) m.acquired = date->second;
+  if (time != f.end()) m.acquired += (m.acquired.empty() ? "" : " ") + time->second;
+  return m;
+}
 
 AcquisitionMetadata ParseHitachiMetadata(std::string_view text, const std::string& what) {
   AcquisitionMetadata m;

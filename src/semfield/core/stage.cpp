@@ -24,6 +24,13 @@ void StagePlanOptions::Check(std::string_view prefix) const {
 
 Eigen::Matrix3d UntiltedRotation() { return Eigen::Vector3d(1, -1, -1).asDiagonal(); }
 
+Eigen::Matrix3d SingleAxisStageRotation(double tilt_deg, double rotation_deg) {
+  const double deg = std::numbers::pi / 180;
+  return UntiltedRotation() *
+         Eigen::AngleAxisd(tilt_deg * deg, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+         Eigen::AngleAxisd(rotation_deg * deg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
 std::vector<StagePose> PlanStagePoses(const StagePlanOptions& options) {
   options.Check("stage.");
   // Count steps from tilt_min so that rounding never drops the last tilt.
@@ -41,18 +48,14 @@ std::vector<StagePose> PlanStagePoses(const StagePlanOptions& options) {
       pose.view = static_cast<int>(poses.size()) + 1;
       pose.axis = untilted ? TiltAxis::kNone : axis;
       pose.tilt_deg = untilted ? 0.0 : tilt;
-      Eigen::Matrix3d stage;
       if (options.single_axis && axis == TiltAxis::kY && !untilted) {
         pose.rotation_deg = 90;
-        stage =
-            Eigen::AngleAxisd(pose.tilt_deg * std::numbers::pi / 180.0, Eigen::Vector3d::UnitX())
-                .toRotationMatrix() *
-            Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        pose.R = SingleAxisStageRotation(pose.tilt_deg, pose.rotation_deg);
       } else {
-        stage = Eigen::AngleAxisd(pose.tilt_deg * std::numbers::pi / 180.0, rotation_axis)
-                    .toRotationMatrix();
+        pose.R = UntiltedRotation() *
+                 Eigen::AngleAxisd(pose.tilt_deg * std::numbers::pi / 180.0, rotation_axis)
+                     .toRotationMatrix();
       }
-      pose.R = UntiltedRotation() * stage;
       pose.t = -pose.R * options.rotation_centre + Eigen::Vector3d(0, 0, options.distance);
       poses.push_back(pose);
     }

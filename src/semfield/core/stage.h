@@ -59,4 +59,8 @@ std::vector<StagePose> PlanStagePoses(const StagePlanOptions& options);
 // World-to-camera rotation of the untilted view, diag(1, −1, −1).
 Eigen::Matrix3d UntiltedRotation();
 
+// The camera of a stage with one tilt axis (world x) that also rotates about its normal:
+// R = R₀·R_x(tilt)·R_z(rotation), degrees.
+Eigen::Matrix3d SingleAxisStageRotation(double tilt_deg, double rotation_deg);
+
 }  // namespace semfield

@@ -78,9 +78,7 @@ MemoryEstimate EstimateTrainingMemory(const TrainingOptions& options, const Data
   const double cells = std::pow(static_cast<double>(options.occupancy.resolution), 3);
   // Per cell: the alpha average and two marks, and an update's point and value.
   estimate.Add("occupancy.resolution", "occupancy grid", cells * (sizeof(float) + 2 + 16));
-  // The longest ray crosses the training box's diagonal, at most 2√3 half-extents.
-  const double longest_ray =
-      std::ceil(2 * std::sqrt(3.0) * options.training_half_extent / options.march.step) + 2;
+  const double longest_ray = options.LongestRaySamples();
   const double samples =
       kMostSamplesPerTarget * static_cast<double>(options.rays.target_samples) + longest_ray;
   // Per sample: the batch's encoding, t, Δ and position (5 floats), f and ∇f, their direct

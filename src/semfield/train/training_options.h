@@ -1,5 +1,6 @@
 #pragma once
 // Every setting of the model and its training (SPEC §3–§7), with the SPEC defaults.
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -58,6 +59,11 @@ struct TrainingOptions {
   // ones). A checkpoint records them; a resume must match them.
   std::map<std::string, std::string> StateSettings(const LossWeights& weights) const;
   void Check() const;  // InputError naming the setting by its key (train.steps, field.levels, ...)
+
+  // Samples of the longest ray: the training box's diagonal, at most 2√3 half-extents.
+  double LongestRaySamples() const {
+    return std::ceil(2 * std::sqrt(3.0) * training_half_extent / march.step) + 2;
+  }
 };
 
 }  // namespace semfield
