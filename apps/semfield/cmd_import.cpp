@@ -1,5 +1,7 @@
 // `semfield import TIFF_DIR -o DATASET`: a microscope's TIFFs to a dataset with cameras
 // (docs/import.md).
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <optional>
 
@@ -20,12 +22,39 @@ struct ImportArgs {
   std::vector<double> azimuths;
   int crop_bottom = -1;
   std::string name;
-  std::string coarse_mesh, mesh_unit = "um", colmap, metashape;
+  std::string coarse_mesh, mesh_unit = "um", colmap, metashape, metashape_depth, tilt;
   bool overwrite = false;
 };
 
+// --tilt: "-18:1:18" (first, step, last) or "-10,0,10".
+std::vector<double> ParseTiltSeries(const std::string& text) {
+  std::vector<double> values;
+  const char separator = text.find(':') != std::string::npos ? ':' : ',';
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t end = std::min(text.find(separator, start), text.size());
+    const std::string part = text.substr(start, end - start);
+    char* stop = nullptr;
+    const double v = std::strtod(part.c_str(), &stop);
+    if (part.empty() || *stop != '\0' || !std::isfinite(v))
+      ThrowSettingError("--tilt", "'" + part + "' in '" + text + "' is not a number");
+    values.push_back(v);
+    start = end + 1;
+  }
+  if (separator == ',') return values;
+  if (values.size() != 3 || values[1] == 0 || (values[2] - values[0]) / values[1] < 0 ||
+      (values[2] - values[0]) / values[1] > 10000)
+    ThrowSettingError("--tilt", "'" + text + "' is not FIRST:STEP:LAST with a step towards LAST");
+  std::vector<double> series;
+  const int steps = static_cast<int>(std::floor((values[2] - values[0]) / values[1] + 1e-9));
+  for (int i = 0; i <= steps; ++i) series.push_back(values[0] + i * values[1]);
+  return series;
+}
+
 int RunImport(const ImportArgs& args) {
   ImportOptions options;
+  if (!args.tilt.empty()) options.tilts_deg = ParseTiltSeries(args.tilt);
+  if (!args.metashape_depth.empty()) options.metashape_depth = args.metashape_depth;
   if (!args.detector.empty()) options.detector = ParseEnum<DetectorType>(args.detector);
   options.projection = ParseEnum<Projection>(args.projection);
   options.segment_azimuths_deg = args.azimuths;
@@ -60,8 +89,9 @@ int RunImport(const ImportArgs& args) {
                summary.pixel_size_um, ToString(summary.detector),
                summary.se_images ? " and SE" : "");
   for (const std::string& assumption : summary.assumptions) spdlog::warn("assumed: {}", assumption);
-  spdlog::info("wrote {} (cameras only: coarse geometry comes next; see import_report.json)",
-               args.output);
+  spdlog::info("wrote {} ({}; see import_report.json)", args.output,
+               summary.coarse_depth ? "cameras and coarse depth: ready for reconstruct"
+                                    : "cameras only: coarse geometry comes next");
   return 0;
 }
 
@@ -91,6 +121,12 @@ Command AddImportCommand(CLI::App& app) {
   cmd->add_option("--metashape", args->metashape,
                   "Agisoft Metashape camera export (XML) of these files: its cameras replace the "
                   "nominal ones");
+  cmd->add_option("--metashape-depth", args->metashape_depth,
+                  "Folder of the depth maps Metashape exported for those cameras (32-bit float "
+                  "TIFF, CAMERA.tif): the views' coarse depth");
+  cmd->add_option("--tilt", args->tilt,
+                  "Stage tilts of the views in file-name order, FIRST:STEP:LAST or a comma list "
+                  "(degrees), over the metadata (views.csv's tilt_deg wins)");
   cmd->add_option("--coarse-mesh", args->coarse_mesh,
                   "Coarse geometry as a mesh (.ply, .obj, .stl) in the dataset's frame: its "
                   "depth and confidence are rendered into every view");

@@ -200,10 +200,38 @@ TEST(Import, MetashapeCamerasReplaceTheNominalOnes) {
   xml << "</rotation><translation>" << tc.x() << " " << tc.y() << " " << tc.z()
       << "</translation><scale>" << sc << "</scale></transform>\n </chunk>\n</document>\n";
   std::ofstream(dir / "cameras.xml") << xml.str();
+  // Its depth maps, in chunk units, at half the image's resolution (every other pixel).
+  for (const View& view : truth.views) {
+    FloatImage depth(truth.Height() / 2, truth.Width() / 2);
+    for (int r = 0; r < depth.rows(); ++r)
+      for (int c = 0; c < depth.cols(); ++c) {
+        const float d = view.depth(2 * r, 2 * c);
+        depth(r, c) = std::isfinite(d) ? static_cast<float>(d / sc) : 0.0f;
+      }
+    WriteFloatTiff(dir / "depth" / (ViewFileStem(view.index) + "_SE.tif"), depth);
+  }
   ImportOptions options;
   options.metashape_cameras = dir / "cameras.xml";
-  ImportAcquisition(dir / "tiff", options, dir / "dataset");
+  options.metashape_depth = dir / "depth";
+  const ImportSummary summary = ImportAcquisition(dir / "tiff", options, dir / "dataset");
+  EXPECT_TRUE(summary.coarse_depth);
   const Dataset imported = ReadDataset(dir / "dataset");
+  for (std::size_t v = 0; v < truth.views.size(); ++v) {
+    const FloatImage& a = truth.views[v].depth;
+    const FloatImage& b = imported.views[v].depth;
+    ASSERT_EQ(b.rows(), a.rows());
+    int valid = 0;
+    for (int r = 0; r < a.rows(); ++r)
+      for (int c = 0; c < a.cols(); ++c) {
+        const float d = a(r / 2 * 2, c / 2 * 2);
+        ASSERT_EQ(std::isfinite(b(r, c)), std::isfinite(d)) << r << "," << c;
+        if (!std::isfinite(d)) continue;
+        ASSERT_NEAR(b(r, c), d, 1e-5 * std::abs(d));
+        EXPECT_EQ(imported.views[v].confidence(r, c), 1.0f);
+        ++valid;
+      }
+    EXPECT_GT(valid, a.size() / 4);
+  }
   for (std::size_t v = 0; v < truth.views.size(); ++v) {
     const Camera& a = truth.views[v].camera;
     const Camera& b = imported.views[v].camera;
@@ -213,6 +241,12 @@ TEST(Import, MetashapeCamerasReplaceTheNominalOnes) {
     EXPECT_NEAR(b.K()(0, 2), 0.5 * truth.Width() + cx, 1e-12);
     EXPECT_NEAR(b.K()(1, 2), 0.5 * truth.Height() + cy, 1e-12);
   }
+  // A depth map of another size is refused by name.
+  WriteFloatTiff(dir / "depth" / "003_SE.tif", FloatImage::Ones(5, 7));
+  const std::string size_error =
+      ErrorOf([&] { ImportAcquisition(dir / "tiff", options, dir / "other"); });
+  EXPECT_TRUE(Has(size_error, "003_SE.tif: depth map is 7x5")) << size_error;
+  options.metashape_depth.reset();
   std::ofstream(dir / "broken.xml") << "<document><chunk><sensors>";
   options.metashape_cameras = dir / "broken.xml";
   const std::string error =
@@ -262,6 +296,56 @@ TEST_F(ImportProblems, AMissingTiltIsNamedAndViewsCsvSuppliesIt) {
   const ImportSummary summary = Import();
   EXPECT_EQ(summary.views, 5);
   ExpectSameCameras(truth_, ReadDataset(dir_ / "dataset"));
+}
+
+// One stage position imaged twice (the same tilt, ten minutes later) is two views, told apart
+// by the acquisition times.
+TEST_F(ImportProblems, ARepeatedPositionIsSplitByAcquisitionTime) {
+  for (const char* channel : {"SE", "Q1", "Q2", "Q3", "Q4"}) {
+    const std::string name = std::string("003_") + channel + ".tif";
+    TiffImage image = ReadTiff(dir_ / "tiff" / name);
+    std::string& text = Text(image);
+    const auto at = text.find("Time :") + 6;
+    text.replace(at, text.find("\r\n", at) - at,
+                 std::string("2026-12-17 11:00:") + (channel[0] == 'S' ? "20" : "00"));
+    WriteTiff(dir_ / "tiff" / (std::string("003b_") + channel + ".tif"), image);
+  }
+  const ImportSummary summary = Import();
+  EXPECT_EQ(summary.views, 6);
+  for (const ImportedFile& f : summary.files) {
+    const std::string name = f.path.filename().string();
+    if (name.rfind("003_", 0) == 0) EXPECT_EQ(f.view, 3) << name;
+    if (name.rfind("003b_", 0) == 0) EXPECT_EQ(f.view, 4) << name;
+    if (name.rfind("005_", 0) == 0) EXPECT_EQ(f.view, 6) << name;
+  }
+  const Dataset imported = ReadDataset(dir_ / "dataset");
+  EXPECT_TRUE(imported.views[3].camera.R().isApprox(truth_.views[2].camera.R(), 1e-12));
+  EXPECT_EQ(imported.views[3].segments[0], imported.views[2].segments[0]);
+}
+
+// JEOL's text records no tilt: --tilt gives the series in file-name order instead of
+// views.csv; a series of the wrong length names the setting.
+TEST(Import, TiltSeriesFromTheCommandLine) {
+  testing::TempDir dir;
+  const Dataset truth = Acquisition(Projection::kOrthographic, DetectorType::k4Q);
+  VendorTiffOptions tiff;
+  tiff.vendor = Vendor::kJeol;
+  tiff.pixel_size_um = 4.0 / truth.Width();
+  WriteVendorTiffs(truth, tiff, dir / "tiff");
+  const ImportSummary with_table = ImportAcquisition(dir / "tiff", {}, dir / "reference");
+  fs::remove(dir / "tiff" / "views.csv");
+  ImportOptions options;
+  for (int v = 1; v <= with_table.views; ++v)
+    for (const ImportedFile& f : with_table.files)
+      if (f.view == v && f.channel.segment == 1) options.tilts_deg.push_back(*f.metadata.tilt_deg);
+  ASSERT_EQ(static_cast<int>(options.tilts_deg.size()), with_table.views);
+  ImportAcquisition(dir / "tiff", options, dir / "dataset");
+  ExpectSameCameras(truth, ReadDataset(dir / "dataset"));
+  options.tilts_deg.pop_back();
+  const std::string error =
+      ErrorOf([&] { ImportAcquisition(dir / "tiff", options, dir / "other"); });
+  EXPECT_TRUE(Has(error, "--tilt")) << error;
+  EXPECT_TRUE(Has(error, "gives 4 tilts, but")) << error;
 }
 
 // A file another program re-saved transposed is turned back, and said so.

@@ -1,6 +1,8 @@
 #include "semfield/acquisition/tiff_file.h"
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -39,6 +41,34 @@ TEST(TiffFile, RoundTripOf8And16BitWithVendorTags) {
         << e.what();
   }
   EXPECT_THROW(ReadTiff(dir / "missing.tif"), InputError);
+}
+
+// Depth maps: 32-bit floats with NaN survive; an integer image is refused by name.
+TEST(TiffFile, FloatImagesRoundTrip) {
+  testing::TempDir dir;
+  FloatImage depth(3, 4);
+  for (Eigen::Index i = 0; i < depth.size(); ++i) depth.data()[i] = 0.25f * i - 1e-7f;
+  depth(1, 2) = std::numeric_limits<float>::quiet_NaN();
+  WriteFloatTiff(dir / "depth.tif", depth);
+  const FloatImage back = ReadFloatTiff(dir / "depth.tif");
+  ASSERT_EQ(back.rows(), 3);
+  ASSERT_EQ(back.cols(), 4);
+  for (Eigen::Index i = 0; i < depth.size(); ++i)
+    if (i != 6) EXPECT_EQ(back.data()[i], depth.data()[i]);
+  EXPECT_TRUE(std::isnan(back(1, 2)));
+  TiffImage grey;
+  grey.width = grey.height = 2;
+  grey.bits = 16;
+  grey.pixels = {1, 2, 3, 4};
+  WriteTiff(dir / "grey.tif", grey);
+  try {
+    ReadFloatTiff(dir / "grey.tif");
+    FAIL() << "a 16-bit image was read as floats";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("grey.tif: expected one 32-bit float sample"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -112,6 +112,25 @@ TEST(VendorMetadata, HitachiAndJeolSidecars) {
   EXPECT_FALSE(SidecarVendor("notes about the sample"));
 }
 
+// Times as the vendors write them, to seconds: differences across formats and days agree.
+TEST(VendorMetadata, AcquisitionTimesInTheVendorsFormats) {
+  const double t = *AcquisitionSeconds("2026-12-17 10:11:12");
+  EXPECT_DOUBLE_EQ(t, 20804 * 86400.0 + 10 * 3600 + 11 * 60 + 12);  // 2026-12-17 is day 20804
+  EXPECT_DOUBLE_EQ(*AcquisitionSeconds("17 Dec 2026 10:11:12"), t);
+  EXPECT_DOUBLE_EQ(*AcquisitionSeconds("12/17/2026 10:11:12 AM"), t);
+  EXPECT_DOUBLE_EQ(*AcquisitionSeconds("17.12.2026 10:11:12"), t);
+  EXPECT_DOUBLE_EQ(*AcquisitionSeconds("2026/12/17 22:11:12"), t + 12 * 3600);
+  EXPECT_DOUBLE_EQ(*AcquisitionSeconds("12/17/2026 10:11:12 PM"), t + 12 * 3600);
+  EXPECT_DOUBLE_EQ(*AcquisitionSeconds("2026-12-18 00:00:30") - t, 13 * 3600 + 48 * 60 + 48 + 30);
+  EXPECT_DOUBLE_EQ(*AcquisitionSeconds("12:30 AM"), 30 * 60);
+  EXPECT_DOUBLE_EQ(*AcquisitionSeconds("2024-03-01 00:00:00") - *AcquisitionSeconds("2024-02-28 "
+                                                                                    "00:00:00"),
+                   2 * 86400.0);  // a leap year
+  EXPECT_FALSE(AcquisitionSeconds("17 Dec 2026"));
+  EXPECT_FALSE(AcquisitionSeconds(""));
+  EXPECT_FALSE(AcquisitionSeconds("25:61:00"));
+}
+
 TEST(VendorMetadata, FormatThenParseIsTheSame) {
   for (const Vendor vendor :
        {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan, Vendor::kHitachi, Vendor::kJeol}) {

@@ -216,6 +216,7 @@ std::map<std::string, CalibratedCamera> ReadMetashapeCameras(const fs::path& pat
     CalibratedCamera c = sensor->second;
     c.R = R_cam.transpose() * chunk_rotation.transpose();
     c.t = -c.R * chunk_translation - chunk_scale * R_cam.transpose() * M.topRightCorner<3, 1>();
+    c.depth_scale = chunk_scale;
     if (cameras.count(label)) ThrowFileError(path, "camera label '" + label + "' appears twice");
     cameras.emplace(label, c);
   }

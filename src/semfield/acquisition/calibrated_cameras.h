@@ -17,6 +17,7 @@ struct CalibratedCamera {
   int width = 0, height = 0;
   std::string model;            // the program's name of the camera model
   bool has_distortion = false;  // non-zero distortion terms (dropped)
+  double depth_scale = 1;       // world units per unit of the program's depth maps
 };
 
 // A COLMAP sparse model in text form (cameras.txt, images.txt; SIMPLE_PINHOLE, PINHOLE,
@@ -28,7 +29,8 @@ std::map<std::string, CalibratedCamera> ReadColmapModel(const std::filesystem::p
 // label: per sensor its calibration (f, cx and cy from the image centre, b1 and b2 the
 // affinity and skew), per camera its camera-to-chunk transform, and the chunk's transform
 // (rotation, translation, scale) to world. Cameras without a transform (not aligned) are
-// left out. InputError naming the file for malformed XML or values.
+// left out. Depth maps are in chunk units: depth_scale is the chunk's scale. InputError naming the
+// file for malformed XML or values.
 std::map<std::string, CalibratedCamera> ReadMetashapeCameras(const std::filesystem::path& path);
 
 }  // namespace semfield

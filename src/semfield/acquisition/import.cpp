@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -114,6 +115,46 @@ std::optional<Channel> ChannelFromName(const fs::path& path) {
   return found;
 }
 
+// The file's stem without its channel token, lower case: the files of one view share it.
+std::string NameWithoutChannel(const fs::path& path) {
+  std::string stem = path.stem().string(), out, token;
+  for (std::size_t i = 0; i <= stem.size(); ++i) {
+    if (i < stem.size() && std::isalnum(static_cast<unsigned char>(stem[i]))) {
+      token += stem[i];
+      continue;
+    }
+    if (!ParseChannel(token)) out += Lower(token);
+    if (i < stem.size()) out += stem[i];
+    token.clear();
+  }
+  return out;
+}
+
+// Natural order of file names: "view_2" before "view_10".
+bool NaturalLess(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) &&
+        std::isdigit(static_cast<unsigned char>(b[j]))) {
+      std::size_t ie = i, je = j;
+      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
+      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
+      std::string x = a.substr(i, ie - i), y = b.substr(j, je - j);
+      x.erase(0, std::min(x.find_first_not_of('0'), x.size()));
+      y.erase(0, std::min(y.find_first_not_of('0'), y.size()));
+      if (x.size() != y.size()) return x.size() < y.size();
+      if (x != y) return x < y;
+      i = ie;
+      j = je;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
+
 // The views.csv line that would supply `field` for this file, for error messages.
 std::string SuggestedLine(const fs::path& file, const std::string& field, const char* example) {
   return fmt::format("add it to views.csv, e.g. the header 'file,{}' and the line '{},{}'", field,
@@ -126,6 +167,8 @@ struct LoadedFile {
   double tilt = 0, rotation = 0, pixel = 0;
   std::optional<double> working_distance_um;
   std::string group;  // the view it belongs to
+  bool tilt_from_option = false;
+  std::optional<double> seconds;  // acquisition time
 };
 
 LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>& table,
@@ -194,8 +237,9 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
         path, "no pixel size in the metadata; " + SuggestedLine(path, "pixel_size_um", "0.05"));
   if (!(*m.pixel_size_um > 0))
     ThrowFileError(path, fmt::format("pixel size {} µm is not positive", *m.pixel_size_um));
-  if (!m.tilt_deg)
-    ThrowFileError(path, "no stage tilt in the metadata; " + SuggestedLine(path, "tilt_deg", "10"));
+  if (!m.tilt_deg && options.tilts_deg.empty())
+    ThrowFileError(path, "no stage tilt in the metadata; give --tilt for the series, or " +
+                             SuggestedLine(path, "tilt_deg", "10"));
   if (!m.rotation_deg) {
     m.rotation_deg = 0;
     assumptions.push_back(path.filename().string() + ": no stage rotation; 0° assumed");
@@ -208,7 +252,11 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
     ThrowFileError(path, fmt::format("scan rotation {}°: not supported (it turns the image against "
                                      "the BSE segments); acquire with scan rotation 0",
                                      *m.scan_rotation_deg));
-  f.tilt = *m.tilt_deg;
+  // --tilt overrides the metadata (not views.csv), by view, once all files are read.
+  f.tilt_from_option = !options.tilts_deg.empty() &&
+                       std::find(f.info.from_table.begin(), f.info.from_table.end(), "tilt_deg") ==
+                           f.info.from_table.end();
+  f.tilt = m.tilt_deg.value_or(0);
   f.rotation = *m.rotation_deg;
   f.pixel = *m.pixel_size_um;
   if (m.working_distance_mm) f.working_distance_um = *m.working_distance_mm * 1e3;
@@ -250,10 +298,49 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
   if (row && row->values.count("view")) {
     f.group = "view " + row->values.at("view");
     f.info.from_table.push_back("view");
+  } else if (f.tilt_from_option) {
+    f.group = "files " + NameWithoutChannel(path);
   } else {
     f.group = fmt::format("tilt {:.3f}°, rotation {:.3f}°", f.tilt, f.rotation);
   }
+  f.seconds = AcquisitionSeconds(m.acquired);
   return f;
+}
+
+// One stage position imaged more than once (a repeated view) holds a channel twice: split
+// its files at the largest gaps in acquisition time, into as many views as the most
+// repeated channel needs. Groups without repeats, or files without times, stay as they are.
+void SplitRepeatedPositions(std::vector<LoadedFile>& files) {
+  std::map<std::string, std::vector<LoadedFile*>> groups;
+  for (LoadedFile& f : files) groups[f.group].push_back(&f);
+  for (auto& [name, members] : groups) {
+    std::map<std::string, int> count;
+    int most = 1;
+    bool timed = true;
+    for (const LoadedFile* f : members) {
+      most = std::max(most, ++count[f->info.channel.Name()]);
+      timed &= f->seconds.has_value();
+    }
+    if (most == 1 || !timed) continue;
+    std::stable_sort(members.begin(), members.end(), [](const LoadedFile* a, const LoadedFile* b) {
+      return *a->seconds < *b->seconds;
+    });
+    std::vector<std::size_t> cuts(members.size() - 1);
+    for (std::size_t i = 0; i + 1 < members.size(); ++i) cuts[i] = i + 1;
+    std::stable_sort(cuts.begin(), cuts.end(), [&](std::size_t a, std::size_t b) {
+      return *members[a]->seconds - *members[a - 1]->seconds >
+             *members[b]->seconds - *members[b - 1]->seconds;
+    });
+    cuts.resize(static_cast<std::size_t>(most) - 1);
+    std::sort(cuts.begin(), cuts.end());
+    int part = 0;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      if (part < most - 1 && i == cuts[part]) ++part;
+      if (part > 0)
+        members[i]->group = fmt::format("{}, acquired from {}", name,
+                                        members[cuts[part - 1]]->info.metadata.acquired);
+    }
+  }
 }
 
 // The linear map of a set of images to 8 bits: [lo, hi] of their values.
@@ -283,19 +370,29 @@ ByteImage To8Bit(const TiffImage& image, std::pair<double, double> range) {
 }
 
 // Calibrated cameras (a COLMAP model's, a Metashape export's) in place of the nominal ones,
-// by the file names of each view; `source` is the file that listed them.
-void UseCalibratedCameras(const std::map<std::string, CalibratedCamera>& images,
-                          const fs::path& source, const std::vector<std::string>& order,
-                          const std::map<std::string, std::vector<LoadedFile*>>& groups,
-                          Dataset& dataset, ImportSummary& summary) {
-  std::map<std::string, const CalibratedCamera*> by_stem;
-  for (const auto& [name, image] : images) by_stem[fs::path(name).stem().string()] = &image;
+// by the file names of each view; `source` is the file that listed them. Returns each view's
+// camera and its name there.
+struct MatchedCamera {
+  std::string name;
+  const CalibratedCamera* camera = nullptr;
+};
+std::vector<MatchedCamera> UseCalibratedCameras(
+    const std::map<std::string, CalibratedCamera>& images, const fs::path& source,
+    const std::vector<std::string>& order,
+    const std::map<std::string, std::vector<LoadedFile*>>& groups, Dataset& dataset,
+    ImportSummary& summary) {
+  std::map<std::string, MatchedCamera> by_stem;
+  for (const auto& [name, image] : images) by_stem[fs::path(name).stem().string()] = {name, &image};
+  std::vector<MatchedCamera> matched;
   bool distortion = false;
   for (std::size_t v = 0; v < order.size(); ++v) {
     const CalibratedCamera* found = nullptr;
     for (const LoadedFile* f : groups.at(order[v])) {
       const auto it = by_stem.find(f->info.path.stem().string());
-      if (it != by_stem.end()) found = it->second;
+      if (it != by_stem.end() && !found) {
+        found = it->second.camera;
+        matched.push_back(it->second);
+      }
     }
     const LoadedFile& lead = *groups.at(order[v]).front();
     if (!found)
@@ -320,6 +417,47 @@ void UseCalibratedCameras(const std::map<std::string, CalibratedCamera>& images,
     summary.assumptions.push_back(
         "the calibrated cameras' lens distortion is dropped (semfield "
         "models none)");
+  return matched;
+}
+
+// Depth maps a photogrammetry program exported for the matched cameras, as coarse depth:
+// NAME.tif or NAME_depth.tif in `folder`, at the image's resolution or an integer fraction of
+// it (nearest sample), times the camera's depth scale; 0, negative or NaN: no depth.
+void UseDepthMaps(const fs::path& folder, const std::vector<MatchedCamera>& cameras,
+                  Dataset& dataset) {
+  if (!fs::is_directory(folder)) ThrowFileError(folder, "is not a folder of depth maps");
+  for (std::size_t v = 0; v < cameras.size(); ++v) {
+    const std::string stem = fs::path(cameras[v].name).stem().string();
+    fs::path path;
+    for (const char* suffix : {".tif", ".tiff", "_depth.tif", "_depth.tiff"})
+      if (path.empty() && fs::exists(folder / (stem + suffix))) path = folder / (stem + suffix);
+    if (path.empty())
+      ThrowFileError(folder, fmt::format("holds no depth map of camera '{}' ({}.tif or "
+                                         "{}_depth.tif)",
+                                         cameras[v].name, stem, stem));
+    const FloatImage map = ReadFloatTiff(path);
+    View& view = dataset.views[v];
+    const int width = view.camera.width(), height = view.camera.height();
+    const int k = width / static_cast<int>(map.cols());
+    if (k < 1 || map.cols() * k != width || map.rows() * k != height)
+      ThrowFileError(path, fmt::format("depth map is {}x{}; the image is {}x{} (a depth map must "
+                                       "be the image's size or an integer fraction of it)",
+                                       map.cols(), map.rows(), width, height));
+    view.depth.resize(height, width);
+    view.confidence.resize(height, width);
+    const float scale = static_cast<float>(cameras[v].camera->depth_scale);
+    int valid = 0;
+    for (int r = 0; r < height; ++r) {
+      for (int c = 0; c < width; ++c) {
+        const float d = map(r / k, c / k);
+        const bool ok = std::isfinite(d) && d > 0;
+        view.depth(r, c) = ok ? d * scale : std::numeric_limits<float>::quiet_NaN();
+        view.confidence(r, c) = ok ? 1.0f : 0.0f;
+        valid += ok;
+      }
+    }
+    if (valid == 0) ThrowFileError(path, "holds no valid depth (all 0 or NaN)");
+  }
 }
 
 }  // namespace
@@ -346,7 +484,9 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
     const std::string ext = Lower(entry.path().extension().string());
     if (entry.is_regular_file() && (ext == ".tif" || ext == ".tiff")) paths.push_back(entry.path());
   }
-  std::sort(paths.begin(), paths.end());
+  std::sort(paths.begin(), paths.end(), [](const fs::path& a, const fs::path& b) {
+    return NaturalLess(a.filename().string(), b.filename().string());
+  });
   if (paths.empty()) ThrowFileError(folder, "holds no .tif or .tiff files");
   const fs::path table_path = options.views_csv.value_or(folder / "views.csv");
   std::map<std::string, TableRow> table;
@@ -360,6 +500,25 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   std::vector<LoadedFile> files;
   for (const fs::path& path : paths)
     files.push_back(LoadFile(path, table, table_path, options, summary.assumptions));
+  if (!options.tilts_deg.empty()) {
+    std::vector<std::string> named;  // the views --tilt is for, in file-name order
+    for (const LoadedFile& f : files)
+      if (f.tilt_from_option && std::find(named.begin(), named.end(), f.group) == named.end())
+        named.push_back(f.group);
+    if (named.size() != options.tilts_deg.size())
+      ThrowSettingError("--tilt", fmt::format("gives {} tilts, but the files without a tilt in "
+                                              "views.csv form {} views (by name without the "
+                                              "channel token, from {})",
+                                              options.tilts_deg.size(), named.size(),
+                                              named.empty() ? "none" : named.front()));
+    for (LoadedFile& f : files) {
+      if (!f.tilt_from_option) continue;
+      const auto v = std::find(named.begin(), named.end(), f.group) - named.begin();
+      f.tilt = options.tilts_deg[static_cast<std::size_t>(v)];
+      f.info.metadata.tilt_deg = f.tilt;
+    }
+  }
+  SplitRepeatedPositions(files);
 
   // One pixel size and image size for the dataset.
   const LoadedFile& first = files.front();
@@ -468,12 +627,20 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
 
   if (options.colmap_model && options.metashape_cameras)
     throw InputError("--colmap and --metashape exclude each other");
+  if (options.metashape_depth && !options.metashape_cameras)
+    throw InputError("--metashape-depth needs the cameras it belongs to (--metashape)");
+  if (options.metashape_depth && options.coarse_depth)
+    throw InputError("--metashape-depth and --coarse-mesh exclude each other");
   if (options.colmap_model)
     UseCalibratedCameras(ReadColmapModel(*options.colmap_model),
                          *options.colmap_model / "images.txt", order, groups, dataset, summary);
-  if (options.metashape_cameras)
-    UseCalibratedCameras(ReadMetashapeCameras(*options.metashape_cameras),
-                         *options.metashape_cameras, order, groups, dataset, summary);
+  if (options.metashape_cameras) {
+    const std::map<std::string, CalibratedCamera> cameras =
+        ReadMetashapeCameras(*options.metashape_cameras);
+    const std::vector<MatchedCamera> matched =
+        UseCalibratedCameras(cameras, *options.metashape_cameras, order, groups, dataset, summary);
+    if (options.metashape_depth) UseDepthMaps(*options.metashape_depth, matched, dataset);
+  }
   if (options.coarse_depth) options.coarse_depth(dataset);
   OutputFolder out(output, "import");
   out.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "import_report.json"},
@@ -481,6 +648,7 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   WriteDataset(dataset, output);
 
   summary.views = static_cast<int>(dataset.views.size());
+  summary.coarse_depth = dataset.HasCoarseDepth();
   summary.detector = detector;
   summary.pixel_size_um = first.pixel;
   summary.width = first.image.width;

@@ -3,14 +3,14 @@
 // stage tilts → a dataset in the SPEC §2 layout with nominal cameras from the files' own
 // metadata, and no coarse depth yet (camera/NNN.npz holds the cameras only).
 //
-// Files are grouped into views (same stage tilt and rotation, or the view column of
-// views.csv) and channels (SE, BSE segments Q1..Q4, from the vendor's detector fields, else
-// views.csv, else the file name: a token SE or Q1..Q4); the data bar is cropped; 16-bit
-// images become 8-bit by one linear map for all BSE images (and one for the SE images), so
-// that the segments' relative gains survive. Cameras are those of a eucentric single-axis
-// stage that also rotates: world origin at the eucentric point, z up;
-// R = diag(1, −1, −1)·R_x(tilt)·R_z(rotation) (core/stage.h); orthographic with the pixel
-// size (µm, um_per_unit 1), or pinhole with f = WD / pixel and the centre WD away.
+// Files are grouped into views (same stage tilt and rotation, split by acquisition time when
+// one position was imaged more than once; or the view column of views.csv) and channels (SE, BSE
+// segments Q1..Q4, from the vendor's detector fields, else views.csv, else the file name: a token
+// SE or Q1..Q4); the data bar is cropped; 16-bit images become 8-bit by one linear map for all BSE
+// images (and one for the SE images), so that the segments' relative gains survive. Cameras are
+// those of a eucentric single-axis stage that also rotates: world origin at the eucentric point, z
+// up; R = diag(1, −1, −1)·R_x(tilt)·R_z(rotation) (core/stage.h); orthographic with the pixel size
+// (µm, um_per_unit 1), or pinhole with f = WD / pixel and the centre WD away.
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -29,6 +29,10 @@ struct ImportOptions {
   std::vector<double> segment_azimuths_deg;  // empty: the detector type's SPEC §1 defaults
   Projection projection = Projection::kOrthographic;
   std::optional<int> crop_bottom;  // data bar rows, overriding the metadata
+  // Stage tilts (degrees) of the views whose files record none (JEOL's do not), in the order
+  // of their file names; such files form a view by their name without the channel token
+  // ("a_Q1_07.tif", "a_Q2_07.tif"). Its length must be their number of views.
+  std::vector<double> tilts_deg;
   // views.csv: per-file values that override or supply the metadata (docs/import.md); unset:
   // FOLDER/views.csv when it exists.
   std::optional<std::filesystem::path> views_csv;
@@ -41,6 +45,10 @@ struct ImportOptions {
   std::optional<std::filesystem::path> colmap_model;
   // The same from an Agisoft Metashape camera export (cameras XML), matched by camera label.
   std::optional<std::filesystem::path> metashape_cameras;
+  // Depth maps Metashape exported for those cameras (32-bit float TIFFs, z-depth in the
+  // chunk's units, 0 or NaN where none; LABEL.tif or LABEL_depth.tif, any resolution that
+  // divides the image's): the views' coarse depth, confidence 1 where valid.
+  std::optional<std::filesystem::path> metashape_depth;
   // Called with the dataset before it is written, to give its views coarse depth (the CLI's
   // --coarse-mesh renders a mesh into every view); unset: cameras only.
   std::function<void(Dataset&)> coarse_depth;
@@ -64,6 +72,7 @@ struct ImportSummary {
   double pixel_size_um = 0;
   int width = 0, height = 0;
   bool se_images = false;
+  bool coarse_depth = false;  // the views have coarse depth (--metashape-depth, --coarse-mesh)
   std::vector<ImportedFile> files;
   std::vector<std::string> assumptions;  // what was not in the files and was assumed
   // The 8-bit maps: 8-bit = round(255 · (value − lo) / (hi − lo)).

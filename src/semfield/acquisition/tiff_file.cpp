@@ -166,4 +166,63 @@ void WriteTiff(const std::filesystem::path& path, const TiffImage& image) {
   });
 }
 
+FloatImage ReadFloatTiff(const std::filesystem::path& path) {
+  SetUpLibtiff();
+  if (!std::filesystem::exists(path)) ThrowFileError(path, "file does not exist");
+  last_tiff_error.clear();
+  std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(path.c_str(), "r"));
+  if (!tif) Fail(path, "not a readable TIFF file");
+  std::uint32_t width = 0, height = 0;
+  std::uint16_t bits = 1, samples = 1, format = SAMPLEFORMAT_UINT;
+  TIFFGetField(tif.get(), TIFFTAG_IMAGEWIDTH, &width);
+  TIFFGetField(tif.get(), TIFFTAG_IMAGELENGTH, &height);
+  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_BITSPERSAMPLE, &bits);
+  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_SAMPLESPERPIXEL, &samples);
+  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_SAMPLEFORMAT, &format);
+  if (width == 0 || height == 0 || width > 65536 || height > 65536)
+    Fail(path, "image size " + std::to_string(width) + "x" + std::to_string(height) +
+                   " is not plausible");
+  if (bits != 32 || format != SAMPLEFORMAT_IEEEFP || samples != 1)
+    Fail(path, "expected one 32-bit float sample per pixel (a depth map), found " +
+                   std::to_string(samples) + " sample(s) of " + std::to_string(bits) + " bits" +
+                   (format == SAMPLEFORMAT_IEEEFP ? " (float)" : " (integer)"));
+  if (TIFFIsTiled(tif.get())) Fail(path, "tiled TIFF; expected strips (re-save it)");
+  if (TIFFScanlineSize(tif.get()) < static_cast<tmsize_t>(width) * 4)
+    Fail(path, "scanline size disagrees with the image size");
+  std::vector<std::uint8_t> line(static_cast<std::size_t>(TIFFScanlineSize(tif.get())));
+  FloatImage image(height, width);
+  for (std::uint32_t row = 0; row < height; ++row) {
+    if (TIFFReadScanline(tif.get(), line.data(), row) < 0)
+      Fail(path, "truncated or corrupt at row " + std::to_string(row));
+    std::memcpy(image.row(row).data(), line.data(), static_cast<std::size_t>(width) * 4);
+  }
+  return image;
+}
+
+void WriteFloatTiff(const std::filesystem::path& path, const FloatImage& image) {
+  SetUpLibtiff();
+  if (image.size() == 0) throw std::logic_error("WriteFloatTiff: empty image");
+  WriteAtomically(path, [&](const std::filesystem::path& temporary) {
+    last_tiff_error.clear();
+    std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(temporary.c_str(), "w"));
+    if (!tif) Fail(path, "cannot create TIFF");
+    TIFFSetField(tif.get(), TIFFTAG_IMAGEWIDTH, static_cast<std::uint32_t>(image.cols()));
+    TIFFSetField(tif.get(), TIFFTAG_IMAGELENGTH, static_cast<std::uint32_t>(image.rows()));
+    TIFFSetField(tif.get(), TIFFTAG_BITSPERSAMPLE, static_cast<std::uint16_t>(32));
+    TIFFSetField(tif.get(), TIFFTAG_SAMPLEFORMAT, static_cast<std::uint16_t>(SAMPLEFORMAT_IEEEFP));
+    TIFFSetField(tif.get(), TIFFTAG_SAMPLESPERPIXEL, static_cast<std::uint16_t>(1));
+    TIFFSetField(tif.get(), TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+    TIFFSetField(tif.get(), TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+    TIFFSetField(tif.get(), TIFFTAG_COMPRESSION, COMPRESSION_NONE);
+    TIFFSetField(tif.get(), TIFFTAG_ROWSPERSTRIP, TIFFDefaultStripSize(tif.get(), 0));
+    std::vector<float> line(static_cast<std::size_t>(image.cols()));
+    for (Eigen::Index row = 0; row < image.rows(); ++row) {
+      std::memcpy(line.data(), image.row(row).data(), line.size() * 4);
+      if (TIFFWriteScanline(tif.get(), line.data(), static_cast<std::uint32_t>(row)) < 0)
+        Fail(path, "cannot write row " + std::to_string(row));
+    }
+    if (!TIFFWriteDirectory(tif.get())) Fail(path, "cannot write the TIFF directory");
+  });
+}
+
 }  // namespace semfield

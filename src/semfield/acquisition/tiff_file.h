@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "semfield/core/image.h"
+
 namespace semfield {
 
 inline constexpr int kZeissTag = 34118;
@@ -29,5 +31,10 @@ struct TiffImage {
 // (unless all samples are equal), or another bit depth.
 TiffImage ReadTiff(const std::filesystem::path& path);
 void WriteTiff(const std::filesystem::path& path, const TiffImage& image);
+
+// A grey image of 32-bit floats (IEEE), as photogrammetry programs export depth maps.
+// InputError naming the file for anything else.
+FloatImage ReadFloatTiff(const std::filesystem::path& path);
+void WriteFloatTiff(const std::filesystem::path& path, const FloatImage& image);
 
 }  // namespace semfield

@@ -1,5 +1,6 @@
 #include "semfield/acquisition/vendor_metadata.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -541,6 +542,89 @@ std::string FormatMetadata(const AcquisitionMetadata& m) {
     }
   }
   return out;
+}
+
+namespace {
+
+// Days from 1970-01-01 of a proleptic Gregorian date (H. Hinnant's days_from_civil).
+long DaysFromCivil(long y, long m, long d) {
+  y -= m <= 2;
+  const long era = (y >= 0 ? y : y - 399) / 400;
+  const long yoe = y - era * 400;
+  const long doy = (153 * (m + (m > 2 ? -3 : 9)) + 2) / 5 + d - 1;
+  const long doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  return era * 146097 + doe - 719468;
+}
+
+}  // namespace
+
+std::optional<double> AcquisitionSeconds(std::string_view acquired) {
+  std::vector<std::string> tokens;
+  std::string token;
+  for (std::size_t i = 0; i <= acquired.size(); ++i) {
+    const char c = i < acquired.size() ? acquired[i] : ' ';
+    if (c == ' ' || c == '\t' || c == ',') {
+      if (!token.empty()) tokens.push_back(token);
+      token.clear();
+    } else {
+      token += c;
+    }
+  }
+  auto numbers = [](const std::string& t, char separator) {
+    std::vector<long> out;
+    std::string part;
+    for (std::size_t i = 0; i <= t.size(); ++i) {
+      if (i == t.size() || t[i] == separator) {
+        if (part.empty() || part.size() > 4 ||
+            !std::all_of(part.begin(), part.end(), [](char c) { return c >= '0' && c <= '9'; }))
+          return std::vector<long>{};
+        out.push_back(std::stol(part));
+        part.clear();
+      } else {
+        part += t[i];
+      }
+    }
+    return out;
+  };
+  static const char* kMonths[] = {"jan", "feb", "mar", "apr", "may", "jun",
+                                  "jul", "aug", "sep", "oct", "nov", "dec"};
+  std::optional<long> day;
+  std::optional<double> seconds;
+  bool pm = false, am = false;
+  for (std::size_t i = 0; i < tokens.size(); ++i) {
+    const std::string t = Lower(tokens[i]);
+    if (t == "pm") pm = true;
+    if (t == "am") am = true;
+    if (const auto hms = numbers(t, ':'); hms.size() == 2 || hms.size() == 3) {
+      if (hms[0] < 24 && hms[1] < 60 && (hms.size() == 2 || hms[2] < 61))
+        seconds = hms[0] * 3600.0 + hms[1] * 60.0 + (hms.size() == 3 ? hms[2] : 0);
+      continue;
+    }
+    std::vector<long> ymd;
+    for (const char separator : {'-', '/', '.'}) {
+      const auto parts = numbers(t, separator);
+      if (parts.size() != 3) continue;
+      if (parts[0] > 31) {
+        ymd = parts;  // year first
+      } else if (separator == '/') {
+        ymd = {parts[2], parts[0], parts[1]};  // month/day/year
+      } else {
+        ymd = {parts[2], parts[1], parts[0]};  // day.month.year
+      }
+    }
+    // "17 Dec 2026"
+    for (int m = 0; m < 12 && ymd.empty(); ++m) {
+      if (t.rfind(kMonths[m], 0) != 0 || i == 0 || i + 1 >= tokens.size()) continue;
+      const auto d = numbers(tokens[i - 1], ':'), y = numbers(tokens[i + 1], ':');
+      if (d.size() == 1 && y.size() == 1) ymd = {y[0], m + 1, d[0]};
+    }
+    if (ymd.size() == 3 && ymd[1] >= 1 && ymd[1] <= 12 && ymd[2] >= 1 && ymd[2] <= 31)
+      day = DaysFromCivil(ymd[0] < 100 ? ymd[0] + 2000 : ymd[0], ymd[1], ymd[2]);
+  }
+  if (!seconds) return std::nullopt;
+  if (seconds && *seconds >= 12 * 3600.0 && am) *seconds -= 12 * 3600.0;
+  if (seconds && *seconds < 12 * 3600.0 && pm) *seconds += 12 * 3600.0;
+  return *seconds + (day ? *day * 86400.0 : 0.0);
 }
 
 }  // namespace semfield

@@ -71,6 +71,12 @@ AcquisitionMetadata ParseMetadata(Vendor vendor, std::string_view text, const st
 // .txt), recognised by the text; nullopt for anything else.
 std::optional<Vendor> SidecarVendor(std::string_view text);
 
+// `acquired` as seconds, for telling apart views taken at one stage position: since 1970-01-01
+// when it holds a date (2026-12-17, 2026/12/17, 17.12.2026, 12/17/2026 as Thermo Fisher
+// writes it, 17 Dec 2026), else since midnight; the time as 14:22:05 or 02:22:05 PM (seconds
+// optional). nullopt when no time reads.
+std::optional<double> AcquisitionSeconds(std::string_view acquired);
+
 // The vendor's text for these fields, as its microscope writes it (what the parsers read;
 // JEOL's has no stage tilt).
 std::string FormatMetadata(const AcquisitionMetadata& metadata);

@@ -37,7 +37,7 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
                                                  : dataset.manifest.pixel_size_um.value_or(0);
   if (!(pixel > 0)) throw InputError("vendor TIFFs: the pixel size is unknown");
   std::filesystem::create_directories(folder);
-  int file_number = 0;
+  int view_number = 0;
   std::string table = "file,tilt_deg,rotation_deg\n";
   for (const View& view : dataset.views) {
     const auto pose = TiltAndRotation(view.camera.R());
@@ -66,8 +66,11 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
     auto write = [&](const ByteImage& image, Channel channel) {
       m.channel = channel;
       m.detector.clear();
-      m.acquired = fmt::format("2026-12-17 10:{:02d}:{:02d}", file_number / 60, file_number % 60);
-      ++file_number;
+      // A stage move and focus between views; the segments of one scan at once, the SE image
+      // in a scan of its own.
+      const int seconds = 90 * view_number + (channel.se ? 20 : 0);
+      m.acquired = fmt::format("2026-12-17 {:02d}:{:02d}:{:02d}", 10 + seconds / 3600,
+                               seconds / 60 % 60, seconds % 60);
       TiffImage tiff;
       tiff.width = width;
       tiff.height = height + bar;
@@ -106,6 +109,7 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
     if (view.se) write(*view.se, Channel{true, 0});
     for (std::size_t q = 0; q < view.segments.size(); ++q)
       write(view.segments[q], Channel{false, static_cast<int>(q) + 1});
+    ++view_number;
   }
   if (options.vendor == Vendor::kJeol) WriteTextAtomically(folder / "views.csv", table);
 }
