@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
+#include "import_args.h"
 #include "semfield/acquisition/import.h"
 #include "semfield/core/error.h"
 #include "semfield/geometry/ray_caster.h"
@@ -16,15 +17,6 @@
 
 namespace semfield::cli {
 namespace {
-
-struct ImportArgs {
-  std::string folder, output, views_csv, detector, projection = "orthographic", specimen_class;
-  std::vector<double> azimuths;
-  int crop_bottom = -1;
-  std::string name;
-  std::string coarse_mesh, mesh_unit = "um", colmap, metashape, metashape_depth, tilt;
-  bool overwrite = false;
-};
 
 // --tilt: "-18:1:18" (first, step, last) or "-10,0,10".
 std::vector<double> ParseTiltSeries(const std::string& text) {
@@ -51,7 +43,9 @@ std::vector<double> ParseTiltSeries(const std::string& text) {
   return series;
 }
 
-int RunImport(const ImportArgs& args) {
+}  // namespace
+
+ImportOptions ToImportOptions(const ImportArgs& args) {
   ImportOptions options;
   if (!args.tilt.empty()) options.tilts_deg = ParseTiltSeries(args.tilt);
   if (!args.metashape_depth.empty()) options.metashape_depth = args.metashape_depth;
@@ -83,29 +77,22 @@ int RunImport(const ImportArgs& args) {
       }
     };
   }
-  const ImportSummary summary = ImportAcquisition(args.folder, options, args.output);
+  return options;
+}
+
+void LogImport(const ImportSummary& summary, const std::string& output) {
   spdlog::info("read {} files: {} views of {}x{} px at {:.5g} µm/px, {}-BSE{}",
                summary.files.size(), summary.views, summary.width, summary.height,
                summary.pixel_size_um, ToString(summary.detector),
                summary.se_images ? " and SE" : "");
   for (const std::string& assumption : summary.assumptions) spdlog::warn("assumed: {}", assumption);
-  spdlog::info("wrote {} ({}; see import_report.json)", args.output,
+  spdlog::info("wrote {} ({}; see import_report.json)", output,
                summary.coarse_depth ? "cameras and coarse depth: ready for reconstruct"
                                     : "cameras only: coarse geometry comes next");
-  return 0;
 }
 
-}  // namespace
-
-Command AddImportCommand(CLI::App& app) {
-  auto args = std::make_shared<ImportArgs>();
-  CLI::App* cmd = app.add_subcommand("import",
-                                     "A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN, "
-                                     "Hitachi, JEOL) to a dataset with cameras");
-  cmd->add_option("folder", args->folder, "Folder of .tif files (and views.csv)")->required();
-  cmd->add_option("-o,--output", args->output, "Dataset folder to write")->required();
-  cmd->add_flag("--overwrite", args->overwrite,
-                "Replace what another command or the user left in the folder");
+void AddImportOptions(CLI::App* cmd, ImportArgs& a) {
+  ImportArgs* args = &a;
   cmd->add_option("--views", args->views_csv, "views.csv (default: FOLDER/views.csv if present)");
   cmd->add_option("--detector", args->detector, "4Q or 3Q (default: 4Q if a Q4 image exists)");
   cmd->add_option("--azimuths", args->azimuths, "Segment azimuths, degrees (default: SPEC §1)");
@@ -121,18 +108,34 @@ Command AddImportCommand(CLI::App& app) {
   cmd->add_option("--metashape", args->metashape,
                   "Agisoft Metashape camera export (XML) of these files: its cameras replace the "
                   "nominal ones");
-  cmd->add_option("--metashape-depth", args->metashape_depth,
-                  "Folder of the depth maps Metashape exported for those cameras (32-bit float "
-                  "TIFF, CAMERA.tif): the views' coarse depth");
   cmd->add_option("--tilt", args->tilt,
                   "Stage tilts of the views in file-name order, FIRST:STEP:LAST or a comma list "
                   "(degrees), over the metadata (views.csv's tilt_deg wins)");
+}
+
+Command AddImportCommand(CLI::App& app) {
+  auto args = std::make_shared<ImportArgs>();
+  CLI::App* cmd = app.add_subcommand("import",
+                                     "A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN, "
+                                     "Hitachi, JEOL) to a dataset with cameras");
+  cmd->add_option("folder", args->folder, "Folder of .tif files (and views.csv)")->required();
+  cmd->add_option("-o,--output", args->output, "Dataset folder to write")->required();
+  cmd->add_flag("--overwrite", args->overwrite,
+                "Replace what another command or the user left in the folder");
+  AddImportOptions(cmd, *args);
+  cmd->add_option("--metashape-depth", args->metashape_depth,
+                  "Folder of the depth maps Metashape exported for those cameras (32-bit float "
+                  "TIFF, CAMERA.tif): the views' coarse depth");
   cmd->add_option("--coarse-mesh", args->coarse_mesh,
                   "Coarse geometry as a mesh (.ply, .obj, .stl) in the dataset's frame: its "
                   "depth and confidence are rendered into every view");
   cmd->add_option("--mesh-unit", args->mesh_unit, "Unit of the mesh: nm, um, mm, m")
       ->capture_default_str();
-  return {cmd, [args] { return RunImport(*args); }};
+  return {cmd, [args] {
+            LogImport(ImportAcquisition(args->folder, ToImportOptions(*args), args->output),
+                      args->output);
+            return 0;
+          }};
 }
 
 }  // namespace semfield::cli

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "reconstruct_config.h"
 #include "semfield/pipeline/reconstruct.h"
+#include "stages.h"
 
 namespace semfield::cli {
 namespace {
@@ -35,21 +36,25 @@ class ProgressLog : public ReconstructionObserver {
   bool StopRequested() override { return g_signal != 0; }
 };
 
-int RunReconstruct(const ReconstructArgs& args) {
-  const Dataset dataset = ReadDataset(args.dataset);
+}  // namespace
+
+ReconstructionOptions ReconstructionSettings(const Dataset& dataset, const std::string& config,
+                                             const std::vector<std::string>& overrides) {
   ReconstructionOptions options;
   options.training.weights = options.training.WeightsFor(dataset.manifest.specimen);
-  if (!args.config.empty()) ApplyConfigFile(options, args.config);
-  for (const std::string& o : args.overrides) ApplyOverride(options, o);
-  options.resume = args.resume;
-  options.overwrite = args.overwrite;
-  options.settings_record = DumpConfig(options);
+  if (!config.empty()) ApplyConfigFile(options, config);
+  for (const std::string& o : overrides) ApplyOverride(options, o);
+  return options;
+}
 
+int ReconstructWithProgress(const Dataset& dataset, ReconstructionOptions& options,
+                            const std::string& output) {
+  options.settings_record = DumpConfig(options);
   g_signal = 0;
   const auto previous_int = std::signal(SIGINT, OnSignal);
   const auto previous_term = std::signal(SIGTERM, OnSignal);
   ProgressLog log;
-  const ReconstructionSummary summary = Reconstruct(options, dataset, args.output, &log);
+  const ReconstructionSummary summary = Reconstruct(options, dataset, output, &log);
   std::signal(SIGINT, previous_int);
   std::signal(SIGTERM, previous_term);
   if (summary.termination == ReconstructionSummary::Termination::kStopped) {
@@ -59,8 +64,6 @@ int RunReconstruct(const ReconstructArgs& args) {
   spdlog::info("{}", summary.BriefReport());
   return 0;
 }
-
-}  // namespace
 
 Command AddReconstructCommand(CLI::App& app) {
   auto args = std::make_shared<ReconstructArgs>();
@@ -74,7 +77,14 @@ Command AddReconstructCommand(CLI::App& app) {
                 "Start afresh in an OUTPUT that holds an earlier run (removes its outputs)");
   cmd->add_option("overrides", args->overrides,
                   "Settings as key=value, e.g. train.steps=500 loss.bse=0");
-  return {cmd, [args] { return RunReconstruct(*args); }};
+  return {cmd, [args] {
+            const Dataset dataset = ReadDataset(args->dataset);
+            ReconstructionOptions options =
+                ReconstructionSettings(dataset, args->config, args->overrides);
+            options.resume = args->resume;
+            options.overwrite = args->overwrite;
+            return ReconstructWithProgress(dataset, options, args->output);
+          }};
 }
 
 }  // namespace semfield::cli

@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
       semfield::cli::AddPlanCommand(app),        semfield::cli::AddInfoCommand(app),
       semfield::cli::AddReconstructCommand(app), semfield::cli::AddEvalCommand(app),
       semfield::cli::AddSimulateCommand(app),    semfield::cli::AddBaselineCommand(app),
-      semfield::cli::AddImportCommand(app),
+      semfield::cli::AddImportCommand(app),      semfield::cli::AddCoarseCommand(app),
+      semfield::cli::AddRunCommand(app),
   };
   try {
     app.parse(argc, argv);

@@ -126,6 +126,39 @@ TEST(Cli, ImportWithACoarseMeshReconstructs) {
   EXPECT_TRUE(std::filesystem::exists(dir / "rec" / "mesh_um.ply"));
 }
 
+// A folder of vendor TIFFs (Thermo Fisher, 3Q, no npz at all) to a mesh in one command; run
+// again, it finds every stage done; with other settings it refuses to mix two runs.
+TEST(Cli, RunGoesFromVendorTiffsToAMeshAndResumes) {
+  testing::TempDir dir;
+  const testing::CliResult sim = RunSemfield(
+      "simulate --specimen terrace --size 96 72 --tilt-min -20 --tilt-max 20 --tilt-step 10 "
+      "--shadow-rays 4 --detector 3Q --single-axis-stage --tiff fei -o " +
+      (dir / "sim").string());
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  const std::string run = "run " + (dir / "sim" / "tiff").string() + " -o " +
+                          (dir / "out").string() +
+                          " --downsample 1 train.steps=4 field.log2_table_size=12 "
+                          "render.target_samples=4096 occupancy.resolution=32 "
+                          "extract.resolution=64 output.view_map_stride=4";
+  const testing::CliResult first = RunSemfield(run);
+  ASSERT_EQ(first.status, 0) << first.output;
+  EXPECT_NE(first.output.find("stage 2/3 coarse"), std::string::npos) << first.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "reconstruction" / "mesh.ply"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "dataset" / "coarse" / "coarse.json"));
+  const nlohmann::json record = nlohmann::json::parse(testing::Slurp(dir / "out" / "run.json"));
+  EXPECT_EQ(record["stages"].size(), 3u);
+  const std::string scene = testing::Slurp(dir / "out" / "dataset" / "scene.yaml");
+  EXPECT_NE(scene.find("detector: 3Q"), std::string::npos) << scene;
+  EXPECT_NE(scene.find("segment_azimuths_source: estimated"), std::string::npos) << scene;
+  const testing::CliResult again = RunSemfield(run);
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("stage 3/3 reconstruct: done"), std::string::npos) << again.output;
+  const testing::CliResult other = RunSemfield(run + " --window 9");
+  EXPECT_NE(other.status, 0);
+  EXPECT_NE(other.output.find("holds a run of other files or settings"), std::string::npos)
+      << other.output;
+}
+
 TEST(Cli, PlanPrintsThirtySevenPoses) {
   const testing::CliResult r = RunSemfield("plan --format csv");
   ASSERT_EQ(r.status, 0) << r.output;

@@ -13,6 +13,7 @@ set(probe_mesh "semfield/mesh/extract.h")
 set(probe_sim "semfield/sim/simulate.h")
 set(probe_train "semfield/train/trainer.h")
 set(probe_baseline "semfield/baseline/tsdf_fusion.h")
+set(probe_coarse "semfield/coarse/stereo.h")
 set(probe_eval "semfield/eval/surface_metrics.h")
 set(probe_pipeline "semfield/pipeline/reconstruct.h")
 

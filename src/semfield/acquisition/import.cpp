@@ -571,6 +571,8 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   dataset.manifest.segment_azimuths_deg = options.segment_azimuths_deg.empty()
                                               ? DefaultSegmentAzimuthsDeg(detector)
                                               : options.segment_azimuths_deg;
+  dataset.manifest.segment_azimuths_source =
+      options.segment_azimuths_deg.empty() ? AzimuthSource::kDefault : AzimuthSource::kGiven;
   if (options.segment_azimuths_deg.empty())
     summary.assumptions.push_back(
         fmt::format("segment azimuths: the {} defaults of SPEC §1", ToString(detector)));

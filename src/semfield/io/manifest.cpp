@@ -32,6 +32,11 @@ void Manifest::Check() const {
   }
   for (double a : segment_azimuths_deg)
     if (!std::isfinite(a)) ThrowSettingError("segment_azimuths_deg", "angles must be finite");
+  if (!segment_azimuths_sigma_deg.empty() &&
+      segment_azimuths_sigma_deg.size() != segment_azimuths_deg.size())
+    ThrowSettingError("segment_azimuths_sigma_deg", "needs one value per segment azimuth");
+  for (double s : segment_azimuths_sigma_deg)
+    if (!(s >= 0)) ThrowSettingError("segment_azimuths_sigma_deg", "must be finite and >= 0");
   if (scene_box) scene_box->Check();
 }
 
@@ -61,6 +66,8 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
                                               "um_per_unit",
                                               "detector",
                                               "segment_azimuths_deg",
+                                              "segment_azimuths_source",
+                                              "segment_azimuths_sigma_deg",
                                               "specimen_class",
                                               "se_images",
                                               "truth",
@@ -96,6 +103,15 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
     if (root["segment_azimuths_deg"]) {
       key_error("segment_azimuths_deg", [&] {
         m.segment_azimuths_deg = root["segment_azimuths_deg"].as<std::vector<double>>();
+      });
+      m.segment_azimuths_source = AzimuthSource::kGiven;
+    }
+    if (root["segment_azimuths_source"])
+      m.segment_azimuths_source =
+          ParseEnum<AzimuthSource>(root["segment_azimuths_source"].as<std::string>());
+    if (root["segment_azimuths_sigma_deg"]) {
+      key_error("segment_azimuths_sigma_deg", [&] {
+        m.segment_azimuths_sigma_deg = root["segment_azimuths_sigma_deg"].as<std::vector<double>>();
       });
     }
     if (root["specimen_class"])
@@ -140,6 +156,11 @@ void WriteManifest(const std::filesystem::path& path, const Manifest& m) {
   if (m.um_per_unit) out << YAML::Key << "um_per_unit" << YAML::Value << *m.um_per_unit;
   out << YAML::Key << "detector" << YAML::Value << std::string(ToString(m.detector));
   out << YAML::Key << "segment_azimuths_deg" << YAML::Value << YAML::Flow << m.segment_azimuths_deg;
+  out << YAML::Key << "segment_azimuths_source" << YAML::Value
+      << std::string(ToString(m.segment_azimuths_source));
+  if (!m.segment_azimuths_sigma_deg.empty())
+    out << YAML::Key << "segment_azimuths_sigma_deg" << YAML::Value << YAML::Flow
+        << m.segment_azimuths_sigma_deg;
   out << YAML::Key << "specimen_class" << YAML::Value << std::string(ToString(m.specimen));
   out << YAML::Key << "se_images" << YAML::Value << m.se_images;
   if (m.truth) out << YAML::Key << "truth" << YAML::Value << *m.truth;

@@ -31,6 +31,17 @@ struct EnumNames<SpecimenClass> {
                                                        {SpecimenClass::kOther, "other"}};
 };
 
+// Where a dataset's segment azimuths come from: given by the user (they win), SPEC §1's
+// defaults (an assumption), or estimated from the images by `semfield coarse`.
+enum class AzimuthSource { kGiven, kDefault, kEstimated };
+template <>
+struct EnumNames<AzimuthSource> {
+  static constexpr std::string_view kWhat = "azimuth source";
+  static constexpr EnumName<AzimuthSource> kNames[] = {{AzimuthSource::kGiven, "given"},
+                                                       {AzimuthSource::kDefault, "default"},
+                                                       {AzimuthSource::kEstimated, "estimated"}};
+};
+
 int SegmentCount(DetectorType type);
 // SPEC §1 defaults, degrees, counter-clockwise from image x with image y up:
 // 4Q: Q1 −65°, Q2 205°, Q3 115°, Q4 25°; 3Q: 90°, 210°, 330°.
@@ -43,6 +54,9 @@ struct Manifest {
   std::optional<double> um_per_unit;    // µm per scene unit; unknown for Metashape units
   DetectorType detector = DetectorType::k4Q;
   std::vector<double> segment_azimuths_deg = DefaultSegmentAzimuthsDeg(DetectorType::k4Q);
+  // scene.yaml's segment_azimuths_source; without it, "given" when it lists the azimuths.
+  AzimuthSource segment_azimuths_source = AzimuthSource::kDefault;
+  std::vector<double> segment_azimuths_sigma_deg;  // standard errors of an estimate
   SpecimenClass specimen = SpecimenClass::kOther;
   bool se_images = false;             // SE/NNN.png present
   std::optional<std::string> truth;   // folder with ground truth, relative to the dataset

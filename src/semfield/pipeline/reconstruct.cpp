@@ -302,4 +302,8 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
   return summary;
 }
 
+bool HasResumableCheckpoint(const fs::path& output) {
+  return !CheckpointsNewestFirst(output).empty();
+}
+
 }  // namespace semfield

@@ -92,4 +92,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
                                   const std::filesystem::path& output,
                                   ReconstructionObserver* observer = nullptr);
 
+// Whether `output` holds a complete checkpoint that `resume` could continue from.
+bool HasResumableCheckpoint(const std::filesystem::path& output);
+
 }  // namespace semfield

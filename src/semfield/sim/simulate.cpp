@@ -205,6 +205,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
   dataset.manifest.um_per_unit = 1.0;
   dataset.manifest.detector = options.detector_type;
   dataset.manifest.segment_azimuths_deg = options.detector.segment_azimuths_deg;
+  dataset.manifest.segment_azimuths_source = AzimuthSource::kGiven;  // the simulator's truth
   dataset.manifest.specimen = options.specimen_class;
   dataset.manifest.se_images = options.se_images;
   dataset.manifest.truth = "truth";

@@ -1,0 +1,28 @@
+#pragma once
+// The stages `semfield run` chains, as the commands of each stage run them.
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "semfield/coarse/coarse_geometry.h"
+#include "semfield/pipeline/reconstruct.h"
+
+namespace semfield::cli {
+
+// `semfield coarse`: the dataset at `input` with coarse geometry from its images, into
+// `output` (the output folder contract of docs/reliability.md).
+void CoarseDatasetInto(const std::string& input, const std::string& output,
+                       const CoarseOptions& options, bool overwrite);
+void AddCoarseOptions(CLI::App* cmd, CoarseOptions& options);
+
+// `semfield reconstruct`'s settings: the specimen class's weights, then the config file, then
+// key=value overrides.
+ReconstructionOptions ReconstructionSettings(const Dataset& dataset, const std::string& config,
+                                             const std::vector<std::string>& overrides);
+// Reconstruct with progress lines; Ctrl-C or SIGTERM stops at a checkpoint. Returns the exit
+// status (128 + signal when stopped).
+int ReconstructWithProgress(const Dataset& dataset, ReconstructionOptions& options,
+                            const std::string& output);
+
+}  // namespace semfield::cli

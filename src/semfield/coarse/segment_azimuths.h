@@ -1,0 +1,59 @@
+#pragma once
+// The BSE segments' azimuths from coarse normals (issue "coarse geometry"): no vendor records
+// them. Away from shadows and at moderate incidence, the SPEC §6 model with g ≈ 1 is linear in
+// the normal m in the detector frame (x right, y up, z towards the detector):
+//   I_i ≈ c_i + a_i·m_x + b_i·m_y + e_i·m_z,   a_i = d_i·cos φ_i,  b_i = d_i·sin φ_i,
+// fitted per segment by iteratively reweighted least squares (Huber weights: shadows and
+// wrong normals are outliers); φ_i = atan2(b_i, a_i), d_i = hypot(a_i, b_i). Also the layout
+// the detector is built as: one offset, segments 360°/K apart, either handedness.
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "semfield/io/dataset.h"
+
+namespace semfield {
+
+// Samples of the fit: normals in the detector frame (SPEC §6 m) and each segment's image
+// value (0..1) there.
+struct AzimuthSamples {
+  std::vector<Eigen::Vector3d> normals;
+  std::vector<std::vector<float>> values;  // [segment][sample]
+};
+
+struct SegmentFit {
+  double azimuth_deg = 0;      // φ_i, in (−180, 180]
+  double sigma_deg = 0;        // its standard error
+  double c = 0, d = 0, e = 0;  // the SPEC §6 parameters at g ≡ 1
+  double residual_rms = 0;     // of the inliers (Huber weight 1)
+  int samples = 0;
+};
+
+struct AzimuthEstimate {
+  std::vector<SegmentFit> segments;
+  // The constrained layout φ_i = offset + handedness·i·360°/K nearest to the free fit.
+  double layout_offset_deg = 0;
+  int layout_handedness = 1;            // +1: counter-clockwise Q1→Q2→…, −1: clockwise
+  double layout_max_deviation_deg = 0;  // of the free fit from it
+  double layout_sigma_deg = 0;          // standard error of the offset, from the deviations
+
+  // The estimate to use: the constrained layout when the free fit is within
+  // kLayoutToleranceDeg of it (a detector is built regular; stereo normals are flattened
+  // along the parallax, which bends the free fit's angles but not their layout), else the
+  // free fit (an irregular or miswired detector).
+  static constexpr double kLayoutToleranceDeg = 15;
+  bool UsesLayout() const { return layout_max_deviation_deg <= kLayoutToleranceDeg; }
+  std::vector<double> AzimuthsDeg() const;
+  std::vector<double> SigmasDeg() const;
+  std::vector<double> FreeAzimuthsDeg() const;
+};
+
+// The samples of a dataset given per-view world normal maps (row-major, NaN where unknown or
+// not sampled): every pixel with a normal below 60° incidence.
+AzimuthSamples CollectAzimuthSamples(const Dataset& dataset,
+                                     const std::vector<std::vector<Eigen::Vector3f>>& normals);
+
+// InputError if fewer than 100 samples or a segment shows no dependence on the normal.
+AzimuthEstimate FitSegmentAzimuths(const AzimuthSamples& samples);
+
+}  // namespace semfield

@@ -1,0 +1,3 @@
+semfield_add_test(coarse_test
+  SOURCES textured_scene.cpp features_test.cpp stereo_test.cpp segment_azimuths_test.cpp
+          coarse_geometry_test.cpp)
