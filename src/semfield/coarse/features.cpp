@@ -19,11 +19,6 @@
 namespace semfield {
 namespace {
 
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180 /
-         std::numbers::pi;
-}
-
 struct UnionFind {
   std::vector<int> parent;
   explicit UnionFind(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
@@ -109,6 +104,12 @@ std::vector<cv::DMatch> VerifyMatches(const std::vector<cv::DMatch>& putative,
 
 }  // namespace
 
+double AxisAngleDeg(const Camera& a, const Camera& b) {
+  return std::acos(std::clamp(a.ViewDirection().normalized().dot(b.ViewDirection().normalized()),
+                              -1.0, 1.0)) *
+         180 / std::numbers::pi;
+}
+
 void FeatureOptions::Check(std::string_view prefix) const {
   const std::string p(prefix);
   if (max_features < 50) ThrowSettingError(p + "max_features", "must be >= 50");
@@ -149,8 +150,7 @@ std::vector<std::pair<int, int>> NeighbourPairs(const Dataset& dataset, double m
       double best = 180;
       for (int b = 0; b < n; ++b)
         if (b != a)
-          best = std::min(best, AngleDeg(dataset.views[a].camera.ViewDirection(),
-                                         dataset.views[b].camera.ViewDirection()));
+          best = std::min(best, AxisAngleDeg(dataset.views[a].camera, dataset.views[b].camera));
       nearest.push_back(best);
     }
     if (nearest.empty()) return {};
@@ -160,8 +160,7 @@ std::vector<std::pair<int, int>> NeighbourPairs(const Dataset& dataset, double m
   std::vector<std::pair<int, int>> pairs;
   for (int a = 0; a < n; ++a)
     for (int b = a + 1; b < n; ++b)
-      if (AngleDeg(dataset.views[a].camera.ViewDirection(),
-                   dataset.views[b].camera.ViewDirection()) <= max_angle_deg)
+      if (AxisAngleDeg(dataset.views[a].camera, dataset.views[b].camera) <= max_angle_deg)
         pairs.emplace_back(a, b);
   return pairs;
 }

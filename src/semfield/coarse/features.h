@@ -52,6 +52,9 @@ struct FeatureTracks {
 // BSE segments (their shading differs by segment; their mean is the total BSE signal).
 cv::Mat MatchingImage(const View& view);
 
+// Angle between two cameras' viewing directions, degrees.
+double AxisAngleDeg(const Camera& a, const Camera& b);
+
 // The pairs of views to match: axes within `max_angle_deg` (0: 2.1 × the median angle
 // between a view and its nearest other view).
 std::vector<std::pair<int, int>> NeighbourPairs(const Dataset& dataset, double max_angle_deg);

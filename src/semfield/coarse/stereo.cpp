@@ -17,11 +17,6 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180 /
-         std::numbers::pi;
-}
-
 // The homography through four point correspondences (exact; DLT with h33 = 1).
 Eigen::Matrix3d HomographyFrom(const Eigen::Vector2d (&from)[4], const Eigen::Vector2d (&to)[4]) {
   Eigen::Matrix<double, 8, 8> A;
@@ -212,10 +207,9 @@ void StereoOptions::Check(std::string_view prefix) const {
 std::vector<int> StereoNeighbours(const Dataset& dataset, int reference, int count,
                                   double max_angle_deg) {
   std::vector<std::pair<double, int>> near;
-  const Eigen::Vector3d axis = dataset.views[reference].camera.ViewDirection();
   for (int v = 0; v < static_cast<int>(dataset.views.size()); ++v) {
     if (v == reference || !dataset.views[v].HasBse()) continue;
-    const double angle = AngleDeg(axis, dataset.views[v].camera.ViewDirection());
+    const double angle = AxisAngleDeg(dataset.views[reference].camera, dataset.views[v].camera);
     // (Nearly) the same direction gives no parallax.
     if (angle > 0.5 && angle <= max_angle_deg) near.emplace_back(angle, v);
   }
