@@ -7,7 +7,7 @@ function(semfield_add_benchmark name)
   target_link_libraries(${name} PRIVATE semfield ${ARG_DEPS} benchmark::benchmark)
 endfunction()
 
-set(SEMFIELD_BENCH_MODULES core io field physics sim render train mesh eval)
+set(SEMFIELD_BENCH_MODULES core io field physics sim render train mesh coarse eval)
 foreach(module IN LISTS SEMFIELD_BENCH_MODULES)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})

@@ -37,6 +37,23 @@ nlohmann::json ReportJson(const CoarseReport& r, const CoarseOptions& o) {
   j["track_rms_px"] = r.track_rms_px;
   j["view_pairs"] = {{"compared", r.pairs}, {"matched", r.matched_pairs}};
   j["mesh_triangles"] = r.mesh_triangles;
+  if (r.poses) {
+    nlohmann::json p = {{"reference_view", r.poses->reference + 1},
+                        {"observations", r.poses->observations},
+                        {"outliers", r.poses->outliers},
+                        {"rms_before_px", r.poses->rms_before_px},
+                        {"rms_after_px", r.poses->rms_after_px},
+                        {"converged", r.poses->converged}};
+    for (const ViewCorrection& c : r.poses->views)
+      p["views"].push_back({{"rotation_deg",
+                             {c.rotation.x() * 180 / M_PI, c.rotation.y() * 180 / M_PI,
+                              c.rotation.z() * 180 / M_PI}},
+                            {"drift", {c.drift.x(), c.drift.y()}},
+                            {"rms_before_px", c.rms_before_px},
+                            {"rms_after_px", c.rms_after_px},
+                            {"observations", c.observations}});
+    j["pose_refinement"] = p;
+  }
   j["settings"] = {
       {"stereo",
        {{"neighbours", o.stereo.neighbours},
@@ -106,6 +123,11 @@ void CoarseDatasetInto(const std::string& input, const std::string& output,
 }
 
 void AddCoarseOptions(CLI::App* cmd, CoarseOptions& options) {
+  cmd->add_flag("--keep-poses{false}", options.refine_poses,
+                "Keep the cameras as they are (else the drift and the rotation about the beam are "
+                "refined by bundle adjustment)");
+  cmd->add_flag("--refine-tilts", options.poses.out_of_plane,
+                "Also refine the rotations out of the image plane (the stage's tilts)");
   StereoOptions& s = options.stereo;
   cmd->add_option("--neighbours", s.neighbours, "Views compared with each view")
       ->capture_default_str();
@@ -131,7 +153,7 @@ Command AddCoarseCommand(CLI::App& app) {
   AddCoarseOptions(cmd, args->options);
   return {cmd, [args] {
             args->options.estimate_azimuths = !args->keep_azimuths;
-            CoarseDatasetInto(args->dataset, args->output, args->options, args->overwrite);
+                    CoarseDatasetInto(args->dataset, args->output, args->options, args->overwrite);
             return 0;
           }};
 }

@@ -49,7 +49,9 @@ nlohmann::json RunInputs(const RunArgs& args) {
           {"import",
            {i.views_csv, i.detector, i.projection, i.specimen_class, i.azimuths, i.crop_bottom,
             i.name, i.colmap, i.metashape, i.tilt}},
-          {"coarse", {s.neighbours, s.window, s.downsample, s.max_neighbour_angle_deg}},
+          {"coarse",
+           {s.neighbours, s.window, s.downsample, s.max_neighbour_angle_deg,
+            args.coarse.refine_poses, args.coarse.poses.out_of_plane}},
           {"reconstruct", {{"config", args.config}, {"overrides", args.overrides}}}};
 }
 

@@ -1,3 +1,4 @@
 semfield_add_test(coarse_test
-  SOURCES textured_scene.cpp features_test.cpp stereo_test.cpp segment_azimuths_test.cpp
+  SOURCES textured_scene.cpp features_test.cpp bundle_adjustment_test.cpp stereo_test.cpp
+          segment_azimuths_test.cpp
           coarse_geometry_test.cpp)

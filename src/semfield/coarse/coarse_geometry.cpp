@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <numbers>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -23,6 +24,7 @@ double Coverage(const FloatImage& depth) {
 }
 
 constexpr int kFewestTracks = 20;
+constexpr int kFewestTracksToRefine = 50;
 
 // The corners of the cube, a field's width wide, about the point nearest to every view's
 // optical axis (the eucentric point of a tilt series).
@@ -51,6 +53,7 @@ std::vector<Eigen::Vector3d> OrbitCube(const Dataset& dataset) {
 
 void CoarseOptions::Check() const {
   features.Check("features.");
+  poses.Check("poses.");
   stereo.Check("stereo.");
   fusion.Check("fusion.");
   if (azimuth_stride < 1) ThrowSettingError("azimuth_stride", "must be >= 1");
@@ -72,6 +75,27 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
   auto start = std::chrono::steady_clock::now();
   report_progress("features", 0);
   FeatureTracks features = MatchFeatureTracks(dataset, options.features);
+  if (options.refine_poses && static_cast<int>(features.tracks.size()) >= kFewestTracksToRefine) {
+    report.poses = RefinePoses(dataset, features.tracks, options.poses);
+    double largest_rotation = 0, largest_drift = 0;
+    for (std::size_t v = 0; v < report.poses->views.size(); ++v) {
+      const Camera& c = dataset.views[v].camera;
+      largest_rotation = std::max(largest_rotation, report.poses->views[v].rotation.norm());
+      largest_drift =
+          std::max(largest_drift, report.poses->views[v].drift.norm() * c.K()(0, 0) /
+                                      (c.projection() == Projection::kPinhole ? c.t().z() : 1.0));
+    }
+    spdlog::info(
+        "coarse: poses refined against {} observations ({} outliers): reprojection "
+        "{:.2f} → {:.2f} px; largest correction {:.3f}°, {:.2f} px",
+        report.poses->observations, report.poses->outliers, report.poses->rms_before_px,
+        report.poses->rms_after_px, largest_rotation * 180 / std::numbers::pi, largest_drift);
+  } else if (options.refine_poses) {
+    spdlog::warn(
+        "coarse: {} feature tracks are too few to refine the poses (at least {}); the "
+        "cameras stay as they are",
+        features.tracks.size(), kFewestTracksToRefine);
+  }
   std::vector<Eigen::Vector3d> points;
   double sum = 0;
   for (const Track& track : features.tracks) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "semfield/baseline/tsdf_fusion.h"
+#include "semfield/coarse/bundle_adjustment.h"
 #include "semfield/coarse/features.h"
 #include "semfield/coarse/segment_azimuths.h"
 #include "semfield/coarse/stereo.h"
@@ -21,6 +22,8 @@ namespace semfield {
 
 struct CoarseOptions {
   FeatureOptions features;
+  bool refine_poses = true;  // bundle adjustment of the cameras against the tracks
+  PoseRefinementOptions poses;
   StereoOptions stereo;
   TsdfOptions fusion;
   bool estimate_azimuths = true;  // when the dataset's are not user-given
@@ -43,6 +46,7 @@ struct CoarseReport {
   double track_rms_px = 0;  // reprojection error of the kept tracks
   int matched_pairs = 0, pairs = 0;
   bool depth_range_from_tracks = true;  // else the cube about the views' common centre
+  std::optional<PoseRefinement> poses;  // when refined
   std::vector<CoarseViewReport> views;
   std::int64_t mesh_triangles = 0;
   std::optional<AzimuthEstimate> azimuths;
@@ -52,7 +56,8 @@ struct CoarseReport {
 // Stage names and fractions done, for progress reports.
 using CoarseProgress = std::function<void(const std::string& stage, double fraction)>;
 
-// Fills every view's depth and confidence (replacing any), and the manifest's azimuths when
+// Fills every view's depth and confidence (replacing any), refines its camera (unless
+// refine_poses is off, or the tracks are too few), and sets the manifest's azimuths when
 // estimated. InputError when the images give too little to work with (no tracks, no depth).
 CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
                                  TriangleMesh* mesh = nullptr, const CoarseProgress& progress = {});

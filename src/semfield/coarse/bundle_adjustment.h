@@ -1,0 +1,63 @@
+#pragma once
+// Pose refinement (issue "coarse geometry"): bundle adjustment of the nominal stage poses
+// against the feature tracks, in Ceres. Per view a rotation correction ω (angle-axis, in the
+// camera frame, about the world origin: R = exp(ω)·R₀; by default only its component about
+// the beam) and a drift δ of the image
+// (camera-frame x and y, scene units: t = t₀ + (δx, δy, 0)); per track its point. Robust
+// (Huber) reprojection residuals; priors on ω from the stage: σ_tilt on the component about
+// the tilt axis (camera x for the import's cameras), σ_rotation on the other two. The view
+// whose axis is nearest the mean axis (the untilted one) is held fixed; the remaining gauge of
+// orthographic views, a shift of everything along that view's axis (its image does not see
+// it), is held by a weak prior on the drifts. Starting from the stage's poses keeps the
+// solution on the right side of the depth reversal of orthographic views.
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "semfield/coarse/features.h"
+#include "semfield/io/dataset.h"
+
+namespace semfield {
+
+struct PoseRefinementOptions {
+  // Also refine the rotations out of the image plane (about camera x and y). Off by default:
+  // with tracks over a few neighbouring views, orthographic views trade those rotations
+  // against depth (the bas-relief ambiguity), and the stage's tilt reading is the better
+  // value (bench/README.md, "Pose refinement"); the rotation in the image plane and the
+  // drift are well determined.
+  bool out_of_plane = false;
+  double sigma_tilt_deg = 0.2;      // prior on the rotation about the tilt axis
+  double sigma_rotation_deg = 0.5;  // prior on the rotation about the other axes
+  double huber_px = 1.0;
+  double outlier_px = 3.0;  // observations further off after a first solve are dropped
+  int max_iterations = 100;
+
+  void Check(std::string_view prefix = {}) const;  // InputError naming the setting
+};
+
+struct ViewCorrection {
+  Eigen::Vector3d rotation = Eigen::Vector3d::Zero();  // ω, radians, camera frame
+  Eigen::Vector2d drift = Eigen::Vector2d::Zero();     // δ, scene units, camera frame
+  double rms_before_px = 0, rms_after_px = 0;          // reprojection error of its tracks
+  int observations = 0;
+};
+
+struct PoseRefinement {
+  std::vector<ViewCorrection> views;
+  int reference = 0;  // the view held fixed
+  int observations = 0, outliers = 0;
+  double rms_before_px = 0, rms_after_px = 0;
+  bool converged = false;
+};
+
+// Refines the dataset's cameras in place, and the tracks' points. InputError when fewer than
+// two views have tracks. Views without observations keep their poses.
+PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
+                           const PoseRefinementOptions& options);
+
+// The camera `nominal` corrected by ω and δ (as RefinePoses applies them).
+Camera CorrectedCamera(const Camera& nominal, const Eigen::Vector3d& rotation,
+                       const Eigen::Vector2d& drift);
+
+}  // namespace semfield

@@ -1,0 +1,90 @@
+#include "semfield/coarse/bundle_adjustment.h"
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <Eigen/Geometry>
+
+#include "textured_scene.h"
+
+namespace semfield {
+namespace {
+
+constexpr double kRad = std::numbers::pi / 180;
+
+double RotationErrorDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a * b.transpose()).angle() / kRad;
+}
+
+// Stage poses perturbed (all views but the untilted reference) are brought back by bundle
+// adjustment against the SIFT tracks: rotations within 0.1°, drifts within `drift_px` once
+// the one gauge freedom of orthographic views (a shift along the reference's axis) is taken
+// out; pinhole views alike.
+void ExpectRecovered(bool out_of_plane, double drift_px) {
+  for (const Projection projection : {Projection::kOrthographic, Projection::kPinhole}) {
+    SCOPED_TRACE(std::string(ToString(projection)));
+    const testing::TexturedScene scene =
+        testing::MakeTexturedScene(projection, 256, 192, {-10, -5, 0, 5, 10}, 90);
+    Dataset dataset = scene.dataset;
+    std::mt19937 random(5);
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (std::size_t v = 0; v < dataset.views.size(); ++v) {
+      if (v == 2) continue;  // the untilted view: the reference
+      Camera& c = dataset.views[v].camera;
+      const double footprint =
+          projection == Projection::kPinhole ? c.t().z() / c.K()(0, 0) : 1 / c.K()(0, 0);
+      const double tilt = 1.0 * kRad * u(random), other = 0.5 * kRad * u(random);
+      c = CorrectedCamera(c,
+                          Eigen::Vector3d(out_of_plane ? tilt : 0, out_of_plane ? other : 0,
+                                          0.5 * kRad * u(random)),
+                          20 * footprint * Eigen::Vector2d(u(random), u(random)));
+    }
+    FeatureTracks features = MatchFeatureTracks(dataset, FeatureOptions{});
+    ASSERT_GT(features.tracks.size(), 200u);
+    PoseRefinementOptions po;
+    po.out_of_plane = out_of_plane;
+    if (out_of_plane) {  // priors as wide as the perturbation
+      po.sigma_tilt_deg = 1.0;
+      po.sigma_rotation_deg = 0.5;
+    }
+    const PoseRefinement result = RefinePoses(dataset, features.tracks, po);
+    EXPECT_EQ(result.reference, 2);
+    EXPECT_GT(result.rms_before_px, 3.0);
+    EXPECT_LT(result.rms_after_px, 0.5);
+    // The gauge: a shift s along the reference's axis a moves view v's image by (R_v·a)_xy·s.
+    const Eigen::Vector3d a = scene.dataset.views[2].camera.ViewDirection();
+    double num = 0, den = 0;
+    std::vector<Eigen::Vector2d> error, direction;
+    for (std::size_t v = 0; v < dataset.views.size(); ++v) {
+      const Camera& est = dataset.views[v].camera;
+      const Camera& truth = scene.dataset.views[v].camera;
+      // Compare where each camera puts the world origin's neighbourhood: translations.
+      error.push_back((est.t() - truth.t()).head<2>());
+      direction.push_back((truth.R() * a).head<2>());
+      num -= error.back().dot(direction.back());
+      den += direction.back().squaredNorm();
+    }
+    const double s = den > 0 ? num / den : 0;
+    for (std::size_t v = 0; v < dataset.views.size(); ++v) {
+      SCOPED_TRACE("view " + std::to_string(v + 1));
+      const Camera& est = dataset.views[v].camera;
+      const Camera& truth = scene.dataset.views[v].camera;
+      EXPECT_LT(RotationErrorDeg(est.R(), truth.R()), 0.1);
+      const double footprint = projection == Projection::kPinhole ? truth.t().z() / truth.K()(0, 0)
+                                                                  : 1 / truth.K()(0, 0);
+      EXPECT_LT((error[v] + s * direction[v]).norm() / footprint, drift_px);
+    }
+  }
+}
+
+// The default: ±0.5° of rotation about the beam and ±20 px of drift, the stage's tilts right.
+TEST(BundleAdjustment, RecoversRotationInTheImagePlaneAndDrift) { ExpectRecovered(false, 0.75); }
+
+// With the rotations out of the image plane too: ±1° of tilt and ±0.5° about the other axis
+// as well, on a scene of strong relief (a hemisphere half the field wide).
+TEST(BundleAdjustment, RecoversTiltsWhenAskedTo) { ExpectRecovered(true, 0.75); }
+
+}  // namespace
+}  // namespace semfield
