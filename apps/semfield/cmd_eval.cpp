@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "semfield/core/error.h"
 #include "semfield/eval/bse_metrics.h"
+#include "semfield/eval/rigid_alignment.h"
 #include "semfield/eval/surface_metrics.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
@@ -27,6 +28,7 @@ namespace fs = std::filesystem;
 struct EvalArgs {
   std::string result, truth, mesh = "mesh.ply", output;
   std::vector<double> roi_um;  // xmin ymin zmin xmax ymax zmax, or empty: the default
+  bool align = false;
   SurfaceMetricOptions surface;
 };
 
@@ -76,6 +78,42 @@ nlohmann::json SurfaceJson(const SurfaceMetrics& m) {
           {"normal_error_median_deg", m.normal_error_median_deg}};
 }
 
+// --align: the result (in the frame and units of the dataset it was made from) scaled to the
+// truth's units and moved onto the truth: first by the two datasets' cameras of the same
+// views, then by point-to-plane ICP. Returns the transform; `mesh` is moved.
+Alignment AlignToTruth(const fs::path& result, const std::string& made_from, const Dataset& truth,
+                       const TriangleMesh& truth_mesh, const SceneBox& region, TriangleMesh& mesh,
+                       RigidTransform& from_cameras) {
+  if (made_from.empty())
+    ThrowFileError(result, "records no dataset it was made from: --align needs its cameras");
+  const Dataset source = ReadDataset(made_from);
+  if (!source.manifest.um_per_unit || !truth.manifest.um_per_unit)
+    ThrowSettingError("--align", "needs both datasets in known units (um_per_unit in scene.yaml)");
+  const double scale = *source.manifest.um_per_unit / *truth.manifest.um_per_unit;
+  for (Eigen::Vector3d& v : mesh.vertices) v *= scale;
+  RigidTransform initial;
+  if (source.views.size() == truth.views.size()) {
+    std::vector<Camera> from, to;
+    for (const View& v : source.views) {
+      const Camera& c = v.camera;
+      Eigen::Matrix3d K = c.K();
+      if (c.projection() == Projection::kOrthographic) K.topRows(2).leftCols(2) /= scale;
+      from.emplace_back(c.projection(), K, c.R(), c.t() * scale, c.width(), c.height());
+    }
+    for (const View& v : truth.views) to.push_back(v.camera);
+    initial = TransformBetweenCameras(from, to);
+  } else {
+    spdlog::warn("--align: {} views against the truth's {}: ICP starts from the identity",
+                 source.views.size(), truth.views.size());
+  }
+  spdlog::info("--align: from the cameras {:.3f}° and ({:.3f}, {:.3f}, {:.3f})", initial.AngleDeg(),
+               initial.translation.x(), initial.translation.y(), initial.translation.z());
+  from_cameras = initial;
+  const Alignment alignment = AlignSurfaces(mesh, truth_mesh, region, initial);
+  for (Eigen::Vector3d& v : mesh.vertices) v = alignment.transform(v);
+  return alignment;
+}
+
 int RunEval(const EvalArgs& args) {
   const fs::path result = args.result, truth_root = args.truth;
   const Dataset dataset = ReadDataset(truth_root);
@@ -86,7 +124,9 @@ int RunEval(const EvalArgs& args) {
   if (const auto recorded = ReadDatasetRecord(result, &made_from)) {
     const std::vector<std::string> differences =
         recorded->Differences(DatasetFingerprint::Of(dataset), "the result's", "the truth's");
-    if (!differences.empty())
+    // Aligned, a result of another dataset of the same acquisition (imported from its files)
+    // is scored against this one's truth.
+    if (!differences.empty() && !args.align)
       ThrowFileError(result, "was made from " + made_from + ", not from " + truth_root.string() +
                                  ": " + differences.front() +
                                  " (score a result against the dataset it was made from)");
@@ -103,7 +143,7 @@ int RunEval(const EvalArgs& args) {
   // occludes (truth/visible_mesh.ply keeps the substrate's large triangles whole).
   const fs::path truth_mesh_path = truth / "mesh.ply";
   const TriangleMesh truth_mesh = ReadMesh(truth_mesh_path);
-  const TriangleMesh reconstruction = ReadMesh(result / args.mesh);
+  TriangleMesh reconstruction = ReadMesh(result / args.mesh);
   SurfaceMetricOptions options = args.surface;
   for (const View& view : dataset.views) options.truth_views.push_back(view.camera);
   options.fscore_threshold /= um;  // the option is in µm, the meshes in scene units
@@ -114,6 +154,34 @@ int RunEval(const EvalArgs& args) {
       ThrowSettingError("--roi", "needs xmin ymin zmin xmax ymax zmax with each min < max");
     options.region = SceneBox{lo / um, hi / um};
   }
+  nlohmann::json alignment_json;
+  if (args.align) {
+    RigidTransform from_cameras;
+    const Alignment alignment =
+        AlignToTruth(result, made_from, dataset, truth_mesh,
+                     options.region ? *options.region : RegionOfInterest(truth_mesh),
+                     reconstruction, from_cameras);
+    const RigidTransform& T = alignment.transform;
+    nlohmann::json cameras_json;
+    cameras_json["angle_deg"] = from_cameras.AngleDeg();
+    cameras_json["translation_um"] = {from_cameras.translation.x() * um,
+                                      from_cameras.translation.y() * um,
+                                      from_cameras.translation.z() * um};
+    alignment_json = {
+        {"from_cameras", cameras_json},
+        {"rotation", {T.rotation.row(0), T.rotation.row(1), T.rotation.row(2)}},
+        {"translation_um",
+         {T.translation.x() * um, T.translation.y() * um, T.translation.z() * um}},
+        {"angle_deg", T.AngleDeg()},
+        {"point_to_plane_rms_um",
+         {{"before", alignment.rms_before * um}, {"after", alignment.rms_after * um}}},
+        {"iterations", alignment.iterations}};
+    spdlog::info(
+        "aligned to the truth: {:.3f}° and ({:.3f}, {:.3f}, {:.3f}) µm; point-to-plane "
+        "rms {:.4f} → {:.4f} µm in {} iterations",
+        T.AngleDeg(), T.translation.x() * um, T.translation.y() * um, T.translation.z() * um,
+        alignment.rms_before * um, alignment.rms_after * um, alignment.iterations);
+  }
   const SurfaceMetrics surface = CompareSurfaces(reconstruction, truth_mesh, options);
   auto in_um = [&](SurfaceMetrics m) {
     m.chamfer *= um, m.accuracy *= um, m.completeness *= um;
@@ -121,6 +189,7 @@ int RunEval(const EvalArgs& args) {
   };
   nlohmann::json out = {
       {"reconstruction", SurfaceJson(in_um(surface))},
+      {"alignment", alignment_json},
       {"definitions",
        {{"units", "µm"},
         {"truth_mesh", truth_mesh_path.string()},
@@ -191,6 +260,9 @@ Command AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--fscore-threshold", args->surface.fscore_threshold, "F-score distance, µm")
       ->capture_default_str();
+  cmd->add_flag("--align", args->align,
+                "Register the result rigidly to the truth first (a result made in its own frame, "
+                "e.g. from the microscope's files by semfield run)");
   cmd->add_option("--roi", args->roi_um,
                   "Region of interest XMIN YMIN ZMIN XMAX YMAX ZMAX, µm (default: the specimen's "
                   "bounds above the substrate + 10 %)")

@@ -153,6 +153,32 @@ TEST(Cli, RunGoesFromVendorTiffsToAMeshAndResumes) {
   const testing::CliResult again = RunSemfield(run);
   ASSERT_EQ(again.status, 0) << again.output;
   EXPECT_NE(again.output.find("stage 3/3 reconstruct: done"), std::string::npos) << again.output;
+  // Scored against the simulation after registration: the import's frame (the eucentric point
+  // at the origin) is the simulator's moved by its rotation centre.
+  const testing::CliResult fused = RunSemfield(
+      "baseline tsdf " + (dir / "out" / "dataset").string() + " -o " + (dir / "tsdf").string());
+  ASSERT_EQ(fused.status, 0) << fused.output;
+  const testing::CliResult unaligned =
+      RunSemfield("eval " + (dir / "tsdf").string() + " --truth " + (dir / "sim").string());
+  EXPECT_NE(unaligned.status, 0);
+  const testing::CliResult aligned = RunSemfield("eval " + (dir / "tsdf").string() + " --truth " +
+                                                 (dir / "sim").string() + " --align");
+  ASSERT_EQ(aligned.status, 0) << aligned.output;
+  const nlohmann::json metrics =
+      nlohmann::json::parse(testing::Slurp(dir / "tsdf" / "metrics.json"));
+  const nlohmann::json simulation =
+      nlohmann::json::parse(testing::Slurp(dir / "sim" / "truth" / "simulation.json"));
+  const double pixel_um = nlohmann::json::parse(
+      testing::Slurp(dir / "out" / "import" / "import_report.json"))["pixel_size_um"];
+  // The cameras give the frame exactly; ICP then fits the (96 px) coarse surface, a few pixels.
+  for (int i = 0; i < 3; ++i) {
+    const double centre = simulation["rotation_centre"][i].get<double>();
+    EXPECT_NEAR(metrics["alignment"]["from_cameras"]["translation_um"][i].get<double>(), centre,
+                1e-6);
+    EXPECT_NEAR(metrics["alignment"]["translation_um"][i].get<double>(), centre, 5 * pixel_um)
+        << aligned.output;
+  }
+  EXPECT_LT(metrics["alignment"]["angle_deg"].get<double>(), 1.0);
   const testing::CliResult other = RunSemfield(run + " --window 9");
   EXPECT_NE(other.status, 0);
   EXPECT_NE(other.output.find("holds a run of other files or settings"), std::string::npos)
