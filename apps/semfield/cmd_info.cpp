@@ -27,9 +27,22 @@ int RunInfo(const std::string& path) {
                                       ? fmt::format("{:.6g} µm per scene unit", *m.um_per_unit)
                                       : std::string("unknown"));
   fmt::print("detector     {}-BSE, segment azimuths", ToString(m.detector));
-  for (size_t q = 0; q < m.segment_azimuths_deg.size(); ++q)
-    fmt::print(" Q{}={:g}°", q + 1, m.segment_azimuths_deg[q]);
-  fmt::print("\n");
+  for (size_t q = 0; q < m.segment_azimuths_deg.size(); ++q) {
+    fmt::print(" Q{}={:.4g}°", q + 1, m.segment_azimuths_deg[q]);
+    if (q < m.segment_azimuths_sigma_deg.size())
+      fmt::print(" ± {:.2g}°", m.segment_azimuths_sigma_deg[q]);
+  }
+  switch (m.segment_azimuths_source) {
+    case AzimuthSource::kGiven:
+      fmt::print(" (given)\n");
+      break;
+    case AzimuthSource::kDefault:
+      fmt::print(" (SPEC §1 defaults, assumed: semfield coarse estimates them)\n");
+      break;
+    case AzimuthSource::kEstimated:
+      fmt::print(" (estimated from the images)\n");
+      break;
+  }
   fmt::print("specimen     {}\n", ToString(m.specimen));
   fmt::print("SE images    {}\n", m.se_images ? "yes" : "no");
   fmt::print("truth        {}\n", m.truth ? *m.truth : "none");
