@@ -51,7 +51,8 @@ nlohmann::json ReportJson(const CoarseReport& r, const CoarseOptions& o) {
                             {"drift", {c.drift.x(), c.drift.y()}},
                             {"rms_before_px", c.rms_before_px},
                             {"rms_after_px", c.rms_after_px},
-                            {"observations", c.observations}});
+                            {"observations", c.observations},
+                            {"refined", c.refined}});
     j["pose_refinement"] = p;
   }
   j["settings"] = {
@@ -153,7 +154,7 @@ Command AddCoarseCommand(CLI::App& app) {
   AddCoarseOptions(cmd, args->options);
   return {cmd, [args] {
             args->options.estimate_azimuths = !args->keep_azimuths;
-                    CoarseDatasetInto(args->dataset, args->output, args->options, args->overwrite);
+            CoarseDatasetInto(args->dataset, args->output, args->options, args->overwrite);
             return 0;
           }};
 }

@@ -95,6 +95,7 @@ void PoseRefinementOptions::Check(std::string_view prefix) const {
   if (!(huber_px > 0)) ThrowSettingError(p + "huber_px", "must be > 0");
   if (!(outlier_px > 0)) ThrowSettingError(p + "outlier_px", "must be > 0");
   if (max_iterations < 1) ThrowSettingError(p + "max_iterations", "must be >= 1");
+  if (min_view_observations < 1) ThrowSettingError(p + "min_view_observations", "must be >= 1");
 }
 
 Camera CorrectedCamera(const Camera& nominal, const Eigen::Vector3d& rotation,
@@ -162,9 +163,16 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
       }
     }
     const double pixel = 1.0 / nominal[out.reference].K()(0, 0);  // scene units, orthographic
+    std::vector<int> support(n, 0);
+    for (std::size_t t = 0; t < tracks.size(); ++t)
+      for (std::size_t o = 0; o < tracks[t].observations.size(); ++o)
+        support[tracks[t].observations[o].view] += used[t][o];
     for (int v = 0; v < n; ++v) {
       if (!problem.HasParameterBlock(rotation[v].data())) continue;
-      if (v == out.reference) {
+      out.views[v].refined = v != out.reference && support[v] >= options.min_view_observations;
+      if (!out.views[v].refined) {
+        rotation[v] = {0, 0, 0};
+        drift[v] = {0, 0};
         problem.SetParameterBlockConstant(rotation[v].data());
         problem.SetParameterBlockConstant(drift[v].data());
         continue;

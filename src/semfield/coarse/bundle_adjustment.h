@@ -31,6 +31,8 @@ struct PoseRefinementOptions {
   double sigma_rotation_deg = 0.5;  // prior on the rotation about the other axes
   double huber_px = 1.0;
   double outlier_px = 3.0;  // observations further off after a first solve are dropped
+  // A view with fewer observations keeps its pose: too few tracks would let it wander.
+  int min_view_observations = 30;
   int max_iterations = 100;
 
   void Check(std::string_view prefix = {}) const;  // InputError naming the setting
@@ -41,6 +43,7 @@ struct ViewCorrection {
   Eigen::Vector2d drift = Eigen::Vector2d::Zero();     // δ, scene units, camera frame
   double rms_before_px = 0, rms_after_px = 0;          // reprojection error of its tracks
   int observations = 0;
+  bool refined = false;  // else held: the reference, or too few observations
 };
 
 struct PoseRefinement {
@@ -52,7 +55,7 @@ struct PoseRefinement {
 };
 
 // Refines the dataset's cameras in place, and the tracks' points. InputError when fewer than
-// two views have tracks. Views without observations keep their poses.
+// two views have tracks. Views with fewer than min_view_observations keep their poses.
 PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
                            const PoseRefinementOptions& options);
 

@@ -78,6 +78,8 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
   if (options.refine_poses && static_cast<int>(features.tracks.size()) >= kFewestTracksToRefine) {
     report.poses = RefinePoses(dataset, features.tracks, options.poses);
     double largest_rotation = 0, largest_drift = 0;
+    int refined = 0;
+    for (const ViewCorrection& c : report.poses->views) refined += c.refined;
     for (std::size_t v = 0; v < report.poses->views.size(); ++v) {
       const Camera& c = dataset.views[v].camera;
       largest_rotation = std::max(largest_rotation, report.poses->views[v].rotation.norm());
@@ -86,9 +88,9 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
                                       (c.projection() == Projection::kPinhole ? c.t().z() : 1.0));
     }
     spdlog::info(
-        "coarse: poses refined against {} observations ({} outliers): reprojection "
+        "coarse: {} of {} poses refined against {} observations ({} outliers): reprojection "
         "{:.2f} → {:.2f} px; largest correction {:.3f}°, {:.2f} px",
-        report.poses->observations, report.poses->outliers, report.poses->rms_before_px,
+        refined, n, report.poses->observations, report.poses->outliers, report.poses->rms_before_px,
         report.poses->rms_after_px, largest_rotation * 180 / std::numbers::pi, largest_drift);
   } else if (options.refine_poses) {
     spdlog::warn(
