@@ -60,7 +60,7 @@ nlohmann::json ReportJson(const CoarseReport& r, const CoarseOptions& o) {
        {{"neighbours", o.stereo.neighbours},
         {"max_neighbour_angle_deg", o.stereo.max_neighbour_angle_deg},
         {"window", o.stereo.window},
-        {"downsample", o.stereo.downsample},
+        {"downsample", r.stereo_downsample},
         {"min_score", o.stereo.min_score}}},
       {"features", {{"max_features", o.features.max_features}, {"ratio", o.features.ratio}}}};
   for (const CoarseViewReport& v : r.views)
@@ -133,7 +133,8 @@ void AddCoarseOptions(CLI::App* cmd, CoarseOptions& options) {
   cmd->add_option("--neighbours", s.neighbours, "Views compared with each view")
       ->capture_default_str();
   cmd->add_option("--window", s.window, "ZNCC window, pixels (odd)")->capture_default_str();
-  cmd->add_option("--downsample", s.downsample, "Stereo on images reduced 1, 2 or 4 times")
+  cmd->add_option("--downsample", s.downsample,
+                  "Stereo on images reduced 1, 2 or 4 times (0: automatic, at least 512 px wide)")
       ->capture_default_str();
   cmd->add_option("--max-neighbour-angle", s.max_neighbour_angle_deg,
                   "Largest angle between compared views, degrees")

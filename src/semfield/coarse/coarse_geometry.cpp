@@ -131,6 +131,7 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
   report_progress("stereo", 0);
   std::vector<DepthRange> ranges(n);
   for (int v = 0; v < n; ++v) ranges[v] = SweepRange(dataset.views[v].camera, points);
+  report.stereo_downsample = options.stereo.DownsampleFor(dataset.Width());
   std::vector<StereoDepth> stereo = SweepDepth(dataset, ranges, options.stereo);
   report.seconds_stereo = Since(start);
   report.views.resize(n);
@@ -144,8 +145,8 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
     r.stereo_coverage = Coverage(stereo[v].depth);
     coverage += r.stereo_coverage / n;
   }
-  spdlog::info("coarse: stereo depth for {:.0f}% of the pixels, {:.1f} s", 100 * coverage,
-               report.seconds_stereo);
+  spdlog::info("coarse: stereo depth for {:.0f}% of the pixels (at 1/{} resolution), {:.1f} s",
+               100 * coverage, report.stereo_downsample, report.seconds_stereo);
 
   // Fusion, then the fused surface back into every view.
   start = std::chrono::steady_clock::now();

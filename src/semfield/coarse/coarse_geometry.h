@@ -48,6 +48,7 @@ struct CoarseReport {
   bool depth_range_from_tracks = true;  // else the cube about the views' common centre
   std::optional<PoseRefinement> poses;  // when refined
   std::vector<CoarseViewReport> views;
+  int stereo_downsample = 1;  // the factor the stereo worked at
   std::int64_t mesh_triangles = 0;
   std::optional<AzimuthEstimate> azimuths;
   double seconds_features = 0, seconds_stereo = 0, seconds_fusion = 0, seconds_azimuths = 0;

@@ -200,8 +200,15 @@ void StereoOptions::Check(std::string_view prefix) const {
   if (!(min_peak_ratio >= 1)) ThrowSettingError(p + "min_peak_ratio", "must be >= 1");
   if (min_consistent < 0) ThrowSettingError(p + "min_consistent", "must be >= 0");
   if (!(consistency_steps > 0)) ThrowSettingError(p + "consistency_steps", "must be > 0");
-  if (downsample != 1 && downsample != 2 && downsample != 4)
-    ThrowSettingError(p + "downsample", "must be 1, 2 or 4");
+  if (downsample != 0 && downsample != 1 && downsample != 2 && downsample != 4)
+    ThrowSettingError(p + "downsample", "must be 1, 2 or 4 (0: automatic)");
+}
+
+int StereoOptions::DownsampleFor(int width) const {
+  if (downsample > 0) return downsample;
+  int factor = 1;
+  while (factor < 4 && width / (2 * factor) >= kAutomaticWidth) factor *= 2;
+  return factor;
 }
 
 std::vector<int> StereoNeighbours(const Dataset& dataset, int reference, int count,
@@ -246,9 +253,23 @@ DepthRange SweepRange(const Camera& camera, const std::vector<Eigen::Vector3d>& 
   return {lo - widen, hi + widen};
 }
 
+namespace {
+// SweepDepth with options.downsample resolved.
+std::vector<StereoDepth> SweepDepthAt(const Dataset& dataset, const std::vector<DepthRange>& ranges,
+                                      const StereoOptions& options);
+}  // namespace
+
 std::vector<StereoDepth> SweepDepth(const Dataset& dataset, const std::vector<DepthRange>& ranges,
                                     const StereoOptions& options) {
   options.Check("stereo.");
+  StereoOptions resolved = options;
+  resolved.downsample = options.DownsampleFor(dataset.Width());
+  return SweepDepthAt(dataset, ranges, resolved);
+}
+
+namespace {
+std::vector<StereoDepth> SweepDepthAt(const Dataset& dataset, const std::vector<DepthRange>& ranges,
+                                      const StereoOptions& options) {
   const int n = static_cast<int>(dataset.views.size());
   if (static_cast<int>(ranges.size()) != n)
     throw std::logic_error("SweepDepth: one depth range per view");
@@ -328,5 +349,7 @@ std::vector<StereoDepth> SweepDepth(const Dataset& dataset, const std::vector<De
   }
   return out;
 }
+
+}  // namespace
 
 }  // namespace semfield

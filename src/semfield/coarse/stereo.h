@@ -30,7 +30,11 @@ struct StereoOptions {
   // Work on images reduced by this factor (1, 2, 4): the planes needed scale with the
   // resolution too, so half resolution is 8× faster; coarse depth needs no more (the
   // photogrammetry the reference uses computes its depth maps at half resolution by default).
-  int downsample = 2;
+  // 0: automatic, the largest factor that leaves the images at least kAutomaticWidth wide
+  // (2 for 1024-wide images, 1 below): smaller images lose the texture stereo matches.
+  int downsample = 0;
+  static constexpr int kAutomaticWidth = 512;
+  int DownsampleFor(int width) const;
 
   void Check(std::string_view prefix = {}) const;  // InputError naming the setting
 };
