@@ -59,27 +59,55 @@ struct TiffCloser {
   ThrowFileError(path, what + reason);
 }
 
-}  // namespace
+// A TIFF opened for reading, with the fields of its directory 0 that say how to read it.
+struct OpenTiff {
+  std::unique_ptr<TIFF, TiffCloser> tif;
+  std::uint32_t width = 0, height = 0;
+  std::uint16_t bits = 1, samples = 1, planar = PLANARCONFIG_CONTIG, format = SAMPLEFORMAT_UINT;
+};
 
-TiffImage ReadTiff(const std::filesystem::path& path) {
+OpenTiff OpenForReading(const std::filesystem::path& path) {
   SetUpLibtiff();
   if (!std::filesystem::exists(path)) ThrowFileError(path, "file does not exist");
   last_tiff_error.clear();
-  std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(path.c_str(), "r"));
-  if (!tif) Fail(path, "not a readable TIFF file");
-  std::uint32_t width = 0, height = 0;
-  std::uint16_t bits = 1, samples = 1, planar = PLANARCONFIG_CONTIG;
-  TIFFGetField(tif.get(), TIFFTAG_IMAGEWIDTH, &width);
-  TIFFGetField(tif.get(), TIFFTAG_IMAGELENGTH, &height);
-  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_BITSPERSAMPLE, &bits);
-  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_SAMPLESPERPIXEL, &samples);
-  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_PLANARCONFIG, &planar);
-  if (width == 0 || height == 0 || width > 65536 || height > 65536)
-    Fail(path, "image size " + std::to_string(width) + "x" + std::to_string(height) +
+  OpenTiff t;
+  t.tif.reset(TIFFOpen(path.c_str(), "r"));
+  if (!t.tif) Fail(path, "not a readable TIFF file");
+  TIFFGetField(t.tif.get(), TIFFTAG_IMAGEWIDTH, &t.width);
+  TIFFGetField(t.tif.get(), TIFFTAG_IMAGELENGTH, &t.height);
+  TIFFGetFieldDefaulted(t.tif.get(), TIFFTAG_BITSPERSAMPLE, &t.bits);
+  TIFFGetFieldDefaulted(t.tif.get(), TIFFTAG_SAMPLESPERPIXEL, &t.samples);
+  TIFFGetFieldDefaulted(t.tif.get(), TIFFTAG_PLANARCONFIG, &t.planar);
+  TIFFGetFieldDefaulted(t.tif.get(), TIFFTAG_SAMPLEFORMAT, &t.format);
+  if (t.width == 0 || t.height == 0 || t.width > 65536 || t.height > 65536)
+    Fail(path, "image size " + std::to_string(t.width) + "x" + std::to_string(t.height) +
                    " is not plausible");
+  return t;
+}
+
+// The fields of an uncompressed grey image in strips, for writing.
+void SetGreyImageFields(TIFF* tif, int width, int height, int bits, std::uint16_t format) {
+  TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, static_cast<std::uint32_t>(width));
+  TIFFSetField(tif, TIFFTAG_IMAGELENGTH, static_cast<std::uint32_t>(height));
+  TIFFSetField(tif, TIFFTAG_BITSPERSAMPLE, static_cast<std::uint16_t>(bits));
+  if (format != SAMPLEFORMAT_UINT) TIFFSetField(tif, TIFFTAG_SAMPLEFORMAT, format);
+  TIFFSetField(tif, TIFFTAG_SAMPLESPERPIXEL, static_cast<std::uint16_t>(1));
+  TIFFSetField(tif, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+  TIFFSetField(tif, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+  TIFFSetField(tif, TIFFTAG_COMPRESSION, COMPRESSION_NONE);
+  TIFFSetField(tif, TIFFTAG_ROWSPERSTRIP, TIFFDefaultStripSize(tif, 0));
+}
+
+}  // namespace
+
+TiffImage ReadTiff(const std::filesystem::path& path) {
+  OpenTiff opened = OpenForReading(path);
+  TIFF* const tif = opened.tif.get();
+  const std::uint32_t width = opened.width, height = opened.height;
+  const std::uint16_t bits = opened.bits, samples = opened.samples, planar = opened.planar;
   if (bits != 8 && bits != 16)
     Fail(path, std::to_string(bits) + "-bit samples; expected 8- or 16-bit grey");
-  if (TIFFIsTiled(tif.get())) Fail(path, "tiled TIFF; microscopes write strips (re-save it)");
+  if (TIFFIsTiled(tif)) Fail(path, "tiled TIFF; microscopes write strips (re-save it)");
   if (samples != 1 && (samples > 4 || planar != PLANARCONFIG_CONTIG))
     Fail(path, std::to_string(samples) + " samples per pixel; expected grey");
 
@@ -88,12 +116,12 @@ TiffImage ReadTiff(const std::filesystem::path& path) {
   image.height = static_cast<int>(height);
   image.bits = bits;
   image.pixels.resize(static_cast<std::size_t>(width) * height);
-  const tmsize_t line_bytes = TIFFScanlineSize(tif.get());
+  const tmsize_t line_bytes = TIFFScanlineSize(tif);
   if (line_bytes < static_cast<tmsize_t>(width) * samples * (bits / 8))
     Fail(path, "scanline size disagrees with the image size");
   std::vector<std::uint8_t> line(static_cast<std::size_t>(line_bytes));
   for (std::uint32_t row = 0; row < height; ++row) {
-    if (TIFFReadScanline(tif.get(), line.data(), row) < 0)
+    if (TIFFReadScanline(tif, line.data(), row) < 0)
       Fail(path, "truncated or corrupt at row " + std::to_string(row));
     for (std::uint32_t col = 0; col < width; ++col) {
       std::uint16_t value[4] = {0, 0, 0, 0};
@@ -116,8 +144,7 @@ TiffImage ReadTiff(const std::filesystem::path& path) {
   for (const int tag : {kZeissTag, kThermoFisherTag, kTescanTag}) {
     std::uint32_t count = 0;
     const char* text = nullptr;
-    if (TIFFGetField(tif.get(), static_cast<ttag_t>(tag), &count, &text) == 1 && text &&
-        count > 0) {
+    if (TIFFGetField(tif, static_cast<ttag_t>(tag), &count, &text) == 1 && text && count > 0) {
       std::string value(text, count);
       while (!value.empty() && value.back() == '\0') value.pop_back();
       image.texts[tag] = std::move(value);
@@ -135,14 +162,7 @@ void WriteTiff(const std::filesystem::path& path, const TiffImage& image) {
     last_tiff_error.clear();
     std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(temporary.c_str(), "w"));
     if (!tif) Fail(path, "cannot create TIFF");
-    TIFFSetField(tif.get(), TIFFTAG_IMAGEWIDTH, static_cast<std::uint32_t>(image.width));
-    TIFFSetField(tif.get(), TIFFTAG_IMAGELENGTH, static_cast<std::uint32_t>(image.height));
-    TIFFSetField(tif.get(), TIFFTAG_BITSPERSAMPLE, static_cast<std::uint16_t>(image.bits));
-    TIFFSetField(tif.get(), TIFFTAG_SAMPLESPERPIXEL, static_cast<std::uint16_t>(1));
-    TIFFSetField(tif.get(), TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
-    TIFFSetField(tif.get(), TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
-    TIFFSetField(tif.get(), TIFFTAG_COMPRESSION, COMPRESSION_NONE);
-    TIFFSetField(tif.get(), TIFFTAG_ROWSPERSTRIP, TIFFDefaultStripSize(tif.get(), 0));
+    SetGreyImageFields(tif.get(), image.width, image.height, image.bits, SAMPLEFORMAT_UINT);
     for (const auto& [tag, text] : image.texts) {
       // With its NUL, as an ASCII field's count includes it.
       TIFFSetField(tif.get(), static_cast<ttag_t>(tag), static_cast<std::uint32_t>(text.size() + 1),
@@ -167,32 +187,21 @@ void WriteTiff(const std::filesystem::path& path, const TiffImage& image) {
 }
 
 FloatImage ReadFloatTiff(const std::filesystem::path& path) {
-  SetUpLibtiff();
-  if (!std::filesystem::exists(path)) ThrowFileError(path, "file does not exist");
-  last_tiff_error.clear();
-  std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(path.c_str(), "r"));
-  if (!tif) Fail(path, "not a readable TIFF file");
-  std::uint32_t width = 0, height = 0;
-  std::uint16_t bits = 1, samples = 1, format = SAMPLEFORMAT_UINT;
-  TIFFGetField(tif.get(), TIFFTAG_IMAGEWIDTH, &width);
-  TIFFGetField(tif.get(), TIFFTAG_IMAGELENGTH, &height);
-  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_BITSPERSAMPLE, &bits);
-  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_SAMPLESPERPIXEL, &samples);
-  TIFFGetFieldDefaulted(tif.get(), TIFFTAG_SAMPLEFORMAT, &format);
-  if (width == 0 || height == 0 || width > 65536 || height > 65536)
-    Fail(path, "image size " + std::to_string(width) + "x" + std::to_string(height) +
-                   " is not plausible");
+  OpenTiff opened = OpenForReading(path);
+  TIFF* const tif = opened.tif.get();
+  const std::uint32_t width = opened.width, height = opened.height;
+  const std::uint16_t bits = opened.bits, samples = opened.samples, format = opened.format;
   if (bits != 32 || format != SAMPLEFORMAT_IEEEFP || samples != 1)
     Fail(path, "expected one 32-bit float sample per pixel (a depth map), found " +
                    std::to_string(samples) + " sample(s) of " + std::to_string(bits) + " bits" +
                    (format == SAMPLEFORMAT_IEEEFP ? " (float)" : " (integer)"));
-  if (TIFFIsTiled(tif.get())) Fail(path, "tiled TIFF; expected strips (re-save it)");
-  if (TIFFScanlineSize(tif.get()) < static_cast<tmsize_t>(width) * 4)
+  if (TIFFIsTiled(tif)) Fail(path, "tiled TIFF; expected strips (re-save it)");
+  if (TIFFScanlineSize(tif) < static_cast<tmsize_t>(width) * 4)
     Fail(path, "scanline size disagrees with the image size");
-  std::vector<std::uint8_t> line(static_cast<std::size_t>(TIFFScanlineSize(tif.get())));
+  std::vector<std::uint8_t> line(static_cast<std::size_t>(TIFFScanlineSize(tif)));
   FloatImage image(height, width);
   for (std::uint32_t row = 0; row < height; ++row) {
-    if (TIFFReadScanline(tif.get(), line.data(), row) < 0)
+    if (TIFFReadScanline(tif, line.data(), row) < 0)
       Fail(path, "truncated or corrupt at row " + std::to_string(row));
     std::memcpy(image.row(row).data(), line.data(), static_cast<std::size_t>(width) * 4);
   }
@@ -206,15 +215,8 @@ void WriteFloatTiff(const std::filesystem::path& path, const FloatImage& image) 
     last_tiff_error.clear();
     std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(temporary.c_str(), "w"));
     if (!tif) Fail(path, "cannot create TIFF");
-    TIFFSetField(tif.get(), TIFFTAG_IMAGEWIDTH, static_cast<std::uint32_t>(image.cols()));
-    TIFFSetField(tif.get(), TIFFTAG_IMAGELENGTH, static_cast<std::uint32_t>(image.rows()));
-    TIFFSetField(tif.get(), TIFFTAG_BITSPERSAMPLE, static_cast<std::uint16_t>(32));
-    TIFFSetField(tif.get(), TIFFTAG_SAMPLEFORMAT, static_cast<std::uint16_t>(SAMPLEFORMAT_IEEEFP));
-    TIFFSetField(tif.get(), TIFFTAG_SAMPLESPERPIXEL, static_cast<std::uint16_t>(1));
-    TIFFSetField(tif.get(), TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
-    TIFFSetField(tif.get(), TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
-    TIFFSetField(tif.get(), TIFFTAG_COMPRESSION, COMPRESSION_NONE);
-    TIFFSetField(tif.get(), TIFFTAG_ROWSPERSTRIP, TIFFDefaultStripSize(tif.get(), 0));
+    SetGreyImageFields(tif.get(), static_cast<int>(image.cols()), static_cast<int>(image.rows()),
+                       32, SAMPLEFORMAT_IEEEFP);
     std::vector<float> line(static_cast<std::size_t>(image.cols()));
     for (Eigen::Index row = 0; row < image.rows(); ++row) {
       std::memcpy(line.data(), image.row(row).data(), line.size() * 4);

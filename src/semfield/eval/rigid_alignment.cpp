@@ -7,25 +7,13 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
-#include <nanoflann.hpp>
 
 #include "semfield/core/error.h"
+#include "semfield/eval/point_tree.h"
 #include "semfield/eval/surface_metrics.h"
 
 namespace semfield {
 namespace {
-
-struct Cloud {
-  const std::vector<Eigen::Vector3d>* points;
-  std::size_t kdtree_get_point_count() const { return points->size(); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*points)[i][d]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>,
-                                                   Cloud, 3, std::uint32_t>;
 
 SceneBox Bounds(const TriangleMesh& mesh) {
   SceneBox box{Eigen::Vector3d::Constant(1e300), Eigen::Vector3d::Constant(-1e300)};
@@ -82,8 +70,8 @@ Alignment AlignSurfaces(const TriangleMesh& moving, const TriangleMesh& fixed,
       SampleSurface(moving, Bounds(moving), options.samples, options.seed + 1);
   if (target.points.empty() || source.points.empty())
     throw InputError("alignment: a surface has no samples in the region of interest");
-  Cloud cloud{&target.points};
-  KdTree tree(3, cloud);
+  PointCloud cloud{&target.points};
+  PointTree tree(3, cloud);
   tree.buildIndex();
   Alignment out;
   out.transform = initial;

@@ -8,28 +8,16 @@
 #include <string>
 
 #include <Eigen/Geometry>
-#include <nanoflann.hpp>
 
 #include "semfield/core/error.h"
+#include "semfield/eval/point_tree.h"
 #include "semfield/eval/visibility.h"
 
 namespace semfield {
 namespace {
 
-struct Cloud {
-  const std::vector<Eigen::Vector3d>* points;
-  std::size_t kdtree_get_point_count() const { return points->size(); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*points)[i][d]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>,
-                                                   Cloud, 3, std::uint32_t>;
-
 // For each query, the index of and distance to its nearest point of the tree.
-void Nearest(const KdTree& tree, const std::vector<Eigen::Vector3d>& queries,
+void Nearest(const PointTree& tree, const std::vector<Eigen::Vector3d>& queries,
              std::vector<std::uint32_t>& index, std::vector<double>& distance) {
   index.resize(queries.size());
   distance.resize(queries.size());
@@ -185,8 +173,8 @@ SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const Triangl
   if (rec.points.empty())
     throw InputError(
         "surface metrics: the reconstruction has no surface in the region of interest");
-  Cloud rec_cloud{&rec.points}, ref_cloud{&ref.points};
-  KdTree rec_tree(3, rec_cloud), ref_tree(3, ref_cloud);
+  PointCloud rec_cloud{&rec.points}, ref_cloud{&ref.points};
+  PointTree rec_tree(3, rec_cloud), ref_tree(3, ref_cloud);
   rec_tree.buildIndex();
   ref_tree.buildIndex();
   std::vector<std::uint32_t> to_ref, to_rec;
