@@ -123,7 +123,6 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
         "depth is swept over the {:.4g} wide cube about the views' common centre",
         report.tracks, 3 * options.features.ransac_threshold_px, (cube[7] - cube[0]).x());
     points = cube;
-    report.depth_range_from_tracks = false;
   }
 
   // Dense depth.

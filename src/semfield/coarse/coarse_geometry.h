@@ -45,7 +45,6 @@ struct CoarseReport {
   int tracks = 0;
   double track_rms_px = 0;  // reprojection error of the kept tracks
   int matched_pairs = 0, pairs = 0;
-  bool depth_range_from_tracks = true;  // else the cube about the views' common centre
   std::optional<PoseRefinement> poses;  // when refined
   std::vector<CoarseViewReport> views;
   int stereo_downsample = 1;  // the factor the stereo worked at
