@@ -52,7 +52,8 @@ nlohmann::json ReportJson(const CoarseReport& r, const CoarseOptions& o) {
                             {"rms_before_px", c.rms_before_px},
                             {"rms_after_px", c.rms_after_px},
                             {"observations", c.observations},
-                            {"refined", c.refined}});
+                            {"refined", c.refined},
+                            {"linked", c.linked}});
     j["pose_refinement"] = p;
   }
   j["settings"] = {
@@ -80,9 +81,11 @@ nlohmann::json ReportJson(const CoarseReport& r, const CoarseOptions& o) {
                                {"e", s.e},
                                {"residual_rms", s.residual_rms},
                                {"samples", s.samples}});
-    a["estimate_deg"] = r.azimuths->AzimuthsDeg();
-    a["estimate_sigma_deg"] = r.azimuths->SigmasDeg();
-    a["estimate_from"] = r.azimuths->UsesLayout() ? "layout" : "free fit";
+    a["determined"] = r.azimuths->Determined();
+    if (r.azimuths->Determined()) {
+      a["estimate_deg"] = r.azimuths->AzimuthsDeg();
+      a["estimate_sigma_deg"] = r.azimuths->SigmasDeg();
+    }
     a["layout"] = {
         {"offset_deg", r.azimuths->layout_offset_deg},
         {"sigma_deg", r.azimuths->layout_sigma_deg},

@@ -75,6 +75,7 @@ Registry MakeRegistry(ReconstructionOptions& c) {
   Number(r, "train.shadow_mask_start_step", t.shadow_mask_start_step);
   Flag(r, "train.shadow_mask", t.shadow_mask);
   Flag(r, "train.lazy_adam", t.lazy_adam);
+  Flag(r, "train.detector_guess", t.detector_guess);
   Choice(r, "train.gradient_mode", t.gradient_mode);
   Number(r, "train.s_learning_rate", t.s_learning_rate);
   Number(r, "train.bse_learning_rate", t.bse_learning_rate);

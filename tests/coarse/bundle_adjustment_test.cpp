@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
 
+#include "semfield/acquisition/import.h"
 #include "textured_scene.h"
 
 namespace semfield {
@@ -85,6 +86,57 @@ TEST(BundleAdjustment, RecoversRotationInTheImagePlaneAndDrift) { ExpectRecovere
 // With the rotations out of the image plane too: ±1° of tilt and ±0.5° about the other axis
 // as well, on a scene of strong relief (a hemisphere half the field wide).
 TEST(BundleAdjustment, RecoversTiltsWhenAskedTo) { ExpectRecovered(true, 0.75); }
+
+// Tracks that tie two views only to each other (repetitive structure matched within one half
+// of a series) leave that pair free to move as a block: it keeps its stage poses, while the
+// views linked to the reference are refined.
+TEST(BundleAdjustment, ViewsTheTracksDoNotTieToTheReferenceKeepTheirPoses) {
+  const std::vector<double> tilts = {-10, -5, 0, 5, 10};
+  Dataset dataset;
+  dataset.manifest.projection = Projection::kOrthographic;
+  for (std::size_t v = 0; v < tilts.size(); ++v)
+    dataset.views.push_back(
+        View{static_cast<int>(v) + 1,
+             StageCamera(Projection::kOrthographic, tilts[v], 0, 1.0, 256, 192, 10000),
+             {},
+             {},
+             {},
+             std::nullopt});
+  const Dataset truth = dataset;
+  // The stage errs on views 2 and 4 (0-based 1 and 3); view 3 (0-based 2) is the reference.
+  for (const int v : {1, 3})
+    dataset.views[v].camera =
+        CorrectedCamera(dataset.views[v].camera, Eigen::Vector3d(0, 0, 0.3 * kRad), {4.0, -6.0});
+  const std::vector<Camera> stage = {dataset.views[0].camera, dataset.views[1].camera,
+                                     dataset.views[2].camera, dataset.views[3].camera,
+                                     dataset.views[4].camera};
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Track> tracks;
+  auto add = [&](const std::vector<int>& views, int count) {
+    for (int i = 0; i < count; ++i) {
+      const Eigen::Vector3d x(100 * u(random), 80 * u(random), 20 * u(random));
+      Track t;
+      for (int v : views) t.observations.push_back({v, truth.views[v].camera.Project(x).head<2>()});
+      t.point = x + Eigen::Vector3d(u(random), u(random), u(random));
+      tracks.push_back(t);
+    }
+  };
+  add({0, 1, 2}, 200);  // views 1–3 with the reference
+  add({3, 4}, 200);     // views 4 and 5 only with each other
+  add({2, 3}, 5);       // too few to tie them
+  const PoseRefinement result = RefinePoses(dataset, tracks, PoseRefinementOptions{});
+  EXPECT_EQ(result.reference, 2);
+  EXPECT_TRUE(result.views[0].linked && result.views[1].linked && result.views[2].linked);
+  EXPECT_FALSE(result.views[3].linked || result.views[4].linked);
+  EXPECT_TRUE(result.views[1].refined);
+  EXPECT_FALSE(result.views[3].refined || result.views[4].refined);
+  EXPECT_LT(RotationErrorDeg(dataset.views[1].camera.R(), truth.views[1].camera.R()), 0.01);
+  for (const int v : {3, 4}) {
+    EXPECT_EQ(dataset.views[v].camera.R(), stage[v].R()) << "view " << v + 1;
+    EXPECT_EQ(dataset.views[v].camera.t(), stage[v].t()) << "view " << v + 1;
+  }
+}
 
 }  // namespace
 }  // namespace semfield

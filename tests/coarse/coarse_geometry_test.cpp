@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "semfield/io/npy.h"
 #include "semfield/io/npz.h"
+#include "semfield/physics/bse_model.h"
 #include "semfield/sim/simulate.h"
 #include "semfield/sim/specimens.h"
 #include "support/temp_dir.h"
@@ -72,6 +77,42 @@ TEST(CoarseGeometry, SimulatedTerraceFromItsImagesAlone) {
                                       360.0)),
               3.0)
         << "Q" << q + 1 << ": " << dataset.manifest.segment_azimuths_deg[q];
+
+  // The detector guess is near the simulator's Φ̄ where the surface's normals lie (up to 45°
+  // incidence): on a terrace c and e are nearly collinear (cos θ ≈ 1), so the model's values
+  // are compared, not its parameters. SPEC's start is off by Φ̄ itself (d = e = 0, c = 0.5).
+  ASSERT_TRUE(dataset.manifest.detector_guess);
+  const DetectorGuess& guess = *dataset.manifest.detector_guess;
+  std::ifstream in(dir / "sim" / "truth" / "bse_parameters.json");
+  const nlohmann::json truth_json = nlohmann::json::parse(in);
+  BseParameters truth = BseParameters::Initial(4), guessed = BseParameters::Initial(4);
+  truth.c = truth_json["c"].get<std::vector<double>>();
+  truth.d = truth_json["d"].get<std::vector<double>>();
+  truth.e = truth_json["e"].get<std::vector<double>>();
+  for (int k = 0; k < 4; ++k) truth.p[k] = truth_json["p"][k].get<double>();
+  guessed.c = guess.c;
+  guessed.d = guess.d;
+  guessed.e = guess.e;
+  const BseForwardModel model(truth_azimuths);
+  auto rms_from_truth = [&](const BseParameters& params) {
+    double sum = 0;
+    int n = 0;
+    for (int q = 0; q < 4; ++q)
+      for (double theta = 0; theta <= 45; theta += 5)
+        for (double phi = -180; phi < 180; phi += 15, ++n) {
+          const double diff = model.Evaluate(params, q, theta * std::numbers::pi / 180,
+                                             phi * std::numbers::pi / 180) -
+                              model.Evaluate(truth, q, theta * std::numbers::pi / 180,
+                                             phi * std::numbers::pi / 180);
+          sum += diff * diff;
+        }
+    return std::sqrt(sum / n);
+  };
+  const double from_guess = rms_from_truth(guessed);
+  const double from_spec = rms_from_truth(BseParameters::Initial(4));
+  std::printf("detector model RMS from the truth: guess %.4f, SPEC start %.4f\n", from_guess,
+              from_spec);
+  EXPECT_LT(from_guess, 0.2 * from_spec);
 }
 
 }  // namespace

@@ -58,8 +58,26 @@ TEST(SegmentAzimuths, RecoveredForUsualAndUnusualLayouts) {
   const AzimuthEstimate three = FitSegmentAzimuths(Synthetic(layouts[1], 5));
   EXPECT_EQ(three.layout_handedness, 1);
   EXPECT_LT(AngleBetween(three.layout_offset_deg, 90), 1.0);
-  // An irregular one is far from any regular layout, and says so.
-  EXPECT_GT(FitSegmentAzimuths(Synthetic(layouts[3], 5)).layout_max_deviation_deg, 10);
+  // Regular layouts, the unusual 10°/100°/190°/280° too, are determined; an irregular one is
+  // far from any layout and taken for a failed fit.
+  for (int i = 0; i < 3; ++i)
+    EXPECT_TRUE(FitSegmentAzimuths(Synthetic(layouts[i], 5)).Determined());
+  const AzimuthEstimate irregular = FitSegmentAzimuths(Synthetic(layouts[3], 5));
+  EXPECT_GT(irregular.layout_max_deviation_deg, AzimuthEstimate::kLayoutToleranceDeg);
+  EXPECT_FALSE(irregular.Determined());
+}
+
+// The detector guess is the SPEC §6 Φ the samples were made with, within what g(θ) ≠ 1
+// (up to +10% here) and the shadows leave: c = 0.3, d = 0.3, e = 0.2.
+TEST(SegmentAzimuths, TheDetectorGuessIsTheModelsParameters) {
+  const AzimuthEstimate e = FitSegmentAzimuths(Synthetic({-65, 205, 115, 25}, 7));
+  const DetectorGuess guess = e.Guess();
+  ASSERT_EQ(guess.c.size(), 4u);
+  for (int q = 0; q < 4; ++q) {
+    EXPECT_NEAR(guess.c[q], 0.3, 0.03) << "Q" << q + 1;
+    EXPECT_NEAR(guess.d[q], 0.3 * 1.05, 0.03) << "Q" << q + 1;
+    EXPECT_NEAR(guess.e[q], 0.2 * 1.05, 0.03) << "Q" << q + 1;
+  }
 }
 
 TEST(SegmentAzimuths, TooFewSamplesOrADeadSegmentAreErrors) {

@@ -23,6 +23,7 @@ TEST(Manifest, RoundTrip) {
   m.se_images = true;
   m.truth = "truth";
   m.scene_box = SceneBox{{-1, -2, -3}, {1, 2, 0.1}};
+  m.detector_guess = DetectorGuess{{0.3, 0.31, 0.29}, {0.2, 0.21, 0.19}, {0.1, 0.11, 0.09}};
   WriteManifest(dir / "scene.yaml", m);
   const Manifest r = ReadManifest(dir / "scene.yaml");
   EXPECT_EQ(r.name, m.name);
@@ -34,6 +35,10 @@ TEST(Manifest, RoundTrip) {
   EXPECT_EQ(r.truth, m.truth);
   ASSERT_TRUE(r.scene_box);
   EXPECT_EQ(r.scene_box->hi, m.scene_box->hi);
+  ASSERT_TRUE(r.detector_guess);
+  EXPECT_EQ(r.detector_guess->c, m.detector_guess->c);
+  EXPECT_EQ(r.detector_guess->d, m.detector_guess->d);
+  EXPECT_EQ(r.detector_guess->e, m.detector_guess->e);
 }
 
 TEST(Manifest, JsonIsAccepted) {
@@ -66,6 +71,12 @@ TEST(Manifest, BadValuesNameTheKey) {
   EXPECT_NE(Error("um_per_unit: lots\n").find("um_per_unit"), std::string::npos);
   EXPECT_NE(Error("scene_box: {lo: [0, 0], hi: [1, 1, 1]}\n").find("scene_box"), std::string::npos);
   EXPECT_NE(Error("[unbalanced\n").find("scene.yaml"), std::string::npos);
+  EXPECT_NE(
+      Error("detector_guess: {c: [0.5, 0.5], d: [0, 0], e: [0, 0]}\n").find("detector_guess.c"),
+      std::string::npos);
+  EXPECT_NE(
+      Error("detector_guess: {c: [0.5, 0.5, 0.5, 0.5], d: [0, 0, 0, 0]}\n").find("detector_guess"),
+      std::string::npos);
   EXPECT_NE(Error("specimen_class: rock\n").find("TPL, pollen, SiC, other"), std::string::npos);
 }
 

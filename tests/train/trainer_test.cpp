@@ -292,6 +292,31 @@ Errors Measure(const Model& model, const Dataset& dataset, const fs::path& root,
   return e;
 }
 
+// Φ starts from the dataset's detector guess when it has one (train.detector_guess), and from
+// SPEC §6's start otherwise, when told not to, and in the gradient-mode ablations.
+TEST_F(SmallTerrace, PhiStartsFromTheDatasetsDetectorGuess) {
+  Dataset dataset = ReadDataset(dir_->path());
+  const DetectorGuess guess{
+      {0.4, 0.41, 0.42, 0.43}, {0.2, 0.21, 0.22, 0.23}, {0.1, 0.11, 0.12, 0.13}};
+  dataset.manifest.detector_guess = guess;
+  TrainingOptions options = SmallOptions(10);
+  auto start = [&] { return Model(dataset, options).bse_parameters(); };
+  const BseParameters guessed = start();
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_FLOAT_EQ(guessed.c[i], guess.c[i]);
+    EXPECT_FLOAT_EQ(guessed.d[i], guess.d[i]);
+    EXPECT_FLOAT_EQ(guessed.e[i], guess.e[i]);
+  }
+  for (double p : guessed.p) EXPECT_EQ(p, 0.0);
+  const BseParameters spec = BseParameters::Initial(4);
+  options.detector_guess = false;
+  EXPECT_EQ(start().c, spec.c);
+  options.detector_guess = true;
+  options.gradient_mode = GradientMode::kSimplified;
+  EXPECT_EQ(start().e, spec.e);
+  EXPECT_EQ(start().d, spec.d);
+}
+
 TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
   const Dataset dataset = ReadDataset(dir_->path());
   TrainingOptions options = SmallOptions(300);

@@ -86,6 +86,34 @@ double Rms(const Dataset& dataset, const std::vector<Track>& tracks, int view,
   return n == 0 ? 0 : std::sqrt(sum / n);
 }
 
+// Which views the used observations link to `reference`, two views being linked when they
+// share at least `min_shared` tracks.
+std::vector<char> LinkedTo(int reference, int view_count, const std::vector<Track>& tracks,
+                           const std::vector<std::vector<char>>& used, int min_shared) {
+  std::vector<std::vector<int>> shared(view_count, std::vector<int>(view_count, 0));
+  for (std::size_t t = 0; t < tracks.size(); ++t) {
+    std::vector<int> views;
+    for (std::size_t o = 0; o < tracks[t].observations.size(); ++o)
+      if (used[t][o]) views.push_back(tracks[t].observations[o].view);
+    for (std::size_t i = 0; i < views.size(); ++i)
+      for (std::size_t j = 0; j < views.size(); ++j)
+        if (views[i] != views[j]) ++shared[views[i]][views[j]];
+  }
+  std::vector<char> linked(view_count, 0);
+  std::vector<int> queue = {reference};
+  linked[reference] = 1;
+  while (!queue.empty()) {
+    const int v = queue.back();
+    queue.pop_back();
+    for (int w = 0; w < view_count; ++w)
+      if (!linked[w] && shared[v][w] >= min_shared) {
+        linked[w] = 1;
+        queue.push_back(w);
+      }
+  }
+  return linked;
+}
+
 }  // namespace
 
 void PoseRefinementOptions::Check(std::string_view prefix) const {
@@ -96,6 +124,8 @@ void PoseRefinementOptions::Check(std::string_view prefix) const {
   if (!(outlier_px > 0)) ThrowSettingError(p + "outlier_px", "must be > 0");
   if (max_iterations < 1) ThrowSettingError(p + "max_iterations", "must be >= 1");
   if (min_view_observations < 1) ThrowSettingError(p + "min_view_observations", "must be >= 1");
+  if (min_shared_tracks < 1) ThrowSettingError(p + "min_shared_tracks", "must be >= 1");
+  if (!(drift_sigma_px > 0)) ThrowSettingError(p + "drift_sigma_px", "must be > 0");
 }
 
 Camera CorrectedCamera(const Camera& nominal, const Eigen::Vector3d& rotation,
@@ -167,9 +197,13 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
     for (std::size_t t = 0; t < tracks.size(); ++t)
       for (std::size_t o = 0; o < tracks[t].observations.size(); ++o)
         support[tracks[t].observations[o].view] += used[t][o];
+    const std::vector<char> linked =
+        LinkedTo(out.reference, n, tracks, used, options.min_shared_tracks);
     for (int v = 0; v < n; ++v) {
+      out.views[v].linked = linked[v];
       if (!problem.HasParameterBlock(rotation[v].data())) continue;
-      out.views[v].refined = v != out.reference && support[v] >= options.min_view_observations;
+      out.views[v].refined =
+          v != out.reference && linked[v] && support[v] >= options.min_view_observations;
       if (!out.views[v].refined) {
         rotation[v] = {0, 0, 0};
         drift[v] = {0, 0};
@@ -184,13 +218,12 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
               1 / (options.sigma_tilt_deg * kRad), 1 / (options.sigma_rotation_deg * kRad),
               1 / (options.sigma_rotation_deg * kRad))}),
           nullptr, rotation[v].data());
-      // The gauge: a weak prior (1000 px) on the drift.
       const double footprint = nominal[v].projection() == Projection::kPinhole
                                    ? std::abs(nominal[v].t().z()) / nominal[v].K()(0, 0)
                                    : pixel;
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<DriftPrior, 2, 2>(new DriftPrior{1 / (1000 * footprint)}),
-          nullptr, drift[v].data());
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DriftPrior, 2, 2>(
+                                   new DriftPrior{1 / (options.drift_sigma_px * footprint)}),
+                               nullptr, drift[v].data());
     }
     ceres::Solver::Options solver;
     solver.linear_solver_type = ceres::DENSE_SCHUR;

@@ -8,8 +8,8 @@
 // the tilt axis (camera x for the import's cameras), σ_rotation on the other two. The view
 // whose axis is nearest the mean axis (the untilted one) is held fixed; the remaining gauge of
 // orthographic views, a shift of everything along that view's axis (its image does not see
-// it), is held by a weak prior on the drifts. Starting from the stage's poses keeps the
-// solution on the right side of the depth reversal of orthographic views.
+// it), is held by a prior on the drifts, as wide as a stage drifts. Starting from the stage's poses
+// keeps the solution on the right side of the depth reversal of orthographic views.
 #include <string_view>
 #include <vector>
 
@@ -33,6 +33,14 @@ struct PoseRefinementOptions {
   double outlier_px = 3.0;  // observations further off after a first solve are dropped
   // A view with fewer observations keeps its pose: too few tracks would let it wander.
   int min_view_observations = 30;
+  // Views are linked when they share this many tracks; a view not linked to the reference
+  // through such views keeps its pose. A group of views the tracks do not tie to the rest
+  // (repetitive structure matched in one half of a series only) could otherwise move as a
+  // block: a rigid shift of its points is invisible to its own tracks.
+  int min_shared_tracks = 10;
+  // Prior on each view's drift, in pixels: a stage drifts by tens of pixels over a series.
+  // It also holds the gauge of orthographic views (a shift along the reference's axis).
+  double drift_sigma_px = 50;
   int max_iterations = 100;
 
   void Check(std::string_view prefix = {}) const;  // InputError naming the setting
@@ -43,7 +51,8 @@ struct ViewCorrection {
   Eigen::Vector2d drift = Eigen::Vector2d::Zero();     // δ, scene units, camera frame
   double rms_before_px = 0, rms_after_px = 0;          // reprojection error of its tracks
   int observations = 0;
-  bool refined = false;  // else held: the reference, or too few observations
+  bool refined = false;  // else held: the reference, too few observations, or not linked
+  bool linked = false;   // tracks tie it to the reference (min_shared_tracks)
 };
 
 struct PoseRefinement {

@@ -92,6 +92,14 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
         "{:.2f} → {:.2f} px; largest correction {:.3f}°, {:.2f} px",
         refined, n, report.poses->observations, report.poses->outliers, report.poses->rms_before_px,
         report.poses->rms_after_px, largest_rotation * 180 / std::numbers::pi, largest_drift);
+    std::vector<int> unlinked;
+    for (int v = 0; v < n; ++v)
+      if (!report.poses->views[v].linked) unlinked.push_back(dataset.views[v].index);
+    if (!unlinked.empty())
+      spdlog::warn(
+          "coarse: views {} share fewer than {} tracks with the views linked to the reference "
+          "view: their stage poses are kept",
+          fmt::join(unlinked, ", "), options.poses.min_shared_tracks);
   } else if (options.refine_poses) {
     spdlog::warn(
         "coarse: {} feature tracks are too few to refine the poses (at least {}); the "
@@ -200,21 +208,31 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
     }
     const AzimuthSamples samples = CollectAzimuthSamples(dataset, normals);
     AzimuthEstimate estimate = FitSegmentAzimuths(samples);
-    dataset.manifest.segment_azimuths_deg = estimate.AzimuthsDeg();
-    dataset.manifest.segment_azimuths_sigma_deg = estimate.SigmasDeg();
-    dataset.manifest.segment_azimuths_source = AzimuthSource::kEstimated;
     report.seconds_azimuths = Since(start);
-    spdlog::info(
-        "coarse: segment azimuths {:.1f}° ({}; free fit {:.1f}°, at most {:.1f}° from "
-        "the {}° layout), {:.1f} s",
-        fmt::join(estimate.AzimuthsDeg(), "°, "),
-        estimate.UsesLayout()
-            ? fmt::format("the {} layout from {:.1f}°",
-                          estimate.layout_handedness > 0 ? "counter-clockwise" : "clockwise",
-                          estimate.layout_offset_deg)
-            : std::string("the free fit: no regular layout is near"),
-        fmt::join(estimate.FreeAzimuthsDeg(), "°, "), estimate.layout_max_deviation_deg,
-        360 / estimate.segments.size(), report.seconds_azimuths);
+    const std::string layout =
+        fmt::format("the {} layout from {:.1f}°",
+                    estimate.layout_handedness > 0 ? "counter-clockwise" : "clockwise",
+                    estimate.layout_offset_deg);
+    if (estimate.Determined()) {
+      dataset.manifest.segment_azimuths_deg = estimate.AzimuthsDeg();
+      dataset.manifest.segment_azimuths_sigma_deg = estimate.SigmasDeg();
+      dataset.manifest.segment_azimuths_source = AzimuthSource::kEstimated;
+      dataset.manifest.detector_guess = estimate.Guess();
+      spdlog::info(
+          "coarse: segment azimuths {:.1f}° ({}; free fit {:.1f}°, at most {:.1f}° from it), "
+          "{:.1f} s",
+          fmt::join(estimate.AzimuthsDeg(), "°, "), layout,
+          fmt::join(estimate.FreeAzimuthsDeg(), "°, "), estimate.layout_max_deviation_deg,
+          report.seconds_azimuths);
+    } else {
+      spdlog::warn(
+          "coarse: the images do not determine the segment azimuths: the free fit {:.1f}° is "
+          "{:.1f}° from the nearest layout a detector is built as ({}); the dataset keeps "
+          "{:.1f}° ({}): give --azimuths if they are wrong",
+          fmt::join(estimate.FreeAzimuthsDeg(), "°, "), estimate.layout_max_deviation_deg, layout,
+          fmt::join(dataset.manifest.segment_azimuths_deg, "°, "),
+          ToString(dataset.manifest.segment_azimuths_source));
+    }
     report.azimuths = std::move(estimate);
   }
   if (mesh_out) *mesh_out = std::move(mesh);

@@ -38,7 +38,6 @@ std::vector<double> AzimuthEstimate::FreeAzimuthsDeg() const {
 }
 
 std::vector<double> AzimuthEstimate::AzimuthsDeg() const {
-  if (!UsesLayout()) return FreeAzimuthsDeg();
   std::vector<double> out;
   const int K = static_cast<int>(segments.size());
   for (int i = 0; i < K; ++i)
@@ -48,9 +47,20 @@ std::vector<double> AzimuthEstimate::AzimuthsDeg() const {
 
 std::vector<double> AzimuthEstimate::SigmasDeg() const {
   std::vector<double> out;
-  for (const SegmentFit& s : segments)
-    out.push_back(UsesLayout() ? std::max(layout_sigma_deg, s.sigma_deg) : s.sigma_deg);
+  for (const SegmentFit& s : segments) out.push_back(std::max(layout_sigma_deg, s.sigma_deg));
   return out;
+}
+
+DetectorGuess AzimuthEstimate::Guess() const {
+  DetectorGuess guess;
+  const std::vector<double> azimuths = AzimuthsDeg();
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const SegmentFit& s = segments[i];
+    guess.c.push_back(s.c);
+    guess.d.push_back(s.d * std::cos((s.azimuth_deg - azimuths[i]) / kDeg));
+    guess.e.push_back(s.e);
+  }
+  return guess;
 }
 
 AzimuthSamples CollectAzimuthSamples(const Dataset& dataset,

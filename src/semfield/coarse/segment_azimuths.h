@@ -37,15 +37,19 @@ struct AzimuthEstimate {
   double layout_max_deviation_deg = 0;  // of the free fit from it
   double layout_sigma_deg = 0;          // standard error of the offset, from the deviations
 
-  // The estimate to use: the constrained layout when the free fit is within
-  // kLayoutToleranceDeg of it (a detector is built regular; stereo normals are flattened
-  // along the parallax, which bends the free fit's angles but not their layout), else the
-  // free fit (an irregular or miswired detector).
+  // The images determine the azimuths when the free fit is within kLayoutToleranceDeg of a
+  // layout as detectors are built; the estimate is then that layout (stereo normals are
+  // flattened along the parallax, which bends the free fit's angles but not their layout).
+  // A free fit far from every layout means the fit failed (the surface's normals face too
+  // few ways, as a woodpile's bars do) far more often than a detector built irregularly.
   static constexpr double kLayoutToleranceDeg = 15;
-  bool UsesLayout() const { return layout_max_deviation_deg <= kLayoutToleranceDeg; }
-  std::vector<double> AzimuthsDeg() const;
+  bool Determined() const { return layout_max_deviation_deg <= kLayoutToleranceDeg; }
+  std::vector<double> AzimuthsDeg() const;  // the layout's
   std::vector<double> SigmasDeg() const;
   std::vector<double> FreeAzimuthsDeg() const;
+  // SPEC §6 Φ at g ≡ 1 at the layout's azimuths: each segment's c and e, and the part of its
+  // (a, b) along the azimuth as d.
+  DetectorGuess Guess() const;
 };
 
 // The samples of a dataset given per-view world normal maps (row-major, NaN where unknown or

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <set>
+#include <utility>
 
 #include <yaml-cpp/yaml.h>
 
@@ -37,6 +38,18 @@ void Manifest::Check() const {
     ThrowSettingError("segment_azimuths_sigma_deg", "needs one value per segment azimuth");
   for (double s : segment_azimuths_sigma_deg)
     if (!(s >= 0)) ThrowSettingError("segment_azimuths_sigma_deg", "must be finite and >= 0");
+  if (detector_guess) {
+    const std::pair<const char*, const std::vector<double>*> parts[] = {
+        {"detector_guess.c", &detector_guess->c},
+        {"detector_guess.d", &detector_guess->d},
+        {"detector_guess.e", &detector_guess->e}};
+    for (const auto& [key, values] : parts) {
+      if (values->size() != segment_azimuths_deg.size())
+        ThrowSettingError(key, "needs one value per segment azimuth");
+      for (double v : *values)
+        if (!std::isfinite(v)) ThrowSettingError(key, "must be finite");
+    }
+  }
   if (scene_box) scene_box->Check();
 }
 
@@ -68,6 +81,7 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
                                               "segment_azimuths_deg",
                                               "segment_azimuths_source",
                                               "segment_azimuths_sigma_deg",
+                                              "detector_guess",
                                               "specimen_class",
                                               "se_images",
                                               "truth",
@@ -112,6 +126,15 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
     if (root["segment_azimuths_sigma_deg"]) {
       key_error("segment_azimuths_sigma_deg", [&] {
         m.segment_azimuths_sigma_deg = root["segment_azimuths_sigma_deg"].as<std::vector<double>>();
+      });
+    }
+    if (const YAML::Node guess = root["detector_guess"]) {
+      key_error("detector_guess", [&] {
+        if (!guess.IsMap() || !guess["c"] || !guess["d"] || !guess["e"] || guess.size() != 3)
+          ThrowSettingError("detector_guess", "must be a mapping of c, d and e");
+        m.detector_guess = DetectorGuess{guess["c"].as<std::vector<double>>(),
+                                         guess["d"].as<std::vector<double>>(),
+                                         guess["e"].as<std::vector<double>>()};
       });
     }
     if (root["specimen_class"])
@@ -161,6 +184,13 @@ void WriteManifest(const std::filesystem::path& path, const Manifest& m) {
   if (!m.segment_azimuths_sigma_deg.empty())
     out << YAML::Key << "segment_azimuths_sigma_deg" << YAML::Value << YAML::Flow
         << m.segment_azimuths_sigma_deg;
+  if (m.detector_guess) {
+    out << YAML::Key << "detector_guess" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "c" << YAML::Value << YAML::Flow << m.detector_guess->c;
+    out << YAML::Key << "d" << YAML::Value << YAML::Flow << m.detector_guess->d;
+    out << YAML::Key << "e" << YAML::Value << YAML::Flow << m.detector_guess->e;
+    out << YAML::EndMap;
+  }
   out << YAML::Key << "specimen_class" << YAML::Value << std::string(ToString(m.specimen));
   out << YAML::Key << "se_images" << YAML::Value << m.se_images;
   if (m.truth) out << YAML::Key << "truth" << YAML::Value << *m.truth;

@@ -47,6 +47,13 @@ int SegmentCount(DetectorType type);
 // 4Q: Q1 −65°, Q2 205°, Q3 115°, Q4 25°; 3Q: 90°, 210°, 330°.
 std::vector<double> DefaultSegmentAzimuthsDeg(DetectorType type);
 
+// The detector's first guess: SPEC §6 Φ at g ≡ 1 (p = 0) per segment, fitted with the
+// azimuths by `semfield coarse`. The trainer starts from it instead of SPEC's c = 0.5,
+// d = e = 0 (train.detector_guess); it belongs to the azimuths it was fitted at.
+struct DetectorGuess {
+  std::vector<double> c, d, e;
+};
+
 struct Manifest {
   std::string name;
   Projection projection = Projection::kPinhole;
@@ -57,6 +64,7 @@ struct Manifest {
   // scene.yaml's segment_azimuths_source; without it, "given" when it lists the azimuths.
   AzimuthSource segment_azimuths_source = AzimuthSource::kDefault;
   std::vector<double> segment_azimuths_sigma_deg;  // standard errors of an estimate
+  std::optional<DetectorGuess> detector_guess;     // scene.yaml's detector_guess: {c, d, e}
   SpecimenClass specimen = SpecimenClass::kOther;
   bool se_images = false;             // SE/NNN.png present
   std::optional<std::string> truth;   // folder with ground truth, relative to the dataset

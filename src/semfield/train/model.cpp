@@ -34,6 +34,15 @@ Model::Model(const Dataset& dataset, const TrainingOptions& options)
   const BseParameters initial = BseParameters::Initial(K);
   auto flat = store_.values(bse_group_);
   for (int i = 0; i < K; ++i) flat[i] = static_cast<float>(initial.c[i]);
+  // The guess is the full model's Φ; the ablations start from SPEC's, as their model forms differ.
+  const auto& guess = dataset.manifest.detector_guess;
+  if (guess && options.detector_guess && options.gradient_mode == GradientMode::kFull) {
+    for (int i = 0; i < K; ++i) {
+      flat[i] = static_cast<float>(guess->c[i]);
+      flat[K + i] = static_cast<float>(guess->d[i]);
+      flat[2 * K + i] = static_cast<float>(guess->e[i]);
+    }
+  }
 }
 
 Model::~Model() = default;

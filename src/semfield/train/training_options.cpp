@@ -23,6 +23,7 @@ std::map<std::string, std::string> TrainingOptions::StateSettings(const LossWeig
   put("train.", "shadow_mask_start_step", shadow_mask_start_step);
   put("train.", "shadow_mask", shadow_mask);
   put("train.", "lazy_adam", lazy_adam);
+  put("train.", "detector_guess", detector_guess);
   put("train.", "gradient_mode", ToString(gradient_mode));
   put("train.", "s_learning_rate", s_learning_rate);
   put("train.", "bse_learning_rate", bse_learning_rate);

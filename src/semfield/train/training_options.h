@@ -47,8 +47,12 @@ struct TrainingOptions {
   int shadow_mask_start_step = 2000;
   double initial_variance = 0.3;  // s = exp(10·v), v starts here (s = 20)
   double s_learning_rate = 0.001;
-  double bse_learning_rate = 0.01;    // from bse_start_step; 0 before
-  bool lazy_adam = true;              // AdamOptions::lazy_rows
+  double bse_learning_rate = 0.01;  // from bse_start_step; 0 before
+  bool lazy_adam = true;            // AdamOptions::lazy_rows
+  // Φ starts from the dataset's detector guess (scene.yaml detector_guess, from
+  // `semfield coarse`) when it has one, else from SPEC §6's c = 0.5, d = e = p = 0. The
+  // gradient-mode ablations always start from SPEC's.
+  bool detector_guess = true;
   double training_half_extent = 5.0;  // SPEC §3: the box's largest half-extent in training units
   SceneBoxOptions scene_box;
 
