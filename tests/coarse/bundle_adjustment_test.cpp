@@ -138,5 +138,45 @@ TEST(BundleAdjustment, ViewsTheTracksDoNotTieToTheReferenceKeepTheirPoses) {
   }
 }
 
+// A view whose stage pose already agrees with the tracks keeps it; one the stage put off is
+// refined.
+TEST(BundleAdjustment, StagePosesThatAgreeWithTheTracksAreKept) {
+  const std::vector<double> tilts = {-10, -5, 0, 5, 10};
+  Dataset dataset;
+  dataset.manifest.projection = Projection::kOrthographic;
+  for (std::size_t v = 0; v < tilts.size(); ++v)
+    dataset.views.push_back(
+        View{static_cast<int>(v) + 1,
+             StageCamera(Projection::kOrthographic, tilts[v], 0, 1.0, 256, 192, 10000),
+             {},
+             {},
+             {},
+             std::nullopt});
+  const Dataset truth = dataset;
+  dataset.views[0].camera =
+      CorrectedCamera(dataset.views[0].camera, Eigen::Vector3d(0, 0, 0.3 * kRad), {8.0, -6.0});
+  std::mt19937 random(4);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> noise(0, 0.1);
+  std::vector<Track> tracks;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d x(100 * u(random), 80 * u(random), 20 * u(random));
+    Track t;
+    for (int v = 0; v < 5; ++v)
+      t.observations.push_back({v, truth.views[v].camera.Project(x).head<2>() +
+                                       Eigen::Vector2d(noise(random), noise(random))});
+    t.point = x;
+    tracks.push_back(t);
+  }
+  const PoseRefinement result = RefinePoses(dataset, tracks, PoseRefinementOptions{});
+  EXPECT_TRUE(result.views[0].refined);
+  EXPECT_LT(RotationErrorDeg(dataset.views[0].camera.R(), truth.views[0].camera.R()), 0.02);
+  EXPECT_LT((dataset.views[0].camera.t() - truth.views[0].camera.t()).norm(), 0.1);
+  for (const int v : {1, 3, 4}) {
+    EXPECT_FALSE(result.views[v].refined) << "view " << v + 1;
+    EXPECT_EQ(dataset.views[v].camera.t(), truth.views[v].camera.t()) << "view " << v + 1;
+  }
+}
+
 }  // namespace
 }  // namespace semfield

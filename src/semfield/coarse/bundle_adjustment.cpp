@@ -1,5 +1,6 @@
 #include "semfield/coarse/bundle_adjustment.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -71,6 +72,21 @@ struct DriftPrior {
   }
 };
 
+double MedianError(const Dataset& dataset, const std::vector<Track>& tracks, int view,
+                   const std::vector<std::vector<char>>& used) {
+  std::vector<double> errors;
+  for (std::size_t t = 0; t < tracks.size(); ++t)
+    for (std::size_t o = 0; o < tracks[t].observations.size(); ++o) {
+      const Observation& obs = tracks[t].observations[o];
+      if (obs.view != view || !used[t][o]) continue;
+      errors.push_back(
+          (dataset.views[view].camera.Project(tracks[t].point).head<2>() - obs.pixel).norm());
+    }
+  if (errors.empty()) return 0;
+  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+  return errors[errors.size() / 2];
+}
+
 double Rms(const Dataset& dataset, const std::vector<Track>& tracks, int view,
            const std::vector<std::vector<char>>& used) {
   double sum = 0;
@@ -126,6 +142,7 @@ void PoseRefinementOptions::Check(std::string_view prefix) const {
   if (min_view_observations < 1) ThrowSettingError(p + "min_view_observations", "must be >= 1");
   if (min_shared_tracks < 1) ThrowSettingError(p + "min_shared_tracks", "must be >= 1");
   if (!(drift_sigma_px > 0)) ThrowSettingError(p + "drift_sigma_px", "must be > 0");
+  if (!(settled_px >= 0)) ThrowSettingError(p + "settled_px", "must be >= 0");
 }
 
 Camera CorrectedCamera(const Camera& nominal, const Eigen::Vector3d& rotation,
@@ -175,7 +192,11 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
   for (std::size_t t = 0; t < tracks.size(); ++t)
     used[t].assign(tracks[t].observations.size(), tracks[t].point.allFinite());
   out.rms_before_px = Rms(dataset, tracks, -1, used);
-  for (int v = 0; v < n; ++v) out.views[v].rms_before_px = Rms(dataset, tracks, v, used);
+  std::vector<double> median_before(n);
+  for (int v = 0; v < n; ++v) {
+    out.views[v].rms_before_px = Rms(dataset, tracks, v, used);
+    median_before[v] = MedianError(dataset, tracks, v, used);
+  }
 
   for (int round = 0; round < 2; ++round) {
     ceres::Problem problem;
@@ -202,8 +223,9 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
     for (int v = 0; v < n; ++v) {
       out.views[v].linked = linked[v];
       if (!problem.HasParameterBlock(rotation[v].data())) continue;
-      out.views[v].refined =
-          v != out.reference && linked[v] && support[v] >= options.min_view_observations;
+      out.views[v].refined = v != out.reference && linked[v] &&
+                             support[v] >= options.min_view_observations &&
+                             median_before[v] >= options.settled_px;
       if (!out.views[v].refined) {
         rotation[v] = {0, 0, 0};
         drift[v] = {0, 0};

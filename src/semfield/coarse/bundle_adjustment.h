@@ -38,6 +38,11 @@ struct PoseRefinementOptions {
   // (repetitive structure matched in one half of a series only) could otherwise move as a
   // block: a rigid shift of its points is invisible to its own tracks.
   int min_shared_tracks = 10;
+  // A view whose tracks already agree with its stage pose within this (the median
+  // reprojection error of its observations, the tracks triangulated from the stage poses)
+  // keeps it: the tracks cannot say better, and a refinement would only move it along the
+  // directions they leave weakly determined.
+  double settled_px = 0.5;
   // Prior on each view's drift, in pixels: a stage drifts by tens of pixels over a series.
   // It also holds the gauge of orthographic views (a shift along the reference's axis).
   double drift_sigma_px = 50;
@@ -51,7 +56,7 @@ struct ViewCorrection {
   Eigen::Vector2d drift = Eigen::Vector2d::Zero();     // δ, scene units, camera frame
   double rms_before_px = 0, rms_after_px = 0;          // reprojection error of its tracks
   int observations = 0;
-  bool refined = false;  // else held: the reference, too few observations, or not linked
+  bool refined = false;  // else held: the reference, too few observations, not linked, settled
   bool linked = false;   // tracks tie it to the reference (min_shared_tracks)
 };
 
