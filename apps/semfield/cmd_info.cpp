@@ -43,6 +43,9 @@ int RunInfo(const std::string& path) {
       fmt::print(" (estimated from the images)\n");
       break;
   }
+  if (const auto& g = m.detector_guess)
+    fmt::print("detector guess c {:.3f}, d {:.3f}, e {:.3f} (Φ starts here)\n",
+               fmt::join(g->c, " "), fmt::join(g->d, " "), fmt::join(g->e, " "));
   fmt::print("specimen     {}\n", ToString(m.specimen));
   fmt::print("SE images    {}\n", m.se_images ? "yes" : "no");
   fmt::print("truth        {}\n", m.truth ? *m.truth : "none");
