@@ -63,7 +63,7 @@ TEST(SegmentAzimuths, RecoveredForUsualAndUnusualLayouts) {
   for (int i = 0; i < 3; ++i)
     EXPECT_TRUE(FitSegmentAzimuths(Synthetic(layouts[i], 5)).Determined());
   const AzimuthEstimate irregular = FitSegmentAzimuths(Synthetic(layouts[3], 5));
-  EXPECT_GT(irregular.layout_max_deviation_deg, AzimuthEstimate::kLayoutToleranceDeg);
+  EXPECT_GT(irregular.layout_max_deviation_deg, irregular.LayoutToleranceDeg());
   EXPECT_FALSE(irregular.Determined());
 }
 

@@ -37,13 +37,15 @@ struct AzimuthEstimate {
   double layout_max_deviation_deg = 0;  // of the free fit from it
   double layout_sigma_deg = 0;          // standard error of the offset, from the deviations
 
-  // The images determine the azimuths when the free fit is within kLayoutToleranceDeg of a
-  // layout as detectors are built; the estimate is then that layout (stereo normals are
-  // flattened along the parallax, which bends the free fit's angles but not their layout).
-  // A free fit far from every layout means the fit failed (the surface's normals face too
-  // few ways, as a woodpile's bars do) far more often than a detector built irregularly.
-  static constexpr double kLayoutToleranceDeg = 15;
-  bool Determined() const { return layout_max_deviation_deg <= kLayoutToleranceDeg; }
+  // The images determine the azimuths when the free fit is within a third of the segments'
+  // spacing (30° for 4Q, 40° for 3Q) of a layout as detectors are built: each fitted angle
+  // then lies nearest its own place in the layout, with a margin. The estimate is that
+  // layout (stereo normals are flattened along the parallax, which bends the free fit's
+  // angles, by up to 17° on 512-px images, but not their layout). A free fit further from
+  // every layout means the fit failed (the surface's normals face too few ways, as a
+  // woodpile's bars do) far more often than a detector built irregularly.
+  double LayoutToleranceDeg() const { return 120.0 / static_cast<double>(segments.size()); }
+  bool Determined() const { return layout_max_deviation_deg <= LayoutToleranceDeg(); }
   std::vector<double> AzimuthsDeg() const;  // the layout's
   std::vector<double> SigmasDeg() const;
   std::vector<double> FreeAzimuthsDeg() const;
