@@ -87,21 +87,27 @@ TEST(BundleAdjustment, RecoversRotationInTheImagePlaneAndDrift) { ExpectRecovere
 // as well, on a scene of strong relief (a hemisphere half the field wide).
 TEST(BundleAdjustment, RecoversTiltsWhenAskedTo) { ExpectRecovered(true, 0.75); }
 
-// Tracks that tie two views only to each other (repetitive structure matched within one half
-// of a series) leave that pair free to move as a block: it keeps its stage poses, while the
-// views linked to the reference are refined.
-TEST(BundleAdjustment, ViewsTheTracksDoNotTieToTheReferenceKeepTheirPoses) {
-  const std::vector<double> tilts = {-10, -5, 0, 5, 10};
+// Cameras only (no images): orthographic stage views at tilts −10°…10° in 5° steps, for
+// tracks made up by the test.
+Dataset FiveStageViews() {
   Dataset dataset;
   dataset.manifest.projection = Projection::kOrthographic;
-  for (std::size_t v = 0; v < tilts.size(); ++v)
+  for (const double tilt : {-10, -5, 0, 5, 10})
     dataset.views.push_back(
-        View{static_cast<int>(v) + 1,
-             StageCamera(Projection::kOrthographic, tilts[v], 0, 1.0, 256, 192, 10000),
+        View{static_cast<int>(dataset.views.size()) + 1,
+             StageCamera(Projection::kOrthographic, tilt, 0, 1.0, 256, 192, 10000),
              {},
              {},
              {},
              std::nullopt});
+  return dataset;
+}
+
+// Tracks that tie two views only to each other (repetitive structure matched within one half
+// of a series) leave that pair free to move as a block: it keeps its stage poses, while the
+// views linked to the reference are refined.
+TEST(BundleAdjustment, ViewsTheTracksDoNotTieToTheReferenceKeepTheirPoses) {
+  Dataset dataset = FiveStageViews();
   const Dataset truth = dataset;
   // The stage errs on views 2 and 4 (0-based 1 and 3); view 3 (0-based 2) is the reference.
   for (const int v : {1, 3})
@@ -141,17 +147,7 @@ TEST(BundleAdjustment, ViewsTheTracksDoNotTieToTheReferenceKeepTheirPoses) {
 // A view whose stage pose already agrees with the tracks keeps it; one the stage put off is
 // refined.
 TEST(BundleAdjustment, StagePosesThatAgreeWithTheTracksAreKept) {
-  const std::vector<double> tilts = {-10, -5, 0, 5, 10};
-  Dataset dataset;
-  dataset.manifest.projection = Projection::kOrthographic;
-  for (std::size_t v = 0; v < tilts.size(); ++v)
-    dataset.views.push_back(
-        View{static_cast<int>(v) + 1,
-             StageCamera(Projection::kOrthographic, tilts[v], 0, 1.0, 256, 192, 10000),
-             {},
-             {},
-             {},
-             std::nullopt});
+  Dataset dataset = FiveStageViews();
   const Dataset truth = dataset;
   dataset.views[0].camera =
       CorrectedCamera(dataset.views[0].camera, Eigen::Vector3d(0, 0, 0.3 * kRad), {8.0, -6.0});
