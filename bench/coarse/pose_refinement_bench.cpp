@@ -38,9 +38,6 @@ int main(int argc, char** argv) {
     if (truth.views[v].camera.ViewDirection().dot(mean_axis) >
         truth.views[reference].camera.ViewDirection().dot(mean_axis))
       reference = v;
-  auto footprint = [](const Camera& c) {
-    return (c.projection() == Projection::kPinhole ? c.t().z() : 1.0) / c.K()(0, 0);
-  };
   const double scale =
       std::getenv("SEMFIELD_BENCH_SCALE") ? std::stod(std::getenv("SEMFIELD_BENCH_SCALE")) : 1.0;
   for (int v = 0; v < static_cast<int>(dataset.views.size()); ++v) {
@@ -50,7 +47,7 @@ int main(int argc, char** argv) {
     const double out_of_plane = std::getenv("SEMFIELD_BENCH_IN_PLANE_ONLY") ? 0.0 : 1.0;
     c = CorrectedCamera(
         c, scale * Eigen::Vector3d(out_of_plane * tilt, out_of_plane * other, in_plane) * rad,
-        scale * 20 * footprint(c) * Eigen::Vector2d(u(random), u(random)));
+        scale * 20 * PixelFootprint(c) * Eigen::Vector2d(u(random), u(random)));
   }
   const auto start = std::chrono::steady_clock::now();
   FeatureOptions feature_options;
@@ -88,7 +85,7 @@ int main(int argc, char** argv) {
                   r.y(), r.z());
     }
     drift.push_back(((est.t() - t.t()).head<2>() + s * (t.R() * a).head<2>()).norm() /
-                    footprint(t));
+                    PixelFootprint(t));
   }
   auto median = [](std::vector<double> x) {
     std::nth_element(x.begin(), x.begin() + x.size() / 2, x.end());

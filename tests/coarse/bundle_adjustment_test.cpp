@@ -34,8 +34,7 @@ void ExpectRecovered(bool out_of_plane, double drift_px) {
     for (std::size_t v = 0; v < dataset.views.size(); ++v) {
       if (v == 2) continue;  // the untilted view: the reference
       Camera& c = dataset.views[v].camera;
-      const double footprint =
-          projection == Projection::kPinhole ? c.t().z() / c.K()(0, 0) : 1 / c.K()(0, 0);
+      const double footprint = PixelFootprint(c);
       const double tilt = 1.0 * kRad * u(random), other = 0.5 * kRad * u(random);
       c = CorrectedCamera(c,
                           Eigen::Vector3d(out_of_plane ? tilt : 0, out_of_plane ? other : 0,
@@ -73,8 +72,7 @@ void ExpectRecovered(bool out_of_plane, double drift_px) {
       const Camera& est = dataset.views[v].camera;
       const Camera& truth = scene.dataset.views[v].camera;
       EXPECT_LT(RotationErrorDeg(est.R(), truth.R()), 0.1);
-      const double footprint = projection == Projection::kPinhole ? truth.t().z() / truth.K()(0, 0)
-                                                                  : 1 / truth.K()(0, 0);
+      const double footprint = PixelFootprint(truth);
       EXPECT_LT((error[v] + s * direction[v]).norm() / footprint, drift_px);
     }
   }

@@ -72,34 +72,39 @@ struct DriftPrior {
   }
 };
 
-double MedianError(const Dataset& dataset, const std::vector<Track>& tracks, int view,
-                   const std::vector<std::vector<char>>& used) {
+// The reprojection errors of the used observations in `view` (every view for −1), pixels.
+std::vector<double> ReprojectionErrors(const Dataset& dataset, const std::vector<Track>& tracks,
+                                       int view, const std::vector<std::vector<char>>& used) {
   std::vector<double> errors;
   for (std::size_t t = 0; t < tracks.size(); ++t)
     for (std::size_t o = 0; o < tracks[t].observations.size(); ++o) {
       const Observation& obs = tracks[t].observations[o];
-      if (obs.view != view || !used[t][o]) continue;
+      if ((view >= 0 && obs.view != view) || !used[t][o]) continue;
       errors.push_back(
-          (dataset.views[view].camera.Project(tracks[t].point).head<2>() - obs.pixel).norm());
+          (dataset.views[obs.view].camera.Project(tracks[t].point).head<2>() - obs.pixel).norm());
     }
+  return errors;
+}
+
+double Rms(const std::vector<double>& errors) {
+  double sum = 0;
+  for (double e : errors) sum += e * e;
+  return errors.empty() ? 0 : std::sqrt(sum / errors.size());
+}
+
+double Median(std::vector<double> errors) {
   if (errors.empty()) return 0;
   std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
   return errors[errors.size() / 2];
 }
 
-double Rms(const Dataset& dataset, const std::vector<Track>& tracks, int view,
-           const std::vector<std::vector<char>>& used) {
-  double sum = 0;
-  int n = 0;
+std::vector<int> UsedPerView(int view_count, const std::vector<Track>& tracks,
+                             const std::vector<std::vector<char>>& used) {
+  std::vector<int> count(view_count, 0);
   for (std::size_t t = 0; t < tracks.size(); ++t)
-    for (std::size_t o = 0; o < tracks[t].observations.size(); ++o) {
-      const Observation& obs = tracks[t].observations[o];
-      if ((view >= 0 && obs.view != view) || !used[t][o]) continue;
-      sum += (dataset.views[obs.view].camera.Project(tracks[t].point).head<2>() - obs.pixel)
-                 .squaredNorm();
-      ++n;
-    }
-  return n == 0 ? 0 : std::sqrt(sum / n);
+    for (std::size_t o = 0; o < tracks[t].observations.size(); ++o)
+      count[tracks[t].observations[o].view] += used[t][o];
+  return count;
 }
 
 // Which views the used observations link to `reference`, two views being linked when they
@@ -143,6 +148,11 @@ void PoseRefinementOptions::Check(std::string_view prefix) const {
   if (min_shared_tracks < 1) ThrowSettingError(p + "min_shared_tracks", "must be >= 1");
   if (!(drift_sigma_px > 0)) ThrowSettingError(p + "drift_sigma_px", "must be > 0");
   if (!(settled_px >= 0)) ThrowSettingError(p + "settled_px", "must be >= 0");
+}
+
+double PixelFootprint(const Camera& camera) {
+  return (camera.projection() == Projection::kPinhole ? std::abs(camera.t().z()) : 1.0) /
+         camera.K()(0, 0);
 }
 
 Camera CorrectedCamera(const Camera& nominal, const Eigen::Vector3d& rotation,
@@ -191,11 +201,12 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
   std::vector<std::vector<char>> used(tracks.size());
   for (std::size_t t = 0; t < tracks.size(); ++t)
     used[t].assign(tracks[t].observations.size(), tracks[t].point.allFinite());
-  out.rms_before_px = Rms(dataset, tracks, -1, used);
+  out.rms_before_px = Rms(ReprojectionErrors(dataset, tracks, -1, used));
   std::vector<double> median_before(n);
   for (int v = 0; v < n; ++v) {
-    out.views[v].rms_before_px = Rms(dataset, tracks, v, used);
-    median_before[v] = MedianError(dataset, tracks, v, used);
+    const std::vector<double> errors = ReprojectionErrors(dataset, tracks, v, used);
+    out.views[v].rms_before_px = Rms(errors);
+    median_before[v] = Median(errors);
   }
 
   for (int round = 0; round < 2; ++round) {
@@ -213,11 +224,7 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
                                  drift[obs.view].data(), points[t].data());
       }
     }
-    const double pixel = 1.0 / nominal[out.reference].K()(0, 0);  // scene units, orthographic
-    std::vector<int> support(n, 0);
-    for (std::size_t t = 0; t < tracks.size(); ++t)
-      for (std::size_t o = 0; o < tracks[t].observations.size(); ++o)
-        support[tracks[t].observations[o].view] += used[t][o];
+    const std::vector<int> support = UsedPerView(n, tracks, used);
     const std::vector<char> linked =
         LinkedTo(out.reference, n, tracks, used, options.min_shared_tracks);
     for (int v = 0; v < n; ++v) {
@@ -240,11 +247,8 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
               1 / (options.sigma_tilt_deg * kRad), 1 / (options.sigma_rotation_deg * kRad),
               1 / (options.sigma_rotation_deg * kRad))}),
           nullptr, rotation[v].data());
-      const double footprint = nominal[v].projection() == Projection::kPinhole
-                                   ? std::abs(nominal[v].t().z()) / nominal[v].K()(0, 0)
-                                   : pixel;
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DriftPrior, 2, 2>(
-                                   new DriftPrior{1 / (options.drift_sigma_px * footprint)}),
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DriftPrior, 2, 2>(new DriftPrior{
+                                   1 / (options.drift_sigma_px * PixelFootprint(nominal[v]))}),
                                nullptr, drift[v].data());
     }
     ceres::Solver::Options solver;
@@ -274,17 +278,15 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
         }
       }
   }
-  for (std::size_t t = 0; t < tracks.size(); ++t)
-    for (char u : used[t]) out.observations += u;
-  out.rms_after_px = Rms(dataset, tracks, -1, used);
+  const std::vector<int> observations = UsedPerView(n, tracks, used);
+  for (int count : observations) out.observations += count;
+  out.rms_after_px = Rms(ReprojectionErrors(dataset, tracks, -1, used));
   for (int v = 0; v < n; ++v) {
     ViewCorrection& c = out.views[v];
     c.rotation = Eigen::Vector3d(rotation[v][0], rotation[v][1], rotation[v][2]);
     c.drift = Eigen::Vector2d(drift[v][0], drift[v][1]);
-    c.rms_after_px = Rms(dataset, tracks, v, used);
-    for (std::size_t t = 0; t < tracks.size(); ++t)
-      for (std::size_t o = 0; o < tracks[t].observations.size(); ++o)
-        c.observations += used[t][o] && tracks[t].observations[o].view == v;
+    c.rms_after_px = Rms(ReprojectionErrors(dataset, tracks, v, used));
+    c.observations = observations[v];
   }
   return out;
 }

@@ -73,6 +73,10 @@ struct PoseRefinement {
 PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
                            const PoseRefinementOptions& options);
 
+// The size of a pixel at the world origin (the eucentric point), scene units: the unit the
+// drifts are measured in, in pixels.
+double PixelFootprint(const Camera& camera);
+
 // The camera `nominal` corrected by ω and δ (as RefinePoses applies them).
 Camera CorrectedCamera(const Camera& nominal, const Eigen::Vector3d& rotation,
                        const Eigen::Vector2d& drift);

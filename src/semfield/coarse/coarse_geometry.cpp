@@ -81,11 +81,9 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
     int refined = 0;
     for (const ViewCorrection& c : report.poses->views) refined += c.refined;
     for (std::size_t v = 0; v < report.poses->views.size(); ++v) {
-      const Camera& c = dataset.views[v].camera;
       largest_rotation = std::max(largest_rotation, report.poses->views[v].rotation.norm());
-      largest_drift =
-          std::max(largest_drift, report.poses->views[v].drift.norm() * c.K()(0, 0) /
-                                      (c.projection() == Projection::kPinhole ? c.t().z() : 1.0));
+      largest_drift = std::max(largest_drift, report.poses->views[v].drift.norm() /
+                                                  PixelFootprint(dataset.views[v].camera));
     }
     spdlog::info(
         "coarse: {} of {} poses refined against {} observations ({} outliers): reprojection "

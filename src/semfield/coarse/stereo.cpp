@@ -253,23 +253,11 @@ DepthRange SweepRange(const Camera& camera, const std::vector<Eigen::Vector3d>& 
   return {lo - widen, hi + widen};
 }
 
-namespace {
-// SweepDepth with options.downsample resolved.
-std::vector<StereoDepth> SweepDepthAt(const Dataset& dataset, const std::vector<DepthRange>& ranges,
-                                      const StereoOptions& options);
-}  // namespace
-
 std::vector<StereoDepth> SweepDepth(const Dataset& dataset, const std::vector<DepthRange>& ranges,
-                                    const StereoOptions& options) {
-  options.Check("stereo.");
-  StereoOptions resolved = options;
-  resolved.downsample = options.DownsampleFor(dataset.Width());
-  return SweepDepthAt(dataset, ranges, resolved);
-}
-
-namespace {
-std::vector<StereoDepth> SweepDepthAt(const Dataset& dataset, const std::vector<DepthRange>& ranges,
-                                      const StereoOptions& options) {
+                                    const StereoOptions& given) {
+  given.Check("stereo.");
+  StereoOptions options = given;
+  options.downsample = given.DownsampleFor(dataset.Width());
   const int n = static_cast<int>(dataset.views.size());
   if (static_cast<int>(ranges.size()) != n)
     throw std::logic_error("SweepDepth: one depth range per view");
@@ -349,7 +337,5 @@ std::vector<StereoDepth> SweepDepthAt(const Dataset& dataset, const std::vector<
   }
   return out;
 }
-
-}  // namespace
 
 }  // namespace semfield

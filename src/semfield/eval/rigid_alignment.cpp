@@ -78,11 +78,14 @@ Alignment AlignSurfaces(const TriangleMesh& moving, const TriangleMesh& fixed,
   const int n = static_cast<int>(source.points.size());
   std::vector<std::uint32_t> nearest(n);
   std::vector<double> distance(n);
+  const double extent = (region.hi - region.lo).norm();
   for (int iteration = 0; iteration < options.iterations; ++iteration) {
     std::vector<Eigen::Vector3d> moved(n);
+    std::vector<char> in_region(n);
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; ++i) {
       moved[i] = out.transform(source.points[i]);
+      in_region[i] = region.Contains(moved[i]);
       double d2 = 0;
       tree.knnSearch(moved[i].data(), 1, &nearest[i], &d2);
       distance[i] = std::sqrt(d2);
@@ -90,9 +93,7 @@ Alignment AlignSurfaces(const TriangleMesh& moving, const TriangleMesh& fixed,
     // Pairs inside the region, not far beyond the median distance.
     std::vector<double> inside;
     for (int i = 0; i < n; ++i)
-      if ((moved[i].array() >= region.lo.array()).all() &&
-          (moved[i].array() <= region.hi.array()).all())
-        inside.push_back(distance[i]);
+      if (in_region[i]) inside.push_back(distance[i]);
     if (inside.size() < 6) throw InputError("alignment: the surfaces do not overlap");
     std::nth_element(inside.begin(), inside.begin() + inside.size() / 2, inside.end());
     const double limit = options.trim * std::max(inside[inside.size() / 2], 1e-12);
@@ -101,9 +102,7 @@ Alignment AlignSurfaces(const TriangleMesh& moving, const TriangleMesh& fixed,
     double sum = 0;
     int used = 0;
     for (int i = 0; i < n; ++i) {
-      if (distance[i] > limit || !(moved[i].array() >= region.lo.array()).all() ||
-          !(moved[i].array() <= region.hi.array()).all())
-        continue;
+      if (!in_region[i] || distance[i] > limit) continue;
       const Eigen::Vector3d& q = target.points[nearest[i]];
       const Eigen::Vector3d& normal = target.normals[nearest[i]];
       const double r = normal.dot(moved[i] - q);
@@ -117,7 +116,6 @@ Alignment AlignSurfaces(const TriangleMesh& moving, const TriangleMesh& fixed,
     // A weak pull towards the first guess holds what the surfaces leave free (a rotation
     // about the axis of a round specimen, a slide along a flat one); it is a ten-thousandth of
     // the pairs' weight, at a rotation of one radian across the region or a shift of one unit.
-    const double extent = (region.hi - region.lo).norm();
     const double weight = 1e-4 * used;
     const Eigen::AngleAxisd turned(out.transform.rotation * initial.rotation.transpose());
     Eigen::Matrix<double, 6, 1> offset;
@@ -137,7 +135,7 @@ Alignment AlignSurfaces(const TriangleMesh& moving, const TriangleMesh& fixed,
                   : Eigen::Matrix3d::Identity();
     out.transform.rotation = dR * out.transform.rotation;
     out.transform.translation = dR * out.transform.translation + step.tail<3>();
-    if (angle < 1e-9 && step.tail<3>().norm() < 1e-9 * (region.hi - region.lo).norm()) break;
+    if (angle < 1e-9 && step.tail<3>().norm() < 1e-9 * extent) break;
   }
   return out;
 }

@@ -31,17 +31,19 @@ Model::Model(const Dataset& dataset, const TrainingOptions& options)
   // Physical parameters get no weight decay: shrinking a detector gain towards 0 has no
   // meaning. The learning rate stays 0 until the trainer's BSE warm-up ends.
   bse_group_ = store_.AddGroup("bse", 3 * K + 4, {0.0, 0.0, 0});
-  const BseParameters initial = BseParameters::Initial(K);
-  auto flat = store_.values(bse_group_);
-  for (int i = 0; i < K; ++i) flat[i] = static_cast<float>(initial.c[i]);
+  BseParameters start = BseParameters::Initial(K);
   // The guess is the full model's Φ; the ablations start from SPEC's, as their model forms differ.
   const auto& guess = dataset.manifest.detector_guess;
   if (guess && options.detector_guess && options.gradient_mode == GradientMode::kFull) {
-    for (int i = 0; i < K; ++i) {
-      flat[i] = static_cast<float>(guess->c[i]);
-      flat[K + i] = static_cast<float>(guess->d[i]);
-      flat[2 * K + i] = static_cast<float>(guess->e[i]);
-    }
+    start.c = guess->c;
+    start.d = guess->d;
+    start.e = guess->e;
+  }
+  auto flat = store_.values(bse_group_);
+  for (int i = 0; i < K; ++i) {
+    flat[i] = static_cast<float>(start.c[i]);
+    flat[K + i] = static_cast<float>(start.d[i]);
+    flat[2 * K + i] = static_cast<float>(start.e[i]);
   }
 }
 
