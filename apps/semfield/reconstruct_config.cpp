@@ -75,6 +75,21 @@ Registry MakeRegistry(ReconstructionOptions& c) {
   Number(r, "train.shadow_mask_start_step", t.shadow_mask_start_step);
   Flag(r, "train.shadow_mask", t.shadow_mask);
   Flag(r, "train.lazy_adam", t.lazy_adam);
+  Flag(r, "loss.depth_mean_over_sampled_rays", t.depth_mean_over_sampled_rays);
+  Flag(r, "train.bse_lr_restart", t.bse_lr_restart);
+  Flag(r, "loss.shadow_mask_signed_d", t.shadow_mask_signed_d);
+  Flag(r, "train.decay_all_groups", t.decay_all_groups);
+  Flag(r, "scene.cube", t.scene_box.cube);
+  Flag(r, "shadow.predict", t.predicted_shadows.enabled);
+  Number(r, "shadow.grid", t.predicted_shadows.grid);
+  Number(r, "shadow.rays", t.predicted_shadows.rays);
+  Number(r, "shadow.max_occluded", t.predicted_shadows.max_occluded);
+  Number(r, "shadow.dilation", t.predicted_shadows.dilation);
+  Flag(r, "solid.prior", t.solid_prior.enabled);
+  Number(r, "solid.points", t.solid_prior.points);
+  Number(r, "solid.margin", t.solid_prior.margin);
+  Number(r, "solid.min_views", t.solid_prior.min_views);
+  Number(r, "solid.weight", t.solid_prior.weight);
   Flag(r, "train.detector_guess", t.detector_guess);
   Choice(r, "train.gradient_mode", t.gradient_mode);
   Number(r, "train.s_learning_rate", t.s_learning_rate);
@@ -126,11 +141,30 @@ Registry MakeRegistry(ReconstructionOptions& c) {
   return r;
 }
 
+// `preset=reference`: the public reference implementation's choices where ours differ
+// (docs/reconstruction.md lists what remains different). Keys after it still override them.
+// The preset is not a setting of its own: config.yaml records the values it set.
+constexpr std::pair<const char*, const char*> kReferencePreset[] = {
+    {"render.target_samples", "262144"},   {"occupancy.stop_transmittance", "0"},
+    {"occupancy.decay", "0.95"},           {"train.lazy_adam", "false"},
+    {"train.decay_all_groups", "true"},    {"train.bse_lr_restart", "true"},
+    {"train.detector_guess", "false"},     {"loss.depth_mean_over_sampled_rays", "true"},
+    {"loss.shadow_mask_signed_d", "true"}, {"scene.cube", "true"},
+    {"shadow.predict", "false"},           {"solid.prior", "false"},
+    {"extract.drop_unseen", "false"},
+};
+
 void Set(Registry& registry, const std::string& key, const std::string& value) {
+  if (key == "preset") {
+    if (value != "reference")
+      ThrowSettingError(key, "'" + value + "' is not a preset (valid: reference)");
+    for (const auto& [k, v] : kReferencePreset) registry.at(k).set(v);
+    return;
+  }
   const auto it = registry.find(key);
   if (it == registry.end()) {
-    std::string valid;
-    for (const auto& [k, e] : registry) valid += (valid.empty() ? "" : ", ") + k;
+    std::string valid = "preset";
+    for (const auto& [k, e] : registry) valid += ", " + k;
     ThrowSettingError(key, "unknown key (valid: " + valid + ")");
   }
   it->second.set(value);

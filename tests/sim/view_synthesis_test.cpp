@@ -9,7 +9,7 @@
 #include "semfield/geometry/ray_caster.h"
 #include "semfield/physics/bse_model.h"
 #include "semfield/physics/detector.h"
-#include "semfield/sim/shadows.h"
+#include "semfield/geometry/segment_shadows.h"
 #include "semfield/sim/view_synthesis.h"
 
 namespace semfield {

@@ -136,6 +136,7 @@ TEST_F(SmallTerrace, AStepsSamplesAreHeldToTwiceTheTarget) {
   TrainingOptions options = SmallOptions(2);
   options.rays.initial_rays = options.rays.max_rays = 8192;
   options.rays.target_samples = 3000;
+  options.solid_prior.enabled = false;  // its points are a fixed part of the estimate
   Model model(dataset, options);
   Trainer trainer(model, options);
   const StepStats stats = trainer.Step();

@@ -71,7 +71,7 @@ SceneBox SceneBoxFromPoints(std::vector<Eigen::Vector3d> points, const SceneBoxO
       box.hi[a] = mid + 0.5 * thin;
     }
   }
-  return box;
+  return options.cube ? box.Cube() : box;
 }
 
 SceneBox SceneBoxFromDepth(std::span<const DepthView> views, const SceneBoxOptions& options) {

@@ -20,6 +20,11 @@ struct SceneBox {
 
   Eigen::Vector3d Centre() const { return 0.5 * (lo + hi); }
   Eigen::Vector3d HalfExtent() const { return 0.5 * (hi - lo); }
+  // The cube about the same centre whose every half-extent is the largest one.
+  SceneBox Cube() const {
+    const Eigen::Vector3d h = Eigen::Vector3d::Constant(HalfExtent().maxCoeff());
+    return {Centre() - h, Centre() + h};
+  }
   bool Contains(const Eigen::Vector3d& p) const {
     return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
   }
@@ -40,6 +45,9 @@ struct SceneBoxOptions {
   double upper_quantile = 0.998;
   double margin = 0.1;              // added on each side, as a fraction of the box's largest extent
   int max_points_per_view = 50000;  // depth pixels sampled per view (evenly strided)
+  // The reference's fixed cube instead: every axis as long as the largest, about the same
+  // centre (the hash grid then has cubic cells; the fitted box maps each axis to [0, 1]).
+  bool cube = false;
 
   void Check(std::string_view prefix = {}) const;
 };

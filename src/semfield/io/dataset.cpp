@@ -251,7 +251,8 @@ FloatImage RayDistanceDepth(const Camera& camera, const FloatImage& z_depth) {
 }
 
 SceneBox DatasetSceneBox(const Dataset& dataset, const SceneBoxOptions& options) {
-  if (dataset.manifest.scene_box) return *dataset.manifest.scene_box;
+  if (dataset.manifest.scene_box)
+    return options.cube ? dataset.manifest.scene_box->Cube() : *dataset.manifest.scene_box;
   if (!dataset.HasCoarseDepth())
     ThrowFileError(dataset.root,
                    "no view has coarse depth (cameras only) and scene.yaml gives no "

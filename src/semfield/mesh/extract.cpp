@@ -199,15 +199,35 @@ TriangleMesh ExtractSurface(const SdfFunction& sdf, const SceneBox& box,
   std::vector<openvdb::Vec3I> triangles;
   std::vector<openvdb::Vec4I> quads;
   openvdb::tools::volumeToMesh(*grid, vdb_points, triangles, quads, 0.0, 0.0);
+  // Beyond the evaluated voxels the grid holds its positive background, so a surface that
+  // reaches the edge of the grid (a substrate, a field still negative at the box's floor)
+  // would be closed by a cap there that the field does not have: polygons with a vertex
+  // outside the evaluated range are left out, and the mesh stays open at the grid's edge.
+  const Eigen::Vector3f last = (blocks * kBlock - Eigen::Vector3i::Ones()).cast<float>();
+  auto evaluated = [&](openvdb::Index i) {
+    const openvdb::Vec3s& p = vdb_points[i];
+    return p.x() >= 0 && p.y() >= 0 && p.z() >= 0 && p.x() <= last.x() && p.y() <= last.y() &&
+           p.z() <= last.z();
+  };
   TriangleMesh mesh;
-  mesh.vertices.reserve(vdb_points.size());
-  for (const auto& p : vdb_points)
-    mesh.vertices.push_back(fine.lo + h * Eigen::Vector3d(p.x(), p.y(), p.z()));
+  std::vector<int> index(vdb_points.size(), -1);
+  auto vertex = [&](openvdb::Index i) {
+    if (index[i] < 0) {
+      index[i] = static_cast<int>(mesh.vertices.size());
+      const openvdb::Vec3s& p = vdb_points[i];
+      mesh.vertices.push_back(fine.lo + h * Eigen::Vector3d(p.x(), p.y(), p.z()));
+    }
+    return index[i];
+  };
+  auto add = [&](openvdb::Index a, openvdb::Index b, openvdb::Index c) {
+    if (evaluated(a) && evaluated(b) && evaluated(c))
+      mesh.triangles.emplace_back(vertex(a), vertex(b), vertex(c));
+  };
   // OpenVDB winds polygons counter-clockwise seen from the positive side (the test checks).
-  for (const auto& t : triangles) mesh.triangles.emplace_back(t[0], t[1], t[2]);
+  for (const auto& t : triangles) add(t[0], t[1], t[2]);
   for (const auto& q : quads) {
-    mesh.triangles.emplace_back(q[0], q[1], q[2]);
-    mesh.triangles.emplace_back(q[0], q[2], q[3]);
+    add(q[0], q[1], q[2]);
+    add(q[0], q[2], q[3]);
   }
   return mesh;
 }

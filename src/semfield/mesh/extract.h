@@ -35,7 +35,8 @@ struct ExtractionStats {
 };
 
 // The surface f = 0 inside `box` (coordinates of the box), triangles oriented with normals
-// along ∇f (outwards for a field negative inside). Empty if f does not change sign.
+// along ∇f (outwards for a field negative inside). Empty if f does not change sign. Open
+// where the surface reaches the edge of the fine grid (no cap closes it there).
 // The memory ExtractSurface and the mesh's later processing take: the dense block grid
 // over the fine box at its largest (the whole box), and the surface's voxels and triangles
 // for a surface of a few box faces' area (a wrinkled specimen has more). `prefix` is where

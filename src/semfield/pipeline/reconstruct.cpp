@@ -267,6 +267,9 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
       scene.views.size(), scene.width, scene.height, dataset.SegmentCount(), scene.scene_box.lo.x(),
       scene.scene_box.lo.y(), scene.scene_box.lo.z(), scene.scene_box.hi.x(),
       scene.scene_box.hi.y(), scene.scene_box.hi.z(), options.training.steps);
+  if (options.training.predicted_shadows.enabled && dataset.views.front().HasBse())
+    spdlog::info("shadows predicted from the coarse depth: {:.1f} % of the (pixel, segment) pairs",
+                 100 * PredictedShadowFraction(scene, dataset.SegmentCount()));
   if (scene.depth_outside_box > 0) {
     spdlog::warn("{} of {} coarse depth pixels lie outside the scene box: no depth targets there",
                  scene.depth_outside_box, scene.depth_targets);

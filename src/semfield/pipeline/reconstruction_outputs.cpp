@@ -23,13 +23,13 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr char kHistoryHeader[] =
-    "step,loss,depth,eikonal,sparse,bse,reg,bse_kept,s,rays,samples,occupied,seconds";
+    "step,loss,depth,eikonal,sparse,bse,reg,solid,bse_kept,s,rays,samples,occupied,seconds";
 
 std::string HistoryRow(const StepStats& s) {
   return fmt::format(
-      "{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.6g},{},{},{:.4f},{:.4f}\n", s.step,
-      s.loss, s.depth, s.eikonal, s.sparse, s.bse, s.reg, s.bse_kept_fraction, s.s, s.rays,
-      s.samples, s.occupied_fraction, s.seconds);
+      "{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.6g},{},{},{:.4f},{:.4f}\n",
+      s.step, s.loss, s.depth, s.eikonal, s.sparse, s.bse, s.reg, s.solid, s.bse_kept_fraction, s.s,
+      s.rays, s.samples, s.occupied_fraction, s.seconds);
 }
 
 // The history's rows before `step`, after the header.

@@ -8,7 +8,7 @@
 
 #include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
-#include "semfield/sim/shadows.h"
+#include "semfield/geometry/segment_shadows.h"
 
 namespace semfield {
 

@@ -89,12 +89,12 @@ BseLossResult BseLoss(std::span<const BseRay> rays, const BseForwardModel& model
     if (!(ray.normal.squaredNorm() > 0)) continue;
     if (!ComputeBseAngles(ray.normal, *ray.R_w2c).Valid()) continue;
     for (int i = 0; i < K; ++i) {
+      if (ray.predicted_shadow >> i & 1u) continue;
       Pair& p = pairs[r * K + i];
       const double F = model.Evaluate(params, i, ray.normal, *ray.R_w2c, &p.dF_dn, &p.dF_dparams);
       p.residual = F - ray.observed[i];
-      if (options.shadow_mask &&
-          !(std::abs(p.residual) < options.shadow_alpha * std::abs(params.d[i])))
-        continue;
+      const double gain = options.signed_d ? params.d[i] : std::abs(params.d[i]);
+      if (options.shadow_mask && !(std::abs(p.residual) < options.shadow_alpha * gain)) continue;
       keep[r * K + i] = 1;
       ++result.kept;
     }

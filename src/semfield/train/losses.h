@@ -32,12 +32,14 @@ double BseRegularizer(const BseParameters& params, double weight, BseParameters&
 struct BseRay {
   Eigen::Vector3d normal;
   const Eigen::Matrix3d* R_w2c;
-  const float* observed;  // K values
+  const float* observed;               // K values
+  std::uint32_t predicted_shadow = 0;  // bit i: segment i predicted in shadow (left out)
 };
 
 struct BseLossOptions {
   bool shadow_mask = false;  // adaptive mask |F − b| < α·|d_i| (SPEC §7, from step 2000)
   double shadow_alpha = 0.25;
+  bool signed_d = false;  // compare with α·d_i rather than α·|d_i| (the reference's rule)
   // `simplified` gradient mode (SPEC §6): g ≡ 1 and e ≡ 0, i.e. their gradients are dropped
   // and the caller keeps them at zero.
   bool simplified = false;
@@ -45,7 +47,7 @@ struct BseLossOptions {
 
 struct BseLossResult {
   double loss = 0;        // mean |F − b| over kept (ray, segment) pairs
-  std::int64_t kept = 0;  // pairs inside θ < 60° (and the shadow mask)
+  std::int64_t kept = 0;  // pairs inside θ < 60° (and outside the shadow masks)
   std::int64_t total = 0;
 };
 

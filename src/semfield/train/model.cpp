@@ -24,13 +24,18 @@ Model::Model(const Dataset& dataset, const TrainingOptions& options)
       occupancy_(scene_.training_box, options.occupancy),
       bse_model_(dataset.manifest.segment_azimuths_deg) {
   march_.stratified = false;
+  // The single-view ablation uses no forward model, hence no (pixel, segment) pairs to mask.
+  if (options.predicted_shadows.enabled && options.gradient_mode != GradientMode::kSingleView)
+    PredictShadows(scene_, dataset.manifest.segment_azimuths_deg, options.predicted_shadows);
   field_ = std::make_unique<SdfField>(options.field, scene_.training_box, store_);
-  variance_group_ = store_.AddGroup("variance", 1, {options.s_learning_rate, 0.0, 0});
+  const double physical_decay = options.decay_all_groups ? options.field.weight_decay : 0.0;
+  variance_group_ = store_.AddGroup("variance", 1, {options.s_learning_rate, physical_decay, 0});
   store_.values(variance_group_)[0] = static_cast<float>(options.initial_variance);
   const int K = dataset.SegmentCount();
-  // Physical parameters get no weight decay: shrinking a detector gain towards 0 has no
-  // meaning. The learning rate stays 0 until the trainer's BSE warm-up ends.
-  bse_group_ = store_.AddGroup("bse", 3 * K + 4, {0.0, 0.0, 0});
+  // Physical parameters get no weight decay (unless decay_all_groups): shrinking a detector
+  // gain towards 0 has no meaning. The learning rate stays 0 until the trainer's BSE warm-up
+  // ends.
+  bse_group_ = store_.AddGroup("bse", 3 * K + 4, {0.0, physical_decay, 0});
   BseParameters start = BseParameters::Initial(K);
   // The guess is the full model's Φ; the ablations start from SPEC's, as their model forms differ.
   const auto& guess = dataset.manifest.detector_guess;

@@ -45,7 +45,8 @@ struct ViewMaps {
   std::array<FloatImage, 3> normal;   // world normal x, y, z
   std::vector<FloatImage> predicted;  // F_i(n̂; Φ̂) per segment, NaN where θ ≥ 60°
   std::vector<FloatImage> shadow;     // ψ̂_i = |F_i(n̂; Φ̂) − b_i| (NaN without BSE images)
-  std::vector<FloatImage> mask;  // 1 where the pair would enter L_BSE (θ < 60° and the shadow mask)
+  std::vector<FloatImage>
+      mask;  // 1 where the pair would enter L_BSE (θ < 60°, outside both shadow masks)
 };
 
 // With `surface` (the extracted zero level set, training coordinates), for the maps at full

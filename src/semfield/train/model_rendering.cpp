@@ -141,7 +141,9 @@ ViewMaps Model::RenderViewMaps(int view, const ViewMapOptions& options,
         if (!tv.HasBse()) continue;
         const double residual = std::abs(F - tv.segments[q](r * stride, c * stride));
         maps.shadow[q](r, c) = static_cast<float>(residual);
-        maps.mask[q](r, c) = (!masking || residual < alpha * std::abs(params.d[q])) ? 1.0f : 0.0f;
+        const bool predicted = tv.predicted_shadow.At(c * stride, r * stride) >> q & 1u;
+        maps.mask[q](r, c) =
+            (!predicted && (!masking || residual < alpha * std::abs(params.d[q]))) ? 1.0f : 0.0f;
       }
     }
   }

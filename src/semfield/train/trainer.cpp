@@ -21,7 +21,7 @@ namespace {
 
 // Per-step streams derived from (seed, step, purpose), so a resumed run draws exactly what
 // the uninterrupted one did.
-enum StreamPurpose { kRayPick = 0, kJitter = 1, kOccupancy = 2 };
+enum StreamPurpose { kRayPick = 0, kJitter = 1, kOccupancy = 2, kSolidPrior = 3 };
 std::uint64_t StreamSeed(std::uint64_t seed, int step, StreamPurpose purpose) {
   return counter_random::Hash(seed, static_cast<std::uint64_t>(step), purpose);
 }
@@ -49,7 +49,8 @@ struct Trainer::RayBatch {
 // The rays rendered: their samples, the field there, and the composited depth and normal.
 struct Trainer::RenderedBatch {
   RaySampleBatch samples;
-  std::vector<float> sdf, gradient;  // per sample; gradient 3 per sample
+  std::vector<float> solid_points;   // the solid prior's points (xyz), after the rays' samples
+  std::vector<float> sdf, gradient;  // per sample, then per solid point; gradient 3 each
   std::vector<float> depth;          // per ray
   std::vector<Eigen::Vector3d> normal;
 
@@ -79,8 +80,9 @@ MemoryEstimate EstimateTrainingMemory(const TrainingOptions& options, const Data
   // Per cell: the alpha average and two marks, and an update's point and value.
   estimate.Add("occupancy.resolution", "occupancy grid", cells * (sizeof(float) + 2 + 16));
   const double longest_ray = options.LongestRaySamples();
-  const double samples =
-      kMostSamplesPerTarget * static_cast<double>(options.rays.target_samples) + longest_ray;
+  const double samples = kMostSamplesPerTarget * static_cast<double>(options.rays.target_samples) +
+                         longest_ray +
+                         (options.solid_prior.enabled ? options.solid_prior.points : 0);
   // Per sample: the batch's encoding, t, Δ and position (5 floats), f and ∇f, their direct
   // loss gradients and the back-propagated ones (3 × 4 floats).
   estimate.Add("render.target_samples", "one step's samples: field encodings and gradients",
@@ -154,11 +156,19 @@ void Trainer::Render(RayBatch& rays, RenderedBatch& out) {
     rays.KeepFirst(kept);
     out.samples.KeepFirstRays(kept);
   }
-  const std::size_t N = out.samples.SampleCount();
+  // The solid points go through the field with the samples (one batch, one backward pass);
+  // the eikonal and sparsity terms see them as they see samples.
+  std::vector<float> positions;
+  const float* points = out.samples.position.data();
+  if (!out.solid_points.empty()) {
+    positions = out.samples.position;
+    positions.insert(positions.end(), out.solid_points.begin(), out.solid_points.end());
+    points = positions.data();
+  }
+  const std::size_t N = out.samples.SampleCount() + out.solid_points.size() / 3;
   out.sdf.resize(N);
   out.gradient.resize(3 * N);
-  model_.field().ForwardForTraining(out.samples.position.data(), N, out.sdf.data(),
-                                    out.gradient.data(), field_batch_);
+  model_.field().ForwardForTraining(points, N, out.sdf.data(), out.gradient.data(), field_batch_);
   const int R = rays.size();
   const NeusSettings neus = model_.neus();
   out.depth.resize(R);
@@ -175,7 +185,7 @@ Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const Render
                                               StepStats& stats) const {
   const TrainingScene& scene = model_.scene();
   const int R = rays.size();
-  const std::size_t N = rendered.samples.SampleCount();
+  const std::size_t N = rendered.sdf.size();
   const int K = model_.bse_model().SegmentCount();
   LossGradients g;
   g.depth.assign(R, 0.0f);
@@ -184,9 +194,21 @@ Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const Render
   g.grad_direct.assign(3 * N, 0.0f);
   g.bse = BseParameters::Initial(K);
   g.bse.c.assign(K, 0.0);
-  stats.depth = DepthLoss(rendered.depth, rays.depth, rays.confidence, weights_.depth, g.depth);
+  std::vector<float> sampled_targets;
+  std::span<const float> depth_targets = rays.depth;
+  if (options_.depth_mean_over_sampled_rays) {
+    sampled_targets = rays.depth;
+    for (int r = 0; r < R; ++r)
+      if (rendered.samples.ray_begin[r + 1] == rendered.samples.ray_begin[r])
+        sampled_targets[r] = NAN;
+    depth_targets = sampled_targets;
+  }
+  stats.depth = DepthLoss(rendered.depth, depth_targets, rays.confidence, weights_.depth, g.depth);
   stats.eikonal = EikonalLoss(rendered.gradient, weights_.eikonal, g.grad_direct);
   stats.sparse = SparsityLoss(rendered.sdf, weights_.sparse, g.sdf_direct);
+  const std::size_t first_solid = rendered.samples.SampleCount();
+  stats.solid = SolidPriorLoss(rendered.sdf.data() + first_solid, N - first_solid,
+                               options_.solid_prior.weight, g.sdf_direct.data() + first_solid);
   if (step() >= options_.bse_start_step && weights_.bse > 0) {
     std::vector<int> bse_rays;
     for (int r = 0; r < R; ++r)
@@ -210,11 +232,14 @@ Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const Render
         const int r = bse_rays[j];
         const TrainingView& view = scene.views[rays.view[r]];
         for (int i = 0; i < K; ++i) observed[j * K + i] = view.segments[i].data()[rays.pixel[r]];
-        inputs.push_back({rendered.normal[r], &view.camera->R(), observed.data() + j * K});
+        const int pixel = rays.pixel[r];
+        inputs.push_back({rendered.normal[r], &view.camera->R(), observed.data() + j * K,
+                          view.predicted_shadow.At(pixel % scene.width, pixel / scene.width)});
       }
       BseLossOptions bse_options;
       bse_options.shadow_mask = options_.shadow_mask && step() >= options_.shadow_mask_start_step;
       bse_options.shadow_alpha = weights_.shadow_alpha;
+      bse_options.signed_d = options_.shadow_mask_signed_d;
       bse_options.simplified = options_.gradient_mode == GradientMode::kSimplified;
       const BseParameters params = model_.bse_parameters();
       std::vector<float> d_bse_normal(3 * bse_rays.size());
@@ -228,14 +253,15 @@ Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const Render
     }
   }
   stats.loss = weights_.depth * stats.depth + weights_.eikonal * stats.eikonal +
-               weights_.sparse * stats.sparse + weights_.bse * stats.bse + weights_.reg * stats.reg;
+               weights_.sparse * stats.sparse + weights_.bse * stats.bse +
+               weights_.reg * stats.reg + options_.solid_prior.weight * stats.solid;
   return g;
 }
 
 // The renderer per ray, then the field once for all samples; s and Φ; one AdamW step.
 void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const LossGradients& losses) {
   const int R = rays.size();
-  const std::size_t N = rendered.samples.SampleCount();
+  const std::size_t N = rendered.sdf.size();
   const NeusSettings neus = model_.neus();
   std::vector<float> d_sdf(N), d_grad(3 * N);
   double d_s = 0;
@@ -258,7 +284,13 @@ void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const Loss
       static_cast<float>(d_s * 10.0 * neus.s);  // s = e^{10v}
   const bool bse_on = step() >= options_.bse_start_step;
   if (bse_on) model_.AddBseGradient(losses.bse);
-  store.set_learning_rate(model_.bse_group(), bse_on ? options_.bse_learning_rate : 0.0);
+  // The optimiser multiplies every group's rate by the global factor; a restart divides out
+  // the factor the schedule had reached when L_BSE entered.
+  const double bse_rate =
+      options_.bse_lr_restart
+          ? options_.bse_learning_rate / options_.schedule.Factor(options_.bse_start_step)
+          : options_.bse_learning_rate;
+  store.set_learning_rate(model_.bse_group(), bse_on ? bse_rate : 0.0);
   adam_.Step(store, options_.schedule.Factor(step()));
 }
 
@@ -270,6 +302,9 @@ StepStats Trainer::Step() {
   stats.s = model_.s();
   RayBatch rays = SampleRays();
   RenderedBatch rendered;
+  if (options_.solid_prior.enabled && options_.solid_prior.weight > 0)
+    rendered.solid_points = DrawSolidPoints(model_.scene(), options_.solid_prior,
+                                            StreamSeed(options_.seed, step(), kSolidPrior));
   Render(rays, rendered);
   const LossGradients losses = ComputeLosses(rays, rendered, stats);
   Backward(rays, rendered, losses);

@@ -21,8 +21,9 @@ struct StepStats {
   int step = 0;
   int rays = 0;
   std::int64_t samples = 0;
-  double loss = 0;                                                          // weighted total
-  double depth = 0, eikonal = 0, sparse = 0, bse = 0, reg = 0, normal = 0;  // unweighted terms
+  double loss = 0;  // weighted total
+  double depth = 0, eikonal = 0, sparse = 0, bse = 0, reg = 0, normal = 0,
+         solid = 0;              // unweighted terms
   double bse_kept_fraction = 0;  // of (ray, segment) pairs on BSE views
   double s = 0;
   double lr_factor = 0;

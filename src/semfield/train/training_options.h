@@ -12,7 +12,9 @@
 #include "semfield/field/sdf_field.h"
 #include "semfield/render/occupancy_grid.h"
 #include "semfield/render/ray_marcher.h"
+#include "semfield/train/predicted_shadows.h"
 #include "semfield/train/schedule.h"
+#include "semfield/train/solid_prior.h"
 
 namespace semfield {
 
@@ -42,13 +44,29 @@ struct TrainingOptions {
   // Loss weights; unset: the defaults of the dataset's specimen class (SPEC §7), see WeightsFor.
   std::optional<LossWeights> weights;
   GradientMode gradient_mode = GradientMode::kFull;
-  bool shadow_mask = true;    // the adaptive shadow mask (SPEC §7)
-  int bse_start_step = 1000;  // L_BSE and L_reg enter; Φ unfrozen
+  bool shadow_mask = true;                   // the adaptive shadow mask (SPEC §7)
+  PredictedShadowOptions predicted_shadows;  // ours, from L_BSE's start (predicted_shadows.h)
+  SolidPriorOptions solid_prior;             // ours (solid_prior.h)
+  int bse_start_step = 1000;                 // L_BSE and L_reg enter; Φ unfrozen
   int shadow_mask_start_step = 2000;
   double initial_variance = 0.3;  // s = exp(10·v), v starts here (s = 20)
   double s_learning_rate = 0.001;
   double bse_learning_rate = 0.01;  // from bse_start_step; 0 before
   bool lazy_adam = true;            // AdamOptions::lazy_rows
+  // Choices of the public reference implementation, each behind a setting (`preset=reference`
+  // sets them all; bench/README.md "Accuracy" measures each against ours).
+  // L_depth's mean over the rays that got samples as well as a target (ours: every ray with a
+  // target, so a ray that finds no occupied cell dilutes the term).
+  bool depth_mean_over_sampled_rays = false;
+  // The BSE learning rate decays from its full value at bse_start_step (the reference's
+  // chained scheduler: 0.01·γ^(k − 1000)); ours follows the global factor, 0.63× that.
+  bool bse_lr_restart = false;
+  // The adaptive mask compares with α·d_i, signed, so a segment with d_i < 0 drops out
+  // entirely (ours: α·|d_i|).
+  bool shadow_mask_signed_d = false;
+  // AdamW's weight decay on s and Φ too (ours: the field's groups only; shrinking a gain
+  // toward 0 has no physical meaning).
+  bool decay_all_groups = false;
   // Φ starts from the dataset's detector guess (scene.yaml detector_guess, from
   // `semfield coarse`) when it has one, else from SPEC §6's c = 0.5, d = e = p = 0. The
   // gradient-mode ablations always start from SPEC's.

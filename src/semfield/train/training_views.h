@@ -6,6 +6,7 @@
 #include "semfield/core/scene_box.h"
 #include "semfield/geometry/ray_caster.h"
 #include "semfield/io/dataset.h"
+#include "semfield/train/predicted_shadows.h"
 
 namespace semfield {
 
@@ -18,6 +19,8 @@ struct TrainingView {
   // Single-view gradient mode only: per-pixel world normal targets (3 per pixel, NaN where
   // the ratios are undefined).
   std::vector<float> normal_target;
+  // Segments the coarse geometry predicts in shadow (predicted_shadows.h); empty: none.
+  PredictedShadowMap predicted_shadow;
 
   bool HasBse() const { return !segments.empty(); }
 };

@@ -1,4 +1,4 @@
-#include "semfield/sim/shadows.h"
+#include "semfield/geometry/segment_shadows.h"
 
 #include <algorithm>
 #include <cmath>
