@@ -13,7 +13,8 @@ function(semfield_add_test name)
     PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
 endfunction()
 
-add_library(semfield_test_support STATIC support/temp_dir.cpp support/small_terrace.cpp)
+add_library(semfield_test_support STATIC support/temp_dir.cpp support/small_terrace.cpp
+            support/small_pollen.cpp)
 target_include_directories(semfield_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(semfield_test_support PUBLIC semfield GTest::gtest)
 

@@ -1,6 +1,7 @@
 // The whole simulator: poses, the written dataset and its truth, the procedural specimens.
 #include "semfield/sim/simulate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -58,6 +59,35 @@ TEST(Simulate, PosesHaveTheRequestedTiltsAndCentreTheSpecimen) {
   const std::vector<Camera> cameras = SimulationCameras(specimen, custom);
   ASSERT_EQ(cameras.size(), 2u);
   EXPECT_NEAR(std::acos(-cameras[0].ViewDirection().z()) / kDegree, 12, 1e-9);
+}
+
+// The NFH-SEM reference code builds perspective rays for every view from view 001's intrinsic
+// matrix: from the camera centre −Rᵀt along Rᵀ·K₀⁻¹[u v 1]ᵀ. A pinhole dataset's views share
+// one K, so it reads them as we do; an orthographic K holds the pixel size (fx = 1 / pixel),
+// which it takes for a focal length of a pixel or so: rays fanning out over nearly 180°.
+// Only `--projection pinhole` datasets are for the reference code (docs/simulator.md).
+TEST(Simulate, OnlyPinholeDatasetsAreReadableByTheReferenceCode) {
+  const TriangleMesh specimen = SmallSpecimen(ProceduralSpecimen::kSiC);
+  for (Projection projection : {Projection::kOrthographic, Projection::kPinhole}) {
+    SimulationOptions options;
+    options.projection = projection;
+    options.width = 64;
+    options.height = 48;
+    const std::vector<Camera> cameras = SimulationCameras(specimen, options);
+    const Eigen::Matrix3d K0_inverse = cameras.front().K().inverse();
+    double worst = 0;
+    for (const Camera& camera : cameras)
+      for (const auto& [u, v] : {std::pair{0.5, 0.5}, {63.5, 0.5}, {0.5, 47.5}, {63.5, 47.5}}) {
+        const Eigen::Vector3d reference =
+            (camera.R().transpose() * K0_inverse * Eigen::Vector3d(u, v, 1)).normalized();
+        const double cos = std::clamp(reference.dot(camera.PixelRay(u, v).direction), -1.0, 1.0);
+        worst = std::max(worst, std::acos(cos));
+      }
+    if (projection == Projection::kPinhole)
+      EXPECT_LT(worst, 1e-6);  // acos near 1 resolves ~1e−8
+    else
+      EXPECT_GT(worst, 60 * kDegree);
+  }
 }
 
 TEST(Simulate, WritesADatasetWhoseTruthAgreesWithItsMesh) {

@@ -10,9 +10,8 @@
 
 #include "semfield/io/dataset.h"
 #include "semfield/io/npz.h"
-#include "semfield/sim/simulate.h"
-#include "semfield/sim/specimens.h"
 #include "semfield/train/training_views.h"
+#include "support/small_pollen.h"
 #include "support/temp_dir.h"
 
 namespace semfield {
@@ -22,17 +21,8 @@ class SmallPollen : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
-    SimulationOptions o;
-    o.name = "pollen";
-    o.specimen_class = SpecimenClass::kPollen;
-    o.width = 96;
-    o.height = 72;
-    o.views = {{TiltAxis::kNone, 0}, {TiltAxis::kX, 30}, {TiltAxis::kY, -30}};
-    o.shadow_rays_per_segment = 64;
-    o.se_images = false;
-    SpecimenOptions specimen;
-    specimen.sphere_subdivisions = 5;
-    Simulate(MakeSpecimen(ProceduralSpecimen::kPollen, specimen), o, dir_->path());
+    testing::SimulateSmallPollen(dir_->path(),
+                                 {{TiltAxis::kNone, 0}, {TiltAxis::kX, 30}, {TiltAxis::kY, -30}});
   }
   static void TearDownTestSuite() { delete dir_; }
   static testing::TempDir* dir_;

@@ -15,6 +15,7 @@
 #include "semfield/io/dataset.h"
 #include "semfield/io/npz.h"
 #include "semfield/mesh/extract.h"
+#include "support/small_pollen.h"
 #include "support/small_terrace.h"
 #include "support/temp_dir.h"
 
@@ -22,6 +23,20 @@ namespace semfield {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Few steps and a small table, the schedule scaled to match (the terrace and the particle).
+TrainingOptions SmallOptions(int steps) {
+  TrainingOptions o;
+  o.steps = steps;
+  o.field.log2_table_size = 15;
+  o.rays.target_samples = 32768;
+  o.rays.initial_rays = 256;
+  o.bse_start_step = steps / 3;
+  o.shadow_mask_start_step = 2 * steps / 3;
+  o.schedule.warmup_steps = steps / 10;
+  o.occupancy.resolution = 64;
+  return o;
+}
 
 // A small simulated TPL terrace: 9 views (tilts −20°…20° in 10° steps about both axes),
 // 96×72 px, with ground-truth depth and normal maps.
@@ -36,19 +51,6 @@ class SmallTerrace : public ::testing::Test {
     testing::SimulateSmallTerrace(dir_->path(), stage);
   }
   static void TearDownTestSuite() { delete dir_; }
-
-  static TrainingOptions SmallOptions(int steps) {
-    TrainingOptions o;
-    o.steps = steps;
-    o.field.log2_table_size = 15;
-    o.rays.target_samples = 32768;
-    o.rays.initial_rays = 256;
-    o.bse_start_step = steps / 3;
-    o.shadow_mask_start_step = 2 * steps / 3;
-    o.schedule.warmup_steps = steps / 10;
-    o.occupancy.resolution = 64;
-    return o;
-  }
 
   static testing::TempDir* dir_;
 };
@@ -384,6 +386,50 @@ TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
   EXPECT_LT(disagree, 0.02 * rays.size());
   EXPECT_LT(depth_gap / both, 0.25 * options.march.step);  // the skipped front held a little
   EXPECT_LT(normal_gap / both, 0.5);
+}
+
+}  // namespace
+}  // namespace semfield
+
+namespace semfield {
+namespace {
+
+// The small pollen grain from 9 views (tilts −20°…20° in 10° steps about both axes): its cast
+// shadows are what the adaptive mask alone lets into L_BSE.
+class SmallPollenGrain : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    std::vector<ViewTilt> views = {{TiltAxis::kNone, 0}};
+    for (TiltAxis axis : {TiltAxis::kX, TiltAxis::kY})
+      for (double tilt : {-20.0, -10.0, 10.0, 20.0}) views.push_back({axis, tilt});
+    testing::SimulateSmallPollen(dir_->path(), views);
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static testing::TempDir* dir_;
+};
+testing::TempDir* SmallPollenGrain::dir_ = nullptr;
+
+// With the shadows the coarse depth predicts left out of L_BSE, the particle class's defaults
+// give better depth and normals than the same run without the prediction, whose BSE term
+// bends the surface into the shadows.
+TEST_F(SmallPollenGrain, PredictedShadowsKeepTheBseTermOutOfTheShadows) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  TrainingOptions options = SmallOptions(300);
+  options.rays.target_samples = 16384;
+  Model predicted(dataset, options);
+  Train(predicted, options);
+  const Errors with = Measure(predicted, dataset, dir_->path());
+  options.predicted_shadows.enabled = false;
+  Model adaptive_only(dataset, options);
+  Train(adaptive_only, options);
+  const Errors without = Measure(adaptive_only, dataset, dir_->path());
+  std::printf(
+      "depth error: coarse %.4f, without prediction %.4f, with %.4f (training units); "
+      "normal error: without %.2f°, with %.2f°\n",
+      with.coarse_depth, without.depth, with.depth, without.normal_deg, with.normal_deg);
+  EXPECT_LT(with.depth, without.depth);
+  EXPECT_LT(with.normal_deg, without.normal_deg);
 }
 
 }  // namespace
