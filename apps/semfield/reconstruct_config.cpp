@@ -80,6 +80,7 @@ Registry MakeRegistry(ReconstructionOptions& c) {
   Flag(r, "loss.shadow_mask_signed_d", t.shadow_mask_signed_d);
   Flag(r, "train.decay_all_groups", t.decay_all_groups);
   Flag(r, "scene.cube", t.scene_box.cube);
+  Number(r, "scene.common_view_fraction", t.scene_box.common_view_fraction);
   Flag(r, "shadow.predict", t.predicted_shadows.enabled);
   Number(r, "shadow.grid", t.predicted_shadows.grid);
   Number(r, "shadow.rays", t.predicted_shadows.rays);
@@ -144,15 +145,24 @@ Registry MakeRegistry(ReconstructionOptions& c) {
 // `preset=reference`: the public reference implementation's choices where ours differ
 // (docs/reconstruction.md lists what remains different). Keys after it still override them.
 // The preset is not a setting of its own: config.yaml records the values it set.
+// clang-format off
 constexpr std::pair<const char*, const char*> kReferencePreset[] = {
-    {"render.target_samples", "262144"},   {"occupancy.stop_transmittance", "0"},
-    {"occupancy.decay", "0.95"},           {"train.lazy_adam", "false"},
-    {"train.decay_all_groups", "true"},    {"train.bse_lr_restart", "true"},
-    {"train.detector_guess", "false"},     {"loss.depth_mean_over_sampled_rays", "true"},
-    {"loss.shadow_mask_signed_d", "true"}, {"scene.cube", "true"},
-    {"shadow.predict", "false"},           {"solid.prior", "false"},
+    {"render.target_samples", "262144"},
+    {"occupancy.stop_transmittance", "0"},
+    {"occupancy.decay", "0.95"},
+    {"train.lazy_adam", "false"},
+    {"train.decay_all_groups", "true"},
+    {"train.bse_lr_restart", "true"},
+    {"train.detector_guess", "false"},
+    {"loss.depth_mean_over_sampled_rays", "true"},
+    {"loss.shadow_mask_signed_d", "true"},
+    {"scene.cube", "true"},
+    {"scene.common_view_fraction", "0"},
+    {"shadow.predict", "false"},
+    {"solid.prior", "false"},
     {"extract.drop_unseen", "false"},
 };
+// clang-format on
 
 void Set(Registry& registry, const std::string& key, const std::string& value) {
   if (key == "preset") {

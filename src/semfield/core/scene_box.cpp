@@ -40,6 +40,8 @@ void SceneBoxOptions::Check(std::string_view prefix) const {
   if (!(margin >= 0 && margin <= 10)) ThrowSettingError(prefix, "margin", "must be in [0, 10]");
   if (max_points_per_view <= 0)
     ThrowSettingError(prefix, "max_points_per_view", "must be positive");
+  if (!(common_view_fraction >= 0 && common_view_fraction <= 1))
+    ThrowSettingError(prefix, "common_view_fraction", "must be in [0, 1]");
 }
 
 SceneBox SceneBoxFromPoints(std::vector<Eigen::Vector3d> points, const SceneBoxOptions& options) {
@@ -89,7 +91,25 @@ SceneBox SceneBoxFromDepth(std::span<const DepthView> views, const SceneBoxOptio
       points.push_back(view.camera->BackProject(col + 0.5, row + 0.5, d));
     }
   }
+  if (options.common_view_fraction > 0) {
+    std::vector<Eigen::Vector3d> common;
+    for (const Eigen::Vector3d& p : points)
+      if (InCommonField(views, p, options.common_view_fraction)) common.push_back(p);
+    // Views that share no region (not a tilt series about one centre): bound them all.
+    if (!common.empty()) points = std::move(common);
+  }
   return SceneBoxFromPoints(std::move(points), options);
+}
+
+bool InCommonField(std::span<const DepthView> views, const Eigen::Vector3d& p, double fraction) {
+  const double needed = std::ceil(fraction * views.size() - 1e-9);
+  int inside = 0;
+  for (const DepthView& view : views) {
+    const Eigen::Vector3d uvz = view.camera->Project(p);
+    inside += uvz.z() > 0 && uvz.x() >= 0 && uvz.y() >= 0 && uvz.x() <= view.camera->width() &&
+              uvz.y() <= view.camera->height();
+  }
+  return inside >= needed;
 }
 
 TrainingFrame TrainingFrame::For(const SceneBox& box, double half_extent) {

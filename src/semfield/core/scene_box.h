@@ -45,6 +45,12 @@ struct SceneBoxOptions {
   double upper_quantile = 0.998;
   double margin = 0.1;              // added on each side, as a fraction of the box's largest extent
   int max_points_per_view = 50000;  // depth pixels sampled per view (evenly strided)
+  // Only points inside the images of at least this fraction of the views are bounded: the
+  // substrate that only the tilted views reach at their edges would otherwise set the box
+  // (2.5–3× the specimen's width on the simulated particles), and with it the training
+  // units, so that the march step and the hash grid's cells are coarser on the specimen
+  // (measured: bench/README.md "Accuracy"). 0 bounds every point (SPEC §3 as written).
+  double common_view_fraction = 0.9;
   // The reference's fixed cube instead: every axis as long as the largest, about the same
   // centre (the hash grid then has cubic cells; the fitted box maps each axis to [0, 1]).
   bool cube = false;
@@ -61,6 +67,9 @@ struct DepthView {
   const FloatImage* z_depth;
 };
 SceneBox SceneBoxFromDepth(std::span<const DepthView> views, const SceneBoxOptions& options);
+// Whether at least `fraction` of the views hold p (world) inside their image, in front of
+// the camera: the views' common field, which SceneBoxFromDepth bounds.
+bool InCommonField(std::span<const DepthView> views, const Eigen::Vector3d& p, double fraction);
 
 // Similarity from scene coordinates to training coordinates (SPEC §3):
 // x_train = (x_scene − centre)·scale, with scale = half_extent / largest half-extent of the box.

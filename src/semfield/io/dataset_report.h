@@ -13,11 +13,13 @@ struct ViewReport {
   int index = 0;
   bool has_bse = false;
   bool has_se = false;
-  double depth_coverage = 0;           // fraction of pixels with coarse depth
-  double mean_confidence = 0;          // over pixels with depth
-  double tilt_deg = 0;                 // angle between this view's axis and the mean axis
-  double saturated_fraction = 0;       // BSE pixels at 0 or 255, worst segment
-  std::int64_t depth_outside_box = 0;  // coarse depth pixels whose point is outside the box
+  double depth_coverage = 0;      // fraction of pixels with coarse depth
+  double mean_confidence = 0;     // over pixels with depth
+  double tilt_deg = 0;            // angle between this view's axis and the mean axis
+  double saturated_fraction = 0;  // BSE pixels at 0 or 255, worst segment
+  // Coarse depth pixels whose point is outside the box though inside the views' common field
+  // (outliers; the substrate beyond that field is outside by design).
+  std::int64_t depth_outside_box = 0;
 };
 
 struct DatasetReport {

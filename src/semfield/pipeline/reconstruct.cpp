@@ -270,10 +270,11 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
   if (options.training.predicted_shadows.enabled && dataset.views.front().HasBse())
     spdlog::info("shadows predicted from the coarse depth: {:.1f} % of the (pixel, segment) pairs",
                  100 * PredictedShadowFraction(scene, dataset.SegmentCount()));
-  if (scene.depth_outside_box > 0) {
-    spdlog::warn("{} of {} coarse depth pixels lie outside the scene box: no depth targets there",
-                 scene.depth_outside_box, scene.depth_targets);
-  }
+  if (scene.depth_outside_box > 0)
+    spdlog::info(
+        "{} of {} coarse depth pixels lie outside the scene box (the substrate beyond the views' "
+        "common field, or outliers): no depth targets there",
+        scene.depth_outside_box, scene.depth_targets);
 
   auto stopped = [&](ReconstructionSummary::Phase phase) {
     summary.termination = ReconstructionSummary::Termination::kStopped;

@@ -1,6 +1,7 @@
 #include "semfield/train/predicted_shadows.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "semfield/core/counter_random.h"
@@ -160,7 +161,7 @@ double PredictedShadowFraction(const TrainingScene& scene, int segments) {
         if (!std::isfinite(view.depth(j * map.stride, i * map.stride))) continue;
         pairs += segments;
         shadowed +=
-            __builtin_popcount(map.segments_shadowed[static_cast<std::size_t>(j) * map.width + i]);
+            std::popcount(map.segments_shadowed[static_cast<std::size_t>(j) * map.width + i]);
       }
   }
   return pairs ? static_cast<double>(shadowed) / pairs : 0.0;

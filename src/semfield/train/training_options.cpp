@@ -28,6 +28,7 @@ std::map<std::string, std::string> TrainingOptions::StateSettings(const LossWeig
   put("loss.", "shadow_mask_signed_d", shadow_mask_signed_d);
   put("train.", "decay_all_groups", decay_all_groups);
   put("scene.", "cube", scene_box.cube);
+  put("scene.", "common_view_fraction", scene_box.common_view_fraction);
   put("shadow.", "predict", predicted_shadows.enabled);
   put("shadow.", "grid", predicted_shadows.grid);
   put("shadow.", "rays", predicted_shadows.rays);
