@@ -384,8 +384,11 @@ TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
       "normal %.2f°\n",
       both, disagree, depth_gap / both, normal_gap / both);
   EXPECT_LT(disagree, 0.02 * rays.size());
-  EXPECT_LT(depth_gap / both, 0.25 * options.march.step);  // the skipped front held a little
-  EXPECT_LT(normal_gap / both, 0.5);
+  // The skipped front held a little: 0.21 steps and 0.57° (0.12 steps and 0.39° before the
+  // scene box bounded the views' common field, which makes the specimen larger in training
+  // units while the 300-step field's surface stays as blurred).
+  EXPECT_LT(depth_gap / both, 0.3 * options.march.step);
+  EXPECT_LT(normal_gap / both, 0.75);
 }
 
 }  // namespace

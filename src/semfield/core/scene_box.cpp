@@ -76,6 +76,23 @@ SceneBox SceneBoxFromPoints(std::vector<Eigen::Vector3d> points, const SceneBoxO
   return options.cube ? box.Cube() : box;
 }
 
+namespace {
+
+// Whether at least `fraction` of the views hold p (world) inside their image, in front of
+// the camera: the views' common field.
+bool InCommonField(std::span<const DepthView> views, const Eigen::Vector3d& p, double fraction) {
+  const double needed = std::ceil(fraction * views.size() - 1e-9);
+  int inside = 0;
+  for (const DepthView& view : views) {
+    const Eigen::Vector3d uvz = view.camera->Project(p);
+    inside += uvz.z() > 0 && uvz.x() >= 0 && uvz.y() >= 0 && uvz.x() <= view.camera->width() &&
+              uvz.y() <= view.camera->height();
+  }
+  return inside >= needed;
+}
+
+}  // namespace
+
 SceneBox SceneBoxFromDepth(std::span<const DepthView> views, const SceneBoxOptions& options) {
   options.Check();
   std::vector<Eigen::Vector3d> points;
@@ -99,17 +116,6 @@ SceneBox SceneBoxFromDepth(std::span<const DepthView> views, const SceneBoxOptio
     if (!common.empty()) points = std::move(common);
   }
   return SceneBoxFromPoints(std::move(points), options);
-}
-
-bool InCommonField(std::span<const DepthView> views, const Eigen::Vector3d& p, double fraction) {
-  const double needed = std::ceil(fraction * views.size() - 1e-9);
-  int inside = 0;
-  for (const DepthView& view : views) {
-    const Eigen::Vector3d uvz = view.camera->Project(p);
-    inside += uvz.z() > 0 && uvz.x() >= 0 && uvz.y() >= 0 && uvz.x() <= view.camera->width() &&
-              uvz.y() <= view.camera->height();
-  }
-  return inside >= needed;
 }
 
 TrainingFrame TrainingFrame::For(const SceneBox& box, double half_extent) {

@@ -67,9 +67,6 @@ struct DepthView {
   const FloatImage* z_depth;
 };
 SceneBox SceneBoxFromDepth(std::span<const DepthView> views, const SceneBoxOptions& options);
-// Whether at least `fraction` of the views hold p (world) inside their image, in front of
-// the camera: the views' common field, which SceneBoxFromDepth bounds.
-bool InCommonField(std::span<const DepthView> views, const Eigen::Vector3d& p, double fraction);
 
 // Similarity from scene coordinates to training coordinates (SPEC §3):
 // x_train = (x_scene − centre)·scale, with scale = half_extent / largest half-extent of the box.

@@ -105,11 +105,11 @@ DatasetReport InspectDataset(const Dataset& dataset) {
   // Depth whose point lies outside the box: outliers, values meant as "none" (−1e30, 0), or
   // a box set apart from the data, and the substrate beyond the views' common field, which
   // the box leaves out by design (SceneBoxOptions::common_view_fraction). Training uses none
-  // of it as targets; only the first kinds are worth a warning.
-  std::vector<DepthView> depth_views;
-  for (const View& view : dataset.views) depth_views.push_back({&view.camera, &view.depth});
-  const double common =
-      report.scene_box_from_manifest ? 0.0 : SceneBoxOptions{}.common_view_fraction;
+  // of it as targets; only the first kinds are worth a warning, so they are counted against
+  // the bounds of every point (SPEC §3's box).
+  SceneBoxOptions every_point;
+  every_point.common_view_fraction = 0;
+  const SceneBox outlier_box = DatasetSceneBox(dataset, every_point);
   std::int64_t depth_pixels = 0, outside = 0;
   for (std::size_t v = 0; v < dataset.views.size(); ++v) {
     const View& view = dataset.views[v];
@@ -120,9 +120,7 @@ DatasetReport InspectDataset(const Dataset& dataset) {
         const float d = distance(row, col);
         if (std::isnan(d)) continue;
         ++view_pixels;
-        const Eigen::Vector3d point = view.camera.PixelCentreRay(col, row).At(d);
-        view_outside += !report.scene_box->Contains(point) &&
-                        (common == 0 || InCommonField(depth_views, point, common));
+        view_outside += !outlier_box.Contains(view.camera.PixelCentreRay(col, row).At(d));
       }
     report.views[v].depth_outside_box = view_outside;
     depth_pixels += view_pixels;

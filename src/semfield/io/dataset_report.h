@@ -17,8 +17,8 @@ struct ViewReport {
   double mean_confidence = 0;     // over pixels with depth
   double tilt_deg = 0;            // angle between this view's axis and the mean axis
   double saturated_fraction = 0;  // BSE pixels at 0 or 255, worst segment
-  // Coarse depth pixels whose point is outside the box though inside the views' common field
-  // (outliers; the substrate beyond that field is outside by design).
+  // Coarse depth pixels whose point is outside the bounds of every point (outliers; the
+  // substrate beyond the views' common field is outside the scene box by design).
   std::int64_t depth_outside_box = 0;
 };
 
