@@ -7,9 +7,9 @@
 
 #include "semfield/core/stage.h"
 #include "semfield/geometry/ray_caster.h"
+#include "semfield/geometry/segment_shadows.h"
 #include "semfield/physics/bse_model.h"
 #include "semfield/physics/detector.h"
-#include "semfield/geometry/segment_shadows.h"
 #include "semfield/sim/view_synthesis.h"
 
 namespace semfield {

@@ -271,7 +271,9 @@ Errors Measure(const Model& model, const Dataset& dataset, const fs::path& root,
     std::vector<int> pixels;
     for (int r = 0; r < z.rows(); r += 2)
       for (int c = 0; c < z.cols(); c += 2) {
-        if (std::isnan(z(r, c)) || std::isnan(dataset.views[v].depth(r, c))) continue;
+        // Pixels with a depth target: their coarse point lies in the scene box (which leaves
+        // out the substrate beyond the views' common field).
+        if (std::isnan(z(r, c)) || std::isnan(scene.views[v].depth(r, c))) continue;
         rays.push_back(scene.PixelRay(static_cast<int>(v), c, r));
         pixels.push_back(r * static_cast<int>(z.cols()) + c);
       }

@@ -38,15 +38,20 @@ bool BehindEveryView(const TrainingScene& scene, const Eigen::Vector3d& x,
 std::vector<float> DrawSolidPoints(const TrainingScene& scene, const SolidPriorOptions& options,
                                    std::uint64_t seed) {
   const SceneBox& box = scene.training_box;
-  std::vector<float> points;
+  // Every step, a projection into each view per point: in parallel, gathered in draw order.
+  std::vector<Eigen::Vector3d> drawn(options.points);
+  std::vector<std::uint8_t> solid(options.points);
+#pragma omp parallel for schedule(static)
   for (int k = 0; k < options.points; ++k) {
-    Eigen::Vector3d x;
     for (int a = 0; a < 3; ++a)
-      x[a] = box.lo[a] +
-             counter_random::Uniform(counter_random::Hash(seed, k, a)) * (box.hi[a] - box.lo[a]);
-    if (!BehindEveryView(scene, x, options)) continue;
-    for (int a = 0; a < 3; ++a) points.push_back(static_cast<float>(x[a]));
+      drawn[k][a] = box.lo[a] + counter_random::Uniform(counter_random::Hash(seed, k, a)) *
+                                    (box.hi[a] - box.lo[a]);
+    solid[k] = BehindEveryView(scene, drawn[k], options);
   }
+  std::vector<float> points;
+  for (int k = 0; k < options.points; ++k)
+    if (solid[k])
+      for (int a = 0; a < 3; ++a) points.push_back(static_cast<float>(drawn[k][a]));
   return points;
 }
 
