@@ -22,6 +22,7 @@ Command AddBaselineCommand(CLI::App& app);
 Command AddImportCommand(CLI::App& app);
 Command AddCoarseCommand(CLI::App& app);
 Command AddRunCommand(CLI::App& app);
+Command AddProfileCommand(CLI::App& app);
 
 // µm per unit of a mesh file ("nm", "um", "mm", "m"); InputError naming --mesh-unit otherwise.
 double MicrometresPerUnit(const std::string& unit);

@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
       semfield::cli::AddReconstructCommand(app), semfield::cli::AddEvalCommand(app),
       semfield::cli::AddSimulateCommand(app),    semfield::cli::AddBaselineCommand(app),
       semfield::cli::AddImportCommand(app),      semfield::cli::AddCoarseCommand(app),
-      semfield::cli::AddRunCommand(app),
+      semfield::cli::AddRunCommand(app),         semfield::cli::AddProfileCommand(app),
   };
   try {
     app.parse(argc, argv);

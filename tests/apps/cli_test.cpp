@@ -258,6 +258,54 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
   EXPECT_EQ(std::count(history.begin(), history.end(), '\n'), 41);
 }
 
+TEST_F(CliReconstruct, ProfileReadsTheTerracesLayersAndNamesBadInput) {
+  // The truth itself as the result: its profile equals the truth's, and the layers read 0.5 µm.
+  const std::filesystem::path result = dir_->path() / "truth_as_result";
+  std::filesystem::create_directories(result);
+  std::filesystem::copy_file(std::filesystem::path(Data()) / "truth" / "mesh.ply",
+                             result / "mesh_um.ply");
+  const testing::CliResult r =
+      RunSemfield("profile " + result.string() + " --from 0 3 --to 0 20 --truth " + Data());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("rms height difference from the truth: 0.0000 µm"), std::string::npos)
+      << r.output;
+  const std::string csv = Slurp(result / "profiles" / "profile.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "s_um,x_um,y_um,z_um,truth_z_um");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 1135);  // 17 µm, one per 0.015 µm
+  std::istringstream steps(Slurp(result / "profiles" / "profile_steps.csv"));
+  std::string line;
+  std::getline(steps, line);
+  EXPECT_EQ(line, "source,s_um,from_um,to_um,level_height_um,height_across_um");
+  int from_result = 0, from_truth = 0;
+  while (std::getline(steps, line)) {
+    const std::string source = line.substr(0, line.find(','));
+    (source == "truth" ? from_truth : from_result) += 1;
+    // The fifth field: the height tread to tread.
+    std::size_t at = 0;
+    for (int k = 0; k < 4; ++k) at = line.find(',', at) + 1;
+    EXPECT_NEAR(std::stod(line.substr(at)), -0.5, 0.01) << line;
+  }
+  EXPECT_EQ(from_result, 10);  // between the 11 treads from r = 6.1 to 19.6 µm
+  EXPECT_EQ(from_truth, 10);
+  EXPECT_TRUE(std::filesystem::file_size(result / "profiles" / "profile.png") > 10000);
+
+  const std::string empty = (dir_->path() / "no_mesh").string();
+  std::filesystem::create_directories(empty);
+  const testing::CliResult missing = RunSemfield("profile " + empty + " --from 0 0 --to 1 1");
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_NE(missing.output.find("mesh_um.ply: not found"), std::string::npos) << missing.output;
+  const testing::CliResult off =
+      RunSemfield("profile " + result.string() + " --from 500 500 --to 600 500");
+  EXPECT_EQ(off.status, 2);
+  EXPECT_NE(off.output.find("misses the mesh"), std::string::npos) << off.output;
+  const testing::CliResult name =
+      RunSemfield("profile " + result.string() + " --from 0 0 --to 1 1 --name ../x");
+  EXPECT_EQ(name.status, 2);
+  EXPECT_NE(name.output.find("--name"), std::string::npos) << name.output;
+  EXPECT_EQ(RunSemfield("profile " + result.string() + " --from 0 0 --to 1 1 --smoothing 0").status,
+            2);
+}
+
 TEST_F(CliReconstruct, BadSettingsAndDatasetsAreClearErrors) {
   const std::string out = (dir_->path() / "bad").string();
   auto expect_error = [&](const std::string& args, const std::string& mention) {

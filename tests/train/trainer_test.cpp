@@ -416,25 +416,59 @@ class SmallPollenGrain : public ::testing::Test {
 testing::TempDir* SmallPollenGrain::dir_ = nullptr;
 
 // With the shadows the coarse depth predicts left out of L_BSE, the particle class's defaults
-// give better depth and normals than the same run without the prediction, whose BSE term
-// bends the surface into the shadows.
-TEST_F(SmallPollenGrain, PredictedShadowsKeepTheBseTermOutOfTheShadows) {
+// give better normals and depth than the same run without the prediction, whose BSE term
+// bends the surface into the shadows; without the solid prior, the space no view sees is
+// carved out of the grain. (600 steps: at this size the particle class's depth weight of 0.1
+// needs them to settle.)
+TEST_F(SmallPollenGrain, PredictedShadowsAndTheSolidPriorKeepTheGrainWhole) {
   const Dataset dataset = ReadDataset(dir_->path());
-  TrainingOptions options = SmallOptions(300);
-  options.rays.target_samples = 16384;
-  Model predicted(dataset, options);
-  Train(predicted, options);
-  const Errors with = Measure(predicted, dataset, dir_->path());
+  TrainingOptions options = SmallOptions(600);
+  options.rays.target_samples = 8192;
+  options.solid_prior.points = 2048;
+  auto trained = [&](const TrainingOptions& o) {
+    auto model = std::make_unique<Model>(dataset, o);
+    Train(*model, o);
+    return model;
+  };
+  const std::unique_ptr<Model> defaults = trained(options);
   options.predicted_shadows.enabled = false;
-  Model adaptive_only(dataset, options);
-  Train(adaptive_only, options);
-  const Errors without = Measure(adaptive_only, dataset, dir_->path());
+  const std::unique_ptr<Model> adaptive_only = trained(options);
+  options.predicted_shadows.enabled = true;
+  options.solid_prior.enabled = false;
+  const std::unique_ptr<Model> no_prior = trained(options);
+  const Errors with = Measure(*defaults, dataset, dir_->path());
+  const Errors without_prediction = Measure(*adaptive_only, dataset, dir_->path());
+  const Errors without_prior = Measure(*no_prior, dataset, dir_->path());
   std::printf(
-      "depth error: coarse %.4f, without prediction %.4f, with %.4f (training units); "
-      "normal error: without %.2f°, with %.2f°\n",
-      with.coarse_depth, without.depth, with.depth, without.normal_deg, with.normal_deg);
-  EXPECT_LT(with.depth, without.depth);
-  EXPECT_LT(with.normal_deg, without.normal_deg);
+      "depth error (training units): coarse %.4f, defaults %.4f, without prediction %.4f, "
+      "without the prior %.4f; normal error: %.2f°, %.2f°, %.2f°\n",
+      with.coarse_depth, with.depth, without_prediction.depth, without_prior.depth, with.normal_deg,
+      without_prediction.normal_deg, without_prior.normal_deg);
+  EXPECT_LT(with.normal_deg, without_prediction.normal_deg - 1);
+  EXPECT_LT(with.depth, without_prediction.depth);
+  EXPECT_LT(with.depth, 0.8 * without_prior.depth);
+
+  // The grain's lower half, which no view of ±20° sees: inside a ball of 0.8 of its 20 µm
+  // radius about its centre (0, 0, 17 µm), the field stays solid with the prior.
+  auto empty_fraction = [&](const Model& model) {
+    std::vector<float> points;
+    for (double x = -16; x <= 16; x += 2)
+      for (double y = -16; y <= 16; y += 2)
+        for (double z = 1; z < 17; z += 2) {
+          const Eigen::Vector3d p(x, y, z);
+          if ((p - Eigen::Vector3d(0, 0, 17)).norm() > 16) continue;
+          const Eigen::Vector3d q = model.scene().frame.ToTraining(p);
+          points.insert(points.end(), {float(q.x()), float(q.y()), float(q.z())});
+        }
+    std::vector<float> sdf(points.size() / 3);
+    model.Sdf()(points.data(), sdf.size(), sdf.data());
+    return std::count_if(sdf.begin(), sdf.end(), [](float f) { return f > 0; }) /
+           static_cast<double>(sdf.size());
+  };
+  const double empty_with = empty_fraction(*defaults), empty_without = empty_fraction(*no_prior);
+  std::printf("hidden interior left empty: %.1f %% with the solid prior, %.1f %% without\n",
+              100 * empty_with, 100 * empty_without);
+  EXPECT_LT(empty_with, 0.5 * empty_without);
 }
 
 }  // namespace

@@ -1,0 +1,170 @@
+#include "semfield/plot/line_chart.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "semfield/core/error.h"
+#include "semfield/io/atomic_file.h"
+
+namespace semfield {
+namespace {
+
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+constexpr double kTextScale = 0.5;
+const cv::Scalar kInk(30, 30, 30), kGrid(225, 225, 225), kPaper(255, 255, 255);
+
+cv::Scalar Bgr(const Rgb& c) { return cv::Scalar(c[2], c[1], c[0]); }
+
+// Hershey fonts draw ASCII only: the units and symbols the charts use, spelled out.
+std::string Ascii(const std::string& text) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const unsigned char c = text[i];
+    if (c < 0x80) {
+      out += text[i];
+    } else if (text.compare(i, 2, "µ") == 0) {
+      out += 'u', ++i;
+    } else if (text.compare(i, 2, "°") == 0) {
+      out += " deg", ++i;
+    } else if (text.compare(i, 3, "−") == 0) {
+      out += '-', i += 2;
+    } else {
+      out += '?';
+      while (i + 1 < text.size() && (static_cast<unsigned char>(text[i + 1]) & 0xC0) == 0x80) ++i;
+    }
+  }
+  return out;
+}
+
+void Text(cv::Mat& image, const std::string& text, cv::Point at, double scale = kTextScale,
+          const cv::Scalar& colour = kInk) {
+  cv::putText(image, Ascii(text), at, kFont, scale, colour, 1, cv::LINE_AA);
+}
+
+cv::Size TextSize(const std::string& text, double scale = kTextScale) {
+  int baseline = 0;
+  return cv::getTextSize(Ascii(text), kFont, scale, 1, &baseline);
+}
+
+// Decimal places that tell ticks `step` apart.
+int Decimals(double step) {
+  return std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
+}
+
+}  // namespace
+
+std::vector<double> NiceTicks(double lo, double hi, int most) {
+  if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi) || most < 2)
+    throw std::invalid_argument("NiceTicks: needs a finite range and at least 2 ticks");
+  const double raw = (hi - lo) / (most - 1);
+  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = 10 * decade;
+  for (const double m : {1.0, 2.0, 5.0}) {
+    if (m * decade >= raw * (1 - 1e-9)) {
+      step = m * decade;
+      break;
+    }
+  }
+  std::vector<double> ticks;
+  for (double k = std::ceil(lo / step - 1e-9); k * step <= hi + 1e-9 * step; ++k)
+    ticks.push_back(k * step == 0 ? 0.0 : k * step);  // no "-0"
+  return ticks;
+}
+
+void WriteLineChart(const std::filesystem::path& path, const LineChart& chart) {
+  if (chart.width < 200 || chart.height < 150)
+    throw std::invalid_argument("WriteLineChart: a chart needs at least 200 × 150 px");
+  double x_lo = INFINITY, x_hi = -INFINITY, y_lo = INFINITY, y_hi = -INFINITY;
+  for (const ChartSeries& s : chart.series) {
+    if (s.x.size() != s.y.size()) throw std::invalid_argument("WriteLineChart: x and y differ");
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      x_lo = std::min(x_lo, s.x[i]), x_hi = std::max(x_hi, s.x[i]);
+      y_lo = std::min(y_lo, s.y[i]), y_hi = std::max(y_hi, s.y[i]);
+    }
+  }
+  if (!(x_lo <= x_hi)) throw std::invalid_argument("WriteLineChart: no finite point to draw");
+  if (x_hi == x_lo) x_lo -= 0.5, x_hi += 0.5;
+  if (y_hi == y_lo) y_lo -= 0.5, y_hi += 0.5;
+  const double pad = 0.05 * (y_hi - y_lo);
+  y_lo -= pad, y_hi += pad;
+
+  cv::Mat image(chart.height, chart.width, CV_8UC3, kPaper);
+  const cv::Rect area(80, 40, chart.width - 80 - 20, chart.height - 40 - 55);
+  auto px = [&](double x, double y) {
+    return cv::Point2d(area.x + (x - x_lo) / (x_hi - x_lo) * area.width,
+                       area.y + (y_hi - y) / (y_hi - y_lo) * area.height);
+  };
+  // Grid and tick labels.
+  const std::vector<double> xt = NiceTicks(x_lo, x_hi, std::max(2, area.width / 100));
+  const std::vector<double> yt = NiceTicks(y_lo, y_hi, std::max(2, area.height / 60));
+  const int xd = xt.size() > 1 ? Decimals(xt[1] - xt[0]) : 2;
+  const int yd = yt.size() > 1 ? Decimals(yt[1] - yt[0]) : 2;
+  for (const double x : xt) {
+    const int c = static_cast<int>(std::lround(px(x, y_lo).x));
+    cv::line(image, {c, area.y}, {c, area.br().y}, kGrid, 1);
+    const std::string label = fmt::format("{:.{}f}", x, xd);
+    Text(image, label, {c - TextSize(label).width / 2, area.br().y + 18});
+  }
+  for (const double y : yt) {
+    const int r = static_cast<int>(std::lround(px(x_lo, y).y));
+    cv::line(image, {area.x, r}, {area.br().x, r}, kGrid, 1);
+    const std::string label = fmt::format("{:.{}f}", y, yd);
+    Text(image, label, {area.x - 8 - TextSize(label).width, r + 5});
+  }
+  cv::rectangle(image, area, kInk, 1);
+  // Marks under the data, series over them.
+  for (const ChartMark& m : chart.marks) {
+    if (m.x < x_lo || m.x > x_hi) continue;
+    const int c = static_cast<int>(std::lround(px(m.x, y_lo).x));
+    for (int r = area.y; r < area.br().y; r += 8)
+      cv::line(image, {c, r}, {c, std::min(r + 4, area.br().y)}, Bgr(m.colour), 1);
+    if (!m.label.empty()) Text(image, m.label, {c + 3, area.y + 14}, 0.4, Bgr(m.colour));
+  }
+  cv::Mat plot = image(area);
+  for (const ChartSeries& s : chart.series) {
+    const cv::Point2d offset(area.x, area.y);
+    for (std::size_t i = 1; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.y[i - 1]) || !std::isfinite(s.y[i]) || !std::isfinite(s.x[i - 1]) ||
+          !std::isfinite(s.x[i]))
+        continue;
+      // Sub-pixel positions (4 fractional bits) keep dense profiles smooth.
+      const cv::Point2d a = (px(s.x[i - 1], s.y[i - 1]) - offset) * 16,
+                        b = (px(s.x[i], s.y[i]) - offset) * 16;
+      cv::line(plot, cv::Point(a), cv::Point(b), Bgr(s.colour), s.thickness, cv::LINE_AA, 4);
+    }
+  }
+  // Legend, top right inside the plot.
+  int row = area.y + 20;
+  for (const ChartSeries& s : chart.series) {
+    if (s.label.empty()) continue;
+    const int w = TextSize(s.label).width;
+    const int x = area.br().x - 12 - w;
+    cv::line(image, {x - 30, row - 5}, {x - 6, row - 5}, Bgr(s.colour), s.thickness, cv::LINE_AA);
+    Text(image, s.label, {x, row});
+    row += 20;
+  }
+  // Title and axis labels; the y label is drawn sideways into its own strip.
+  Text(image, chart.title, {chart.width / 2 - TextSize(chart.title, 0.6).width / 2, 25}, 0.6);
+  Text(image, chart.x_label,
+       {area.x + area.width / 2 - TextSize(chart.x_label).width / 2, chart.height - 12});
+  if (!chart.y_label.empty()) {
+    const cv::Size size = TextSize(chart.y_label);
+    cv::Mat strip(size.height + 8, size.width + 4, CV_8UC3, kPaper);
+    Text(strip, chart.y_label, {2, size.height + 2});
+    cv::rotate(strip, strip, cv::ROTATE_90_COUNTERCLOCKWISE);
+    const int top = std::max(0, area.y + area.height / 2 - strip.rows / 2);
+    const cv::Rect target(4, top, strip.cols, std::min(strip.rows, chart.height - top));
+    strip(cv::Rect(0, 0, target.width, target.height)).copyTo(image(target));
+  }
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", image, png)) ThrowFileError(path, "OpenCV could not encode the chart");
+  WriteFileAtomically(path, std::as_bytes(std::span(png)));
+}
+
+}  // namespace semfield

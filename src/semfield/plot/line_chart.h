@@ -1,0 +1,44 @@
+#pragma once
+// Line charts as PNG pictures (profiles, curves): axes with round-number ticks, labelled
+// series, marked positions. Drawn with OpenCV's imgproc (anti-aliased lines, Hershey text),
+// which the image I/O already uses; its fonts are ASCII, so labels spell µ as "u".
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace semfield {
+
+using Rgb = std::array<std::uint8_t, 3>;
+
+struct ChartSeries {
+  std::string label;         // in the legend; none if empty
+  std::vector<double> x, y;  // a non-finite y breaks the line
+  Rgb colour{31, 119, 180};
+  int thickness = 2;
+};
+
+// A vertical line across the plot at x, labelled at its top (a step, a feature).
+struct ChartMark {
+  double x = 0;
+  std::string label;
+  Rgb colour{120, 120, 120};
+};
+
+struct LineChart {
+  std::string title, x_label, y_label;
+  std::vector<ChartSeries> series;
+  std::vector<ChartMark> marks;
+  int width = 1200, height = 600;  // px
+};
+
+// Written atomically. The axes span the data (finite points of every series) with a margin.
+// InputError naming the file if it cannot be written; std::invalid_argument for a chart with
+// no finite point or a size under 200 × 150.
+void WriteLineChart(const std::filesystem::path& path, const LineChart& chart);
+
+// Round tick values (steps of 1, 2 or 5 × 10^k) covering [lo, hi], at most `most` of them.
+std::vector<double> NiceTicks(double lo, double hi, int most);
+
+}  // namespace semfield
