@@ -23,6 +23,7 @@ Command AddImportCommand(CLI::App& app);
 Command AddCoarseCommand(CLI::App& app);
 Command AddRunCommand(CLI::App& app);
 Command AddProfileCommand(CLI::App& app);
+Command AddExtractCommand(CLI::App& app);
 
 // µm per unit of a mesh file ("nm", "um", "mm", "m"); InputError naming --mesh-unit otherwise.
 double MicrometresPerUnit(const std::string& unit);

@@ -258,6 +258,42 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
   EXPECT_EQ(std::count(history.begin(), history.end(), '\n'), 41);
 }
 
+TEST_F(CliReconstruct, ExtractMeshesTheCheckpointAgainWithoutTraining) {
+  const std::filesystem::path run = dir_->path() / "to_extract";
+  ASSERT_EQ(RunSemfield("reconstruct " + Data() + " -o " + run.string() + kSmall).status, 0);
+  // At the run's own resolution: the run's mesh, byte for byte.
+  const testing::CliResult same =
+      RunSemfield("extract " + run.string() + " --resolution 64 -o " + (run / "again").string());
+  ASSERT_EQ(same.status, 0) << same.output;
+  EXPECT_TRUE(Slurp(run / "again" / "mesh.ply") == Slurp(run / "mesh.ply"));
+  EXPECT_TRUE(std::filesystem::exists(run / "again" / "mesh_um.ply"));
+  EXPECT_EQ(same.output.find("step  "), std::string::npos) << "it trained: " << same.output;
+  // Coarser: fewer triangles, in RESULT/extract_32 by default.
+  ASSERT_EQ(RunSemfield("extract " + run.string() + " --resolution 32").status, 0);
+  const TriangleMesh full = ReadMesh(run / "mesh.ply"),
+                     coarse = ReadMesh(run / "extract_32" / "mesh.ply");
+  EXPECT_GT(coarse.triangles.size(), 0u);
+  EXPECT_LT(coarse.triangles.size(), full.triangles.size() / 2);
+  // A region: the part of the surface inside it (to within a voxel of the 64³ grid).
+  const testing::CliResult roi = RunSemfield(
+      "extract " + run.string() + " --roi -10 -10 -5 10 10 30 -o " + (run / "roi").string());
+  ASSERT_EQ(roi.status, 0) << roi.output;
+  const TriangleMesh part = ReadMesh(run / "roi" / "mesh.ply");
+  ASSERT_GT(part.triangles.size(), 0u);
+  EXPECT_LT(part.triangles.size(), full.triangles.size());
+  for (const Eigen::Vector3d& v : part.vertices) {
+    ASSERT_TRUE(v.x() >= -11 && v.x() <= 11 && v.y() >= -11 && v.y() <= 11) << v.transpose();
+  }
+  // Not a reconstruction's folder; a region outside the scene.
+  const testing::CliResult none = RunSemfield("extract " + dir_->path().string());
+  EXPECT_EQ(none.status, 2);
+  EXPECT_NE(none.output.find("dataset.json"), std::string::npos) << none.output;
+  const testing::CliResult away =
+      RunSemfield("extract " + run.string() + " --roi 900 900 900 1000 1000 1000");
+  EXPECT_EQ(away.status, 2);
+  EXPECT_NE(away.output.find("does not overlap"), std::string::npos) << away.output;
+}
+
 TEST_F(CliReconstruct, ProfileReadsTheTerracesLayersAndNamesBadInput) {
   // The truth itself as the result: its profile equals the truth's, and the layers read 0.5 µm.
   const std::filesystem::path result = dir_->path() / "truth_as_result";

@@ -99,13 +99,14 @@ void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::pat
   summary.training_seconds = SecondsSince(start);
 }
 
-// The zero level set in scene units, without the components no view sees.
+// The zero level set inside `box` (training coordinates; the training box by default), in
+// training coordinates, without the components no view sees.
 TriangleMesh ExtractMesh(const ReconstructionOptions& options, const Model& model,
-                         ReconstructionSummary& summary) {
+                         ReconstructionSummary& summary, const SceneBox* box = nullptr) {
   const TrainingScene& scene = model.scene();
   spdlog::info("extracting the surface ({}³ fine grid)", options.extract.resolution);
-  TriangleMesh mesh =
-      ExtractSurface(model.Sdf(), scene.training_box, options.extract, &summary.extraction);
+  TriangleMesh mesh = ExtractSurface(model.Sdf(), box ? *box : scene.training_box, options.extract,
+                                     &summary.extraction);
   if (mesh.Empty())
     throw InputError("the reconstructed field has no zero level set inside the scene box");
   summary.triangles_extracted = mesh.triangles.size();
@@ -304,6 +305,34 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
   summary.seconds = SecondsSince(start);
   spdlog::info("wrote {}", output.string());
   return summary;
+}
+
+TriangleMesh ExtractFromCheckpoint(const ReconstructionOptions& options, const Dataset& dataset,
+                                   const fs::path& output, const std::optional<SceneBox>& region,
+                                   ReconstructionSummary* summary) {
+  options.Check();
+  EstimateExtractionMemory(options.extract, "extract.")
+      .CheckFits(AvailableMemoryBytes(), "this extraction");
+  auto model = std::make_unique<Model>(dataset, options.training);
+  auto trainer = std::make_unique<Trainer>(*model, options.training);
+  const fs::path checkpoint = ResumeNewest(dataset, options, output, model, trainer);
+  spdlog::info("the field of {} at step {}", checkpoint.string(), trainer->step());
+  const TrainingScene& scene = model->scene();
+  SceneBox box = scene.training_box;
+  if (region) {
+    const SceneBox r = scene.frame.ToTraining(*region);
+    box.lo = box.lo.cwiseMax(r.lo);
+    box.hi = box.hi.cwiseMin(r.hi);
+    if (!(box.lo.array() < box.hi.array()).all())
+      ThrowSettingError("region", "does not overlap the reconstruction's scene box");
+  }
+  ReconstructionSummary local;
+  ReconstructionSummary& s = summary ? *summary : local;
+  s.start_step = s.end_step = trainer->step();
+  s.total_steps = options.training.steps;
+  TriangleMesh mesh = ExtractMesh(options, *model, s, &box);
+  TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
+  return mesh;
 }
 
 bool HasResumableCheckpoint(const fs::path& output) {

@@ -6,6 +6,7 @@
 // into the output folder (docs/reconstruction.md lists them).
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "semfield/core/memory_budget.h"
@@ -91,6 +92,15 @@ struct ReconstructionSummary {
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Dataset& dataset,
                                   const std::filesystem::path& output,
                                   ReconstructionObserver* observer = nullptr);
+
+// The surface of the newest complete checkpoint in `output` again, without training: at
+// another extract.resolution, or only inside `region` (scene units), components no view
+// sees dropped as `drop_unseen` says. `options` and `dataset` must be those the checkpoint
+// was trained with (InputError naming what differs). In scene units.
+TriangleMesh ExtractFromCheckpoint(const ReconstructionOptions& options, const Dataset& dataset,
+                                   const std::filesystem::path& output,
+                                   const std::optional<SceneBox>& region = std::nullopt,
+                                   ReconstructionSummary* summary = nullptr);
 
 // Whether `output` holds a complete checkpoint that `resume` could continue from.
 bool HasResumableCheckpoint(const std::filesystem::path& output);

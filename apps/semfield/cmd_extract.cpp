@@ -1,0 +1,92 @@
+// `semfield extract RESULT [--resolution N] [--roi …]`: a reconstruction's surface again from
+// its checkpoint, at another resolution or in a region, without training.
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "commands.h"
+#include "semfield/core/error.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/dataset_fingerprint.h"
+#include "semfield/pipeline/reconstruct.h"
+#include "semfield/pipeline/reconstruction_outputs.h"
+#include "stages.h"
+
+namespace semfield::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ExtractArgs {
+  std::string result, output;
+  int resolution = 0;          // 0: the run's extract.resolution
+  std::vector<double> roi_um;  // xmin ymin zmin xmax ymax zmax, or empty: the whole scene box
+};
+
+int RunExtract(const ExtractArgs& args) {
+  const fs::path result = args.result;
+  std::string made_from;
+  const std::optional<DatasetFingerprint> recorded = ReadDatasetRecord(result, &made_from);
+  if (!recorded)
+    ThrowFileError(result / "dataset.json",
+                   "not found: RESULT must be the output folder of semfield reconstruct");
+  const Dataset dataset = ReadDataset(made_from);
+  const std::vector<std::string> differences =
+      recorded->Differences(DatasetFingerprint::Of(dataset), "the result's", "the dataset's");
+  if (!differences.empty())
+    ThrowFileError(result / "dataset.json", "the dataset it names (" + made_from +
+                                                ") has changed since: " + differences.front());
+  // The settings the run recorded, so that the field is rebuilt as it was trained.
+  std::vector<std::string> overrides;
+  if (args.resolution > 0)
+    overrides.push_back(fmt::format("extract.resolution={}", args.resolution));
+  ReconstructionOptions options =
+      ReconstructionSettings(dataset, (result / "config.yaml").string(), overrides);
+  std::optional<SceneBox> region;
+  if (!args.roi_um.empty()) {
+    // µm, or scene units where the dataset gives no scale.
+    const double um = dataset.manifest.um_per_unit.value_or(1.0);
+    const Eigen::Vector3d lo(args.roi_um[0], args.roi_um[1], args.roi_um[2]);
+    const Eigen::Vector3d hi(args.roi_um[3], args.roi_um[4], args.roi_um[5]);
+    if (!(lo.array() < hi.array()).all())
+      ThrowSettingError("--roi", "needs XMIN YMIN ZMIN XMAX YMAX ZMAX with each min < max");
+    region = SceneBox{lo / um, hi / um};
+  }
+  const fs::path output = args.output.empty()
+                              ? result / fmt::format("extract_{}", options.extract.resolution)
+                              : fs::path(args.output);
+  ReconstructionSummary summary;
+  const TriangleMesh mesh = ExtractFromCheckpoint(options, dataset, result, region, &summary);
+  WriteMeshes(mesh, dataset.manifest.um_per_unit, output);
+  spdlog::info("mesh: {} triangles ({} of {} components kept) at {}³ → {}", mesh.triangles.size(),
+               summary.components_kept, summary.components, options.extract.resolution,
+               output.string());
+  return 0;
+}
+
+}  // namespace
+
+Command AddExtractCommand(CLI::App& app) {
+  auto args = std::make_shared<ExtractArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "extract", "Extract a reconstruction's surface again from its checkpoint (no training)");
+  cmd->add_option("result", args->result, "Output folder of semfield reconstruct")->required();
+  cmd->add_option("--resolution", args->resolution,
+                  "Fine grid samples along the longest axis (default: the run's "
+                  "extract.resolution)")
+      ->check(CLI::Range(8, 4096));
+  cmd->add_option("--roi", args->roi_um,
+                  "Only inside XMIN YMIN ZMIN XMAX YMAX ZMAX, µm (scene units if the dataset "
+                  "gives no µm scale)")
+      ->expected(6);
+  cmd->add_option("-o,--output", args->output,
+                  "Folder for mesh.ply, mesh.obj, mesh_um.ply (default RESULT/extract_N)");
+  return {cmd, [args] { return RunExtract(*args); }};
+}
+
+}  // namespace semfield::cli
