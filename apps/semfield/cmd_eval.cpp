@@ -148,11 +148,7 @@ int RunEval(const EvalArgs& args) {
   for (const View& view : dataset.views) options.truth_views.push_back(view.camera);
   options.fscore_threshold /= um;  // the option is in µm, the meshes in scene units
   if (!args.roi_um.empty()) {
-    const Eigen::Vector3d lo(args.roi_um[0], args.roi_um[1], args.roi_um[2]);
-    const Eigen::Vector3d hi(args.roi_um[3], args.roi_um[4], args.roi_um[5]);
-    if (!(lo.array() < hi.array()).all())
-      ThrowSettingError("--roi", "needs xmin ymin zmin xmax ymax zmax with each min < max");
-    options.region = SceneBox{lo / um, hi / um};
+    options.region = RegionFromMicrometres(args.roi_um, um);
   }
   nlohmann::json alignment_json;
   if (args.align) {
@@ -247,6 +243,14 @@ int RunEval(const EvalArgs& args) {
 }
 
 }  // namespace
+
+SceneBox RegionFromMicrometres(const std::vector<double>& roi_um, double um) {
+  const Eigen::Vector3d lo(roi_um.at(0), roi_um.at(1), roi_um.at(2));
+  const Eigen::Vector3d hi(roi_um.at(3), roi_um.at(4), roi_um.at(5));
+  if (!(lo.array() < hi.array()).all())
+    ThrowSettingError("--roi", "needs XMIN YMIN ZMIN XMAX YMAX ZMAX with each min < max");
+  return {lo / um, hi / um};
+}
 
 Command AddEvalCommand(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();

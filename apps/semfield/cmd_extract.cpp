@@ -50,12 +50,7 @@ int RunExtract(const ExtractArgs& args) {
   std::optional<SceneBox> region;
   if (!args.roi_um.empty()) {
     // µm, or scene units where the dataset gives no scale.
-    const double um = dataset.manifest.um_per_unit.value_or(1.0);
-    const Eigen::Vector3d lo(args.roi_um[0], args.roi_um[1], args.roi_um[2]);
-    const Eigen::Vector3d hi(args.roi_um[3], args.roi_um[4], args.roi_um[5]);
-    if (!(lo.array() < hi.array()).all())
-      ThrowSettingError("--roi", "needs XMIN YMIN ZMIN XMAX YMAX ZMAX with each min < max");
-    region = SceneBox{lo / um, hi / um};
+    region = RegionFromMicrometres(args.roi_um, dataset.manifest.um_per_unit.value_or(1.0));
   }
   const fs::path output = args.output.empty()
                               ? result / fmt::format("extract_{}", options.extract.resolution)

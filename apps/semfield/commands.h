@@ -3,8 +3,11 @@
 // it once parsing has bound them.
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "semfield/core/scene_box.h"
 
 namespace semfield::cli {
 
@@ -24,6 +27,10 @@ Command AddCoarseCommand(CLI::App& app);
 Command AddRunCommand(CLI::App& app);
 Command AddProfileCommand(CLI::App& app);
 Command AddExtractCommand(CLI::App& app);
+
+// --roi XMIN YMIN ZMIN XMAX YMAX ZMAX in µm as a box in scene units (`um` µm per unit);
+// InputError naming --roi unless each min < max.
+SceneBox RegionFromMicrometres(const std::vector<double>& roi_um, double um);
 
 // µm per unit of a mesh file ("nm", "um", "mm", "m"); InputError naming --mesh-unit otherwise.
 double MicrometresPerUnit(const std::string& unit);
