@@ -119,12 +119,17 @@ void WriteLineChart(const std::filesystem::path& path, const LineChart& chart) {
   }
   cv::rectangle(image, area, kInk, 1);
   // Marks under the data, series over them.
+  // Labels of close marks alternate between two rows.
+  int last_label_end = -1, label_row = 0;
   for (const ChartMark& m : chart.marks) {
     if (m.x < x_lo || m.x > x_hi) continue;
     const int c = static_cast<int>(std::lround(px(m.x, y_lo).x));
     for (int r = area.y; r < area.br().y; r += 8)
       cv::line(image, {c, r}, {c, std::min(r + 4, area.br().y)}, Bgr(m.colour), 1);
-    if (!m.label.empty()) Text(image, m.label, {c + 3, area.y + 14}, 0.4, Bgr(m.colour));
+    if (m.label.empty()) continue;
+    label_row = c + 3 < last_label_end ? 1 - label_row : 0;
+    Text(image, m.label, {c + 3, area.y + 14 + 14 * label_row}, 0.4, Bgr(m.colour));
+    last_label_end = std::max(last_label_end, c + 3 + TextSize(m.label, 0.4).width);
   }
   cv::Mat plot = image(area);
   for (const ChartSeries& s : chart.series) {
@@ -139,15 +144,14 @@ void WriteLineChart(const std::filesystem::path& path, const LineChart& chart) {
       cv::line(plot, cv::Point(a), cv::Point(b), Bgr(s.colour), s.thickness, cv::LINE_AA, 4);
     }
   }
-  // Legend, top right inside the plot.
-  int row = area.y + 20;
-  for (const ChartSeries& s : chart.series) {
-    if (s.label.empty()) continue;
-    const int w = TextSize(s.label).width;
-    const int x = area.br().x - 12 - w;
-    cv::line(image, {x - 30, row - 5}, {x - 6, row - 5}, Bgr(s.colour), s.thickness, cv::LINE_AA);
-    Text(image, s.label, {x, row});
-    row += 20;
+  // Legend: one row in the top margin, right-aligned, clear of the marks' labels.
+  int right = area.br().x;
+  for (auto s = chart.series.rbegin(); s != chart.series.rend(); ++s) {
+    if (s->label.empty()) continue;
+    const int x = right - TextSize(s->label).width;
+    cv::line(image, {x - 30, 20}, {x - 6, 20}, Bgr(s->colour), s->thickness, cv::LINE_AA);
+    Text(image, s->label, {x, 25});
+    right = x - 50;
   }
   // Title and axis labels; the y label is drawn sideways into its own strip.
   Text(image, chart.title, {chart.width / 2 - TextSize(chart.title, 0.6).width / 2, 25}, 0.6);
