@@ -8,6 +8,7 @@ packages=(
   libzip-dev zipcmp zipmerge ziptool  # libzip's CMake config refers to its tools
   libnanoflann-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  gwyddion  # the tests open the height maps with Gwyddion itself
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
       semfield::cli::AddSimulateCommand(app),    semfield::cli::AddBaselineCommand(app),
       semfield::cli::AddImportCommand(app),      semfield::cli::AddCoarseCommand(app),
       semfield::cli::AddRunCommand(app),         semfield::cli::AddProfileCommand(app),
-      semfield::cli::AddExtractCommand(app),
+      semfield::cli::AddExtractCommand(app),     semfield::cli::AddHeightMapCommand(app),
   };
   try {
     app.parse(argc, argv);

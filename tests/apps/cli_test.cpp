@@ -258,7 +258,7 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
   EXPECT_EQ(std::count(history.begin(), history.end(), '\n'), 41);
 }
 
-TEST_F(CliReconstruct, ExtractMeshesTheCheckpointAgainWithoutTraining) {
+TEST_F(CliReconstruct, ExtractAndHeightmapReadAFinishedRun) {
   const std::filesystem::path run = dir_->path() / "to_extract";
   ASSERT_EQ(RunSemfield("reconstruct " + Data() + " -o " + run.string() + kSmall).status, 0);
   // At the run's own resolution: the run's mesh, byte for byte.
@@ -292,6 +292,22 @@ TEST_F(CliReconstruct, ExtractMeshesTheCheckpointAgainWithoutTraining) {
       RunSemfield("extract " + run.string() + " --roi 900 900 900 1000 1000 1000");
   EXPECT_EQ(away.status, 2);
   EXPECT_NE(away.output.find("does not overlap"), std::string::npos) << away.output;
+
+  // The same run's height map: the untilted view's, as GSF (header checked here; Gwyddion
+  // reads it in tests/measure), TIFF and a picture.
+  const testing::CliResult map = RunSemfield("heightmap " + run.string());
+  ASSERT_EQ(map.status, 0) << map.output;
+  const std::string stem = ViewFileStem(2);  // tilts −15°, 0°, 15°: the second looks down
+  EXPECT_NE(map.output.find("view " + stem + ": 48x36 px"), std::string::npos) << map.output;
+  const std::string gsf = Slurp(run / "heightmaps" / (stem + ".gsf"));
+  EXPECT_EQ(gsf.rfind("Gwyddion Simple Field 1.0\nXRes = 48\nYRes = 36\n", 0), 0u)
+      << gsf.substr(0, 80);
+  EXPECT_EQ(gsf.size() % 4, 0u);
+  EXPECT_TRUE(std::filesystem::exists(run / "heightmaps" / (stem + ".tif")));
+  EXPECT_TRUE(std::filesystem::exists(run / "heightmaps" / (stem + ".png")));
+  const testing::CliResult bad_view = RunSemfield("heightmap " + run.string() + " --view 99");
+  EXPECT_EQ(bad_view.status, 2);
+  EXPECT_NE(bad_view.output.find("--view"), std::string::npos) << bad_view.output;
 }
 
 TEST_F(CliReconstruct, ProfileReadsTheTerracesLayersAndNamesBadInput) {

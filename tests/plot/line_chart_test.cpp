@@ -74,5 +74,30 @@ TEST(LineChart, DrawsEachSeriesWhereItsValuesAre) {
   EXPECT_THROW(WriteLineChart(dir.path() / "empty.png", LineChart{}), std::invalid_argument);
 }
 
+TEST(ColourMap, LowToHighRunsAlongViridisAndGapsAreGrey) {
+  testing::TempDir dir;
+  FloatImage ramp(50, 100);
+  for (int r = 0; r < 50; ++r)
+    for (int c = 0; c < 100; ++c) ramp(r, c) = 0.01f * c;  // 0 … 0.99 µm left to right
+  ramp(25, 50) = NAN;
+  const auto path = dir.path() / "map.png";
+  WriteColourMap(path, ramp, "height map", "height (µm)", 0.1);
+  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
+  // Shown 5× (500 px wide) from column 20, row 40.
+  ASSERT_EQ(image.cols, 20 + 500 + 130);
+  ASSERT_EQ(image.rows, 40 + 250 + 50);
+  const cv::Vec3b low = image.at<cv::Vec3b>(40 + 10, 20 + 2),
+                  high = image.at<cv::Vec3b>(40 + 10, 20 + 497),
+                  gap = image.at<cv::Vec3b>(40 + 25 * 5 + 2, 20 + 50 * 5 + 2);
+  // Viridis runs from dark purple (blue > red) to yellow (red, green high, blue low).
+  EXPECT_GT(low[0], low[2]);
+  EXPECT_GT(high[2], 200);
+  EXPECT_GT(high[1], 200);
+  EXPECT_LT(high[0], 100);
+  EXPECT_EQ(gap, cv::Vec3b(160, 160, 160));
+  EXPECT_THROW(WriteColourMap(dir.path() / "x.png", FloatImage(), "", "", 0),
+               std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace semfield

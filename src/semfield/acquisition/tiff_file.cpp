@@ -208,7 +208,20 @@ FloatImage ReadFloatTiff(const std::filesystem::path& path) {
   return image;
 }
 
-void WriteFloatTiff(const std::filesystem::path& path, const FloatImage& image) {
+std::optional<double> ReadTiffPixelSizeUm(const std::filesystem::path& path) {
+  const OpenTiff opened = OpenForReading(path);
+  float resolution = 0;
+  std::uint16_t unit = RESUNIT_NONE;
+  if (!TIFFGetField(opened.tif.get(), TIFFTAG_XRESOLUTION, &resolution) || !(resolution > 0))
+    return std::nullopt;
+  TIFFGetFieldDefaulted(opened.tif.get(), TIFFTAG_RESOLUTIONUNIT, &unit);
+  if (unit == RESUNIT_CENTIMETER) return 1e4 / resolution;
+  if (unit == RESUNIT_INCH) return 25.4e3 / resolution;
+  return std::nullopt;
+}
+
+void WriteFloatTiff(const std::filesystem::path& path, const FloatImage& image, double pixel_um,
+                    const std::string& description) {
   SetUpLibtiff();
   if (image.size() == 0) throw std::logic_error("WriteFloatTiff: empty image");
   WriteAtomically(path, [&](const std::filesystem::path& temporary) {
@@ -217,6 +230,13 @@ void WriteFloatTiff(const std::filesystem::path& path, const FloatImage& image) 
     if (!tif) Fail(path, "cannot create TIFF");
     SetGreyImageFields(tif.get(), static_cast<int>(image.cols()), static_cast<int>(image.rows()),
                        32, SAMPLEFORMAT_IEEEFP);
+    if (pixel_um > 0) {
+      TIFFSetField(tif.get(), TIFFTAG_RESOLUTIONUNIT, RESUNIT_CENTIMETER);
+      TIFFSetField(tif.get(), TIFFTAG_XRESOLUTION, static_cast<float>(1e4 / pixel_um));
+      TIFFSetField(tif.get(), TIFFTAG_YRESOLUTION, static_cast<float>(1e4 / pixel_um));
+    }
+    if (!description.empty())
+      TIFFSetField(tif.get(), TIFFTAG_IMAGEDESCRIPTION, description.c_str());
     std::vector<float> line(static_cast<std::size_t>(image.cols()));
     for (Eigen::Index row = 0; row < image.rows(); ++row) {
       std::memcpy(line.data(), image.row(row).data(), line.size() * 4);

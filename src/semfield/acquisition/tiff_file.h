@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,12 @@ void WriteTiff(const std::filesystem::path& path, const TiffImage& image);
 // A grey image of 32-bit floats (IEEE), as photogrammetry programs export depth maps.
 // InputError naming the file for anything else.
 FloatImage ReadFloatTiff(const std::filesystem::path& path);
-void WriteFloatTiff(const std::filesystem::path& path, const FloatImage& image);
+// The pixel size XResolution and ResolutionUnit give (centimetre or inch), in µm; nullopt
+// when the file has none or no unit. InputError naming the file if it is not a TIFF.
+std::optional<double> ReadTiffPixelSizeUm(const std::filesystem::path& path);
+// `pixel_um` (> 0) goes into XResolution/YResolution as pixels per centimetre, `description`
+// (if any) into ImageDescription.
+void WriteFloatTiff(const std::filesystem::path& path, const FloatImage& image, double pixel_um = 0,
+                    const std::string& description = "");
 
 }  // namespace semfield

@@ -1,3 +1,3 @@
 semfield_add_module(measure
-  SOURCES height_profile.cpp
-  DEPS semfield_core semfield_geometry OpenMP::OpenMP_CXX)
+  SOURCES height_profile.cpp height_map.cpp
+  DEPS semfield_core semfield_io semfield_acquisition semfield_geometry fmt::fmt OpenMP::OpenMP_CXX)

@@ -171,4 +171,69 @@ void WriteLineChart(const std::filesystem::path& path, const LineChart& chart) {
   WriteFileAtomically(path, std::as_bytes(std::span(png)));
 }
 
+void WriteColourMap(const std::filesystem::path& path, const FloatImage& values,
+                    const std::string& title, const std::string& value_label, double pixel_um) {
+  if (values.size() == 0) throw std::invalid_argument("WriteColourMap: empty image");
+  float lo = INFINITY, hi = -INFINITY;
+  for (Eigen::Index i = 0; i < values.size(); ++i) {
+    if (std::isfinite(values.data()[i]))
+      lo = std::min(lo, values.data()[i]), hi = std::max(hi, values.data()[i]);
+  }
+  if (!(lo <= hi)) throw std::invalid_argument("WriteColourMap: no finite value");
+  if (hi == lo) hi = lo + 1;
+  const int rows = static_cast<int>(values.rows()), cols = static_cast<int>(values.cols());
+  cv::Mat grey(rows, cols, CV_8UC1), valid(rows, cols, CV_8UC1);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const float v = values(r, c);
+      valid.at<std::uint8_t>(r, c) = std::isfinite(v) ? 255 : 0;
+      grey.at<std::uint8_t>(r, c) =
+          std::isfinite(v) ? static_cast<std::uint8_t>(std::lround(255 * (v - lo) / (hi - lo))) : 0;
+    }
+  cv::Mat colour;
+  cv::applyColorMap(grey, colour, cv::COLORMAP_VIRIDIS);
+  colour.setTo(cv::Scalar(160, 160, 160), valid == 0);
+  // Large images are shown at most 1000 px wide; small ones enlarged to 500.
+  const double zoom = cols > 1000 ? 1000.0 / cols : cols < 500 ? 500.0 / cols : 1.0;
+  if (zoom != 1.0)
+    cv::resize(colour, colour, {}, zoom, zoom, zoom > 1 ? cv::INTER_NEAREST : cv::INTER_AREA);
+  const int top = 40, left = 20, bar = 24, right = 130, bottom = 50;
+  cv::Mat image(colour.rows + top + bottom, colour.cols + left + right, CV_8UC3, kPaper);
+  colour.copyTo(image(cv::Rect(left, top, colour.cols, colour.rows)));
+  // Colour bar with ticks.
+  const int bx = left + colour.cols + 16;
+  for (int r = 0; r < colour.rows; ++r) {
+    cv::Mat swatch(1, 1, CV_8UC1, cv::Scalar(255 - 255 * r / std::max(1, colour.rows - 1)));
+    cv::Mat rgb;
+    cv::applyColorMap(swatch, rgb, cv::COLORMAP_VIRIDIS);
+    cv::line(image, {bx, top + r}, {bx + bar, top + r}, rgb.at<cv::Vec3b>(0, 0), 1);
+  }
+  cv::rectangle(image, cv::Rect(bx, top, bar, colour.rows), kInk, 1);
+  const std::vector<double> ticks = NiceTicks(lo, hi, std::max(2, colour.rows / 50));
+  const int decimals = ticks.size() > 1 ? Decimals(ticks[1] - ticks[0]) : 2;
+  for (const double v : ticks) {
+    const int r = top + static_cast<int>(std::lround((hi - v) / (hi - lo) * (colour.rows - 1)));
+    cv::line(image, {bx + bar, r}, {bx + bar + 4, r}, kInk, 1);
+    Text(image, fmt::format("{:.{}f}", v, decimals), {bx + bar + 7, r + 5});
+  }
+  Text(image, value_label, {bx - 6, top - 10});
+  // Scale bar: a round length near a fifth of the width.
+  if (pixel_um > 0) {
+    const double width_um = cols * pixel_um;
+    // The largest 1, 2 or 5 × 10^k µm within a quarter of the width.
+    const double decade = std::pow(10.0, std::floor(std::log10(width_um / 4)));
+    double length = decade;
+    for (const double m : {2.0, 5.0})
+      if (m * decade <= width_um / 4) length = m * decade;
+    const int length_px = static_cast<int>(std::lround(length / pixel_um * zoom));
+    const int y = top + colour.rows + 22;
+    cv::line(image, {left, y}, {left + length_px, y}, kInk, 3);
+    Text(image, fmt::format("{:g} um", length), {left + length_px + 8, y + 5});
+  }
+  Text(image, title, {left, 25}, 0.6);
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", image, png)) ThrowFileError(path, "OpenCV could not encode the map");
+  WriteFileAtomically(path, std::as_bytes(std::span(png)));
+}
+
 }  // namespace semfield

@@ -1,12 +1,15 @@
 #pragma once
-// Line charts as PNG pictures (profiles, curves): axes with round-number ticks, labelled
-// series, marked positions. Drawn with OpenCV's imgproc (anti-aliased lines, Hershey text),
-// which the image I/O already uses; its fonts are ASCII, so labels spell µ as "u".
+// Line charts and colour maps as PNG pictures (profiles, curves, height maps): axes with
+// round-number ticks, labelled series, marked positions, colour and scale bars. Drawn with OpenCV's
+// imgproc (anti-aliased lines, Hershey text), which the image I/O already uses; its fonts are
+// ASCII, so labels spell µ as "u".
 #include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "semfield/core/image.h"
 
 namespace semfield {
 
@@ -37,6 +40,12 @@ struct LineChart {
 // InputError naming the file if it cannot be written; std::invalid_argument for a chart with
 // no finite point or a size under 200 × 150.
 void WriteLineChart(const std::filesystem::path& path, const LineChart& chart);
+
+// A map of values (a height map) in a perceptually uniform colour scale (viridis) with a
+// labelled colour bar and, when `pixel_um` > 0, a scale bar; non-finite values grey. Atomic.
+// std::invalid_argument for an empty image or one with no finite value.
+void WriteColourMap(const std::filesystem::path& path, const FloatImage& values,
+                    const std::string& title, const std::string& value_label, double pixel_um);
 
 // Round tick values (steps of 1, 2 or 5 × 10^k) covering [lo, hi], at most `most` of them.
 std::vector<double> NiceTicks(double lo, double hi, int most);
