@@ -75,6 +75,9 @@ int RunProfile(const ProfileArgs& args) {
                              std::ceil(length / (args.steps.smoothing / 20)) + 1, 101.0, 200001.0));
   const HeightProfile profile =
       SampleHeightProfile(ReadMesh(mesh_path), from, to, samples, mesh_path.string());
+  if (std::none_of(profile.z.begin(), profile.z.end(), [](double z) { return std::isfinite(z); }))
+    ThrowSettingError("--from/--to", fmt::format("the line ({}, {}) → ({}, {}) µm misses the mesh",
+                                                 from.x(), from.y(), to.x(), to.y()));
   const std::vector<Step> steps = FindSteps(profile, args.steps);
   std::optional<HeightProfile> truth;
   std::vector<Step> truth_steps;
@@ -83,11 +86,6 @@ int RunProfile(const ProfileArgs& args) {
                                 (fs::path(args.truth) / "truth").string());
     truth_steps = FindSteps(*truth, args.steps);
   }
-  const std::size_t surface =
-      std::count_if(profile.z.begin(), profile.z.end(), [](double z) { return std::isfinite(z); });
-  if (surface == 0)
-    ThrowSettingError("--from/--to", fmt::format("the line ({}, {}) → ({}, {}) µm misses the mesh",
-                                                 from.x(), from.y(), to.x(), to.y()));
 
   const fs::path folder = result / "profiles";
   std::string csv = truth ? "s_um,x_um,y_um,z_um,truth_z_um\n" : "s_um,x_um,y_um,z_um\n";

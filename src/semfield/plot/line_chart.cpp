@@ -202,12 +202,12 @@ void WriteColourMap(const std::filesystem::path& path, const FloatImage& values,
   colour.copyTo(image(cv::Rect(left, top, colour.cols, colour.rows)));
   // Colour bar with ticks.
   const int bx = left + colour.cols + 16;
-  for (int r = 0; r < colour.rows; ++r) {
-    cv::Mat swatch(1, 1, CV_8UC1, cv::Scalar(255 - 255 * r / std::max(1, colour.rows - 1)));
-    cv::Mat rgb;
-    cv::applyColorMap(swatch, rgb, cv::COLORMAP_VIRIDIS);
-    cv::line(image, {bx, top + r}, {bx + bar, top + r}, rgb.at<cv::Vec3b>(0, 0), 1);
-  }
+  cv::Mat ramp(colour.rows, 1, CV_8UC1), ramp_colour;
+  for (int r = 0; r < colour.rows; ++r)
+    ramp.at<std::uint8_t>(r, 0) =
+        static_cast<std::uint8_t>(255 - 255 * r / std::max(1, colour.rows - 1));
+  cv::applyColorMap(ramp, ramp_colour, cv::COLORMAP_VIRIDIS);
+  cv::repeat(ramp_colour, 1, bar, image(cv::Rect(bx, top, bar, colour.rows)));
   cv::rectangle(image, cv::Rect(bx, top, bar, colour.rows), kInk, 1);
   const std::vector<double> ticks = NiceTicks(lo, hi, std::max(2, colour.rows / 50));
   const int decimals = ticks.size() > 1 ? Decimals(ticks[1] - ticks[0]) : 2;
