@@ -26,7 +26,7 @@ include(SemfieldDependencies)
 # exactly those (build/module_include/<module>), so that an upward include fails to compile,
 # and refuses a dependency on a later module (tests/layering probes it).
 set(SEMFIELD_MODULE_ORDER core io plot acquisition field physics geometry render mesh sim train baseline coarse eval measure
-                          pipeline)
+                          pipeline report)
 add_subdirectory(src/semfield)
 add_subdirectory(apps/semfield)
 if(SEMFIELD_BUILD_TESTS)

@@ -19,6 +19,7 @@
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/output_folder.h"
 #include "semfield/mesh/mesh_ops.h"
+#include "semfield/pipeline/reconstruction_outputs.h"
 
 namespace semfield::cli {
 namespace {
@@ -37,27 +38,23 @@ struct BaselineArgs {
   PhotometricStereoOptions photometric;
 };
 
-// mesh.ply in scene units, mesh_um.ply in µm when the manifest gives the scale, and
+// The meshes (WriteMeshes: scene units, and µm when the manifest gives the scale) and
 // baseline.json; returns the seconds spent writing.
 double WriteResult(const fs::path& out, bool overwrite, const Dataset& dataset,
                    const TriangleMesh& mesh, nlohmann::json report, Clock::time_point started) {
   const auto start = Clock::now();
   OutputFolder folder(out, "baseline");
   // metrics.json: `semfield eval`'s score of the folder, stale after a new run.
-  folder.StartFresh({"mesh.ply", "mesh_um.ply", "baseline.json", "metrics.json", "dataset.json"},
+  folder.StartFresh({"mesh.ply", "mesh.obj", "mesh_um.ply", "mesh_um.obj", "mesh_um.stl",
+                     "baseline.json", "metrics.json", "dataset.json"},
                     overwrite);
   WriteDatasetRecord(dataset, out);
-  WriteMesh(out / "mesh.ply", mesh);
-  if (dataset.manifest.um_per_unit) {
-    TriangleMesh um = mesh;
-    TransformVertices(um, *dataset.manifest.um_per_unit, Eigen::Vector3d::Zero());
-    WriteMesh(out / "mesh_um.ply", um);
-  }
+  WriteMeshes(mesh, dataset.manifest.um_per_unit, out);
   report["dataset"] = fs::absolute(dataset.root).string();
   report["mesh"] = {
       {"vertices", mesh.vertices.size()},
       {"triangles", mesh.triangles.size()},
-      {"units", "scene units (mesh.ply); µm (mesh_um.ply)"},
+      {"units", "scene units (mesh.ply, mesh.obj); µm (mesh_um.ply, .obj, .stl)"},
       {"um_per_unit", dataset.manifest.um_per_unit ? nlohmann::json(*dataset.manifest.um_per_unit)
                                                    : nlohmann::json(nullptr)}};
   const double writing = Seconds(start);

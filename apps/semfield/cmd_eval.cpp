@@ -19,6 +19,7 @@
 #include "semfield/io/dataset_fingerprint.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/npz.h"
+#include "semfield/pipeline/reconstruction_outputs.h"
 
 namespace semfield::cli {
 namespace {
@@ -31,27 +32,6 @@ struct EvalArgs {
   bool align = false;
   SurfaceMetricOptions surface;
 };
-
-BseParameters ReadBseParameters(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) ThrowFileError(path, "cannot open");
-  try {
-    const nlohmann::json j = nlohmann::json::parse(in);
-    BseParameters p;
-    p.c = j.at("c").get<std::vector<double>>();
-    p.d = j.at("d").get<std::vector<double>>();
-    p.e = j.at("e").get<std::vector<double>>();
-    const auto poly = j.at("p").get<std::vector<double>>();
-    if (poly.size() != 4) ThrowFileError(path, "'p' must hold 4 numbers");
-    for (int k = 0; k < 4; ++k) p.p[k] = poly[k];
-    p.Check();
-    return p;
-  } catch (const nlohmann::json::exception& e) {
-    ThrowFileError(path, std::string("malformed: ") + e.what());
-  } catch (const InputError& e) {
-    ThrowFileError(path, e.what());
-  }
-}
 
 // The (K, H, W) float32 shadow_map of an npz as K images.
 std::vector<FloatImage> ShadowMaps(const fs::path& path) {

@@ -79,8 +79,9 @@ Command AddExtractCommand(CLI::App& app) {
                   "Only inside XMIN YMIN ZMIN XMAX YMAX ZMAX, µm (scene units if the dataset "
                   "gives no µm scale)")
       ->expected(6);
-  cmd->add_option("-o,--output", args->output,
-                  "Folder for mesh.ply, mesh.obj, mesh_um.ply (default RESULT/extract_N)");
+  cmd->add_option(
+      "-o,--output", args->output,
+      "Folder for mesh.ply, mesh.obj, mesh_um.{ply,obj,stl} (default RESULT/extract_N)");
   return {cmd, [args] { return RunExtract(*args); }};
 }
 

@@ -15,6 +15,7 @@
 #include "semfield/io/mesh_io.h"
 #include "semfield/measure/height_map.h"
 #include "semfield/plot/line_chart.h"
+#include "semfield/report/report.h"
 
 namespace semfield::cli {
 namespace {
@@ -36,12 +37,7 @@ int RunHeightMap(const HeightMapArgs& args) {
   const Dataset dataset = ReadDataset(made_from);
   int index = args.view - 1;
   if (args.view == 0) {
-    index = 0;
-    for (std::size_t v = 1; v < dataset.views.size(); ++v) {
-      if (dataset.views[v].camera.ViewDirection().z() <
-          dataset.views[index].camera.ViewDirection().z())
-        index = static_cast<int>(v);
-    }
+    index = TopViewIndex(dataset);
   } else if (args.view > static_cast<int>(dataset.views.size())) {
     ThrowSettingError("--view", fmt::format("{} is not a view of {} (1…{})", args.view, made_from,
                                             dataset.views.size()));

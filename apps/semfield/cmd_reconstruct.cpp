@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "reconstruct_config.h"
 #include "semfield/pipeline/reconstruct.h"
+#include "semfield/report/report.h"
 #include "stages.h"
 
 namespace semfield::cli {
@@ -62,6 +63,8 @@ int ReconstructWithProgress(const Dataset& dataset, ReconstructionOptions& optio
     return 128 + g_signal;
   }
   spdlog::info("{}", summary.BriefReport());
+  const ReportSummary report = WriteReport(output, dataset);
+  spdlog::info("report: {}", report.page.string());
   return 0;
 }
 

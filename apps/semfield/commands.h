@@ -28,6 +28,7 @@ Command AddRunCommand(CLI::App& app);
 Command AddProfileCommand(CLI::App& app);
 Command AddExtractCommand(CLI::App& app);
 Command AddHeightMapCommand(CLI::App& app);
+Command AddReportCommand(CLI::App& app);
 
 // --roi XMIN YMIN ZMIN XMAX YMAX ZMAX in µm as a box in scene units (`um` µm per unit);
 // InputError naming --roi unless each min < max.

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
       semfield::cli::AddImportCommand(app),      semfield::cli::AddCoarseCommand(app),
       semfield::cli::AddRunCommand(app),         semfield::cli::AddProfileCommand(app),
       semfield::cli::AddExtractCommand(app),     semfield::cli::AddHeightMapCommand(app),
+      semfield::cli::AddReportCommand(app),
   };
   try {
     app.parse(argc, argv);

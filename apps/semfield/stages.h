@@ -20,8 +20,8 @@ void AddCoarseOptions(CLI::App* cmd, CoarseOptions& options);
 // key=value overrides.
 ReconstructionOptions ReconstructionSettings(const Dataset& dataset, const std::string& config,
                                              const std::vector<std::string>& overrides);
-// Reconstruct with progress lines; Ctrl-C or SIGTERM stops at a checkpoint. Returns the exit
-// status (128 + signal when stopped).
+// Reconstruct with progress lines, then the report (OUT/report); Ctrl-C or SIGTERM stops at a
+// checkpoint. Returns the exit status (128 + signal when stopped).
 int ReconstructWithProgress(const Dataset& dataset, ReconstructionOptions& options,
                             const std::string& output);
 

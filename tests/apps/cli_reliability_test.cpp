@@ -129,9 +129,10 @@ TEST_F(CliReliability, ABaselineDoesNotMixWithAReconstructionsOutputs) {
   EXPECT_TRUE(fs::exists(out / "views/001.npz"));
   const testing::CliResult replaced = RunSemfield(tsdf + " --overwrite");
   ASSERT_EQ(replaced.status, 0) << replaced.output;
-  for (const char* stale : {"views", "bse_parameters.json", "checkpoint", "mesh.obj"})
+  for (const char* stale : {"views", "bse_parameters.json", "checkpoint", "report", "run.json"})
     EXPECT_FALSE(fs::exists(out / stale)) << stale;
-  EXPECT_TRUE(fs::exists(out / "baseline.json"));
+  for (const char* own : {"baseline.json", "mesh.obj", "mesh_um.stl"})
+    EXPECT_TRUE(fs::exists(out / own)) << own;
 }
 
 // Problem 3, simulate: re-simulating into a dataset folder left a mixed dataset.

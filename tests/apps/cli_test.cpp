@@ -223,9 +223,14 @@ TEST_F(CliReconstruct, InterruptedAndResumedRunEqualsUninterrupted) {
       RunSemfield("reconstruct " + Data() + " -o " + straight.string() + kSmall);
   ASSERT_EQ(a.status, 0) << a.output;
   for (const char* file :
-       {"mesh.ply", "mesh.obj", "mesh_um.ply", "bse_parameters.json", "bse_curves.csv",
-        "loss_history.csv", "config.yaml", "views/001.npz", "views/003_normal.png"})
+       {"mesh.ply", "mesh.obj", "mesh_um.ply", "mesh_um.obj", "mesh_um.stl", "bse_parameters.json",
+        "bse_curves.csv", "loss_history.csv", "config.yaml", "run.json", "views/001.npz",
+        "views/003_normal.png", "report/index.html", "report/renderings.png", "report/view_002.png",
+        "report/bse_model.png", "report/losses.png"})
     EXPECT_TRUE(std::filesystem::exists(straight / file)) << file;
+  EXPECT_NE(a.output.find("report: " + (straight / "report" / "index.html").string()),
+            std::string::npos)
+      << a.output;
 
   // The same run, stopped with Ctrl-C (SIGINT) once it is stepping, then resumed.
   const std::filesystem::path resumed = dir_->path() / "resumed";
@@ -305,6 +310,17 @@ TEST_F(CliReconstruct, ExtractAndHeightmapReadAFinishedRun) {
   EXPECT_EQ(gsf.size() % 4, 0u);
   EXPECT_TRUE(std::filesystem::exists(run / "heightmaps" / (stem + ".tif")));
   EXPECT_TRUE(std::filesystem::exists(run / "heightmaps" / (stem + ".png")));
+
+  // The report again, of another view and beside a compared folder that has no metrics.
+  const testing::CliResult report =
+      RunSemfield("report " + run.string() + " --view 1 --compare " + (run / "roi").string());
+  ASSERT_EQ(report.status, 0) << report.output;
+  EXPECT_TRUE(std::filesystem::exists(run / "report" / "view_001.png"));
+  EXPECT_NE(Slurp(run / "report" / "index.html").find("has no metrics.json"), std::string::npos);
+  const testing::CliResult no_report = RunSemfield("report " + dir_->path().string());
+  EXPECT_EQ(no_report.status, 2);
+  EXPECT_NE(no_report.output.find("dataset.json"), std::string::npos) << no_report.output;
+  EXPECT_EQ(RunSemfield("report " + run.string() + " --view 9").status, 2);
   const testing::CliResult bad_view = RunSemfield("heightmap " + run.string() + " --view 99");
   EXPECT_EQ(bad_view.status, 2);
   EXPECT_NE(bad_view.output.find("--view"), std::string::npos) << bad_view.output;

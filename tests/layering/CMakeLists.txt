@@ -18,6 +18,7 @@ set(probe_coarse "semfield/coarse/stereo.h")
 set(probe_eval "semfield/eval/surface_metrics.h")
 set(probe_measure "semfield/measure/height_profile.h")
 set(probe_pipeline "semfield/pipeline/reconstruct.h")
+set(probe_report "semfield/report/report.h")
 
 function(layering_probe name module header expect)
   add_test(NAME layering.${name}

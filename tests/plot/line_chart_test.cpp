@@ -14,7 +14,11 @@ TEST(NiceTicks, AreRoundNumbersCoveringTheRange) {
   const std::vector<double> a = NiceTicks(0, 1, 6);
   ASSERT_EQ(a.size(), 6u);
   for (int k = 0; k < 6; ++k) EXPECT_NEAR(a[k], 0.2 * k, 1e-12);
-  EXPECT_EQ(NiceTicks(-0.37, 2.1, 5), (std::vector<double>{0, 1, 2}));
+  EXPECT_EQ(NiceTicks(-0.37, 2.1, 5), (std::vector<double>{0, 0.5, 1, 1.5, 2}));
+  EXPECT_EQ(NiceTicks(-0.37, 2.1, 4), (std::vector<double>{0, 1, 2}));
+  // The finest round step within `most`: 0.2 here, not the 0.5 that a step of at least
+  // (hi − lo)/(most − 1) would give.
+  EXPECT_EQ(NiceTicks(0.05, 0.85, 5).size(), 4u);
   const std::vector<double> b = NiceTicks(12.3, 12.9, 4);
   ASSERT_EQ(b.size(), 3u);
   EXPECT_NEAR(b[0], 12.4, 1e-9);

@@ -46,6 +46,29 @@ TEST(MeshIo, PlyAndObjRoundTrip) {
   EXPECT_EQ(ReadMesh(dir / "t.ply").vertices[3], mesh.vertices[3]);  // binary: exact
 }
 
+// STL keeps float32 corners and each triangle's own copies of them: reading joins the copies
+// again, and the normals written point outward (the right-hand rule of the corners).
+TEST(MeshIo, StlRoundTripKeepsTrianglesAndOutwardNormals) {
+  testing::TempDir dir;
+  const TriangleMesh mesh = Tetrahedron();
+  WriteMesh(dir / "t.stl", mesh);
+  EXPECT_EQ(std::filesystem::file_size(dir / "t.stl"), 84u + 4 * 50);
+  const TriangleMesh back = ReadMesh(dir / "t.stl");
+  ASSERT_EQ(back.vertices.size(), 4u);
+  ASSERT_EQ(back.triangles.size(), 4u);
+  for (std::size_t t = 0; t < 4; ++t)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_EQ(back.vertices[back.triangles[t][k]], mesh.vertices[mesh.triangles[t][k]]);
+  std::ifstream in(dir / "t.stl", std::ios::binary);
+  in.seekg(84);
+  float normal[3];
+  in.read(reinterpret_cast<char*>(normal), sizeof normal);  // of {0, 2, 1}: the face z = 0
+  EXPECT_EQ(normal[0], 0.0f);
+  EXPECT_EQ(normal[1], 0.0f);
+  EXPECT_EQ(normal[2], -1.0f);
+  EXPECT_THROW(WriteMesh(dir / "t.off", mesh), InputError);
+}
+
 TEST(MeshIo, ReadsAsciiPlyWithExtraPropertiesAndQuads) {
   testing::TempDir dir;
   WriteText(dir / "q.ply",

@@ -5,12 +5,15 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <unordered_map>
+
+#include <Eigen/Geometry>
 
 #include "semfield/core/error.h"
 #include "semfield/io/atomic_file.h"
@@ -367,6 +370,33 @@ std::string ObjText(const TriangleMesh& mesh) {
   return out;
 }
 
+// Binary STL: an 80-byte header, the triangle count, then per triangle its unit normal and
+// three float32 corners and a zero attribute word. STL has no shared vertices and no units:
+// CAD and printing tools take the numbers as millimetres unless told otherwise.
+std::vector<std::byte> StlBytes(const TriangleMesh& mesh) {
+  std::vector<std::byte> bytes(84 + mesh.triangles.size() * 50, std::byte{0});
+  const char header[] = "semfield binary STL";
+  std::memcpy(bytes.data(), header, sizeof header - 1);
+  const auto count = static_cast<std::uint32_t>(mesh.triangles.size());
+  std::memcpy(bytes.data() + 80, &count, 4);
+  std::byte* p = bytes.data() + 84;
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const Eigen::Vector3d &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]],
+                          &c = mesh.vertices[t[2]];
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    float values[12];
+    for (int k = 0; k < 3; ++k) {
+      values[k] = static_cast<float>(n[k]);
+      values[3 + k] = static_cast<float>(a[k]);
+      values[6 + k] = static_cast<float>(b[k]);
+      values[9 + k] = static_cast<float>(c[k]);
+    }
+    std::memcpy(p, values, 48);
+    p += 50;
+  }
+  return bytes;
+}
+
 }  // namespace
 
 void CheckMesh(const TriangleMesh& mesh, const std::string& what) {
@@ -420,8 +450,10 @@ void WriteMesh(const fs::path& path, const TriangleMesh& mesh) {
     WriteFileAtomically(path, PlyBytes(mesh));
   } else if (extension == ".obj") {
     WriteTextAtomically(path, ObjText(mesh));
+  } else if (extension == ".stl") {
+    WriteFileAtomically(path, StlBytes(mesh));
   } else {
-    ThrowFileError(path, "cannot write mesh format '" + extension + "' (valid: .ply, .obj)");
+    ThrowFileError(path, "cannot write mesh format '" + extension + "' (valid: .ply, .obj, .stl)");
   }
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // Triangle meshes in the formats specimen models and reconstructions come in: OBJ, STL
-// (ASCII and binary) and PLY (ASCII and binary little-endian) are read; PLY (binary) and
-// OBJ are written. Polygons are split into triangle fans. STL's unindexed triangles are
+// (ASCII and binary) and PLY (ASCII and binary little-endian) are read; PLY (binary), OBJ
+// and STL (binary, float32) are written. Polygons are split into triangle fans. STL's unindexed triangles are
 // joined at bit-identical vertices so that the mesh's connectivity can be checked.
 #include <filesystem>
 #include <string>
@@ -15,7 +15,8 @@ namespace semfield {
 // headers, vertex indices out of range, non-finite coordinates, no triangles.
 TriangleMesh ReadMesh(const std::filesystem::path& path);
 
-// .ply (binary little-endian, float64 vertices) or .obj, written atomically.
+// .ply (binary little-endian, float64 vertices), .obj or .stl (binary, float32), written
+// atomically.
 void WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh);
 
 // The checks ReadMesh applies, for meshes from elsewhere; `what` names the mesh in the

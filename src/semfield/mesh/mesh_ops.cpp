@@ -1,8 +1,13 @@
 #include "semfield/mesh/mesh_ops.h"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
 #include <numeric>
 #include <stdexcept>
+#include <unordered_map>
+#include <unordered_set>
 
 #include <Eigen/Geometry>
 
@@ -76,6 +81,75 @@ TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& tr
     out.triangles.push_back(t);
   }
   return out;
+}
+
+TriangleMesh ClusterVertices(const TriangleMesh& mesh, double cell) {
+  if (!(cell > 0)) throw std::invalid_argument("ClusterVertices: cell must be > 0");
+  TriangleMesh out;
+  if (mesh.vertices.empty()) return out;
+  Eigen::AlignedBox3d bounds;
+  for (const Eigen::Vector3d& v : mesh.vertices) bounds.extend(v);
+  // Cell coordinates packed into one key: 21 bits each covers a 2-million-cell side.
+  auto key = [&](const Eigen::Vector3d& v) {
+    const Eigen::Vector3d c = ((v - bounds.min()) / cell).array().floor();
+    return (static_cast<std::uint64_t>(c.x()) << 42) | (static_cast<std::uint64_t>(c.y()) << 21) |
+           static_cast<std::uint64_t>(c.z());
+  };
+  if ((bounds.sizes() / cell).maxCoeff() >= (1 << 21))
+    throw std::invalid_argument("ClusterVertices: cell too small for the mesh's extent");
+  std::unordered_map<std::uint64_t, int> cluster_of_key;
+  std::vector<int> cluster(mesh.vertices.size());
+  std::vector<int> members;
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const auto [it, added] =
+        cluster_of_key.try_emplace(key(mesh.vertices[v]), static_cast<int>(out.vertices.size()));
+    if (added) {
+      out.vertices.emplace_back(Eigen::Vector3d::Zero());
+      members.push_back(0);
+    }
+    cluster[v] = it->second;
+    out.vertices[it->second] += mesh.vertices[v];
+    ++members[it->second];
+  }
+  for (std::size_t c = 0; c < out.vertices.size(); ++c) out.vertices[c] /= members[c];
+  std::unordered_set<std::uint64_t> seen;  // a triangle by its sorted corners
+  std::vector<bool> used(out.vertices.size(), false);
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const Eigen::Vector3i m(cluster[t[0]], cluster[t[1]], cluster[t[2]]);
+    if (m[0] == m[1] || m[1] == m[2] || m[0] == m[2]) continue;
+    std::array<std::uint64_t, 3> s{static_cast<std::uint64_t>(m[0]),
+                                   static_cast<std::uint64_t>(m[1]),
+                                   static_cast<std::uint64_t>(m[2])};
+    std::sort(s.begin(), s.end());
+    if (!seen.insert((s[0] << 42) | (s[1] << 21) | s[2]).second) continue;
+    out.triangles.push_back(m);
+    used[m[0]] = used[m[1]] = used[m[2]] = true;
+  }
+  // Only the vertices the triangles use.
+  std::vector<int> index(out.vertices.size(), -1);
+  std::vector<Eigen::Vector3d> kept;
+  for (std::size_t c = 0; c < out.vertices.size(); ++c) {
+    if (!used[c]) continue;
+    index[c] = static_cast<int>(kept.size());
+    kept.push_back(out.vertices[c]);
+  }
+  for (Eigen::Vector3i& t : out.triangles) t = {index[t[0]], index[t[1]], index[t[2]]};
+  out.vertices = std::move(kept);
+  return out;
+}
+
+TriangleMesh SimplifyForDisplay(const TriangleMesh& mesh, std::size_t max_triangles) {
+  if (mesh.triangles.size() <= max_triangles) return mesh;
+  // Start from the mean edge length, at which clustering keeps most triangles.
+  double edge = 0;
+  for (const Eigen::Vector3i& t : mesh.triangles)
+    edge += (mesh.vertices[t[1]] - mesh.vertices[t[0]]).norm();
+  double cell = edge / mesh.triangles.size();
+  for (;;) {
+    TriangleMesh coarse = ClusterVertices(mesh, cell);
+    if (coarse.triangles.size() <= max_triangles) return coarse;
+    cell *= std::pow(2.0, 0.25);
+  }
 }
 
 }  // namespace semfield

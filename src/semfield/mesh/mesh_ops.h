@@ -22,4 +22,13 @@ std::vector<int> TriangleComponents(const TriangleMesh& mesh, int* count = nullp
 TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& triangles,
                             int* kept = nullptr, int* total = nullptr);
 
+// Vertex clustering (Rossignac and Borrel): the vertices inside each cube of side `cell` of a
+// grid merged into their mean, triangles that collapse dropped, as are repeats of a triangle.
+// Coarsens a mesh for display fast and keeps its shape to within a cell; the result need not
+// be manifold. std::invalid_argument unless cell > 0.
+TriangleMesh ClusterVertices(const TriangleMesh& mesh, double cell);
+// ClusterVertices with the finest cell (growing by 2^(1/4)) that leaves at most
+// `max_triangles`; the mesh itself if it has no more than that.
+TriangleMesh SimplifyForDisplay(const TriangleMesh& mesh, std::size_t max_triangles);
+
 }  // namespace semfield

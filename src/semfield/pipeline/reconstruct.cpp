@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "semfield/core/error.h"
 #include "semfield/geometry/ray_caster.h"
@@ -65,6 +66,29 @@ bool StopRequested(ReconstructionObserver* observer) {
 }
 
 // Training until done or stopped; checkpoints on the way and at the end.
+// run.json: how the finished run went, for the report and for scripts.
+void WriteRunRecord(const ReconstructionSummary& s, const fs::path& path) {
+  const nlohmann::json j = {
+      {"steps", s.end_step},
+      {"start_step", s.start_step},
+      {"resumed_from",
+       s.resumed_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.resumed_from.string())},
+      {"samples", s.samples},
+      {"samples_per_second", s.training_seconds > 0 ? s.samples / s.training_seconds : 0.0},
+      {"seconds",
+       {{"training", s.training_seconds},
+        {"extraction", s.extraction_seconds},
+        {"view_maps", s.view_map_seconds},
+        {"total", s.seconds}}},
+      {"final_loss", s.last_step.loss},
+      {"mesh",
+       {{"triangles", s.triangles},
+        {"triangles_extracted", s.triangles_extracted},
+        {"components_kept", s.components_kept},
+        {"components", s.components}}}};
+  WriteTextAtomically(path, j.dump(2) + "\n");
+}
+
 void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::path& output,
            LossHistory& history, ReconstructionObserver* observer, ReconstructionSummary& summary) {
   const auto start = Clock::now();
@@ -152,19 +176,12 @@ bool WriteAllViewMaps(const ReconstructionOptions& options, const Trainer& train
 // Readies the locked folder for the run (docs/reliability.md).
 void PrepareOutputFolder(const ReconstructionOptions& options, OutputFolder& folder) {
   // metrics.json: `semfield eval`'s score of this folder, stale after a new run.
-  const std::vector<std::string> outputs = {"config.yaml",
-                                            "loss_history.csv",
-                                            kCheckpoint,
-                                            kPartial,
-                                            kPrevious,
-                                            "mesh.ply",
-                                            "mesh.obj",
-                                            "mesh_um.ply",
-                                            "bse_parameters.json",
-                                            "bse_curves.csv",
-                                            "views",
-                                            "metrics.json",
-                                            "dataset.json"};
+  const std::vector<std::string> outputs = {
+      "config.yaml", "loss_history.csv", kCheckpoint, kPartial, kPrevious, "mesh.ply", "mesh.obj",
+      "mesh_um.ply", "mesh_um.obj", "mesh_um.stl", "bse_parameters.json", "bse_curves.csv", "views",
+      "metrics.json", "dataset.json", "run.json",
+      // WriteReport's, after a finished run:
+      "report"};
   if (options.resume) {
     folder.Record(outputs);
     return;
@@ -288,6 +305,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
     return stopped(ReconstructionSummary::Phase::kTraining);
   SaveCheckpoint(*trainer, output);
 
+  const auto extraction_start = Clock::now();
   TriangleMesh mesh = ExtractMesh(options, *model, summary);
   if (StopRequested(observer)) return stopped(ReconstructionSummary::Phase::kExtraction);
   // The view maps at full image size are cast against the surface (training coordinates).
@@ -300,9 +318,13 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
                summary.extraction.dense_points,
                100.0 * summary.extraction.fine_points / summary.extraction.dense_points);
   WriteBseOutputs(*model, output);
+  summary.extraction_seconds = SecondsSince(extraction_start);
+  const auto maps_start = Clock::now();
   if (surface && !WriteAllViewMaps(options, *trainer, *surface, output / "views", observer))
     return stopped(ReconstructionSummary::Phase::kViewMaps);
+  summary.view_map_seconds = SecondsSince(maps_start);
   summary.seconds = SecondsSince(start);
+  WriteRunRecord(summary, output / "run.json");
   spdlog::info("wrote {}", output.string());
   return summary;
 }

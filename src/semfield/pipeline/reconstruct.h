@@ -78,6 +78,7 @@ struct ReconstructionSummary {
   int total_steps = 0;
   std::int64_t samples = 0;  // field samples of this run's steps
   double training_seconds = 0, seconds = 0;
+  double extraction_seconds = 0, view_map_seconds = 0;  // the extraction includes writing meshes
   StepStats last_step;
   // Filled when the run finished (not when stopped):
   std::size_t triangles = 0;

@@ -68,6 +68,25 @@ NpyArray Stack(const std::vector<const FloatImage*>& images, bool interleaved) {
   return a;
 }
 
+// The inverse of Stack: a C-order float32 (K, H, W) array, or (H, W, K) when `interleaved`,
+// with `K` planes unless `K` is 0, as K images.
+std::vector<FloatImage> Unstack(const NpzArchive& archive, const std::string& name,
+                                bool interleaved, std::int64_t K, const fs::path& path) {
+  const NpyArray& a = RequireArray(archive, name, path);
+  if (a.type != NpyType::kFloat32 || a.shape.size() != 3 || a.fortran_order ||
+      (K > 0 && a.shape[interleaved ? 2 : 0] != K))
+    ThrowFileError(path, fmt::format("{} must be a C-order float32 {} array, is {}", name,
+                                     interleaved ? "(H, W, 3)" : "(K, H, W)", a.ShapeString()));
+  const std::int64_t planes = a.shape[interleaved ? 2 : 0];
+  const std::int64_t H = a.shape[interleaved ? 0 : 1], W = a.shape[interleaved ? 1 : 2];
+  std::vector<FloatImage> images(planes, FloatImage(H, W));
+  const auto* values = reinterpret_cast<const float*>(a.data.data());
+  for (std::int64_t k = 0; k < planes; ++k)
+    for (std::int64_t i = 0; i < H * W; ++i)
+      images[k].data()[i] = values[interleaved ? i * planes + k : k * H * W + i];
+  return images;
+}
+
 // Values in [lo, hi] to 8 bits for looking at; NaN is black.
 ByteImage Picture(const FloatImage& image, float lo, float hi) {
   return ToByteImage(((image.array() - lo) / (hi - lo)).matrix());
@@ -95,7 +114,8 @@ void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
   if (um_per_unit) {
     TriangleMesh um = mesh;
     TransformVertices(um, *um_per_unit, Eigen::Vector3d::Zero());
-    WriteMesh(folder / "mesh_um.ply", um);
+    for (const char* name : {"mesh_um.ply", "mesh_um.obj", "mesh_um.stl"})
+      WriteMesh(folder / name, um);
   }
 }
 
@@ -122,6 +142,32 @@ void WriteBseOutputs(const Model& model, const fs::path& folder) {
     csv << "\n";
   }
   WriteTextAtomically(folder / "bse_curves.csv", csv.str());
+}
+
+BseParameters ReadBseParameters(const fs::path& path, std::vector<double>* azimuths_deg) {
+  std::ifstream in(path);
+  if (!in) ThrowFileError(path, "cannot open");
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    BseParameters p;
+    p.c = j.at("c").get<std::vector<double>>();
+    p.d = j.at("d").get<std::vector<double>>();
+    p.e = j.at("e").get<std::vector<double>>();
+    const auto poly = j.at("p").get<std::vector<double>>();
+    if (poly.size() != 4) ThrowFileError(path, "'p' must hold 4 numbers");
+    for (int k = 0; k < 4; ++k) p.p[k] = poly[k];
+    p.Check();
+    if (azimuths_deg) {
+      *azimuths_deg = j.at("segment_azimuths_deg").get<std::vector<double>>();
+      if (static_cast<int>(azimuths_deg->size()) != p.SegmentCount())
+        ThrowFileError(path, "segment_azimuths_deg must give one azimuth per segment");
+    }
+    return p;
+  } catch (const nlohmann::json::exception& e) {
+    ThrowFileError(path, std::string("malformed: ") + e.what());
+  } catch (const InputError& e) {
+    ThrowFileError(path, e.what());
+  }
 }
 
 void WriteViewMaps(const ViewMaps& maps, const fs::path& folder) {
@@ -166,6 +212,28 @@ void WriteViewMaps(const ViewMaps& maps, const fs::path& folder) {
     WriteGreyImage(folder / (stem + segment + "_shadow.png"), Picture(maps.shadow[q], 0.0f, 0.25f));
     WriteGreyImage(folder / (stem + segment + "_mask.png"), Picture(maps.mask[q], 0.0f, 1.0f));
   }
+}
+
+ViewMaps ReadViewMaps(const fs::path& path, int index) {
+  const NpzArchive archive = ReadNpz(path);
+  ViewMaps maps;
+  maps.index = index;
+  maps.z_depth =
+      ToFloatImage(RequireArray(archive, "depth_map", path), path.string() + ":depth_map");
+  maps.opacity = ToFloatImage(RequireArray(archive, "opacity", path), path.string() + ":opacity");
+  const std::vector<FloatImage> normal = Unstack(archive, "normal_map", true, 3, path);
+  for (int k = 0; k < 3; ++k) maps.normal[k] = normal[k];
+  maps.predicted = Unstack(archive, "bse_predicted", false, 0, path);
+  const auto K = static_cast<std::int64_t>(maps.predicted.size());
+  maps.shadow = Unstack(archive, "shadow_map", false, K, path);
+  maps.mask = Unstack(archive, "shadow_mask", false, K, path);
+  for (const std::vector<FloatImage>* planes : {&maps.predicted, &maps.shadow, &maps.mask})
+    for (const FloatImage& m : *planes)
+      if (m.rows() != maps.z_depth.rows() || m.cols() != maps.z_depth.cols() ||
+          normal[0].rows() != m.rows() || normal[0].cols() != m.cols() ||
+          maps.opacity.rows() != m.rows() || maps.opacity.cols() != m.cols())
+        ThrowFileError(path, "its maps differ in size");
+  return maps;
 }
 
 }  // namespace semfield

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <vector>
 
 #include "semfield/core/triangle_mesh.h"
 #include "semfield/train/model.h"
@@ -26,7 +27,8 @@ class LossHistory {
   std::ofstream out_;
 };
 
-// mesh.ply and mesh.obj in scene units; mesh_um.ply when µm per scene unit is known.
+// mesh.ply and mesh.obj in scene units; mesh_um.ply, mesh_um.obj and mesh_um.stl when µm
+// per scene unit is known (MeshLab, ParaView, CAD and printing tools).
 void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
                  const std::filesystem::path& folder);
 
@@ -34,7 +36,16 @@ void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
 // θ = 0…59°).
 void WriteBseOutputs(const Model& model, const std::filesystem::path& folder);
 
+// bse_parameters.json back; `azimuths_deg` (optional) receives its segment azimuths. Also
+// reads a simulated dataset's truth/bse_parameters.json (Φ̄), which has the same keys.
+// InputError naming the file for a missing or malformed file or parameters that fail
+// BseParameters::Check.
+BseParameters ReadBseParameters(const std::filesystem::path& path,
+                                std::vector<double>* azimuths_deg = nullptr);
+
 // views/NNN.npz (the maps as arrays) and NNN_*.png (as pictures) of one view.
 void WriteViewMaps(const ViewMaps& maps, const std::filesystem::path& folder);
+// A views/NNN.npz back (InputError naming the file for missing or misshapen arrays).
+ViewMaps ReadViewMaps(const std::filesystem::path& path, int index);
 
 }  // namespace semfield

@@ -1,3 +1,3 @@
 semfield_add_module(plot
-  SOURCES line_chart.cpp
+  SOURCES line_chart.cpp picture.cpp
   DEPS semfield_core semfield_io ${OpenCV_LIBS} fmt::fmt)

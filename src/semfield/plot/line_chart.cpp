@@ -10,92 +10,58 @@
 
 #include "semfield/core/error.h"
 #include "semfield/io/atomic_file.h"
+#include "semfield/plot/drawing.h"
 
 namespace semfield {
-namespace {
 
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
-constexpr double kTextScale = 0.5;
-const cv::Scalar kInk(30, 30, 30), kGrid(225, 225, 225), kPaper(255, 255, 255);
-
-cv::Scalar Bgr(const Rgb& c) { return cv::Scalar(c[2], c[1], c[0]); }
-
-// Hershey fonts draw ASCII only: the units and symbols the charts use, spelled out.
-std::string Ascii(const std::string& text) {
-  std::string out;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const unsigned char c = text[i];
-    if (c < 0x80) {
-      out += text[i];
-    } else if (text.compare(i, 2, "µ") == 0) {
-      out += 'u', ++i;
-    } else if (text.compare(i, 2, "°") == 0) {
-      out += " deg", ++i;
-    } else if (text.compare(i, 3, "−") == 0) {
-      out += '-', i += 2;
-    } else {
-      out += '?';
-      while (i + 1 < text.size() && (static_cast<unsigned char>(text[i + 1]) & 0xC0) == 0x80) ++i;
-    }
-  }
-  return out;
-}
-
-void Text(cv::Mat& image, const std::string& text, cv::Point at, double scale = kTextScale,
-          const cv::Scalar& colour = kInk) {
-  cv::putText(image, Ascii(text), at, kFont, scale, colour, 1, cv::LINE_AA);
-}
-
-cv::Size TextSize(const std::string& text, double scale = kTextScale) {
-  int baseline = 0;
-  return cv::getTextSize(Ascii(text), kFont, scale, 1, &baseline);
-}
-
-// Decimal places that tell ticks `step` apart.
-int Decimals(double step) {
-  return std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
-}
-
-}  // namespace
+using namespace plot_detail;
 
 std::vector<double> NiceTicks(double lo, double hi, int most) {
   if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi) || most < 2)
     throw std::invalid_argument("NiceTicks: needs a finite range and at least 2 ticks");
-  const double raw = (hi - lo) / (most - 1);
-  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
-  double step = 10 * decade;
-  for (const double m : {1.0, 2.0, 5.0}) {
-    if (m * decade >= raw * (1 - 1e-9)) {
-      step = m * decade;
-      break;
-    }
-  }
+  // The finest step of 1, 2 or 5 × 10^k that leaves at most `most` ticks in the range.
+  auto count = [&](double step) {
+    return std::floor(hi / step + 1e-9) - std::ceil(lo / step - 1e-9) + 1;
+  };
+  const double decade = std::pow(10.0, std::floor(std::log10((hi - lo) / most)));
+  constexpr double kMultiples[] = {1, 2, 5};
+  double step = decade;
+  for (int k = 1; count(step) > most; ++k)
+    step = decade * std::pow(10.0, k / 3) * kMultiples[k % 3];
   std::vector<double> ticks;
   for (double k = std::ceil(lo / step - 1e-9); k * step <= hi + 1e-9 * step; ++k)
     ticks.push_back(k * step == 0 ? 0.0 : k * step);  // no "-0"
   return ticks;
 }
 
-void WriteLineChart(const std::filesystem::path& path, const LineChart& chart) {
+RgbPicture DrawLineChart(const LineChart& chart) {
   if (chart.width < 200 || chart.height < 150)
-    throw std::invalid_argument("WriteLineChart: a chart needs at least 200 × 150 px");
+    throw std::invalid_argument("DrawLineChart: a chart needs at least 200 × 150 px");
   double x_lo = INFINITY, x_hi = -INFINITY, y_lo = INFINITY, y_hi = -INFINITY;
   for (const ChartSeries& s : chart.series) {
-    if (s.x.size() != s.y.size()) throw std::invalid_argument("WriteLineChart: x and y differ");
+    if (s.x.size() != s.y.size()) throw std::invalid_argument("DrawLineChart: x and y differ");
     for (std::size_t i = 0; i < s.x.size(); ++i) {
       if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
       x_lo = std::min(x_lo, s.x[i]), x_hi = std::max(x_hi, s.x[i]);
       y_lo = std::min(y_lo, s.y[i]), y_hi = std::max(y_hi, s.y[i]);
     }
   }
-  if (!(x_lo <= x_hi)) throw std::invalid_argument("WriteLineChart: no finite point to draw");
+  if (!(x_lo <= x_hi)) throw std::invalid_argument("DrawLineChart: no finite point to draw");
   if (x_hi == x_lo) x_lo -= 0.5, x_hi += 0.5;
   if (y_hi == y_lo) y_lo -= 0.5, y_hi += 0.5;
   const double pad = 0.05 * (y_hi - y_lo);
   y_lo -= pad, y_hi += pad;
 
   cv::Mat image(chart.height, chart.width, CV_8UC3, kPaper);
-  const cv::Rect area(80, 40, chart.width - 80 - 20, chart.height - 40 - 55);
+  // The legend shares the top margin with the title, or takes a row under it when they
+  // would overlap.
+  int legend_width = 0;
+  for (const ChartSeries& s : chart.series)
+    if (!s.label.empty()) legend_width += TextSize(s.label).width + 50;
+  const int title_width = TextSize(chart.title, 0.6).width;
+  const bool legend_row = chart.width / 2 + title_width / 2 > chart.width - 20 - legend_width;
+  const int top = legend_row ? 56 : 40, legend_y = legend_row ? 40 : 20;
+  const cv::Rect area(80, top, chart.width - 80 - 20, chart.height - top - 55);
   auto px = [&](double x, double y) {
     return cv::Point2d(area.x + (x - x_lo) / (x_hi - x_lo) * area.width,
                        area.y + (y_hi - y) / (y_hi - y_lo) * area.height);
@@ -134,6 +100,14 @@ void WriteLineChart(const std::filesystem::path& path, const LineChart& chart) {
   cv::Mat plot = image(area);
   for (const ChartSeries& s : chart.series) {
     const cv::Point2d offset(area.x, area.y);
+    if (s.markers) {
+      for (std::size_t i = 0; i < s.x.size(); ++i) {
+        if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+        cv::circle(plot, cv::Point(px(s.x[i], s.y[i]) - offset), s.thickness, Bgr(s.colour),
+                   cv::FILLED, cv::LINE_AA);
+      }
+      continue;
+    }
     for (std::size_t i = 1; i < s.x.size(); ++i) {
       if (!std::isfinite(s.y[i - 1]) || !std::isfinite(s.y[i]) || !std::isfinite(s.x[i - 1]) ||
           !std::isfinite(s.x[i]))
@@ -149,8 +123,13 @@ void WriteLineChart(const std::filesystem::path& path, const LineChart& chart) {
   for (auto s = chart.series.rbegin(); s != chart.series.rend(); ++s) {
     if (s->label.empty()) continue;
     const int x = right - TextSize(s->label).width;
-    cv::line(image, {x - 30, 20}, {x - 6, 20}, Bgr(s->colour), s->thickness, cv::LINE_AA);
-    Text(image, s->label, {x, 25});
+    if (s->markers)
+      cv::circle(image, {x - 18, legend_y}, std::max(3, s->thickness), Bgr(s->colour), cv::FILLED,
+                 cv::LINE_AA);
+    else
+      cv::line(image, {x - 30, legend_y}, {x - 6, legend_y}, Bgr(s->colour), s->thickness,
+               cv::LINE_AA);
+    Text(image, s->label, {x, legend_y + 5});
     right = x - 50;
   }
   // Title and axis labels; the y label is drawn sideways into its own strip.
@@ -166,20 +145,22 @@ void WriteLineChart(const std::filesystem::path& path, const LineChart& chart) {
     const cv::Rect target(4, top, strip.cols, std::min(strip.rows, chart.height - top));
     strip(cv::Rect(0, 0, target.width, target.height)).copyTo(image(target));
   }
-  std::vector<unsigned char> png;
-  if (!cv::imencode(".png", image, png)) ThrowFileError(path, "OpenCV could not encode the chart");
-  WriteFileAtomically(path, std::as_bytes(std::span(png)));
+  return FromBgr(image);
 }
 
-void WriteColourMap(const std::filesystem::path& path, const FloatImage& values,
-                    const std::string& title, const std::string& value_label, double pixel_um) {
-  if (values.size() == 0) throw std::invalid_argument("WriteColourMap: empty image");
+void WriteLineChart(const std::filesystem::path& path, const LineChart& chart) {
+  WritePng(path, DrawLineChart(chart));
+}
+
+RgbPicture DrawColourMap(const FloatImage& values, const std::string& title,
+                         const std::string& value_label, double pixel_um) {
+  if (values.size() == 0) throw std::invalid_argument("DrawColourMap: empty image");
   float lo = INFINITY, hi = -INFINITY;
   for (Eigen::Index i = 0; i < values.size(); ++i) {
     if (std::isfinite(values.data()[i]))
       lo = std::min(lo, values.data()[i]), hi = std::max(hi, values.data()[i]);
   }
-  if (!(lo <= hi)) throw std::invalid_argument("WriteColourMap: no finite value");
+  if (!(lo <= hi)) throw std::invalid_argument("DrawColourMap: no finite value");
   if (hi == lo) hi = lo + 1;
   const int rows = static_cast<int>(values.rows()), cols = static_cast<int>(values.cols());
   cv::Mat grey(rows, cols, CV_8UC1), valid(rows, cols, CV_8UC1);
@@ -218,22 +199,14 @@ void WriteColourMap(const std::filesystem::path& path, const FloatImage& values,
   }
   Text(image, value_label, {bx - 6, top - 10});
   // Scale bar: a round length near a fifth of the width.
-  if (pixel_um > 0) {
-    const double width_um = cols * pixel_um;
-    // The largest 1, 2 or 5 × 10^k µm within a quarter of the width.
-    const double decade = std::pow(10.0, std::floor(std::log10(width_um / 4)));
-    double length = decade;
-    for (const double m : {2.0, 5.0})
-      if (m * decade <= width_um / 4) length = m * decade;
-    const int length_px = static_cast<int>(std::lround(length / pixel_um * zoom));
-    const int y = top + colour.rows + 22;
-    cv::line(image, {left, y}, {left + length_px, y}, kInk, 3);
-    Text(image, fmt::format("{:g} um", length), {left + length_px + 8, y + 5});
-  }
+  if (pixel_um > 0) DrawScaleBar(image, {left, top + colour.rows + 22}, cols, pixel_um, zoom);
   Text(image, title, {left, 25}, 0.6);
-  std::vector<unsigned char> png;
-  if (!cv::imencode(".png", image, png)) ThrowFileError(path, "OpenCV could not encode the map");
-  WriteFileAtomically(path, std::as_bytes(std::span(png)));
+  return FromBgr(image);
+}
+
+void WriteColourMap(const std::filesystem::path& path, const FloatImage& values,
+                    const std::string& title, const std::string& value_label, double pixel_um) {
+  WritePng(path, DrawColourMap(values, title, value_label, pixel_um));
 }
 
 }  // namespace semfield

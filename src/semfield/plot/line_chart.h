@@ -10,16 +10,16 @@
 #include <vector>
 
 #include "semfield/core/image.h"
+#include "semfield/plot/picture.h"
 
 namespace semfield {
-
-using Rgb = std::array<std::uint8_t, 3>;
 
 struct ChartSeries {
   std::string label;         // in the legend; none if empty
   std::vector<double> x, y;  // a non-finite y breaks the line
   Rgb colour{31, 119, 180};
-  int thickness = 2;
+  int thickness = 2;     // line width, or the dots' radius
+  bool markers = false;  // dots at the points (a scatter), no line
 };
 
 // A vertical line across the plot at x, labelled at its top (a step, a feature).
@@ -36,14 +36,18 @@ struct LineChart {
   int width = 1200, height = 600;  // px
 };
 
-// Written atomically. The axes span the data (finite points of every series) with a margin.
-// InputError naming the file if it cannot be written; std::invalid_argument for a chart with
-// no finite point or a size under 200 × 150.
+// The axes span the data (finite points of every series) with a margin.
+// std::invalid_argument for a chart with no finite point or a size under 200 × 150.
+RgbPicture DrawLineChart(const LineChart& chart);
+// The same written atomically (InputError naming the file if it cannot be written).
 void WriteLineChart(const std::filesystem::path& path, const LineChart& chart);
 
 // A map of values (a height map) in a perceptually uniform colour scale (viridis) with a
-// labelled colour bar and, when `pixel_um` > 0, a scale bar; non-finite values grey. Atomic.
+// labelled colour bar and, when `pixel_um` > 0, a scale bar; non-finite values grey.
 // std::invalid_argument for an empty image or one with no finite value.
+RgbPicture DrawColourMap(const FloatImage& values, const std::string& title,
+                         const std::string& value_label, double pixel_um);
+// The same written atomically.
 void WriteColourMap(const std::filesystem::path& path, const FloatImage& values,
                     const std::string& title, const std::string& value_label, double pixel_um);
 
