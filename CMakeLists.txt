@@ -12,11 +12,25 @@ endif()
 option(SEMFIELD_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SEMFIELD_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(SEMFIELD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(SEMFIELD_BUILD_PYTHON "Build the Python package (pybind11)" ON)
 set(SEMFIELD_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined")
 # x86-64-v3 = AVX2 + FMA + BMI2 (Haswell / Zen 1 and later): the hash-grid gathers and the
 # MLP are written for 256-bit vectors. Set to "" for a portable build.
 set(SEMFIELD_ARCH "x86-64-v3" CACHE STRING "Value of -march (empty: compiler default)")
 
+if(SEMFIELD_BUILD_PYTHON)
+  # The static libraries go into the extension module too: position-independent code, and
+  # no semantic interposition, so that calls within the library stay direct and inlinable
+  # as in the executables (bench/README.md "Python package" measured the field with it).
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
+  # Debian's interpreter, whose numpy, pytest and matplotlib the package is tested with
+  # (another python3 may come first on PATH).
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+endif()
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(SemfieldFlags)
 include(SemfieldDependencies)
@@ -29,6 +43,9 @@ set(SEMFIELD_MODULE_ORDER core io plot acquisition field physics geometry render
                           pipeline report)
 add_subdirectory(src/semfield)
 add_subdirectory(apps/semfield)
+if(SEMFIELD_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(SEMFIELD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "reconstruct_config.h"
 #include "semfield/core/error.h"
+#include "semfield/pipeline/settings.h"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) { return 0; }
 
@@ -13,10 +13,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   semfield::ReconstructionOptions options;
   options.training.weights = semfield::LossWeights{};
   try {
-    semfield::cli::ApplyConfigText(
-        options, std::string_view(reinterpret_cast<const char*>(data), size), "config.yaml");
+    semfield::ApplyConfigText(options, std::string_view(reinterpret_cast<const char*>(data), size),
+                              "config.yaml");
     options.Check();
-    (void)semfield::cli::DumpConfig(options);
+    (void)semfield::DumpConfig(options);
   } catch (const semfield::InputError&) {
   }
   return 0;

@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gwyddion  # the tests open the height maps with Gwyddion itself
   chromium  # the report page's browser test (headless)
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib  # the Python package
 )
 # Node.js and npm bundle the report's 3D viewer (three.js, web/package.json); Debian's own
 # unless the machine has them already.

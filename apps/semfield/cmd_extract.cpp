@@ -15,6 +15,7 @@
 #include "semfield/io/dataset_fingerprint.h"
 #include "semfield/pipeline/reconstruct.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
+#include "semfield/pipeline/settings.h"
 #include "stages.h"
 
 namespace semfield::cli {

@@ -7,8 +7,8 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
-#include "reconstruct_config.h"
 #include "semfield/pipeline/reconstruct.h"
+#include "semfield/pipeline/settings.h"
 #include "semfield/report/report.h"
 #include "stages.h"
 
@@ -38,15 +38,6 @@ class ProgressLog : public ReconstructionObserver {
 };
 
 }  // namespace
-
-ReconstructionOptions ReconstructionSettings(const Dataset& dataset, const std::string& config,
-                                             const std::vector<std::string>& overrides) {
-  ReconstructionOptions options;
-  options.training.weights = options.training.WeightsFor(dataset.manifest.specimen);
-  if (!config.empty()) ApplyConfigFile(options, config);
-  for (const std::string& o : overrides) ApplyOverride(options, o);
-  return options;
-}
 
 int ReconstructWithProgress(const Dataset& dataset, ReconstructionOptions& options,
                             const std::string& output) {

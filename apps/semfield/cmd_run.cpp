@@ -18,6 +18,7 @@
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/output_folder.h"
+#include "semfield/pipeline/settings.h"
 #include "stages.h"
 
 namespace semfield::cli {

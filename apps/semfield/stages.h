@@ -16,10 +16,6 @@ void CoarseDatasetInto(const std::string& input, const std::string& output,
                        const CoarseOptions& options, bool overwrite);
 void AddCoarseOptions(CLI::App* cmd, CoarseOptions& options);
 
-// `semfield reconstruct`'s settings: the specimen class's weights, then the config file, then
-// key=value overrides.
-ReconstructionOptions ReconstructionSettings(const Dataset& dataset, const std::string& config,
-                                             const std::vector<std::string>& overrides);
 // Reconstruct with progress lines, then the report (OUT/report); Ctrl-C or SIGTERM stops at a
 // checkpoint. Returns the exit status (128 + signal when stopped).
 int ReconstructWithProgress(const Dataset& dataset, ReconstructionOptions& options,

@@ -16,6 +16,7 @@
 #include "semfield/io/output_folder.h"
 #include "semfield/mesh/mesh_ops.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
+#include "semfield/pipeline/settings.h"
 
 namespace semfield {
 namespace {
@@ -145,6 +146,19 @@ TriangleMesh ExtractMesh(const ReconstructionOptions& options, const Model& mode
   }
   summary.triangles = mesh.triangles.size();
   return mesh;
+}
+
+// The training box, within `region` (scene units) if given.
+SceneBox TrainingRegion(const TrainingScene& scene, const std::optional<SceneBox>& region) {
+  SceneBox box = scene.training_box;
+  if (region) {
+    const SceneBox r = scene.frame.ToTraining(*region);
+    box.lo = box.lo.cwiseMax(r.lo);
+    box.hi = box.hi.cwiseMin(r.hi);
+    if (!(box.lo.array() < box.hi.array()).all())
+      ThrowSettingError("region", "does not overlap the reconstruction's scene box");
+  }
+  return box;
 }
 
 // Every view's maps, each compressed and written while the next one renders. `surface`: the
@@ -340,19 +354,94 @@ TriangleMesh ExtractFromCheckpoint(const ReconstructionOptions& options, const D
   const fs::path checkpoint = ResumeNewest(dataset, options, output, model, trainer);
   spdlog::info("the field of {} at step {}", checkpoint.string(), trainer->step());
   const TrainingScene& scene = model->scene();
-  SceneBox box = scene.training_box;
-  if (region) {
-    const SceneBox r = scene.frame.ToTraining(*region);
-    box.lo = box.lo.cwiseMax(r.lo);
-    box.hi = box.hi.cwiseMin(r.hi);
-    if (!(box.lo.array() < box.hi.array()).all())
-      ThrowSettingError("region", "does not overlap the reconstruction's scene box");
-  }
+  SceneBox box = TrainingRegion(scene, region);
   ReconstructionSummary local;
   ReconstructionSummary& s = summary ? *summary : local;
   s.start_step = s.end_step = trainer->step();
   s.total_steps = options.training.steps;
   TriangleMesh mesh = ExtractMesh(options, *model, s, &box);
+  TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
+  return mesh;
+}
+
+std::unique_ptr<TrainedModel> TrainedModel::Load(const fs::path& output) {
+  std::string made_from;
+  const std::optional<DatasetFingerprint> recorded = ReadDatasetRecord(output, &made_from);
+  if (!recorded)
+    ThrowFileError(output / "dataset.json",
+                   "not found: not the output folder of semfield reconstruct");
+  std::unique_ptr<TrainedModel> t(new TrainedModel);
+  t->dataset_ = std::make_unique<Dataset>(ReadDataset(made_from));
+  const std::vector<std::string> differences = recorded->Differences(
+      DatasetFingerprint::Of(*t->dataset_), "the result's", made_from + "'s now");
+  if (!differences.empty())
+    ThrowFileError(
+        output, "was made from " + made_from + ", which has changed since: " + differences.front());
+  if (!fs::exists(output / "config.yaml"))
+    ThrowFileError(output / "config.yaml", "not found: the run's settings are needed");
+  t->options_ = ReconstructionSettings(*t->dataset_, (output / "config.yaml").string(), {});
+  t->model_ = std::make_unique<Model>(*t->dataset_, t->options_.training);
+  t->trainer_ = std::make_unique<Trainer>(*t->model_, t->options_.training);
+  ResumeNewest(*t->dataset_, t->options_, output, t->model_, t->trainer_);
+  return t;
+}
+
+TrainedModel::~TrainedModel() = default;
+
+int TrainedModel::step() const { return trainer_->step(); }
+
+void TrainedModel::EvaluateSdf(
+    const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& points,
+    Eigen::VectorXd* values,
+    Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>* gradients) const {
+  const TrainingFrame& frame = model_->scene().frame;
+  const Eigen::Index n = points.rows();
+  std::vector<float> x(3 * n), f(n), g(gradients ? 3 * n : 0);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = frame.ToTraining(points.row(i).transpose());
+    for (int k = 0; k < 3; ++k) x[3 * i + k] = static_cast<float>(p[k]);
+  }
+  if (gradients)
+    model_->field().ForwardWithGradient(x.data(), n, f.data(), g.data());
+  else
+    model_->field().Forward(x.data(), n, f.data());
+  // f is a distance in training units; its gradient is unitless under the uniform scaling.
+  if (values) {
+    values->resize(n);
+    for (Eigen::Index i = 0; i < n; ++i) (*values)[i] = f[i] / frame.scale;
+  }
+  if (gradients) {
+    gradients->resize(n, 3);
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) (*gradients)(i, k) = g[3 * i + k];
+  }
+}
+
+ViewMaps TrainedModel::RenderView(int view, int stride) const {
+  if (view < 0 || view >= static_cast<int>(dataset_->views.size()))
+    ThrowSettingError("view",
+                      fmt::format("{} is not a view (0…{})", view, dataset_->views.size() - 1));
+  if (stride < 1) ThrowSettingError("stride", "must be at least 1");
+  if (!surface_) {
+    ReconstructionSummary summary;
+    surface_ =
+        std::make_unique<RayCaster>(semfield::ExtractMesh(options_, *model_, summary), false);
+  }
+  const ViewMapOptions map_options{.stride = stride,
+                                   .shadow_mask = options_.training.shadow_mask,
+                                   .shadow_alpha = trainer_->weights().shadow_alpha};
+  return model_->RenderViewMaps(view, map_options, surface_.get());
+}
+
+TriangleMesh TrainedModel::ExtractMesh(int resolution,
+                                       const std::optional<SceneBox>& region) const {
+  ReconstructionOptions options = options_;
+  if (resolution > 0) options.extract.resolution = resolution;
+  options.Check();
+  const TrainingScene& scene = model_->scene();
+  SceneBox box = TrainingRegion(scene, region);
+  ReconstructionSummary summary;
+  TriangleMesh mesh = semfield::ExtractMesh(options, *model_, summary, &box);
   TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
   return mesh;
 }

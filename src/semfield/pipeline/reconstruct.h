@@ -6,12 +6,15 @@
 // into the output folder (docs/reconstruction.md lists them).
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
 #include "semfield/core/memory_budget.h"
+#include "semfield/geometry/ray_caster.h"
 #include "semfield/io/dataset.h"
 #include "semfield/mesh/extract.h"
+#include "semfield/train/model.h"
 #include "semfield/train/trainer.h"
 #include "semfield/train/training_options.h"
 
@@ -102,6 +105,42 @@ TriangleMesh ExtractFromCheckpoint(const ReconstructionOptions& options, const D
                                    const std::filesystem::path& output,
                                    const std::optional<SceneBox>& region = std::nullopt,
                                    ReconstructionSummary* summary = nullptr);
+
+// A result folder's trained model again, for looking into it (the Python package's
+// semfield.Model): the dataset the folder's dataset.json names (refused if it has changed),
+// the settings of its config.yaml, and the field, s and Φ of its newest complete checkpoint.
+class TrainedModel {
+ public:
+  // InputError naming the file for a folder without dataset.json, config.yaml or a complete
+  // checkpoint, or whose dataset differs from the one it was made from.
+  static std::unique_ptr<TrainedModel> Load(const std::filesystem::path& output);
+  ~TrainedModel();
+
+  const Dataset& dataset() const { return *dataset_; }
+  const ReconstructionOptions& options() const { return options_; }
+  const Model& model() const { return *model_; }
+  int step() const;  // the checkpoint's
+
+  // f and ∇f at points in scene units (rows of x, y, z), in scene units.
+  void EvaluateSdf(const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& points,
+                   Eigen::VectorXd* values,
+                   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>* gradients) const;
+  // A view's maps (0-based view) at every `stride`-th pixel, as the run writes them: each
+  // ray composited near where it meets the extracted surface (kSurfaceWindowSteps), the
+  // surface extracted at the run's resolution on the first call.
+  ViewMaps RenderView(int view, int stride) const;
+  // The zero level set at `resolution` (the run's own if 0), inside `region` (scene units)
+  // if given, components no view sees dropped as the run did; scene units.
+  TriangleMesh ExtractMesh(int resolution, const std::optional<SceneBox>& region) const;
+
+ private:
+  TrainedModel() = default;
+  std::unique_ptr<Dataset> dataset_;
+  ReconstructionOptions options_;
+  std::unique_ptr<Model> model_;
+  std::unique_ptr<Trainer> trainer_;
+  mutable std::unique_ptr<RayCaster> surface_;  // training coordinates; RenderView's
+};
 
 // Whether `output` holds a complete checkpoint that `resume` could continue from.
 bool HasResumableCheckpoint(const std::filesystem::path& output);

@@ -107,6 +107,8 @@ RgbPicture DrawPictureGrid(const PictureGrid& grid) {
     if (bgr.cols != cw || bgr.rows != ch)
       cv::resize(bgr, bgr, {cw, ch}, 0, 0, cw > cell.width ? cv::INTER_NEAREST : cv::INTER_AREA);
     bgr.copyTo(image(target));
+    // A hairline frame, so that a white picture (a mask) keeps its edge on the page.
+    cv::rectangle(image, target, kGrid, 1);
     if (i < grid.cell_labels.size() && !grid.cell_labels[i].empty()) {
       const cv::Size size = TextSize(grid.cell_labels[i]);
       cv::rectangle(image, cv::Rect(target.x, target.y, size.width + 12, size.height + 12), kPaper,

@@ -1,14 +1,16 @@
 #pragma once
-// The settings of `semfield reconstruct` as dotted keys (train.steps, loss.bse, ...), read
-// from a YAML file and from key=value overrides, bound to ReconstructionOptions. Values are
-// parsed here; their ranges are checked by ReconstructionOptions::Check.
+// The settings of a reconstruction as dotted keys (train.steps, loss.bse, ...), read from a
+// YAML file and from key=value overrides, bound to ReconstructionOptions: the CLI's
+// `semfield reconstruct` and the Python package's `semfield.reconstruct` share them. Values
+// are parsed here; their ranges are checked by ReconstructionOptions::Check.
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "semfield/pipeline/reconstruct.h"
 
-namespace semfield::cli {
+namespace semfield {
 
 // options.training.weights must be set (the dataset's class defaults) before binding.
 // Nested maps are flattened to dotted keys. Unknown keys and unreadable values are
@@ -22,4 +24,9 @@ void ApplyOverride(ReconstructionOptions& options, const std::string& assignment
 // Every key with its current value, as YAML (written next to the results).
 std::string DumpConfig(ReconstructionOptions& options);
 
-}  // namespace semfield::cli
+// A dataset's settings: its specimen class's loss weights, then the YAML file `config` (none
+// if empty), then the "key=value" `overrides` in order.
+ReconstructionOptions ReconstructionSettings(const Dataset& dataset, const std::string& config,
+                                             const std::vector<std::string>& overrides);
+
+}  // namespace semfield

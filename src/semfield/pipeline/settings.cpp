@@ -1,4 +1,4 @@
-#include "reconstruct_config.h"
+#include "semfield/pipeline/settings.h"
 
 #include <charconv>
 #include <functional>
@@ -11,7 +11,7 @@
 #include "semfield/core/error.h"
 #include "semfield/io/yaml_file.h"
 
-namespace semfield::cli {
+namespace semfield {
 namespace {
 
 struct Entry {
@@ -237,4 +237,13 @@ std::string DumpConfig(ReconstructionOptions& config) {
   return out.str();
 }
 
-}  // namespace semfield::cli
+ReconstructionOptions ReconstructionSettings(const Dataset& dataset, const std::string& config,
+                                             const std::vector<std::string>& overrides) {
+  ReconstructionOptions options;
+  options.training.weights = options.training.WeightsFor(dataset.manifest.specimen);
+  if (!config.empty()) ApplyConfigFile(options, config);
+  for (const std::string& o : overrides) ApplyOverride(options, o);
+  return options;
+}
+
+}  // namespace semfield

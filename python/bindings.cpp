@@ -1,0 +1,479 @@
+// semfield._semfield: the library for Python (pybind11). semfield/__init__.py wraps it with
+// the keyword forms and docstrings users see; this file binds the calls and converts:
+// images and maps to numpy arrays (views into the library's memory where the layout allows,
+// kept alive by their owner), JSON documents to dicts, InputError to semfield.InputError.
+// Long calls release the GIL; the reconstruction's observer takes it back to report progress
+// and to let Ctrl-C (KeyboardInterrupt) stop the run with a checkpoint.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "semfield/acquisition/import.h"
+#include "semfield/acquisition/vendor_metadata.h"
+#include "semfield/acquisition/vendor_tiffs.h"
+#include "semfield/core/error.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/dataset_fingerprint.h"
+#include "semfield/io/output_folder.h"
+#include "semfield/pipeline/evaluation.h"
+#include "semfield/pipeline/reconstruct.h"
+#include "semfield/pipeline/settings.h"
+#include "semfield/report/report.h"
+#include "semfield/sim/simulate.h"
+#include "semfield/sim/specimens.h"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+
+namespace semfield {
+namespace {
+
+py::object ToPython(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+
+// A row-major image as a numpy array over its memory, alive as long as `owner`.
+template <typename Image>
+py::array ArrayOf(const Image& image, py::handle owner) {
+  using T = typename Image::Scalar;
+  return py::array_t<T>(
+      {image.rows(), image.cols()},
+      {static_cast<py::ssize_t>(image.cols() * sizeof(T)), static_cast<py::ssize_t>(sizeof(T))},
+      image.data(), owner);
+}
+
+// K images of one size as a (K, H, W) array (a copy: they are separate allocations).
+py::array_t<float> Stacked(const std::vector<FloatImage>& images) {
+  if (images.empty()) return py::array_t<float>(std::vector<py::ssize_t>{0, 0, 0});
+  const auto H = images[0].rows(), W = images[0].cols();
+  py::array_t<float> out({static_cast<py::ssize_t>(images.size()), static_cast<py::ssize_t>(H),
+                          static_cast<py::ssize_t>(W)});
+  for (std::size_t k = 0; k < images.size(); ++k)
+    std::copy(images[k].data(), images[k].data() + H * W, out.mutable_data() + k * H * W);
+  return out;
+}
+
+py::dict MapsDict(const ViewMaps& maps) {
+  const auto H = maps.z_depth.rows(), W = maps.z_depth.cols();
+  py::array_t<float> normal(
+      {static_cast<py::ssize_t>(H), static_cast<py::ssize_t>(W), static_cast<py::ssize_t>(3)});
+  for (Eigen::Index i = 0; i < H * W; ++i)
+    for (int k = 0; k < 3; ++k) normal.mutable_data()[3 * i + k] = maps.normal[k].data()[i];
+  py::dict d;
+  d["view"] = maps.index;
+  d["depth"] = py::array_t<float>({H, W}, maps.z_depth.data());
+  d["opacity"] = py::array_t<float>({H, W}, maps.opacity.data());
+  d["normal"] = normal;
+  d["bse_predicted"] = Stacked(maps.predicted);
+  d["psi"] = Stacked(maps.shadow);
+  d["mask"] = Stacked(maps.mask);
+  return d;
+}
+
+py::dict ManifestDict(const Manifest& m) {
+  py::dict d;
+  d["name"] = m.name;
+  d["projection"] = std::string(ToString(m.projection));
+  d["pixel_size_um"] = m.pixel_size_um ? py::cast(*m.pixel_size_um) : py::none();
+  d["um_per_unit"] = m.um_per_unit ? py::cast(*m.um_per_unit) : py::none();
+  d["detector"] = std::string(ToString(m.detector));
+  d["segment_azimuths_deg"] = m.segment_azimuths_deg;
+  d["specimen"] = std::string(ToString(m.specimen));
+  d["se_images"] = m.se_images;
+  d["truth"] = m.truth ? py::cast(*m.truth) : py::none();
+  return d;
+}
+
+// Progress to a Python callable and stops from it or from Ctrl-C, called from the thread
+// that runs Reconstruct (which holds no GIL).
+class PythonObserver : public ReconstructionObserver {
+ public:
+  explicit PythonObserver(py::object callback) : callback_(std::move(callback)) {}
+
+  void OnProgress(const ReconstructionProgress& p) override {
+    if (callback_.is_none() || error_) return;
+    py::gil_scoped_acquire gil;
+    py::dict d;
+    d["step"] = p.step;
+    d["total_steps"] = p.total_steps;
+    d["elapsed_seconds"] = p.elapsed_seconds;
+    d["eta_seconds"] = p.eta_seconds;
+    d["samples_per_second"] = p.samples_per_second;
+    const StepStats& s = *p.last;
+    d["losses"] =
+        py::dict(py::arg("loss") = s.loss, py::arg("depth") = s.depth,
+                 py::arg("eikonal") = s.eikonal, py::arg("sparse") = s.sparse,
+                 py::arg("bse") = s.bse, py::arg("reg") = s.reg, py::arg("solid") = s.solid);
+    d["s"] = s.s;
+    try {
+      stop_by_callback_ |= py::bool_(callback_(d));
+    } catch (py::error_already_set& e) {
+      error_.emplace(std::move(e));  // re-raised once the run has stopped with a checkpoint
+    }
+  }
+
+  bool StopRequested() override {
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) {
+      interrupted_ = true;
+      PyErr_Clear();
+    }
+    return interrupted_ || stop_by_callback_ || error_.has_value();
+  }
+
+  bool interrupted() const { return interrupted_; }
+  std::optional<py::error_already_set>& error() { return error_; }
+
+ private:
+  py::object callback_;
+  bool stop_by_callback_ = false, interrupted_ = false;
+  std::optional<py::error_already_set> error_;
+};
+
+py::dict SummaryDict(const ReconstructionSummary& s, const fs::path& output,
+                     const std::optional<fs::path>& report) {
+  py::dict d;
+  d["finished"] = s.termination == ReconstructionSummary::Termination::kFinished;
+  d["stopped_in"] =
+      s.termination == ReconstructionSummary::Termination::kFinished
+          ? py::none()
+          : py::cast(s.stopped_in == ReconstructionSummary::Phase::kTraining     ? "training"
+                     : s.stopped_in == ReconstructionSummary::Phase::kExtraction ? "extraction"
+                                                                                 : "view maps");
+  d["start_step"] = s.start_step;
+  d["steps"] = s.end_step;
+  d["total_steps"] = s.total_steps;
+  d["samples"] = s.samples;
+  d["training_seconds"] = s.training_seconds;
+  d["seconds"] = s.seconds;
+  d["triangles"] = s.triangles;
+  d["output"] = output;
+  d["mesh"] = d["finished"].cast<bool>() ? py::cast(output / "mesh.ply") : py::none();
+  d["report"] = report ? py::cast(*report) : py::none();
+  d["brief"] = s.BriefReport();
+  return d;
+}
+
+py::dict ReconstructForPython(const fs::path& dataset_path, const fs::path& output,
+                              const std::vector<std::string>& overrides, const std::string& config,
+                              py::object callback, bool resume, bool overwrite, bool report) {
+  std::optional<Dataset> dataset;
+  ReconstructionOptions options;
+  {
+    py::gil_scoped_release release;
+    dataset.emplace(ReadDataset(dataset_path));
+    options = ReconstructionSettings(*dataset, config, overrides);
+    options.resume = resume;
+    options.overwrite = overwrite;
+    options.settings_record = DumpConfig(options);
+  }
+  PythonObserver observer(std::move(callback));
+  ReconstructionSummary summary;
+  std::optional<fs::path> page;
+  {
+    py::gil_scoped_release release;
+    summary = Reconstruct(options, *dataset, output, &observer);
+    if (summary.termination == ReconstructionSummary::Termination::kFinished && report)
+      page = WriteReport(output, *dataset).page;
+  }
+  if (observer.error()) throw std::move(*observer.error());
+  if (observer.interrupted()) {
+    PyErr_SetNone(PyExc_KeyboardInterrupt);  // after the checkpoint, as Ctrl-C in the CLI
+    throw py::error_already_set();
+  }
+  return SummaryDict(summary, output, page);
+}
+
+}  // namespace
+}  // namespace semfield
+
+PYBIND11_MODULE(_semfield, m) {
+  using namespace semfield;
+  m.doc() = "semfield's C++ library (see the semfield package for the documented API)";
+  static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      input_error(e.what());
+    }
+  });
+
+  py::class_<Camera>(m, "Camera")
+      .def_property_readonly("projection",
+                             [](const Camera& c) { return std::string(ToString(c.projection())); })
+      .def_property_readonly("K", [](const Camera& c) { return Eigen::Matrix3d(c.K()); })
+      .def_property_readonly("R", [](const Camera& c) { return Eigen::Matrix3d(c.R()); })
+      .def_property_readonly("t", [](const Camera& c) { return Eigen::Vector3d(c.t()); })
+      .def_property_readonly("width", &Camera::width)
+      .def_property_readonly("height", &Camera::height)
+      .def_property_readonly("view_direction",
+                             [](const Camera& c) { return Eigen::Vector3d(c.ViewDirection()); })
+      .def("project", [](const Camera& c, const Eigen::Vector3d& p) { return c.Project(p); });
+
+  py::class_<View>(m, "View")
+      .def_readonly("index", &View::index)
+      .def_readonly("camera", &View::camera)
+      .def_property_readonly("has_bse", &View::HasBse)
+      .def_property_readonly("has_depth", &View::HasDepth)
+      .def_property_readonly(
+          "depth", [](py::object self) { return ArrayOf(self.cast<View&>().depth, self); })
+      .def_property_readonly(
+          "confidence",
+          [](py::object self) { return ArrayOf(self.cast<View&>().confidence, self); })
+      .def_property_readonly("segments",
+                             [](py::object self) {
+                               py::list out;
+                               for (const ByteImage& s : self.cast<View&>().segments)
+                                 out.append(ArrayOf(s, self));
+                               return out;
+                             })
+      .def_property_readonly("se", [](py::object self) -> py::object {
+        const View& v = self.cast<View&>();
+        return v.se ? py::object(ArrayOf(*v.se, self)) : py::none();
+      });
+
+  py::class_<Dataset, std::shared_ptr<Dataset>>(m, "Dataset")
+      .def_readonly("root", &Dataset::root)
+      .def_property_readonly("manifest", [](const Dataset& d) { return ManifestDict(d.manifest); })
+      .def_property_readonly(
+          "views",
+          [](py::object self) {
+            py::list out;
+            for (View& v : self.cast<Dataset&>().views)
+              out.append(py::cast(&v, py::return_value_policy::reference_internal, self));
+            return out;
+          })
+      .def_property_readonly("width", &Dataset::Width)
+      .def_property_readonly("height", &Dataset::Height)
+      .def_property_readonly("segment_count", &Dataset::SegmentCount)
+      .def("__len__", [](const Dataset& d) { return d.views.size(); });
+
+  m.def(
+      "read_dataset",
+      [](const fs::path& path) {
+        py::gil_scoped_release release;
+        return std::make_shared<Dataset>(ReadDataset(path));
+      },
+      py::arg("path"));
+
+  m.def(
+      "simulate",
+      [](const fs::path& output, const std::string& specimen, int width, int height,
+         double tilt_min, double tilt_max, double tilt_step, int shadow_rays, bool se,
+         std::uint64_t seed, bool overwrite, bool single_axis_stage, const std::string& tiff) {
+        SimulationOptions options;
+        options.stage.single_axis = single_axis_stage;
+        std::optional<VendorTiffOptions> tiffs;
+        if (!tiff.empty()) {
+          tiffs.emplace();
+          tiffs->vendor = ParseEnum<Vendor>(tiff);
+          if (!single_axis_stage)
+            ThrowSettingError("tiff", "vendor TIFFs need single_axis_stage=True");
+        }
+        options.width = width;
+        options.height = height;
+        options.stage.tilt_min_deg = tilt_min;
+        options.stage.tilt_max_deg = tilt_max;
+        options.stage.tilt_step_deg = tilt_step;
+        options.shadow_rays_per_segment = shadow_rays;
+        options.se_images = se;
+        options.seed = seed;
+        const ProceduralSpecimen kind = ParseEnum<ProceduralSpecimen>(specimen);
+        options.name = std::string(ToString(kind));
+        options.specimen_class = ClassOf(kind);
+        options.Check();
+        py::gil_scoped_release release;
+        const TriangleMesh mesh = MakeSpecimen(kind, {});
+        OutputFolder folder(output, "simulate");
+        folder.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "truth", "tiff"},
+                          overwrite);
+        const SimulationSummary s = Simulate(mesh, options, output);
+        if (tiffs) {
+          tiffs->pixel_size_um = s.pixel_size_um;
+          WriteVendorTiffs(ReadDataset(output), *tiffs, output / "tiff");
+        }
+        return std::make_pair(s.views, s.pixel_size_um);
+      },
+      py::arg("output"), py::arg("specimen"), py::arg("width"), py::arg("height"),
+      py::arg("tilt_min"), py::arg("tilt_max"), py::arg("tilt_step"), py::arg("shadow_rays"),
+      py::arg("se"), py::arg("seed"), py::arg("overwrite"), py::arg("single_axis_stage"),
+      py::arg("tiff"));
+
+  m.def(
+      "import_tiffs",
+      [](const fs::path& folder, const fs::path& output, const std::string& detector,
+         const std::vector<double>& azimuths, const std::string& projection,
+         const std::string& views_csv, const std::string& specimen_class, const std::string& name,
+         bool overwrite) {
+        ImportOptions options;
+        if (!detector.empty()) options.detector = ParseEnum<DetectorType>(detector);
+        options.segment_azimuths_deg = azimuths;
+        options.projection = ParseEnum<Projection>(projection);
+        if (!views_csv.empty()) options.views_csv = views_csv;
+        if (!specimen_class.empty()) options.specimen = ParseEnum<SpecimenClass>(specimen_class);
+        options.name = name;
+        options.overwrite = overwrite;
+        ImportSummary summary;
+        {
+          py::gil_scoped_release release;
+          summary = ImportAcquisition(folder, options, output);
+        }
+        py::dict d;
+        d["views"] = summary.views;
+        d["pixel_size_um"] = summary.pixel_size_um;
+        d["width"] = summary.width;
+        d["height"] = summary.height;
+        d["detector"] = std::string(ToString(summary.detector));
+        d["se_images"] = summary.se_images;
+        d["coarse_depth"] = summary.coarse_depth;
+        d["assumptions"] = summary.assumptions;
+        py::list files;
+        for (const ImportedFile& f : summary.files)
+          files.append(py::dict(py::arg("path") = f.path, py::arg("vendor") = f.vendor,
+                                py::arg("view") = f.view));
+        d["files"] = files;
+        return d;
+      },
+      py::arg("folder"), py::arg("output"), py::arg("detector"), py::arg("azimuths"),
+      py::arg("projection"), py::arg("views_csv"), py::arg("specimen_class"), py::arg("name"),
+      py::arg("overwrite"));
+
+  m.def("reconstruct", &ReconstructForPython, py::arg("dataset"), py::arg("output"),
+        py::arg("overrides"), py::arg("config"), py::arg("callback"), py::arg("resume"),
+        py::arg("overwrite"), py::arg("report"));
+
+  m.def(
+      "evaluate",
+      [](const fs::path& result, const fs::path& truth, const std::string& mesh, int samples,
+         double fscore_threshold, bool align) {
+        EvaluationOptions options;
+        options.mesh = mesh;
+        options.surface.samples = samples;
+        options.surface.fscore_threshold = fscore_threshold;
+        options.align = align;
+        nlohmann::json metrics;
+        {
+          py::gil_scoped_release release;
+          metrics = EvaluateResult(result, truth, options);
+        }
+        return ToPython(metrics);
+      },
+      py::arg("result"), py::arg("truth"), py::arg("mesh"), py::arg("samples"),
+      py::arg("fscore_threshold"), py::arg("align"));
+
+  m.def(
+      "report",
+      [](const fs::path& result, const std::vector<int>& views,
+         const std::vector<fs::path>& compare) {
+        py::gil_scoped_release release;
+        std::string made_from;
+        if (!ReadDatasetRecord(result, &made_from))
+          ThrowFileError(result / "dataset.json", "not found: not the output of a reconstruction");
+        const Dataset dataset = ReadDataset(made_from);
+        ReportOptions options;
+        options.views = views;
+        options.compare = compare;
+        return WriteReport(result, dataset, options).page;
+      },
+      py::arg("result"), py::arg("views"), py::arg("compare"));
+
+  m.def("default_settings", [](const std::string& specimen) {
+    ReconstructionOptions options;
+    options.training.weights = options.training.WeightsFor(ParseEnum<SpecimenClass>(specimen));
+    return DumpConfig(options);
+  });
+
+  using Points = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  py::class_<TrainedModel>(m, "TrainedModel")
+      .def_static(
+          "load",
+          [](const fs::path& output) {
+            py::gil_scoped_release release;
+            return TrainedModel::Load(output);
+          },
+          py::arg("output"))
+      .def_property_readonly("step", &TrainedModel::step)
+      .def_property_readonly(
+          "dataset", [](const TrainedModel& t) { return std::make_shared<Dataset>(t.dataset()); })
+      .def(
+          "sdf",
+          [](const TrainedModel& t, const Points& points) {
+            Eigen::VectorXd values;
+            py::gil_scoped_release release;
+            t.EvaluateSdf(points, &values, nullptr);
+            return values;
+          },
+          py::arg("points"))
+      .def(
+          "sdf_and_gradient",
+          [](const TrainedModel& t, const Points& points) {
+            Eigen::VectorXd values;
+            Points gradients;
+            {
+              py::gil_scoped_release release;
+              t.EvaluateSdf(points, &values, &gradients);
+            }
+            return std::make_pair(values, gradients);
+          },
+          py::arg("points"))
+      .def(
+          "render_view",
+          [](const TrainedModel& t, int view, int stride) {
+            ViewMaps maps;
+            {
+              py::gil_scoped_release release;
+              maps = t.RenderView(view, stride);
+            }
+            return MapsDict(maps);
+          },
+          py::arg("view"), py::arg("stride"))
+      .def(
+          "extract_mesh",
+          [](const TrainedModel& t, int resolution, std::optional<std::vector<double>> region) {
+            std::optional<SceneBox> box;
+            if (region) {
+              if (region->size() != 6)
+                ThrowSettingError("region", "needs (xmin, ymin, zmin, xmax, ymax, zmax)");
+              box = SceneBox{{(*region)[0], (*region)[1], (*region)[2]},
+                             {(*region)[3], (*region)[4], (*region)[5]}};
+            }
+            TriangleMesh mesh;
+            {
+              py::gil_scoped_release release;
+              mesh = t.ExtractMesh(resolution, box);
+            }
+            Points vertices(mesh.vertices.size(), 3);
+            Eigen::Matrix<std::int32_t, Eigen::Dynamic, 3, Eigen::RowMajor> triangles(
+                mesh.triangles.size(), 3);
+            for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+              vertices.row(i) = mesh.vertices[i].transpose();
+            for (std::size_t i = 0; i < mesh.triangles.size(); ++i)
+              triangles.row(i) = mesh.triangles[i].transpose();
+            return std::make_pair(vertices, triangles);
+          },
+          py::arg("resolution"), py::arg("region"))
+      .def_property_readonly("detector", [](const TrainedModel& t) {
+        const BseParameters p = t.model().bse_parameters();
+        const BseForwardModel& bse = t.model().bse_model();
+        std::vector<double> azimuths;
+        for (int i = 0; i < bse.SegmentCount(); ++i)
+          azimuths.push_back(bse.AzimuthRad(i) * 180 / 3.14159265358979323846);
+        py::dict d;
+        d["c"] = p.c;
+        d["d"] = p.d;
+        d["e"] = p.e;
+        d["p"] = std::vector<double>(p.p.begin(), p.p.end());
+        d["segment_azimuths_deg"] = azimuths;
+        return d;
+      });
+}

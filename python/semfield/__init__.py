@@ -1,0 +1,232 @@
+"""semfield: 3D surfaces of SEM specimens from tilt series with a segmented BSE detector.
+
+The C++ library's calls, from Python: read a dataset (its images and coarse depth as
+numpy arrays over the library's memory), simulate one with ground truth, reconstruct it
+with NFH-SEM (the same dotted settings as ``semfield reconstruct``), look into the trained
+field (SDF and gradient, rendered views, meshes at any resolution, the learned detector
+model), score a result against a simulation's truth, and draw the report.
+
+Errors in the input arrive as :class:`InputError` (a ``ValueError``) with the message the
+command line prints, naming the file or the setting. Long calls release the GIL.
+
+Example::
+
+    import semfield
+    data = semfield.read_dataset("demo/terrace")
+    result = semfield.reconstruct(data.root, "out", {"train.steps": 500},
+                                  callback=lambda p: print(p["step"], p["losses"]["loss"]))
+    model = semfield.Model.load("out")
+    values = model.sdf([[0.0, 0.0, 1.0]])
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _semfield
+from ._semfield import Camera, Dataset, InputError, View
+
+__all__ = [
+    "Camera",
+    "Dataset",
+    "InputError",
+    "Model",
+    "View",
+    "default_settings",
+    "evaluate",
+    "import_tiffs",
+    "read_dataset",
+    "reconstruct",
+    "report",
+    "simulate",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def read_dataset(path: PathLike) -> Dataset:
+    """Reads and validates a dataset in the NFH-SEM layout (SPEC §2).
+
+    Each view's ``depth``, ``confidence``, ``segments`` (one uint8 image per detector
+    segment) and ``se`` are numpy arrays over the dataset's own memory (no copies); they
+    stay valid while the dataset or the array is referenced. ``camera`` gives K, R, t.
+    Raises InputError naming the file for missing or corrupt files.
+    """
+    return _semfield.read_dataset(os.fspath(path))
+
+
+def simulate(
+    output: PathLike,
+    specimen: str = "terrace",
+    size: Sequence[int] = (256, 192),
+    tilt_range: Sequence[float] = (-45.0, 45.0),
+    tilt_step: float = 5.0,
+    shadow_rays: int = 64,
+    se: bool = True,
+    seed: int = 1,
+    overwrite: bool = False,
+    single_axis_stage: bool = False,
+    tiff: Optional[str] = None,
+) -> dict:
+    """Simulates a procedural specimen (terrace, woodpile, pollen, sic) with ground truth
+    into ``output`` (SPEC §9), as ``semfield simulate`` does; returns the views written
+    and the pixel size in µm. ``tiff`` ("zeiss", "fei", "tescan", "hitachi", "jeol", with
+    ``single_axis_stage=True``) also writes the acquisition as that microscope's files
+    into ``output/tiff``, for :func:`import_tiffs`."""
+    views, pixel = _semfield.simulate(
+        os.fspath(output), specimen, int(size[0]), int(size[1]), float(tilt_range[0]),
+        float(tilt_range[1]), float(tilt_step), int(shadow_rays), bool(se), int(seed),
+        bool(overwrite), bool(single_axis_stage), tiff or "")
+    return {"views": views, "pixel_size_um": pixel, "path": os.fspath(output)}
+
+
+def import_tiffs(
+    folder: PathLike,
+    output: PathLike,
+    detector: Optional[str] = None,
+    azimuths: Sequence[float] = (),
+    projection: str = "orthographic",
+    views_csv: Optional[PathLike] = None,
+    specimen_class: Optional[str] = None,
+    name: str = "",
+    overwrite: bool = False,
+) -> dict:
+    """A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN, Hitachi, JEOL metadata;
+    ``views.csv`` for what is missing) to a dataset with nominal cameras, as
+    ``semfield import`` does (docs/import.md); returns what was read and assumed."""
+    return _semfield.import_tiffs(
+        os.fspath(folder), os.fspath(output), detector or "", [float(a) for a in azimuths],
+        projection, os.fspath(views_csv) if views_csv is not None else "", specimen_class or "",
+        name, bool(overwrite))
+
+
+def _overrides(settings: Optional[Mapping[str, Any]], keywords: Mapping[str, Any]) -> list[str]:
+    """Dotted settings as the CLI's key=value list: a mapping {"train.steps": 500} and
+    keywords with "__" for the dot (train__steps=500)."""
+    merged: dict[str, Any] = dict(settings or {})
+    for key, value in keywords.items():
+        merged[key.replace("__", ".")] = value
+    out = []
+    for key, value in merged.items():
+        if isinstance(value, bool):
+            value = "true" if value else "false"
+        out.append(f"{key}={value}")
+    return out
+
+
+def reconstruct(
+    dataset: Union[PathLike, Dataset],
+    output: PathLike,
+    settings: Optional[Mapping[str, Any]] = None,
+    *,
+    config: Optional[PathLike] = None,
+    callback: Optional[Callable[[dict], Any]] = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    report: bool = True,
+    **keywords: Any,
+) -> dict:
+    """Reconstructs ``dataset`` into ``output`` with NFH-SEM (SPEC §5–§8), as
+    ``semfield reconstruct`` does, and writes the report after a finished run.
+
+    Settings are the CLI's dotted keys (docs/reconstruction.md), as a mapping
+    ``{"render.target_samples": 16384}`` or as keywords with ``__`` for the dot
+    (``train__steps=500``); ``config`` names a YAML file applied first.
+
+    ``callback(progress)`` is called every ``train.log_every`` steps with a dict: step,
+    total_steps, losses (dict), s, elapsed_seconds, eta_seconds, samples_per_second. If it
+    returns True the run stops with a checkpoint (``resume=True`` continues it to the same
+    result, bit for bit). Ctrl-C (KeyboardInterrupt) stops it the same way and is then
+    raised. Returns a summary dict (finished, steps, seconds, triangles, mesh, report).
+    """
+    root = dataset.root if isinstance(dataset, Dataset) else dataset
+    return _semfield.reconstruct(
+        os.fspath(root), os.fspath(output), _overrides(settings, keywords),
+        os.fspath(config) if config is not None else "", callback, bool(resume),
+        bool(overwrite), bool(report))
+
+
+def default_settings(specimen: str = "other") -> str:
+    """Every setting with its default for a specimen class (TPL, pollen, SiC, other), as
+    the YAML that a run writes as config.yaml."""
+    return _semfield.default_settings(specimen)
+
+
+def evaluate(
+    result: PathLike,
+    truth: PathLike,
+    mesh: str = "mesh.ply",
+    samples: int = 200000,
+    fscore_threshold: float = 0.5,
+    align: bool = False,
+) -> dict:
+    """Scores a result folder against a simulated dataset's truth (SPEC §10), as
+    ``semfield eval`` does (without writing metrics.json): Chamfer, accuracy, completeness
+    (µm), F-score at ``fscore_threshold`` µm, normal errors, E_BSE, S_shadow, and a
+    one-line summary."""
+    return _semfield.evaluate(os.fspath(result), os.fspath(truth), mesh, int(samples),
+                              float(fscore_threshold), bool(align))
+
+
+def report(result: PathLike, views: Iterable[int] = (),
+           compare: Iterable[PathLike] = ()) -> str:
+    """Draws ``result``'s figures and HTML report again (``semfield report``); returns the
+    page's path."""
+    return os.fspath(_semfield.report(os.fspath(result), [int(v) for v in views],
+                                      [os.fspath(c) for c in compare]))
+
+
+class Model:
+    """A reconstruction's trained field, from its folder's newest complete checkpoint.
+
+    Points and lengths are in scene units (the dataset's frame; µm = scene units ×
+    ``um_per_unit`` of its manifest).
+    """
+
+    def __init__(self, trained: "_semfield.TrainedModel") -> None:
+        self._trained = trained
+
+    @classmethod
+    def load(cls, output: PathLike) -> "Model":
+        """Loads the result folder ``output`` (the dataset it names must be unchanged)."""
+        return cls(_semfield.TrainedModel.load(os.fspath(output)))
+
+    @property
+    def step(self) -> int:
+        """The training step of the checkpoint."""
+        return self._trained.step
+
+    @property
+    def dataset(self) -> Dataset:
+        """The dataset the result was made from."""
+        return self._trained.dataset
+
+    @property
+    def detector(self) -> dict:
+        """The learned detector model Φ̂: c, d, e per segment, p₁..p₄, segment azimuths."""
+        return self._trained.detector
+
+    def sdf(self, points: Any) -> np.ndarray:
+        """The signed distance at (N, 3) points: (N,), negative inside the specimen."""
+        return self._trained.sdf(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+
+    def sdf_and_gradient(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The signed distance (N,) and its gradient (N, 3) at (N, 3) points."""
+        return self._trained.sdf_and_gradient(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+
+    def render_view(self, view: int, stride: int = 1) -> dict:
+        """View ``view``'s (1-based, as the files number them) maps at every ``stride``-th
+        pixel: depth (z-depth, NaN where no surface), opacity, normal (H, W, 3),
+        bse_predicted, psi (ψ̂ = |F − b|) and mask (K, H, W), as views/NNN.npz holds them."""
+        return self._trained.render_view(int(view) - 1, int(stride))
+
+    def extract_mesh(self, resolution: int = 0,
+                     region: Optional[Sequence[float]] = None) -> tuple[np.ndarray, np.ndarray]:
+        """The zero level set at ``resolution`` samples along the box's longest axis (the
+        run's own if 0), inside ``region`` = (xmin, ymin, zmin, xmax, ymax, zmax) if given:
+        vertices (V, 3) float64 and triangles (T, 3) int32, scene units."""
+        return self._trained.extract_mesh(int(resolution),
+                                          None if region is None else [float(r) for r in region])

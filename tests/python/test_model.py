@@ -1,0 +1,84 @@
+"""semfield.Model: the trained field of a result folder."""
+import json
+
+import numpy as np
+import pytest
+
+import semfield
+
+
+def test_sdf_signs_gradient_and_the_mesh_on_its_zero_set(finished):
+    model = semfield.Model.load(finished)
+    assert model.step == 40
+    vertices, triangles = model.extract_mesh()
+    assert vertices.shape[1] == 3 and triangles.dtype == np.int32
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    centre = (lo + hi) / 2
+    # Far above the specimen: outside (positive); the substrate's inside below z = 0: negative.
+    above = [centre[0], centre[1], hi[2] + 0.3 * (hi[2] - lo[2])]
+    below = [centre[0], centre[1], -0.05 * (hi[2] - lo[2])]
+    values = model.sdf([above, below])
+    assert values.shape == (2,)
+    assert values[0] > 0 > values[1]
+    # The extracted vertices lie on the zero level set (to a fraction of the 64-grid's cell).
+    cell = (hi - lo).max() / 64
+    on_surface = model.sdf(vertices[::50])
+    assert np.abs(on_surface).max() < cell
+    # The gradient is the field's derivative: integrated along a short segment it gives the
+    # difference of the values at its ends (the encoding is piecewise trilinear, so central
+    # differences would jump wherever a stencil straddles a grid cell's face).
+    points = vertices[::100] + 0.3 * cell
+    f, g = model.sdf_and_gradient(points)
+    np.testing.assert_allclose(f, model.sdf(points), rtol=1e-6, atol=1e-9)
+    h = 0.1 * cell
+    t = np.linspace(-h, h, 2001)
+    for k in range(3):
+        step = np.zeros(3)
+        step[k] = 1
+        along = points[:, None, :] + t[None, :, None] * step
+        _, g_along = model.sdf_and_gradient(along.reshape(-1, 3))
+        integral = np.trapz(g_along[:, k].reshape(len(points), len(t)), t, axis=1)
+        difference = model.sdf(points + h * step) - model.sdf(points - h * step)
+        np.testing.assert_allclose(integral, difference, atol=0.01 * np.abs(difference).max())
+
+
+def test_meshes_at_other_resolutions_and_regions(finished):
+    model = semfield.Model.load(finished)
+    full_v, full_t = model.extract_mesh()
+    coarse_v, coarse_t = model.extract_mesh(resolution=32)
+    assert 0 < len(coarse_t) < len(full_t) / 2
+    lo, hi = full_v.min(axis=0), full_v.max(axis=0)
+    mid = (lo + hi) / 2
+    # A quarter of the box, at the same 64 samples along its longest side: finer cells.
+    part_v, part_t = model.extract_mesh(region=[lo[0], lo[1], lo[2], mid[0], mid[1], hi[2]])
+    assert len(part_t) > 0
+    cell = (hi - lo).max() / 64
+    # Up to one block of 8 of the region's voxels past its upper faces (the extraction
+    # evaluates whole blocks: docs/outputs.md).
+    block = 8 * (mid[0] - lo[0]) / 63
+    assert (part_v[:, 0] <= mid[0] + block).all() and (part_v[:, 1] <= mid[1] + block).all()
+    with pytest.raises(semfield.InputError, match="region"):
+        model.extract_mesh(region=[1e6, 1e6, 1e6, 2e6, 2e6, 2e6])
+
+
+def test_rendered_views_and_the_detector_model(finished):
+    model = semfield.Model.load(finished)
+    maps = model.render_view(2, stride=4)
+    assert maps["depth"].shape == (9, 12) and maps["normal"].shape == (9, 12, 3)
+    assert maps["bse_predicted"].shape == (4, 9, 12) and maps["mask"].shape == (4, 9, 12)
+    written = np.load(finished / "views" / "002.npz")
+    both = np.isfinite(written["depth_map"]) & np.isfinite(maps["depth"])
+    assert both.mean() > 0.5
+    np.testing.assert_allclose(maps["depth"][both], written["depth_map"][both], rtol=1e-5)
+    np.testing.assert_allclose(maps["mask"], written["shadow_mask"])
+    learned = json.loads((finished / "bse_parameters.json").read_text())
+    detector = model.detector
+    for key in ("c", "d", "e", "p", "segment_azimuths_deg"):
+        np.testing.assert_allclose(detector[key], learned[key], rtol=1e-9, atol=1e-12)
+    with pytest.raises(semfield.InputError, match="view"):
+        model.render_view(9)
+
+
+def test_loading_what_is_not_a_result_names_the_file(tmp_path):
+    with pytest.raises(semfield.InputError, match="dataset.json"):
+        semfield.Model.load(tmp_path)
