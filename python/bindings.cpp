@@ -387,11 +387,14 @@ PYBIND11_MODULE(_semfield, m) {
       },
       py::arg("result"), py::arg("views"), py::arg("compare"));
 
-  m.def("default_settings", [](const std::string& specimen) {
-    ReconstructionOptions options;
-    options.training.weights = options.training.WeightsFor(ParseEnum<SpecimenClass>(specimen));
-    return DumpConfig(options);
-  });
+  m.def(
+      "default_settings",
+      [](const std::string& specimen) {
+        ReconstructionOptions options;
+        options.training.weights = options.training.WeightsFor(ParseEnum<SpecimenClass>(specimen));
+        return DumpConfig(options);
+      },
+      py::arg("specimen"));
 
   using Points = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
   py::class_<TrainedModel>(m, "TrainedModel")
@@ -404,7 +407,8 @@ PYBIND11_MODULE(_semfield, m) {
           py::arg("output"))
       .def_property_readonly("step", &TrainedModel::step)
       .def_property_readonly(
-          "dataset", [](const TrainedModel& t) { return std::make_shared<Dataset>(t.dataset()); })
+          "dataset", [](const TrainedModel& t) -> const Dataset& { return t.dataset(); },
+          py::return_value_policy::reference_internal)
       .def(
           "sdf",
           [](const TrainedModel& t, const Points& points) {

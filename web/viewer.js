@@ -38,7 +38,9 @@ function start() {
   camera.up.set(0, 0, 1);
   const key = new THREE.DirectionalLight(0xffffff, 1.6);
   key.position.set(-0.5, 0.6, 1.0);
-  camera.add(key);  // a headlight that turns with the view
+  camera.add(key);  // a headlight that turns with the view, aimed along it
+  camera.add(key.target);
+  key.target.position.set(0, 0, -1);
   scene.add(camera);
 
   const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });

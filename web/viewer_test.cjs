@@ -4,6 +4,7 @@
 // (it is self-contained), every figure decodes, the viewer's canvas draws the mesh (pixels
 // that are not background), and a drag turns the view (the camera moves, the pixels change).
 const path = require('path');
+const { pathToFileURL } = require('url');
 const { chromium } = require('playwright-core');
 
 const [page_path, screenshot] = process.argv.slice(2);
@@ -47,15 +48,20 @@ function canvasStats() {
   });
   try {
     const page = await browser.newPage({ viewport: { width: 1200, height: 900 } });
-    const url = 'file://' + path.resolve(page_path);
+    const url = pathToFileURL(path.resolve(page_path)).href;
     page.on('console', (m) => { if (m.type() === 'error') failures.push('console error: ' + m.text()); });
     page.on('pageerror', (e) => failures.push('page error: ' + e.message));
     page.on('request', (r) => {
       if (r.url() !== url && !r.url().startsWith('data:')) failures.push('request beyond the page: ' + r.url());
     });
     await page.goto(url);
-    await page.waitForFunction(() => window.semfieldViewer && window.semfieldViewer.ready, null,
-      { timeout: 60000 });
+    try {
+      await page.waitForFunction(() => window.semfieldViewer && window.semfieldViewer.ready, null,
+        { timeout: 60000 });
+    } catch (e) {
+      failures.push('the viewer never became ready: ' + e.message);
+      throw e;
+    }
     const images = await page.evaluate(() => Array.from(document.images).map(
       (img) => ({ alt: img.alt, ok: img.complete && img.naturalWidth > 0 })));
     if (images.length === 0) failures.push('the page shows no figure');
@@ -78,12 +84,11 @@ function canvasStats() {
     if (!(moved > 0)) failures.push('a drag does not move the camera');
     if (turned.changed < 0.01 * turned.pixels) failures.push('a drag does not change the picture');
     if (screenshot) await page.screenshot({ path: screenshot });
+  } catch (e) {
+    if (!failures.length) failures.push(e.message);
   } finally {
     await browser.close();
   }
   for (const f of failures) console.error('FAIL: ' + f);
   process.exit(failures.length ? 1 : 0);
-})().catch((e) => {
-  console.error('FAIL: ' + e.message);
-  process.exit(1);
-});
+})();

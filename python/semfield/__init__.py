@@ -52,7 +52,9 @@ def read_dataset(path: PathLike) -> Dataset:
 
     Each view's ``depth``, ``confidence``, ``segments`` (one uint8 image per detector
     segment) and ``se`` are numpy arrays over the dataset's own memory (no copies); they
-    stay valid while the dataset or the array is referenced. ``camera`` gives K, R, t.
+    stay valid while the dataset or the array is referenced. Writing into them changes this
+    object only: :func:`reconstruct` reads the dataset's files. ``camera`` gives K, R, t;
+    ``root`` is a ``pathlib.Path``.
     Raises InputError naming the file for missing or corrupt files.
     """
     return _semfield.read_dataset(os.fspath(path))
@@ -140,7 +142,9 @@ def reconstruct(
     total_steps, losses (dict), s, elapsed_seconds, eta_seconds, samples_per_second. If it
     returns True the run stops with a checkpoint (``resume=True`` continues it to the same
     result, bit for bit). Ctrl-C (KeyboardInterrupt) stops it the same way and is then
-    raised. Returns a summary dict (finished, steps, seconds, triangles, mesh, report).
+    raised. Returns a summary dict: finished, stopped_in, start_step, steps, total_steps,
+    samples, training_seconds, seconds, triangles, brief, and output, mesh, report as
+    ``pathlib.Path`` (None where not written).
     """
     root = dataset.root if isinstance(dataset, Dataset) else dataset
     return _semfield.reconstruct(

@@ -55,7 +55,7 @@ def test_meshes_at_other_resolutions_and_regions(finished):
     cell = (hi - lo).max() / 64
     # Up to one block of 8 of the region's voxels past its upper faces (the extraction
     # evaluates whole blocks: docs/outputs.md).
-    block = 8 * (mid[0] - lo[0]) / 63
+    block = 8 * np.max([mid[0] - lo[0], mid[1] - lo[1], hi[2] - lo[2]]) / 63
     assert (part_v[:, 0] <= mid[0] + block).all() and (part_v[:, 1] <= mid[1] + block).all()
     with pytest.raises(semfield.InputError, match="region"):
         model.extract_mesh(region=[1e6, 1e6, 1e6, 2e6, 2e6, 2e6])
@@ -75,8 +75,10 @@ def test_rendered_views_and_the_detector_model(finished):
     detector = model.detector
     for key in ("c", "d", "e", "p", "segment_azimuths_deg"):
         np.testing.assert_allclose(detector[key], learned[key], rtol=1e-9, atol=1e-12)
-    with pytest.raises(semfield.InputError, match="view"):
+    with pytest.raises(semfield.InputError, match=r"'view': 9 is not a view of the dataset \(1…5\)"):
         model.render_view(9)
+    assert model.dataset is not None and len(model.dataset) == 5
+    assert model.dataset.views[1].depth.shape == (36, 48)
 
 
 def test_loading_what_is_not_a_result_names_the_file(tmp_path):

@@ -418,15 +418,18 @@ void TrainedModel::EvaluateSdf(
 }
 
 ViewMaps TrainedModel::RenderView(int view, int stride) const {
+  // Named as the files number views (1-based), as the CLI's --view.
   if (view < 0 || view >= static_cast<int>(dataset_->views.size()))
-    ThrowSettingError("view",
-                      fmt::format("{} is not a view (0…{})", view, dataset_->views.size() - 1));
+    ThrowSettingError("view", fmt::format("{} is not a view of the dataset (1…{})", view + 1,
+                                          dataset_->views.size()));
   if (stride < 1) ThrowSettingError("stride", "must be at least 1");
-  if (!surface_) {
+  // Once, also when several threads render at a time (the Python package releases the GIL).
+  std::call_once(surface_once_, [this] {
     ReconstructionSummary summary;
     surface_ =
         std::make_unique<RayCaster>(semfield::ExtractMesh(options_, *model_, summary), false);
-  }
+  });
+
   const ViewMapOptions map_options{.stride = stride,
                                    .shadow_mask = options_.training.shadow_mask,
                                    .shadow_alpha = trainer_->weights().shadow_alpha};

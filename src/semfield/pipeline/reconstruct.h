@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -125,7 +126,8 @@ class TrainedModel {
   void EvaluateSdf(const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& points,
                    Eigen::VectorXd* values,
                    Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>* gradients) const;
-  // A view's maps (0-based view) at every `stride`-th pixel, as the run writes them: each
+  // A view's maps (0-based view; errors name it 1-based, as the files do) at every
+  // `stride`-th pixel, as the run writes them: each
   // ray composited near where it meets the extracted surface (kSurfaceWindowSteps), the
   // surface extracted at the run's resolution on the first call.
   ViewMaps RenderView(int view, int stride) const;
@@ -140,6 +142,7 @@ class TrainedModel {
   std::unique_ptr<Model> model_;
   std::unique_ptr<Trainer> trainer_;
   mutable std::unique_ptr<RayCaster> surface_;  // training coordinates; RenderView's
+  mutable std::once_flag surface_once_;
 };
 
 // Whether `output` holds a complete checkpoint that `resume` could continue from.

@@ -17,6 +17,7 @@
 #include "semfield/mesh/mesh_ops.h"
 #include "semfield/physics/bse_model.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
+#include "semfield/pipeline/settings.h"
 #include "semfield/plot/line_chart.h"
 #include "semfield/plot/picture.h"
 #include "semfield/report/report_page.h"
@@ -172,32 +173,49 @@ RgbPicture Renderings(const TriangleMesh& mesh, double um, int width) {
   return DrawPictureGrid(grid);
 }
 
-// `image` (the view's full size) at the size of `like` (a view map, maybe rendered at every
-// n-th pixel): the pixel each map pixel's centre falls in.
-FloatImage AtMapSize(const FloatImage& image, const FloatImage& like) {
+// `image` (the view's full size) at the pixels of a view map rendered at every `stride`-th
+// pixel: map pixel (r, c) is image pixel (r·stride, c·stride), as RenderViewMaps casts it.
+FloatImage AtMapPixels(const FloatImage& image, const FloatImage& like, int stride) {
   FloatImage out(like.rows(), like.cols());
   for (Eigen::Index r = 0; r < like.rows(); ++r)
     for (Eigen::Index c = 0; c < like.cols(); ++c)
-      out(r, c) = image(std::min(image.rows() - 1, (2 * r + 1) * image.rows() / (2 * like.rows())),
-                        std::min(image.cols() - 1, (2 * c + 1) * image.cols() / (2 * like.cols())));
+      out(r, c) =
+          image(std::min(image.rows() - 1, r * stride), std::min(image.cols() - 1, c * stride));
   return out;
 }
 
-double MapPixelUm(const Camera& camera, const FloatImage& map, double um) {
+double MapPixelUm(const Camera& camera, int stride, double um) {
   if (camera.projection() != Projection::kOrthographic) return 0;
-  return camera.PixelSizeX() * camera.width() / static_cast<double>(map.cols()) * um;
+  return camera.PixelSizeX() * stride * um;
+}
+
+// The run's output.view_map_stride (config.yaml), or the one its maps' size implies.
+int ViewMapStride(const fs::path& result, const Dataset& dataset, const ViewMaps& maps) {
+  if (fs::exists(result / "config.yaml")) {
+    try {
+      return ReconstructionSettings(dataset, (result / "config.yaml").string(), {}).view_map_stride;
+    } catch (const InputError&) {
+      // A config of another version: infer it below.
+    }
+  }
+  for (int s = 1; s <= 1024; ++s)
+    if ((dataset.Height() + s - 1) / s == maps.z_depth.rows() &&
+        (dataset.Width() + s - 1) / s == maps.z_depth.cols())
+      return s;
+  ThrowFileError(result / "views", "view maps of a size no stride gives");
 }
 
 // One row per segment: observed (SPEC §2's blurred image), predicted, their difference,
 // ψ̂ and the L_BSE mask.
-RgbPicture ViewBseGrid(const View& view, const ViewMaps& maps, double um) {
+RgbPicture ViewBseGrid(const View& view, const ViewMaps& maps, int stride, double um) {
   PictureGrid grid;
   grid.title = fmt::format("view {}: the BSE images and the model's fit", ViewFileStem(view.index));
   grid.columns = 5;
   grid.column_labels = {"observed b", "predicted F", "F - b", "psi = |F - b|", "in L_BSE"};
   grid.cell_width = std::min<int>(300, static_cast<int>(maps.z_depth.cols()));
   for (std::size_t q = 0; q < maps.predicted.size(); ++q) {
-    const FloatImage observed = AtMapSize(PrepareBseImage(view.segments[q]), maps.predicted[q]);
+    const FloatImage observed =
+        AtMapPixels(PrepareBseImage(view.segments[q]), maps.predicted[q], stride);
     const FloatImage difference = maps.predicted[q] - observed;
     grid.cells.push_back(GreyPicture(observed, 0, 1));
     grid.cells.push_back(GreyPicture(maps.predicted[q], 0, 1));
@@ -206,7 +224,7 @@ RgbPicture ViewBseGrid(const View& view, const ViewMaps& maps, double um) {
     grid.cells.push_back(GreyPicture(maps.mask[q], 0, 1));
     grid.row_labels.push_back(fmt::format("Q{}", q + 1));
   }
-  grid.pixel_um = MapPixelUm(view.camera, maps.z_depth, um);
+  grid.pixel_um = MapPixelUm(view.camera, stride, um);
   grid.note =
       "grey 0..1 (F - b: -0.25..0.25, mid grey 0; psi: 0..0.25); reddish: no surface or theta >= "
       "60 "
@@ -217,7 +235,8 @@ RgbPicture ViewBseGrid(const View& view, const ViewMaps& maps, double um) {
 // F_i(θ) toward the segment and away from it, over the observed intensities of pixels whose
 // normal faces within 30° of those azimuths (pixels in L_BSE, from the views' maps).
 RgbPicture BseModelCharts(const Dataset& dataset, const std::vector<const ViewMaps*>& maps,
-                          const BseParameters& learned, const std::vector<double>& learned_azimuths,
+                          int stride, const BseParameters& learned,
+                          const std::vector<double>& learned_azimuths,
                           const std::optional<BseParameters>& truth) {
   const BseForwardModel model(learned_azimuths);
   const BseForwardModel truth_model(dataset.manifest.segment_azimuths_deg);
@@ -227,7 +246,8 @@ RgbPicture BseModelCharts(const Dataset& dataset, const std::vector<const ViewMa
     const View& view = dataset.views[m->index - 1];
     const Eigen::Matrix3d& R = view.camera.R();
     for (int q = 0; q < K && q < static_cast<int>(m->predicted.size()); ++q) {
-      const FloatImage observed = AtMapSize(PrepareBseImage(view.segments[q]), m->predicted[q]);
+      const FloatImage observed =
+          AtMapPixels(PrepareBseImage(view.segments[q]), m->predicted[q], stride);
       // At most ~1500 points per view and segment: every n-th pixel in L_BSE.
       const Eigen::Index n = std::max<Eigen::Index>(1, observed.size() / 6000);
       for (Eigen::Index i = 0; i < observed.size(); i += n) {
@@ -423,6 +443,7 @@ ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
     if (!fs::exists(npz)) continue;
     maps.push_back(ReadViewMaps(npz, v));
   }
+  const int stride = maps.empty() ? 1 : ViewMapStride(result, dataset, maps.front());
   for (const int v : views) {
     const auto m =
         std::find_if(maps.begin(), maps.end(), [v](const ViewMaps& x) { return x.index == v; });
@@ -437,7 +458,7 @@ ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
     const View& view = dataset.views[v - 1];
     if (view.HasBse() &&
         static_cast<int>(view.segments.size()) == static_cast<int>(m->predicted.size()))
-      add("view_" + stem + ".png", ViewBseGrid(view, *m, um), "View " + stem + ": BSE",
+      add("view_" + stem + ".png", ViewBseGrid(view, *m, stride, um), "View " + stem + ": BSE",
           "Each segment's image, the learned model's prediction from the field's normals, the "
           "difference, ψ̂ and where the pair trains L_BSE (outside both shadow masks).");
     FloatImage depth = m->z_depth * static_cast<float>(um);
@@ -446,13 +467,13 @@ ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
     if (any)
       add("view_" + stem + "_depth.png",
           DrawColourMap(depth, "rendered depth along the view axis, view " + stem,
-                        "depth (" + unit + ")", MapPixelUm(view.camera, depth, um)),
+                        "depth (" + unit + ")", MapPixelUm(view.camera, stride, um)),
           "View " + stem + ": depth", "The field's rendered z-depth from the view's image plane.");
     PictureGrid normals;
     normals.title = "rendered normals, view " + stem;
     normals.cells = {NormalPicture(m->normal)};
     normals.cell_width = std::max<int>(500, static_cast<int>(m->z_depth.cols()));
-    normals.pixel_um = MapPixelUm(view.camera, depth, um);
+    normals.pixel_um = MapPixelUm(view.camera, stride, um);
     normals.note = "RGB = (n + 1)/2 of the world normal (x, y, z); z up";
     add("view_" + stem + "_normals.png", DrawPictureGrid(normals), "View " + stem + ": normals",
         "The field's normals, world frame.");
@@ -470,7 +491,7 @@ ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
     page.detector = {{"learned", BseJson(learned)},
                      {"segment_azimuths_deg", azimuths},
                      {"truth", truth ? BseJson(*truth) : nlohmann::json(nullptr)}};
-    add("bse_model.png", BseModelCharts(dataset, sampled, learned, azimuths, truth),
+    add("bse_model.png", BseModelCharts(dataset, sampled, stride, learned, azimuths, truth),
         "The learned detector model",
         fmt::format("F_i(θ) toward each segment and away from it{}, over the intensities of "
                     "{} views' pixels.",

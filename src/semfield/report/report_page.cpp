@@ -131,19 +131,26 @@ std::string DetectorTable(const nlohmann::json& detector) {
 
 std::string RunTable(const nlohmann::json& run) {
   if (!run.is_object()) return "<p>No run.json (the run did not finish, or predates it).</p>\n";
-  const nlohmann::json& s = run["seconds"];
+  const nlohmann::json seconds = run.value("seconds", nlohmann::json::object());
+  const nlohmann::json mesh = run.value("mesh", nlohmann::json::object());
+  auto number = [](const nlohmann::json& j, const char* key, const char* format) {
+    return j.contains(key) && j[key].is_number()
+               ? fmt::format(fmt::runtime(format), j[key].get<double>())
+               : std::string("–");
+  };
+  const std::string resumed = run.contains("start_step") && run["start_step"].is_number() &&
+                                      run["start_step"].get<int>() > 0
+                                  ? fmt::format(" (resumed at {})", run["start_step"].get<int>())
+                                  : "";
   return fmt::format(
       "<table><tr><th>steps</th><th>samples per second</th><th>training</th><th>extraction</th>"
       "<th>view maps</th><th>total</th><th>triangles</th></tr>\n"
-      "<tr><td>{}{}</td><td>{:.3g}</td><td>{:.0f} s</td><td>{:.0f} s</td><td>{:.0f} s</td>"
-      "<td>{:.0f} s</td><td>{}</td></tr></table>\n",
-      run["steps"].get<int>(),
-      run["start_step"].get<int>() > 0
-          ? fmt::format(" (resumed at {})", run["start_step"].get<int>())
-          : "",
-      run["samples_per_second"].get<double>(), s["training"].get<double>(),
-      s["extraction"].get<double>(), s["view_maps"].get<double>(), s["total"].get<double>(),
-      run["mesh"]["triangles"].get<std::size_t>());
+      "<tr><td>{}{}</td><td>{}</td><td>{} s</td><td>{} s</td><td>{} s</td><td>{} s</td>"
+      "<td>{}</td></tr></table>\n",
+      number(run, "steps", "{:.0f}"), resumed, number(run, "samples_per_second", "{:.3g}"),
+      number(seconds, "training", "{:.0f}"), number(seconds, "extraction", "{:.0f}"),
+      number(seconds, "view_maps", "{:.0f}"), number(seconds, "total", "{:.0f}"),
+      number(mesh, "triangles", "{:.0f}"));
 }
 
 constexpr char kStyle[] = R"(
