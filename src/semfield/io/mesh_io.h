@@ -1,8 +1,8 @@
 #pragma once
 // Triangle meshes in the formats specimen models and reconstructions come in: OBJ, STL
 // (ASCII and binary) and PLY (ASCII and binary little-endian) are read; PLY (binary), OBJ
-// and STL (binary, float32) are written. Polygons are split into triangle fans. STL's unindexed triangles are
-// joined at bit-identical vertices so that the mesh's connectivity can be checked.
+// and STL (binary, float32) are written. Polygons are split into triangle fans. STL's unindexed
+// triangles are joined at bit-identical vertices so that the mesh's connectivity can be checked.
 #include <filesystem>
 #include <string>
 
