@@ -14,9 +14,11 @@ option(SEMFIELD_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(SEMFIELD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(SEMFIELD_BUILD_PYTHON "Build the Python package (pybind11)" ON)
 set(SEMFIELD_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined")
-# x86-64-v3 = AVX2 + FMA + BMI2 (Haswell / Zen 1 and later): the hash-grid gathers and the
-# MLP are written for 256-bit vectors. Set to "" for a portable build.
-set(SEMFIELD_ARCH "x86-64-v3" CACHE STRING "Value of -march (empty: compiler default)")
+# "auto": the highest x86-64 level the build machine runs, x86-64-v4 (AVX-512) or x86-64-v3
+# (AVX2 + FMA; Haswell / Zen 1 and later), as GROMACS picks its SIMD level; the field's
+# kernels are 11-18 % faster with AVX-512 (bench/README.md). A binary runs only on machines
+# of that level: set a level (or "" for the compiler's default) to build for others.
+set(SEMFIELD_ARCH "auto" CACHE STRING "Value of -march (auto: the build machine's x86-64 level; empty: compiler default)")
 
 if(SEMFIELD_BUILD_PYTHON)
   # The static libraries go into the extension module too: position-independent code, and

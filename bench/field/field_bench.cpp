@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <benchmark/benchmark.h>
+#include <Eigen/Core>
 
 #include "semfield/field/adam.h"
 #include "semfield/field/sdf_field.h"
@@ -123,6 +124,52 @@ void BM_AdamStep(benchmark::State& state) {
   Report(state, n);
 }
 
+// The optimiser step after a training step's worth of samples near a surface (2^16 points
+// within 0.05 of a sphere): as in the trainer, about half the rows of each fine level are
+// touched, scattered over the table, so no block of rows is skipped and the update's
+// per-row choice is unpredictable.
+void BM_AdamStepAfterSurfaceBatch(benchmark::State& state) {
+  const size_t n = state.range(0);
+  Setup& s = SetupFor(n);
+  std::vector<float> shell(3 * n);
+  std::mt19937_64 rng(2);
+  std::normal_distribution<float> normal;
+  for (size_t i = 0; i < n; ++i) {
+    Eigen::Vector3f d(normal(rng), normal(rng), normal(rng));
+    d = d.normalized() * (3.0f + 0.05f * normal(rng));
+    for (int a = 0; a < 3; ++a) shell[3 * i + a] = d[a];
+  }
+  AdamW adam;
+  for (auto _ : state) {
+    state.PauseTiming();
+    s.field.Backward(shell.data(), n, s.dl_df.data(), s.dl_dgrad.data());
+    state.ResumeTiming();
+    adam.Step(s.store);
+  }
+  Report(state, n);
+}
+
+// Roofline of the optimiser step: four arrays of the whole field's parameter count (values,
+// two moments, gradients) each read and written once, in parallel, at the machine's streaming
+// bandwidth. Counts bytes moved.
+void BM_StreamFourArrays(benchmark::State& state) {
+  Setup& s = SetupFor(1 << 18);
+  const int64_t n = static_cast<int64_t>(s.store.size());
+  std::vector<float> p(n, 1.0f), m(n, 0.5f), v(n, 0.25f), g(n, 0.125f);
+  for (auto _ : state) {
+#pragma omp parallel for schedule(static)
+    for (int64_t i = 0; i < n; ++i) {
+      p[i] = 0.5f * p[i] + g[i];
+      m[i] = 0.5f * m[i] + g[i];
+      v[i] = 0.5f * v[i] + g[i];
+      g[i] = 0.125f;
+    }
+    benchmark::DoNotOptimize(p.data());
+  }
+  state.SetBytesProcessed(state.iterations() * n * 8 * static_cast<int64_t>(sizeof(float)));
+  state.counters["threads"] = omp_get_max_threads();
+}
+
 // Roofline: independent random 8-byte reads (a row of 2 floats) from a 56 MB table, the
 // size of the hash grid, and the same reads restricted to one 4 MB level at a time. The
 // index stream is a cheap hash so that it costs no memory traffic of its own.
@@ -201,6 +248,8 @@ BENCHMARK(BM_TrainingPassRereading)
     ->UseRealTime();
 BENCHMARK(BM_Backward)->Arg(1 << 16)->Arg(1 << 18)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_AdamStep)->Arg(1 << 18)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_AdamStepAfterSurfaceBatch)->Arg(1 << 16)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StreamFourArrays)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Gather)
     ->Arg(7000000)
     ->Arg(1 << 19)

@@ -386,11 +386,11 @@ TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
       "normal %.2f°\n",
       both, disagree, depth_gap / both, normal_gap / both);
   EXPECT_LT(disagree, 0.02 * rays.size());
-  // The skipped front held a little: 0.21 steps and 0.57° (0.12 steps and 0.39° before the
-  // scene box bounded the views' common field, which makes the specimen larger in training
-  // units while the 300-step field's surface stays as blurred).
-  EXPECT_LT(depth_gap / both, 0.3 * options.march.step);
-  EXPECT_LT(normal_gap / both, 0.75);
+  // Within the window's leak: 0.04 steps and 0.01° (a fixed window of 6 steps either side,
+  // before the window was sized by s and the crossing angle and a ray that entered it with
+  // light already lost went round again: 0.25 steps and 0.57°).
+  EXPECT_LT(depth_gap / both, 0.1 * options.march.step);
+  EXPECT_LT(normal_gap / both, 0.1);
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 #include "semfield/field/adam.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "semfield/core/error.h"
@@ -22,31 +24,63 @@ struct Update {
   }
 };
 
+constexpr int64_t kBlockRows = 32;  // a multiple of 8
+
+// Rows [r0, r1) of one block, `width` features each, a row updated only if `keep` says so.
+// Every element is computed and the result selected (branch-free: a touched row is as likely
+// as not, so a branch would mispredict half the time), against a flag per element laid out
+// like the values, so that the loop vectorises. kWidth > 0 fixes the width at compile time.
+template <int kWidth>
+inline void UpdateBlock(const Update& update, const uint8_t* keep_row, int64_t r0, int64_t r1,
+                        float* p, float* m, float* v, float* g, int64_t width) {
+  if constexpr (kWidth > 0) {
+    alignas(64) int32_t keep[kBlockRows * kWidth];  // 32-bit, as wide as the values
+    const int64_t count = (r1 - r0) * kWidth;
+    for (int64_t r = 0; r < r1 - r0; ++r)
+      for (int j = 0; j < kWidth; ++j) keep[r * kWidth + j] = keep_row[r];
+    p += r0 * kWidth, m += r0 * kWidth, v += r0 * kWidth, g += r0 * kWidth;
+    const Update u = update;  // a copy the stores below cannot alias
+    for (int64_t i = 0; i < count; ++i) {
+      float pi = p[i], mi = m[i], vi = v[i];
+      u.Apply(pi, mi, vi, g[i]);
+      p[i] = keep[i] ? pi : p[i];
+      m[i] = keep[i] ? mi : m[i];
+      v[i] = keep[i] ? vi : v[i];
+      g[i] = 0.0f;
+    }
+  } else {
+    for (int64_t r = r0; r < r1; ++r) {
+      if (!keep_row[r - r0]) {
+        std::fill(g + r * width, g + (r + 1) * width, 0.0f);
+        continue;
+      }
+      for (int64_t i = r * width; i < (r + 1) * width; ++i) {
+        update.Apply(p[i], m[i], v[i], g[i]);
+        g[i] = 0.0f;
+      }
+    }
+  }
+}
+
 // The lazy update over blocks of kBlockRows rows: a block no sample reached is skipped
-// after one look at its flags; in the others every element is computed (branch-free, so it
-// vectorises) and kept only where its row was touched. kWidth > 0 fixes the row width at
-// compile time; 0 takes it from `width`.
+// after one look at its flags. kWidth > 0 fixes the row width at compile time; 0 takes it
+// from `width`.
 template <int kWidth>
 void LazyStep(const Update& update, bool lazy, int64_t rows, uint8_t* touched, float* p, float* m,
               float* v, float* g, int64_t width = kWidth) {
-  if constexpr (kWidth > 0) width = kWidth;
-  constexpr int64_t kBlockRows = 32;
   const int64_t blocks = (rows + kBlockRows - 1) / kBlockRows;
 #pragma omp parallel for schedule(static)
   for (int64_t b = 0; b < blocks; ++b) {
     const int64_t r0 = b * kBlockRows, r1 = std::min(rows, r0 + kBlockRows);
-    bool any = !lazy;
-    for (int64_t r = r0; r < r1; ++r) any |= touched[r] != 0;
-    if (!any) continue;
-    for (int64_t i = r0 * width; i < r1 * width; ++i) {
-      const bool keep = !lazy || touched[i / width] != 0;
-      float pi = p[i], mi = m[i], vi = v[i];
-      update.Apply(pi, mi, vi, g[i]);
-      p[i] = keep ? pi : p[i];
-      m[i] = keep ? mi : m[i];
-      v[i] = keep ? vi : v[i];
-      g[i] = 0.0f;
-    }
+    uint64_t flags[kBlockRows / 8] = {};  // the block's touched flags, 8 to a word
+    std::memcpy(flags, touched + r0, r1 - r0);
+    if (lazy && (flags[0] | flags[1] | flags[2] | flags[3]) == 0) continue;
+    static constexpr auto kAll = [] {
+      std::array<uint8_t, kBlockRows> all{};
+      all.fill(1);
+      return all;
+    }();
+    UpdateBlock<kWidth>(update, lazy ? touched + r0 : kAll.data(), r0, r1, p, m, v, g, width);
     std::fill(touched + r0, touched + r1, 0);
   }
 }

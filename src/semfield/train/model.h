@@ -50,12 +50,14 @@ struct ViewMaps {
 };
 
 // With `surface` (the extracted zero level set, training coordinates), for the maps at full
-// image size, each ray is composited from kSurfaceWindowSteps marching steps before where it
-// first meets that surface (a ray that misses it gets opacity 0): first only to as many steps
-// past it, which absorbs a ray of a trained, sharp field at a third of the whole ray's cost,
-// and, for a ray left with more than kSurfaceWindowLeak transmittance, again to the end of the
-// box. Only the empty space in front of the surface is skipped.
-inline constexpr int kSurfaceWindowSteps = 6;
+// image size, each ray is composited only near where it first meets that surface (a ray that
+// misses it gets opacity 0). Near a surface crossed at |cos θ| the transmittance is
+// T ≈ σ(s·f) with f ≈ |cos θ|·(distance to the surface), so the window reaches as far on
+// either side as T takes to come within a tenth of kSurfaceWindowLeak of 1 and of 0, plus
+// one step, and at most kSurfaceWindowSteps steps. A ray the window did not absorb, or that
+// entered it with more than kSurfaceWindowLeak of its light already lost (a blurry field,
+// a grazing ray), is composited again, from the box's entry to its exit.
+inline constexpr int kSurfaceWindowSteps = 12;
 inline constexpr float kSurfaceWindowLeak = 1e-3f;
 
 // The memory RenderViewMaps takes for one view of this dataset at this stride: its rays,

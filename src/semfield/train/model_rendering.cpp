@@ -11,6 +11,9 @@ namespace semfield {
 
 namespace {
 constexpr std::size_t kRenderBatch = 8192;  // rays marched and evaluated together
+// The smallest |cos θ| a surface window is sized for: at a more grazing crossing the
+// window reaches its longest and the ray is likely composited again.
+constexpr float kGrazingCosine = 0.05f;
 }  // namespace
 
 MemoryEstimate EstimateViewMapMemory(const TrainingOptions& options, const Dataset& dataset,
@@ -36,9 +39,11 @@ std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
   const NeusSettings neus = this->neus();
   RaySampleBatch batch;
   std::vector<float> sdf, gradient;
-  // Composites rays[r] (within windows[r] if given) into out[r], for r in a batch.
+  // Composites rays[r] (within windows[r] if given) into out[r], for r in a batch; with
+  // `front_lost`, also the light the ray had lost before its first sample, σ(−s·f) / |cos θ|
+  // there (the leak of the window's front; 0 for a ray without samples).
   auto composite = [&](std::span<const Ray> part, std::span<const Eigen::Vector2f> windows,
-                       RenderedRay* out) {
+                       RenderedRay* out, float* front_lost = nullptr) {
     MarchRays(part, scene_.training_box, &occupancy_, march_, 0, batch, windows);
     const std::size_t n = batch.SampleCount();
     sdf.resize(n);
@@ -47,20 +52,30 @@ std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
 #pragma omp parallel for schedule(dynamic, 64)
     for (std::int64_t r = 0; r < static_cast<std::int64_t>(part.size()); ++r) {
       const std::int64_t b = batch.ray_begin[r];
+      const int count = static_cast<int>(batch.ray_begin[r + 1] - b);
       const RaySamplesView<float> samples{sdf.data() + b, gradient.data() + 3 * b,
-                                          batch.t.data() + b, batch.step.data() + b,
-                                          static_cast<int>(batch.ray_begin[r + 1] - b)};
-      const auto c = CompositeRay<float>(samples, part[r].direction.cast<float>(), neus);
+                                          batch.t.data() + b, batch.step.data() + b, count};
+      const Eigen::Vector3f direction = part[r].direction.cast<float>();
+      const auto c = CompositeRay<float>(samples, direction, neus);
       out[r] = {c.depth, c.opacity, c.Normal()};
+      if (!front_lost) continue;
+      front_lost[r] = 0;
+      if (count == 0) continue;
+      const Eigen::Map<const Eigen::Vector3f> g(gradient.data() + 3 * b);
+      const float cosine = std::abs(g.dot(direction)) / std::max(g.norm(), 1e-12f);
+      front_lost[r] = 1 / (1 + std::exp(static_cast<float>(neus.s) * sdf[b])) /
+                      std::max(cosine, kGrazingCosine);
     }
   };
   std::vector<RenderedRay> out(rays.size());
   std::vector<Eigen::Vector2f> windows;
-  std::vector<float> hit_t;
+  std::vector<float> front_lost;
   std::vector<Ray> rest_rays;
-  std::vector<Eigen::Vector2f> rest_windows;
   std::vector<std::size_t> rest_index;
   std::vector<RenderedRay> rest_out;
+  const double step = march_.step;
+  // Windows are sized for a tenth of the leak that sends a ray round again.
+  const double log_leak = std::log(10 / kSurfaceWindowLeak);
   for (std::size_t first = 0; first < rays.size(); first += kRenderBatch) {
     const std::span<const Ray> part =
         rays.subspan(first, std::min(kRenderBatch, rays.size() - first));
@@ -68,30 +83,30 @@ std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
       composite(part, {}, out.data() + first);
       continue;
     }
-    const float before = static_cast<float>(kSurfaceWindowSteps * march_.step);
     windows.assign(part.size(), Eigen::Vector2f(1, 0));  // empty: the ray misses
-    hit_t.assign(part.size(), 0);
 #pragma omp parallel for schedule(dynamic, 256)
     for (std::int64_t r = 0; r < static_cast<std::int64_t>(part.size()); ++r) {
       const RayHit hit = surface->Intersect(part[r]);
       if (!hit.Hit()) continue;
-      hit_t[r] = static_cast<float>(hit.t);
-      windows[r] = Eigen::Vector2f(hit_t[r] - before, hit_t[r] + before);
+      const double cosine = std::max(std::abs(hit.normal.dot(part[r].direction)),
+                                     static_cast<double>(kGrazingCosine));
+      const double reach = std::min((log_leak - std::log(cosine)) / (neus.s * cosine) + step,
+                                    kSurfaceWindowSteps * step);
+      windows[r] =
+          Eigen::Vector2f(static_cast<float>(hit.t - reach), static_cast<float>(hit.t + reach));
     }
-    composite(part, windows, out.data() + first);
-    // Rays whose window did not absorb them (a blurry field, a grazing ray): again, from the
-    // same start to the end of the box.
+    front_lost.resize(part.size());
+    composite(part, windows, out.data() + first, front_lost.data());
     rest_rays.clear();
-    rest_windows.clear();
     rest_index.clear();
     for (std::size_t r = 0; r < part.size(); ++r)
-      if (windows[r].x() < windows[r].y() && out[first + r].opacity < 1 - kSurfaceWindowLeak) {
+      if (windows[r].x() < windows[r].y() &&
+          (out[first + r].opacity < 1 - kSurfaceWindowLeak || front_lost[r] > kSurfaceWindowLeak)) {
         rest_rays.push_back(part[r]);
-        rest_windows.emplace_back(windows[r].x(), std::numeric_limits<float>::infinity());
         rest_index.push_back(first + r);
       }
     rest_out.resize(rest_rays.size());
-    composite(rest_rays, rest_windows, rest_out.data());
+    composite(rest_rays, {}, rest_out.data());
     for (std::size_t k = 0; k < rest_rays.size(); ++k) out[rest_index[k]] = rest_out[k];
   }
   return out;
@@ -123,6 +138,7 @@ ViewMaps Model::RenderViewMaps(int view, const ViewMapOptions& options,
   const double alpha = options.shadow_alpha;
   const bool masking = options.shadow_mask;
   const Eigen::Vector3d axis = tv.camera->ViewDirection();
+#pragma omp parallel for schedule(dynamic, 16)
   for (int r = 0; r < H; ++r) {
     for (int c = 0; c < W; ++c) {
       const std::size_t i = static_cast<std::size_t>(r) * W + c;
