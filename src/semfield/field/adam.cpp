@@ -74,7 +74,9 @@ void LazyStep(const Update& update, bool lazy, int64_t rows, uint8_t* touched, f
     const int64_t r0 = b * kBlockRows, r1 = std::min(rows, r0 + kBlockRows);
     uint64_t flags[kBlockRows / 8] = {};  // the block's touched flags, 8 to a word
     std::memcpy(flags, touched + r0, r1 - r0);
-    if (lazy && (flags[0] | flags[1] | flags[2] | flags[3]) == 0) continue;
+    uint64_t any = 0;
+    for (const uint64_t word : flags) any |= word;
+    if (lazy && any == 0) continue;
     static constexpr auto kAll = [] {
       std::array<uint8_t, kBlockRows> all{};
       all.fill(1);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "semfield/render/compositing.h"
 #include "semfield/render/ray_marcher.h"
@@ -97,6 +96,8 @@ std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
     }
     front_lost.resize(part.size());
     composite(part, windows, out.data() + first, front_lost.data());
+    // Rays the window did not absorb, or that entered it with light already lost: again,
+    // the whole ray.
     rest_rays.clear();
     rest_index.clear();
     for (std::size_t r = 0; r < part.size(); ++r)
