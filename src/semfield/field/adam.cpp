@@ -1,7 +1,6 @@
 #include "semfield/field/adam.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -26,18 +25,19 @@ struct Update {
 
 constexpr int64_t kBlockRows = 32;  // a multiple of 8
 
-// Rows [r0, r1) of one block, `width` features each, a row updated only if `keep` says so.
-// Every element is computed and the result selected (branch-free: a touched row is as likely
-// as not, so a branch would mispredict half the time), against a flag per element laid out
-// like the values, so that the loop vectorises. kWidth > 0 fixes the width at compile time.
+// Rows [r0, r1) of one block, `width` features each, a row updated unless `lazy` and its
+// flag in `touched` (the block's flags) is clear. Every element is computed and the result
+// selected (branch-free: a touched row is as likely as not, so a branch would mispredict half
+// the time), against a flag per element laid out like the values, so that the loop
+// vectorises. kWidth > 0 fixes the width at compile time.
 template <int kWidth>
-inline void UpdateBlock(const Update& update, const uint8_t* keep_row, int64_t r0, int64_t r1,
-                        float* p, float* m, float* v, float* g, int64_t width) {
+inline void UpdateBlock(const Update& update, bool lazy, const uint8_t* touched, int64_t r0,
+                        int64_t r1, float* p, float* m, float* v, float* g, int64_t width) {
   if constexpr (kWidth > 0) {
     alignas(64) int32_t keep[kBlockRows * kWidth];  // 32-bit, as wide as the values
     const int64_t count = (r1 - r0) * kWidth;
     for (int64_t r = 0; r < r1 - r0; ++r)
-      for (int j = 0; j < kWidth; ++j) keep[r * kWidth + j] = keep_row[r];
+      for (int j = 0; j < kWidth; ++j) keep[r * kWidth + j] = !lazy || touched[r] != 0;
     p += r0 * kWidth, m += r0 * kWidth, v += r0 * kWidth, g += r0 * kWidth;
     const Update u = update;  // a copy the stores below cannot alias
     for (int64_t i = 0; i < count; ++i) {
@@ -50,7 +50,7 @@ inline void UpdateBlock(const Update& update, const uint8_t* keep_row, int64_t r
     }
   } else {
     for (int64_t r = r0; r < r1; ++r) {
-      if (!keep_row[r - r0]) {
+      if (lazy && !touched[r - r0]) {
         std::fill(g + r * width, g + (r + 1) * width, 0.0f);
         continue;
       }
@@ -77,12 +77,7 @@ void LazyStep(const Update& update, bool lazy, int64_t rows, uint8_t* touched, f
     uint64_t any = 0;
     for (const uint64_t word : flags) any |= word;
     if (lazy && any == 0) continue;
-    static constexpr auto kAll = [] {
-      std::array<uint8_t, kBlockRows> all{};
-      all.fill(1);
-      return all;
-    }();
-    UpdateBlock<kWidth>(update, lazy ? touched + r0 : kAll.data(), r0, r1, p, m, v, g, width);
+    UpdateBlock<kWidth>(update, lazy, touched + r0, r0, r1, p, m, v, g, width);
     std::fill(touched + r0, touched + r1, 0);
   }
 }

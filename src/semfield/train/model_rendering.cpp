@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "semfield/render/compositing.h"
+#include "semfield/render/neus.h"
 #include "semfield/render/ray_marcher.h"
 
 namespace semfield {
@@ -62,8 +63,8 @@ std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
       if (count == 0) continue;
       const Eigen::Map<const Eigen::Vector3f> g(gradient.data() + 3 * b);
       const float cosine = std::abs(g.dot(direction)) / std::max(g.norm(), 1e-12f);
-      front_lost[r] = 1 / (1 + std::exp(static_cast<float>(neus.s) * sdf[b])) /
-                      std::max(cosine, kGrazingCosine);
+      front_lost[r] =
+          Logistic(-static_cast<float>(neus.s) * sdf[b]) / std::max(cosine, kGrazingCosine);
     }
   };
   std::vector<RenderedRay> out(rays.size());
