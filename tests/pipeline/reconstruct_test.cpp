@@ -93,6 +93,15 @@ TEST_F(ReconstructCall, ReportsProgressAndResumesAStoppedRunToTheSameResult) {
   EXPECT_EQ(c.end_step, 30);
   EXPECT_EQ(Slurp(resumed / "mesh.ply"), Slurp(straight / "mesh.ply"));
   EXPECT_EQ(Slurp(resumed / "bse_parameters.json"), Slurp(straight / "bse_parameters.json"));
+  EXPECT_NE(c.BriefReport().find("final loss"), std::string::npos) << c.BriefReport();
+  // Resumed once more from its finished checkpoint: the same outputs again, and no loss
+  // reported for steps this run did not take.
+  const ReconstructionSummary d = Reconstruct(resume, *dataset_, resumed);
+  EXPECT_EQ(d.start_step, 30);
+  EXPECT_EQ(d.end_step, 30);
+  EXPECT_EQ(Slurp(resumed / "mesh.ply"), Slurp(straight / "mesh.ply"));
+  EXPECT_EQ(d.BriefReport().find("final loss"), std::string::npos) << d.BriefReport();
+  EXPECT_NE(d.BriefReport().find("none in this run"), std::string::npos) << d.BriefReport();
 }
 
 // Range errors name the setting as a user sets it (docs/reconstruction.md), whichever

@@ -171,8 +171,8 @@ TEST(RenderView, SameSeedSameImages) {
   EXPECT_NE(a.segments[0], c.segments[0]);
 }
 
-TEST(Shadows, EarlyOutOnlyDropsFaintShadows) {
-  // A woodpile-like comb: bars on the substrate, every pixel between them partly shadowed.
+// A woodpile-like comb: bars on the substrate, every pixel between them partly shadowed.
+TriangleMesh Comb() {
   TriangleMesh bars;
   for (int b = 0; b < 6; ++b) {
     const Eigen::Vector3d lo(-20, -15 + 5 * b, -0.1), hi(20, -13 + 5 * b, 3);
@@ -194,7 +194,11 @@ TEST(Shadows, EarlyOutOnlyDropsFaintShadows) {
                                                                  {1, 7, 5}})
       bars.triangles.push_back(t + Eigen::Vector3i::Constant(base));
   }
-  const RayCaster scene(bars, true);
+  return bars;
+}
+
+TEST(Shadows, EarlyOutOnlyDropsFaintShadows) {
+  const RayCaster scene(Comb(), true);
   const DetectorGeometry detector;
   for (const Camera& camera :
        {TiltedCamera(0, TiltAxis::kNone, 1, 1, 1), TiltedCamera(35, TiltAxis::kX, 1, 1, 1)}) {
@@ -218,6 +222,44 @@ TEST(Shadows, EarlyOutOnlyDropsFaintShadows) {
     EXPECT_GT(shadowed, 2000);
     EXPECT_LT(dropped, 0.05 * shadowed);
   }
+}
+
+TEST(Shadows, AGroupOfPointsGetsEachPointsOwnFraction) {
+  // Tiles of neighbouring points on the comb (on the substrate, on the bars' tops and sides,
+  // tilted normals): grouped, every point must get exactly its fraction computed alone.
+  const RayCaster scene(Comb(), true);
+  const DetectorGeometry detector;
+  const SegmentShadowSampler sampler(detector, TiltedCamera(30, TiltAxis::kX, 1, 1, 1).R(), 64);
+  int shadowed = 0, compared = 0;
+  for (bool early_out : {false, true})
+    for (int tile = 0; tile < 60; ++tile) {
+      const int size = 1 + tile % SegmentShadowSampler::kMaxGroup;
+      std::vector<ShadowPoint> group;
+      for (int g = 0; g < size; ++g) {
+        const double x = -8 + 0.25 * tile + 0.05 * (g % 4), y = -16 + 0.5 * tile + 0.05 * (g / 4);
+        const double z = tile % 3 == 0 ? 3.0 : 0.0;  // some on the bars' level
+        const Eigen::Vector3d n =
+            Eigen::Vector3d(0.3 * std::sin(g), 0.2 * (tile % 5 - 2), 1).normalized();
+        group.push_back({{x, y, z}, n, static_cast<std::uint64_t>(97 * tile + g)});
+      }
+      for (int s = 0; s < 4; ++s) {
+        std::vector<double> fractions(group.size());
+        sampler.OccludedFractions(scene, s, group, 1e-4, early_out, fractions);
+        for (int g = 0; g < size; ++g) {
+          const ShadowPoint& q = group[g];
+          EXPECT_EQ(fractions[g], sampler.OccludedFraction(scene, s, q.position, q.normal, q.random,
+                                                           1e-4, early_out))
+              << "tile " << tile << " point " << g << " segment " << s;
+          shadowed += fractions[g] > 0 && fractions[g] < 1;
+          ++compared;
+        }
+      }
+    }
+  EXPECT_GT(shadowed, compared / 5);  // partial shadows, not only all-or-nothing
+  std::vector<ShadowPoint> too_many(SegmentShadowSampler::kMaxGroup + 1);
+  std::vector<double> out(too_many.size());
+  EXPECT_THROW(sampler.OccludedFractions(scene, 0, too_many, 1e-4, false, out),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -136,7 +136,7 @@ RayHit RayCaster::Intersect(const Ray& ray, double t_min, double t_max) const {
   return hit;
 }
 
-void RayCaster::OccludedPacket(const Eigen::Vector3d& origin, const Eigen::Vector3f* directions,
+void RayCaster::OccludedPacket(const Eigen::Vector3d* origins, const Eigen::Vector3f* directions,
                                const float* t_max, int count, bool* occluded) const {
   alignas(64) int valid[kPacket];
   alignas(64) RTCRay16 rays;
@@ -145,6 +145,7 @@ void RayCaster::OccludedPacket(const Eigen::Vector3d& origin, const Eigen::Vecto
     valid[k] = k < count ? -1 : 0;
     if (k >= count) continue;
     occluded[k] = false;
+    const Eigen::Vector3d& origin = origins[k];
     if (substrate_ && SubstrateDistance(origin, directions[k].cast<double>()) < t_max[k]) {
       occluded[k] = true;
       valid[k] = 0;

@@ -35,11 +35,11 @@ class RayCaster {
   // the hit triangle, so depth maps are as exact as the mesh.
   RayHit Intersect(const Ray& ray, double t_min = 0.0,
                    double t_max = std::numeric_limits<double>::infinity()) const;
-  // Occlusion of `count` ≤ kPacket rays from one origin (a packet: they share the BVH
-  // walk): occluded[k] tells whether the mesh or the substrate lies on
-  // origin + t·directions[k], t ∈ (0, t_max[k]).
+  // Occlusion of `count` ≤ kPacket rays (a packet: they share the BVH walk, which pays
+  // when they run close and nearly parallel): occluded[k] tells whether the mesh or the
+  // substrate lies on origins[k] + t·directions[k], t ∈ (0, t_max[k]).
   static constexpr int kPacket = 16;
-  void OccludedPacket(const Eigen::Vector3d& origin, const Eigen::Vector3f* directions,
+  void OccludedPacket(const Eigen::Vector3d* origins, const Eigen::Vector3f* directions,
                       const float* t_max, int count, bool* occluded) const;
 
   // Outward unit normal of a triangle (counter-clockwise seen from outside).

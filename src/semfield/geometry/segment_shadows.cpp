@@ -1,8 +1,10 @@
 #include "semfield/geometry/segment_shadows.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
@@ -25,8 +27,8 @@ SegmentShadowSampler::SegmentShadowSampler(const DetectorGeometry& detector,
       for (int j = 0; j < nv; ++j)
         directions_[(static_cast<size_t>(s) * nu + i) * nv + j] =
             (to_world * detector.SegmentDirection(s, (i + 0.5) / nu, (j + 0.5) / nv)).cast<float>();
-  // The probes (one stratum of each 2 × 2 block) come first, then the rest; within each
-  // group, packets of 16 neighbouring strata (4 polar × 4 azimuth) share their BVH walk.
+  // The probes (one stratum of each 2 × 2 block) come first, then the rest, each group in
+  // blocks of 4 polar × 4 azimuth strata: a point sampled alone fills a packet with one block.
   for (bool probe : {true, false}) {
     const int step = probe ? 2 : 1;
     for (int bi = 0; bi < strata_u_; bi += 4 * step)
@@ -61,62 +63,99 @@ double SegmentShadowSampler::OccludedFraction(const RayCaster& scene, int segmen
                                               const Eigen::Vector3d& p, const Eigen::Vector3d& n,
                                               std::uint64_t random, double offset,
                                               bool early_out) const {
+  const ShadowPoint point{p, n, random};
+  double fraction = 0;
+  OccludedFractions(scene, segment, {&point, 1}, offset, early_out, {&fraction, 1});
+  return fraction;
+}
+
+void SegmentShadowSampler::OccludedFractions(const RayCaster& scene, int segment,
+                                             std::span<const ShadowPoint> points, double offset,
+                                             bool early_out, std::span<double> fractions) const {
+  const int group = static_cast<int>(points.size());
+  if (group > kMaxGroup || fractions.size() != points.size())
+    throw std::invalid_argument("SegmentShadowSampler: at most kMaxGroup points, one result each");
   const int nu = strata_u_ * kSub, nv = strata_v_ * kSub;
   const Eigen::Vector3f* table = directions_.data() + static_cast<size_t>(segment) * nu * nv;
-  const Eigen::Vector3d origin = p + offset * n;
-  const Eigen::Vector3f of = origin.cast<float>(), nf = n.cast<float>();
   const Eigen::AlignedBox3d& bounds = scene.MeshBounds();
   const float margin = static_cast<float>(offset);
   const Eigen::Vector3f lo = bounds.min().cast<float>().array() - margin;
   const Eigen::Vector3f hi = bounds.max().cast<float>().array() + margin;
-  const bool substrate = scene.HasSubstrate() && origin.z() > 0;
   const bool has_mesh = !bounds.isEmpty();
 
-  double total = 0, hidden = 0, mesh_hidden = 0;  // hidden: by the substrate plane
-  bool trace = true;
+  struct Point {
+    Eigen::Vector3d origin;
+    Eigen::Vector3f origin_f, normal_f;
+    bool substrate;  // the substrate plane lies below the ray's start
+    bool trace = true;
+    double total = 0, hidden = 0, mesh_hidden = 0;  // hidden: by the substrate plane
+    std::uint64_t random, bits = 0;
+    int bits_left = 0;
+  };
+  std::array<Point, kMaxGroup> state;
+  for (int g = 0; g < group; ++g) {
+    Point& q = state[g];
+    q.origin = points[g].position + offset * points[g].normal;
+    q.origin_f = q.origin.cast<float>();
+    q.normal_f = points[g].normal.cast<float>();
+    q.substrate = scene.HasSubstrate() && q.origin.z() > 0;
+    q.random = points[g].random;
+  }
+
   constexpr int kPacket = RayCaster::kPacket;
-  Eigen::Vector3f packet[kPacket];
+  Eigen::Vector3d origin[kPacket];
+  Eigen::Vector3f direction[kPacket];
   float t_max[kPacket], weight[kPacket];
+  int owner[kPacket];
   bool occluded[kPacket];
   int count = 0;
   auto flush = [&] {
-    scene.OccludedPacket(origin, packet, t_max, count, occluded);
-    for (int k = 0; k < count; ++k)
-      if (occluded[k]) mesh_hidden += weight[k];
+    scene.OccludedPacket(origin, direction, t_max, count, occluded);
+    for (int r = 0; r < count; ++r)
+      if (occluded[r]) state[owner[r]].mesh_hidden += weight[r];
     count = 0;
   };
-  std::uint64_t bits = 0;
-  int bits_left = 0;
+  // Strata outer, points inner: each point still sees its strata, jitter and sums in the
+  // order of order_, so the results do not depend on the grouping.
   for (int k = 0; k < static_cast<int>(order_.size()); ++k) {
     if (k == probes_ && early_out) {
-      flush();
-      trace = mesh_hidden > 0;  // no probe hit the mesh: the rest are taken as clear of it
+      if (count) flush();
+      for (int g = 0; g < group; ++g)  // no probe hit the mesh: the rest are taken as clear
+        state[g].trace = state[g].mesh_hidden > 0;
     }
     const auto [i, j] = order_[k];
-    if (bits_left < 6) {
-      bits = counter_random::Hash(random, static_cast<std::uint64_t>(i * strata_v_ + j));
-      bits_left = 64;
+    for (int g = 0; g < group; ++g) {
+      Point& q = state[g];
+      if (q.bits_left < 6) {
+        q.bits = counter_random::Hash(q.random, static_cast<std::uint64_t>(i * strata_v_ + j));
+        q.bits_left = 64;
+      }
+      const int su = static_cast<int>(q.bits & 7), sv = static_cast<int>((q.bits >> 3) & 7);
+      q.bits >>= 6;
+      q.bits_left -= 6;
+      const Eigen::Vector3f& d = table[(i * kSub + su) * nv + j * kSub + sv];
+      const float w = d.dot(q.normal_f);
+      if (w <= 0) continue;
+      q.total += w;
+      if (q.substrate && d.z() < 0) {  // toward the substrate plane: it always hides the ray
+        q.hidden += w;
+        continue;
+      }
+      const float exit = has_mesh ? BoxExit(q.origin_f, d, lo, hi) : -1.0f;
+      if (exit < 0 || !q.trace) continue;  // cannot reach the specimen (or early out)
+      origin[count] = q.origin;
+      direction[count] = d;
+      t_max[count] = exit;
+      weight[count] = w;
+      owner[count] = g;
+      if (++count == kPacket) flush();
     }
-    const int su = static_cast<int>(bits & 7), sv = static_cast<int>((bits >> 3) & 7);
-    bits >>= 6;
-    bits_left -= 6;
-    const Eigen::Vector3f& d = table[(i * kSub + su) * nv + j * kSub + sv];
-    const float w = d.dot(nf);
-    if (w <= 0) continue;
-    total += w;
-    if (substrate && d.z() < 0) {  // toward the substrate plane: it always hides the ray
-      hidden += w;
-      continue;
-    }
-    const float exit = has_mesh ? BoxExit(of, d, lo, hi) : -1.0f;
-    if (exit < 0 || !trace) continue;  // cannot reach the specimen (or early out)
-    packet[count] = d;
-    t_max[count] = exit;
-    weight[count] = w;
-    if (++count == kPacket) flush();
   }
   if (count) flush();
-  return total > 0 ? (hidden + mesh_hidden) / total : 0.0;
+  for (int g = 0; g < group; ++g) {
+    const Point& q = state[g];
+    fractions[g] = q.total > 0 ? (q.hidden + q.mesh_hidden) / q.total : 0.0;
+  }
 }
 
 }  // namespace semfield

@@ -4,6 +4,7 @@
 // Directions are drawn stratified over the segment (uniform in solid angle); each of the
 // nu × nv strata gets one direction, jittered within its stratum per pixel.
 #include <cstdint>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -13,6 +14,14 @@
 #include "semfield/physics/detector.h"
 
 namespace semfield {
+
+// A surface point whose shadows are sampled: world position, unit normal, and the random
+// stream that selects its jitter.
+struct ShadowPoint {
+  Eigen::Vector3d position;
+  Eigen::Vector3d normal;
+  std::uint64_t random = 0;
+};
 
 class SegmentShadowSampler {
  public:
@@ -33,6 +42,13 @@ class SegmentShadowSampler {
   double OccludedFraction(const RayCaster& scene, int segment, const Eigen::Vector3d& p,
                           const Eigen::Vector3d& n, std::uint64_t random, double offset,
                           bool early_out = false) const;
+  // The same for up to kMaxGroup neighbouring points (a tile of pixels), with results
+  // identical to OccludedFraction point by point. The group's rays through one stratum are
+  // traced together: near-parallel rays from nearby origins share their BVH walk, where one
+  // point's rays fan out over the whole segment and part ways after a few nodes.
+  static constexpr int kMaxGroup = RayCaster::kPacket;
+  void OccludedFractions(const RayCaster& scene, int segment, std::span<const ShadowPoint> points,
+                         double offset, bool early_out, std::span<double> fractions) const;
 
  private:
   // The jitter picks one of kSub × kSub precomputed positions inside each stratum: the

@@ -252,6 +252,11 @@ std::string ReconstructionSummary::BriefReport() const {
                        stopped_in == Phase::kTraining     ? "checkpoint saved"
                        : stopped_in == Phase::kExtraction ? "after the extraction"
                                                           : "during the view maps");
+  if (end_step == start_step)  // resumed from a finished checkpoint: no step to report a loss of
+    return fmt::format(
+        "{} steps (none in this run: the checkpoint was complete), {:.0f} s in all; "
+        "mesh of {} triangles",
+        end_step, seconds, triangles);
   return fmt::format(
       "{} steps ({} in this run) in {:.0f} s of training, {:.0f} s in all; final loss {:.4f}; "
       "mesh of {} triangles",

@@ -94,25 +94,42 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
     }
   }
 
-  auto normal_at = [&](int row, int col) {
-    return Eigen::Vector3d(truth.normal_x(row, col), truth.normal_y(row, col),
-                           truth.normal_z(row, col));
-  };
-  auto occlusion = [&](int row, int col, int s) {
-    const std::uint64_t pixel = static_cast<std::uint64_t>(row) * width + col;
-    truth.occluded[s](row, col) = static_cast<float>(
-        sampler.OccludedFraction(scene, s, points[pixel], normal_at(row, col).normalized(),
-                                 counter_random::Hash(seed, kShadow, pixel, s),
-                                 options.shadow_offset_um, options.shadow_early_out));
-  };
-  // Pass 2: occluded fractions, rows handed out dynamically (their cost varies a lot).
-#pragma omp parallel for schedule(dynamic, 2)
-  for (int row = 0; row < height; ++row)
-    for (int col = 0; col < width; ++col)
-      if (std::isfinite(truth.depth(row, col)))
-        for (int s = 0; s < segments; ++s) occlusion(row, col, s);
+  // Pass 2: occluded fractions, a tile of 4 × 4 pixels at a time (their rays through one
+  // stratum share a packet), rows of tiles handed out dynamically (their cost varies a lot).
+  constexpr int kTile = 4;
+  static_assert(kTile * kTile <= SegmentShadowSampler::kMaxGroup);
+  const int tile_rows = (height + kTile - 1) / kTile;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int tile_row = 0; tile_row < tile_rows; ++tile_row)
+    for (int col0 = 0; col0 < width; col0 += kTile) {
+      std::array<std::uint64_t, kTile * kTile> tile;  // pixels of the tile that see the mesh
+      int count = 0;
+      for (int row = tile_row * kTile; row < std::min(height, (tile_row + 1) * kTile); ++row)
+        for (int col = col0; col < std::min(width, col0 + kTile); ++col)
+          if (std::isfinite(truth.depth(row, col)))
+            tile[count++] = static_cast<std::uint64_t>(row) * width + col;
+      std::array<ShadowPoint, kTile * kTile> group;
+      std::array<double, kTile * kTile> fractions;
+      for (int s = 0; s < segments; ++s) {
+        for (int g = 0; g < count; ++g) {
+          const int row = static_cast<int>(tile[g] / width),
+                    col = static_cast<int>(tile[g] % width);
+          group[g] = {points[tile[g]],
+                      Eigen::Vector3d(truth.normal_x(row, col), truth.normal_y(row, col),
+                                      truth.normal_z(row, col))
+                          .normalized(),
+                      counter_random::Hash(seed, kShadow, tile[g], s)};
+        }
+        sampler.OccludedFractions(scene, s, {group.data(), static_cast<size_t>(count)},
+                                  options.shadow_offset_um, options.shadow_early_out,
+                                  {fractions.data(), static_cast<size_t>(count)});
+        for (int g = 0; g < count; ++g)
+          truth.occluded[s](static_cast<int>(tile[g] / width), static_cast<int>(tile[g] % width)) =
+              static_cast<float>(fractions[g]);
+      }
+    }
 
-          // Pass 3: shadows, noise, 8 bits.
+    // Pass 3: shadows, noise, 8 bits.
 #pragma omp parallel for schedule(static)
   for (int row = 0; row < height; ++row) {
     for (int col = 0; col < width; ++col) {

@@ -1,6 +1,7 @@
 #include "semfield/train/predicted_shadows.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 
@@ -111,19 +112,35 @@ PredictedShadowMap PredictView(const TrainingScene& scene, int v, const Detector
   const SegmentShadowSampler sampler(detector, view.camera->R(), options.rays);
   const int K = detector.SegmentCount();
   std::vector<std::uint32_t> shadowed(f.points.size(), 0);
-#pragma omp parallel for schedule(dynamic, 4)
-  for (int j = 0; j < f.height; ++j)
-    for (int i = 0; i < f.width; ++i) {
-      const std::size_t k = static_cast<std::size_t>(j) * f.width + i;
-      if (f.vertex[k] < 0) continue;
-      const Eigen::Vector3d ray = scene.PixelRay(v, i * stride, j * stride).direction;
-      const Eigen::Vector3d n = CellNormal(f, i, j, ray);
-      if (!(n.squaredNorm() > 0)) continue;
+  // A tile of 4 × 4 cells at a time: their rays through one stratum share a packet.
+  constexpr int kTile = 4;
+  static_assert(kTile * kTile <= SegmentShadowSampler::kMaxGroup);
+  const int tile_rows = (f.height + kTile - 1) / kTile;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int tile_row = 0; tile_row < tile_rows; ++tile_row)
+    for (int i0 = 0; i0 < f.width; i0 += kTile) {
+      std::array<std::size_t, kTile * kTile> cell;
+      std::array<ShadowPoint, kTile * kTile> group;
+      int count = 0;
+      for (int j = tile_row * kTile; j < std::min(f.height, (tile_row + 1) * kTile); ++j)
+        for (int i = i0; i < std::min(f.width, i0 + kTile); ++i) {
+          const std::size_t k = static_cast<std::size_t>(j) * f.width + i;
+          if (f.vertex[k] < 0) continue;
+          const Eigen::Vector3d ray = scene.PixelRay(v, i * stride, j * stride).direction;
+          const Eigen::Vector3d n = CellNormal(f, i, j, ray);
+          if (!(n.squaredNorm() > 0)) continue;
+          cell[count] = k;
+          group[count++] = {f.points[k], n, 0};
+        }
+      std::array<double, kTile * kTile> hidden;
       for (int s = 0; s < K; ++s) {
-        const double hidden = sampler.OccludedFraction(
-            caster, s, f.points[k], n,
-            counter_random::Hash(static_cast<std::uint64_t>(view.index), k, s), offset);
-        if (hidden > options.max_occluded) shadowed[k] |= 1u << s;
+        for (int g = 0; g < count; ++g)
+          group[g].random =
+              counter_random::Hash(static_cast<std::uint64_t>(view.index), cell[g], s);
+        sampler.OccludedFractions(caster, s, {group.data(), static_cast<size_t>(count)}, offset,
+                                  false, {hidden.data(), static_cast<size_t>(count)});
+        for (int g = 0; g < count; ++g)
+          if (hidden[g] > options.max_occluded) shadowed[cell[g]] |= 1u << s;
       }
     }
   // Widened by `dilation` cells: the coarse surface's shadow edges are off by its error.
