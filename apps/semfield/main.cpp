@@ -1,5 +1,8 @@
 // semfield command line: parse, bind to the library's Options, run, report.
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <new>
@@ -10,7 +13,23 @@
 #include "commands.h"
 #include "semfield/core/error.h"
 
+namespace {
+
+// libgomp reads its wait policy once, as it loads, before main. By default a thread that
+// reaches a barrier first spins for a while; passive lets it sleep at once. The full-size
+// reconstruction on 2 cores ran 9 % faster passive, with the same mesh (bench/README "OpenMP
+// wait policy"): the spinning takes CPU from the thread still in serial code and from the
+// view maps' writer. A policy the user set, or a spin count, is kept.
+void PreferPassiveOpenMpWaits(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
+  setenv("OMP_WAIT_POLICY", "passive", 1);
+  execv("/proc/self/exe", argv);  // returns only if it failed: go on with libgomp's default
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  PreferPassiveOpenMpWaits(argv);
   CLI::App app{"semfield: 3D surface reconstruction of SEM specimens from multi-detector images"};
   app.require_subcommand(1);
   bool verbose = false;

@@ -26,6 +26,12 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
+# As the command line does (apps/semfield/main.cpp): OpenMP threads that wait sleep instead
+# of spinning, 9 % faster on 2 cores. libgomp reads this when it loads, so it takes effect
+# only if nothing imported before semfield has loaded it; a policy already set is kept.
+if "GOMP_SPINCOUNT" not in os.environ:
+    os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+
 from . import _semfield
 from ._semfield import Camera, Dataset, InputError, View
 
