@@ -22,8 +22,11 @@ namespace {
 // view maps' writer. A policy the user set, or a spin count, is kept.
 void PreferPassiveOpenMpWaits(char** argv) {
   if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
+  std::error_code error;  // the binary's own path, so that the process keeps its name
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  if (error) return;
   setenv("OMP_WAIT_POLICY", "passive", 1);
-  execv("/proc/self/exe", argv);  // returns only if it failed: go on with libgomp's default
+  execv(self.c_str(), argv);  // returns only if it failed: go on with libgomp's default
 }
 
 }  // namespace
