@@ -17,8 +17,8 @@ namespace {
 
 // libgomp reads its wait policy once, as it loads, before main. By default a thread that
 // reaches a barrier first spins for a while; passive lets it sleep at once. The full-size
-// reconstruction on 2 cores ran 9 % faster passive, with the same mesh (bench/README "OpenMP
-// wait policy"): the spinning takes CPU from the thread still in serial code and from the
+// reconstruction on 2 cores ran 9 % faster passive, with the same mesh (bench/README "Issue
+// 18"): the spinning takes CPU from the thread still in serial code and from the
 // view maps' writer. A policy the user set, or a spin count, is kept.
 void PreferPassiveOpenMpWaits(char** argv) {
   if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;

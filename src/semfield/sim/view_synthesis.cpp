@@ -100,7 +100,7 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
   static_assert(kTile * kTile <= SegmentShadowSampler::kMaxGroup);
   const int tile_rows = (height + kTile - 1) / kTile;
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int tile_row = 0; tile_row < tile_rows; ++tile_row)
+  for (int tile_row = 0; tile_row < tile_rows; ++tile_row) {
     for (int col0 = 0; col0 < width; col0 += kTile) {
       std::array<std::uint64_t, kTile * kTile> tile;  // pixels of the tile that see the mesh
       int count = 0;
@@ -128,8 +128,9 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
               static_cast<float>(fractions[g]);
       }
     }
+  }
 
-    // Pass 3: shadows, noise, 8 bits.
+  // Pass 3: shadows, noise, 8 bits.
 #pragma omp parallel for schedule(static)
   for (int row = 0; row < height; ++row) {
     for (int col = 0; col < width; ++col) {
