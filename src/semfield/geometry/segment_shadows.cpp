@@ -89,7 +89,7 @@ void SegmentShadowSampler::OccludedFractions(const RayCaster& scene, int segment
     bool substrate;  // the substrate plane lies below the ray's start
     bool trace = true;
     double total = 0, hidden = 0, mesh_hidden = 0;  // hidden: by the substrate plane
-    std::uint64_t random, bits = 0;
+    std::uint64_t bits = 0;
     int bits_left = 0;
   };
   std::array<Point, kMaxGroup> state;
@@ -99,7 +99,6 @@ void SegmentShadowSampler::OccludedFractions(const RayCaster& scene, int segment
     q.origin_f = q.origin.cast<float>();
     q.normal_f = points[g].normal.cast<float>();
     q.substrate = scene.HasSubstrate() && q.origin.z() > 0;
-    q.random = points[g].random;
   }
 
   constexpr int kPacket = RayCaster::kPacket;
@@ -127,7 +126,8 @@ void SegmentShadowSampler::OccludedFractions(const RayCaster& scene, int segment
     for (int g = 0; g < group; ++g) {
       Point& q = state[g];
       if (q.bits_left < 6) {
-        q.bits = counter_random::Hash(q.random, static_cast<std::uint64_t>(i * strata_v_ + j));
+        q.bits =
+            counter_random::Hash(points[g].random, static_cast<std::uint64_t>(i * strata_v_ + j));
         q.bits_left = 64;
       }
       const int su = static_cast<int>(q.bits & 7), sv = static_cast<int>((q.bits >> 3) & 7);

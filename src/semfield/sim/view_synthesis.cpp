@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
@@ -102,30 +103,31 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
 #pragma omp parallel for schedule(dynamic, 1)
   for (int tile_row = 0; tile_row < tile_rows; ++tile_row) {
     for (int col0 = 0; col0 < width; col0 += kTile) {
-      std::array<std::uint64_t, kTile * kTile> tile;  // pixels of the tile that see the mesh
+      // The tile's pixels that see the mesh, as points; only their random streams differ
+      // from segment to segment.
+      std::array<std::pair<int, int>, kTile * kTile> pixel;
+      std::array<ShadowPoint, kTile * kTile> group;
       int count = 0;
       for (int row = tile_row * kTile; row < std::min(height, (tile_row + 1) * kTile); ++row)
         for (int col = col0; col < std::min(width, col0 + kTile); ++col)
-          if (std::isfinite(truth.depth(row, col)))
-            tile[count++] = static_cast<std::uint64_t>(row) * width + col;
-      std::array<ShadowPoint, kTile * kTile> group;
+          if (std::isfinite(truth.depth(row, col))) {
+            pixel[count] = {row, col};
+            group[count++] = {points[static_cast<std::size_t>(row) * width + col],
+                              Eigen::Vector3d(truth.normal_x(row, col), truth.normal_y(row, col),
+                                              truth.normal_z(row, col))
+                                  .normalized()};
+          }
       std::array<double, kTile * kTile> fractions;
       for (int s = 0; s < segments; ++s) {
-        for (int g = 0; g < count; ++g) {
-          const int row = static_cast<int>(tile[g] / width),
-                    col = static_cast<int>(tile[g] % width);
-          group[g] = {points[tile[g]],
-                      Eigen::Vector3d(truth.normal_x(row, col), truth.normal_y(row, col),
-                                      truth.normal_z(row, col))
-                          .normalized(),
-                      counter_random::Hash(seed, kShadow, tile[g], s)};
-        }
+        for (int g = 0; g < count; ++g)
+          group[g].random = counter_random::Hash(
+              seed, kShadow, static_cast<std::uint64_t>(pixel[g].first) * width + pixel[g].second,
+              s);
         sampler.OccludedFractions(scene, s, {group.data(), static_cast<size_t>(count)},
                                   options.shadow_offset_um, options.shadow_early_out,
                                   {fractions.data(), static_cast<size_t>(count)});
         for (int g = 0; g < count; ++g)
-          truth.occluded[s](static_cast<int>(tile[g] / width), static_cast<int>(tile[g] % width)) =
-              static_cast<float>(fractions[g]);
+          truth.occluded[s](pixel[g].first, pixel[g].second) = static_cast<float>(fractions[g]);
       }
     }
   }
