@@ -67,6 +67,24 @@ INSTANTIATE_TEST_SUITE_P(All, CameraModels,
                          ::testing::Values(Projection::kOrthographic, Projection::kPinhole),
                          [](const auto& info) { return std::string(ToString(info.param)); });
 
+// A pixel's footprint is the pixel size of an orthographic camera at every depth and z/f of a
+// pinhole one (the geometric mean of z/fx and z/fy).
+TEST(Camera, PixelFootprintIsThePixelSizeOrDepthOverFocalLength) {
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Vector3d t(0.2, -0.1, 20);
+  const Camera orthographic(Projection::kOrthographic, OrthographicIntrinsics(0.05, 640, 480), R, t,
+                            640, 480);
+  Eigen::Matrix3d K;
+  K << 4000, 0, 320, 0, 4100, 240, 0, 0, 1;
+  const Camera pinhole(Projection::kPinhole, K, R, t, 640, 480);
+  for (const double z : {15.0, 25.0}) {
+    EXPECT_NEAR(orthographic.PixelFootprint(orthographic.BackProject(100, 300, z)), 0.05, 1e-12);
+    EXPECT_NEAR(pinhole.PixelFootprint(pinhole.BackProject(100, 300, z)),
+                z / std::sqrt(4000.0 * 4100.0), 1e-12);
+  }
+}
+
 TEST(Camera, PixelCentresAreHalfIntegers) {
   const Eigen::Matrix3d K = OrthographicIntrinsics(0.5, 4, 2);
   const Camera camera(Projection::kOrthographic, K, Eigen::Matrix3d::Identity(),

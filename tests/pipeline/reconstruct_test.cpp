@@ -123,6 +123,7 @@ TEST_F(ReconstructCall, BadSettingsNameTheirKeys) {
   expect_key([](auto& o) { o.training.field.levels = 0; }, "field.levels");
   expect_key([](auto& o) { o.training.field.learning_rate = -1; }, "field.learning_rate");
   expect_key([](auto& o) { o.training.march.step = 0; }, "render.step");
+  expect_key([](auto& o) { o.training.step_pixels = NAN; }, "render.step_pixels");
   expect_key([](auto& o) { o.training.rays.max_rays = 1; }, "render.max_rays");
   expect_key([](auto& o) { o.training.anneal.end_step = -1; }, "render.anneal_end_step");
   expect_key([](auto& o) { o.training.schedule.final_factor = 2; }, "train.lr_final_factor");

@@ -142,7 +142,7 @@ TEST_F(SmallTerrace, AStepsSamplesAreHeldToTwiceTheTarget) {
   Model model(dataset, options);
   Trainer trainer(model, options);
   const StepStats stats = trainer.Step();
-  const double longest_ray = 2 * std::sqrt(3.0) * 5 / options.march.step + 2;
+  const double longest_ray = 2 * std::sqrt(3.0) * 5 / model.march_step() + 2;
   EXPECT_LE(stats.samples, 6000);
   EXPECT_GT(stats.samples, 6000 - longest_ray);
   EXPECT_LT(stats.rays, 8192);
@@ -158,6 +158,23 @@ TEST_F(SmallTerrace, AStepsSamplesAreHeldToTwiceTheTarget) {
   TrainingOptions doubled = options;
   doubled.rays.target_samples *= 2;
   EXPECT_NEAR(samples_item(doubled) / samples_item(options), 2.0, 0.1);
+}
+
+// Δ is held to render.step_pixels pixel footprints at the scene's centre: the 96-px views'
+// pixels are coarse, so at 3 of them SPEC's Δ stands; at a tenth of one Δ is that tenth, in
+// training units; render.step_pixels = 0 leaves render.step as it is.
+TEST_F(SmallTerrace, TheMarchStepIsHeldToPixelFootprints) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  TrainingOptions options = SmallOptions(1);
+  EXPECT_EQ(Model(dataset, options).march_step(), options.march.step);
+  options.step_pixels = 0.1;
+  const Model fine(dataset, options);
+  const double pixel = dataset.views.front().camera.PixelSizeX();  // orthographic, all alike
+  EXPECT_NEAR(fine.march_step(), 0.1 * pixel * fine.scene().frame.scale, 1e-12);
+  EXPECT_LT(fine.march_step(), 0.5 * options.march.step);
+  options.step_pixels = 0;
+  options.march.step = 1e-3;
+  EXPECT_EQ(Model(dataset, options).march_step(), 1e-3);
 }
 
 // A step whose rays meet no occupied cell (an empty grid, as a corrupt checkpoint's fuzzed
@@ -389,7 +406,7 @@ TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
   // Within the window's leak: 0.04 steps and 0.01° (a fixed window of 6 steps either side,
   // before the window was sized by s and the crossing angle and a ray that entered it with
   // light already lost went round again: 0.25 steps and 0.57°).
-  EXPECT_LT(depth_gap / both, 0.1 * options.march.step);
+  EXPECT_LT(depth_gap / both, 0.1 * with_bse.march_step());
   EXPECT_LT(normal_gap / both, 0.1);
 }
 

@@ -79,6 +79,14 @@ double Camera::RayDistancePerDepth(double u, double v) const {
   return (K_inv_ * Eigen::Vector3d(u, v, 1.0)).norm();
 }
 
+double Camera::PixelFootprint(const Eigen::Vector3d& world) const {
+  const Eigen::Vector3d uvz = Project(world);
+  const Eigen::Vector3d here = BackProject(uvz.x(), uvz.y(), uvz.z());
+  const double along_u = (BackProject(uvz.x() + 1, uvz.y(), uvz.z()) - here).norm();
+  const double along_v = (BackProject(uvz.x(), uvz.y() + 1, uvz.z()) - here).norm();
+  return std::sqrt(along_u * along_v);
+}
+
 Eigen::Matrix3d OrthographicIntrinsics(double pixel_size, int width, int height) {
   if (!(pixel_size > 0) || !std::isfinite(pixel_size))
     throw InputError("pixel size must be positive and finite");

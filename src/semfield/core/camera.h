@@ -66,6 +66,10 @@ class Camera {
   // Distance along PixelRay(u, v) per unit of z-depth: ‖K⁻¹[u v 1]ᵀ‖ for a pinhole camera
   // (SPEC §2 depth conversion), 1 for an orthographic one.
   double RayDistancePerDepth(double u, double v) const;
+  // Side of a pixel's footprint at a world point's z-depth, scene units: the geometric mean
+  // of the distances to the points one pixel over in u and in v (the pixel size for an
+  // orthographic camera, z/f for a pinhole one).
+  double PixelFootprint(const Eigen::Vector3d& world) const;
   // World direction of the optical axis (the beam for an orthographic camera).
   Eigen::Vector3d ViewDirection() const { return R_.row(2).transpose(); }
   // World position of the projection centre (pinhole only).

@@ -17,6 +17,7 @@
 #include "semfield/mesh/mesh_ops.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
 #include "semfield/pipeline/settings.h"
+#include "semfield/train/training_views.h"
 
 namespace semfield {
 namespace {
@@ -304,6 +305,10 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
       scene.views.size(), scene.width, scene.height, dataset.SegmentCount(), scene.scene_box.lo.x(),
       scene.scene_box.lo.y(), scene.scene_box.lo.z(), scene.scene_box.hi.x(),
       scene.scene_box.hi.y(), scene.scene_box.hi.z(), options.training.steps);
+  spdlog::info(
+      "march step {:.4g} training units, {:.2g} pixels at the scene box's centre",
+      model->march_step(),
+      model->march_step() / (PixelFootprint(dataset, scene.scene_box) * scene.frame.scale));
   if (options.training.predicted_shadows.enabled && dataset.views.front().HasBse())
     spdlog::info("shadows predicted from the coarse depth: {:.1f} % of the (pixel, segment) pairs",
                  100 * PredictedShadowFraction(scene, dataset.SegmentCount()));

@@ -119,6 +119,7 @@ Registry MakeRegistry(ReconstructionOptions& c) {
   Number(r, "field.threads", t.field.threads);
   Number(r, "field.seed", t.field.seed);
   Number(r, "render.step", t.march.step);
+  Number(r, "render.step_pixels", t.step_pixels);
   Flag(r, "render.stratified", t.march.stratified);
   Number(r, "render.initial_rays", t.rays.initial_rays);
   Number(r, "render.max_rays", t.rays.max_rays);
@@ -148,6 +149,7 @@ Registry MakeRegistry(ReconstructionOptions& c) {
 // clang-format off
 constexpr std::pair<const char*, const char*> kReferencePreset[] = {
     {"render.target_samples", "262144"},
+    {"render.step_pixels", "0"},
     {"occupancy.stop_transmittance", "0"},
     {"occupancy.decay", "0.95"},
     {"train.lazy_adam", "false"},

@@ -23,6 +23,7 @@ Model::Model(const Dataset& dataset, const TrainingOptions& options)
       anneal_(options.anneal),
       occupancy_(scene_.training_box, options.occupancy),
       bse_model_(dataset.manifest.segment_azimuths_deg) {
+  march_.step = MarchStep(options, dataset, scene_.scene_box);
   march_.stratified = false;
   // The single-view ablation uses no forward model, hence no (pixel, segment) pairs to mask.
   if (options.predicted_shadows.enabled && options.gradient_mode != GradientMode::kSingleView)

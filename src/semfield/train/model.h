@@ -68,8 +68,8 @@ MemoryEstimate EstimateViewMapMemory(const TrainingOptions& options, const Datas
 class Model {
  public:
   // The dataset must outlive the model (the scene's views point into it). Reads the options'
-  // field, march, occupancy, anneal, initial_variance, scene box and training_half_extent,
-  // and gradient_mode (single-view needs the per-view normal targets).
+  // field, march and step_pixels, occupancy, anneal, initial_variance, scene box and
+  // training_half_extent, and gradient_mode (single-view needs the per-view normal targets).
   Model(const Dataset& dataset, const TrainingOptions& options);
   ~Model();
   Model(const Model&) = delete;
@@ -79,8 +79,9 @@ class Model {
   const TrainingScene& scene() const { return scene_; }
   const SdfField& field() const { return *field_; }
   SdfField& field() { return *field_; }
-  SdfFunction Sdf() const;  // the field's f(x), training coordinates
-  double s() const;         // NeuS's s = exp(10·v)
+  SdfFunction Sdf() const;                           // the field's f(x), training coordinates
+  double s() const;                                  // NeuS's s = exp(10·v)
+  double march_step() const { return march_.step; }  // Δ of this scene (MarchStep)
   const BseForwardModel& bse_model() const { return bse_model_; }
   BseParameters bse_parameters() const;  // Φ
   const OccupancyGrid& occupancy() const { return occupancy_; }

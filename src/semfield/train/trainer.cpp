@@ -79,7 +79,8 @@ MemoryEstimate EstimateTrainingMemory(const TrainingOptions& options, const Data
   const double cells = std::pow(static_cast<double>(options.occupancy.resolution), 3);
   // Per cell: the alpha average and two marks, and an update's point and value.
   estimate.Add("occupancy.resolution", "occupancy grid", cells * (sizeof(float) + 2 + 16));
-  const double longest_ray = options.LongestRaySamples();
+  const double longest_ray = options.LongestRaySamples(
+      MarchStep(options, dataset, DatasetSceneBox(dataset, options.scene_box)));
   const double samples = kMostSamplesPerTarget * static_cast<double>(options.rays.target_samples) +
                          longest_ray +
                          (options.solid_prior.enabled ? options.solid_prior.points : 0);
@@ -105,6 +106,7 @@ MemoryEstimate EstimateTrainingMemory(const TrainingOptions& options, const Data
 Trainer::Trainer(Model& model, const TrainingOptions& options)
     : model_(model),
       options_(options),
+      march_{.step = model.march_step(), .stratified = options.march.stratified},
       weights_(options.WeightsFor(model.dataset().manifest.specimen)),
       adam_(AdamOptions{.lazy_rows = options.lazy_adam}),
       budget_(options.rays),
@@ -116,7 +118,7 @@ Trainer::Trainer(Model& model, const TrainingOptions& options)
 
 void Trainer::UpdateOccupancy() {
   std::mt19937_64 rng(StreamSeed(options_.seed, step(), kOccupancy));
-  model_.occupancy().Update(model_.Sdf(), model_.s(), options_.march.step, rng,
+  model_.occupancy().Update(model_.Sdf(), model_.s(), march_.step, rng,
                             step() < options_.occupancy.warmup_steps);
 }
 
@@ -145,7 +147,7 @@ Trainer::RayBatch Trainer::SampleRays() const {
 }
 
 void Trainer::Render(RayBatch& rays, RenderedBatch& out) {
-  MarchRays(rays.rays, model_.scene().training_box, &model_.occupancy(), options_.march,
+  MarchRays(rays.rays, model_.scene().training_box, &model_.occupancy(), march_,
             StreamSeed(options_.seed, step(), kJitter), out.samples);
   const std::int64_t most = kMostSamplesPerTarget * options_.rays.target_samples;
   if (static_cast<std::int64_t>(out.samples.SampleCount()) > most) {

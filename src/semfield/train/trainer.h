@@ -82,6 +82,7 @@ class Trainer {
 
   Model& model_;
   TrainingOptions options_;
+  MarchOptions march_;  // options_.march at the model's step (MarchStep)
   LossWeights weights_;
   AdamW adam_;
   RayBudget budget_;

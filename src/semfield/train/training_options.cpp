@@ -64,6 +64,7 @@ std::map<std::string, std::string> TrainingOptions::StateSettings(const LossWeig
   put("field.", "weight_decay", field.weight_decay);
   put("field.", "seed", field.seed);
   put("render.", "step", march.step);
+  put("render.", "step_pixels", step_pixels);
   put("render.", "stratified", march.stratified);
   put("render.", "initial_rays", rays.initial_rays);
   put("render.", "max_rays", rays.max_rays);
@@ -92,6 +93,8 @@ void TrainingOptions::Check() const {
     ThrowSettingError("train.", "steps", "must be in [1, 10000000]");
   field.Check("field.");
   march.Check("render.");
+  if (!(step_pixels >= 0 && step_pixels <= 1000))
+    ThrowSettingError("render.", "step_pixels", "must be in [0, 1000]");
   rays.Check("render.");
   anneal.Check("render.anneal_");
   occupancy.Check("occupancy.");

@@ -37,6 +37,11 @@ struct TrainingOptions {
   std::uint64_t seed = 0;
   FieldOptions field;
   MarchOptions march;
+  // Δ is at most this many pixel footprints at the scene box's centre (MarchStep): SPEC's Δ
+  // spans ≈ 6 pixels of the full-size terrace but under 2 of a 256-px particle, and a step
+  // of several pixels blurs what the finer images resolve (bench/README.md "Accuracy").
+  // 0: Δ = march.step whatever the pixels.
+  double step_pixels = 3.0;
   OccupancyOptions occupancy;
   RayBudgetOptions rays;
   LearningRateSchedule schedule;  // its total_steps follows `steps`
@@ -82,9 +87,10 @@ struct TrainingOptions {
   std::map<std::string, std::string> StateSettings(const LossWeights& weights) const;
   void Check() const;  // InputError naming the setting by its key (train.steps, field.levels, ...)
 
-  // Samples of the longest ray: the training box's diagonal, at most 2√3 half-extents.
-  double LongestRaySamples() const {
-    return std::ceil(2 * std::sqrt(3.0) * training_half_extent / march.step) + 2;
+  // Samples of the longest ray at march step `step`: the training box's diagonal, at most 2√3
+  // half-extents.
+  double LongestRaySamples(double step) const {
+    return std::ceil(2 * std::sqrt(3.0) * training_half_extent / step) + 2;
   }
 };
 

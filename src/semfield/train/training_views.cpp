@@ -1,5 +1,6 @@
 #include "semfield/train/training_views.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -26,6 +27,29 @@ Eigen::Vector3d SingleViewCameraNormal(const float q[4], const std::vector<doubl
   if (!(sum_24 > 0) || !(sum_13 > 0)) return Eigen::Vector3d::Constant(NAN);
   const Eigen::Vector2d xy = (q[3] - q[1]) / sum_24 * unit(3) + (q[2] - q[0]) / sum_13 * unit(2);
   return Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
+}
+
+double PixelFootprint(const Dataset& dataset, const SceneBox& scene_box) {
+  const Eigen::Vector3d centre = 0.5 * (scene_box.lo + scene_box.hi);
+  std::vector<double> footprints;
+  for (const View& view : dataset.views) {
+    if (!(view.camera.Project(centre).z() > 0)) continue;
+    const double f = view.camera.PixelFootprint(centre);
+    if (std::isfinite(f) && f > 0) footprints.push_back(f);
+  }
+  if (footprints.empty()) return NAN;
+  const auto middle = footprints.begin() + footprints.size() / 2;
+  std::nth_element(footprints.begin(), middle, footprints.end());
+  return *middle;
+}
+
+double MarchStep(const TrainingOptions& options, const Dataset& dataset,
+                 const SceneBox& scene_box) {
+  const double step = options.march.step;
+  if (options.step_pixels == 0) return step;
+  const double footprint = PixelFootprint(dataset, scene_box) *
+                           TrainingFrame::For(scene_box, options.training_half_extent).scale;
+  return std::isfinite(footprint) ? std::min(step, options.step_pixels * footprint) : step;
 }
 
 TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene_box,

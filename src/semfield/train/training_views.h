@@ -7,6 +7,7 @@
 #include "semfield/geometry/ray_caster.h"
 #include "semfield/io/dataset.h"
 #include "semfield/train/predicted_shadows.h"
+#include "semfield/train/training_options.h"
 
 namespace semfield {
 
@@ -38,6 +39,14 @@ struct TrainingScene {
   // Ray through pixel (col, row) centre of view v, in training coordinates.
   Ray PixelRay(int view, int col, int row) const;
 };
+
+// Median over the views of a pixel's footprint at the scene box's centre
+// (Camera::PixelFootprint), scene units; NaN if the centre is behind every pinhole camera.
+double PixelFootprint(const Dataset& dataset, const SceneBox& scene_box);
+
+// The march step Δ of a run over `scene_box`, training units: render.step, or
+// render.step_pixels pixel footprints where that is shorter.
+double MarchStep(const TrainingOptions& options, const Dataset& dataset, const SceneBox& scene_box);
 
 // `with_normal_targets`: compute the single-view normal targets (4Q datasets only).
 TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene_box,
