@@ -166,6 +166,7 @@ TEST_F(SmallTerrace, AStepsSamplesAreHeldToTwiceTheTarget) {
 TEST_F(SmallTerrace, TheMarchStepIsHeldToPixelFootprints) {
   const Dataset dataset = ReadDataset(dir_->path());
   TrainingOptions options = SmallOptions(1);
+  options.step_pixels = 3;
   EXPECT_EQ(Model(dataset, options).march_step(), options.march.step);
   options.step_pixels = 0.1;
   const Model fine(dataset, options);

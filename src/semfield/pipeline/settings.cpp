@@ -149,7 +149,6 @@ Registry MakeRegistry(ReconstructionOptions& c) {
 // clang-format off
 constexpr std::pair<const char*, const char*> kReferencePreset[] = {
     {"render.target_samples", "262144"},
-    {"render.step_pixels", "0"},
     {"occupancy.stop_transmittance", "0"},
     {"occupancy.decay", "0.95"},
     {"train.lazy_adam", "false"},

@@ -37,11 +37,11 @@ struct TrainingOptions {
   std::uint64_t seed = 0;
   FieldOptions field;
   MarchOptions march;
-  // Δ is at most this many pixel footprints at the scene box's centre (MarchStep): SPEC's Δ
-  // spans ≈ 6 pixels of the full-size terrace but under 2 of a 256-px particle, and a step
-  // of several pixels blurs what the finer images resolve (bench/README.md "Accuracy").
-  // 0: Δ = march.step whatever the pixels.
-  double step_pixels = 3.0;
+  // When positive, Δ is at most this many pixel footprints at the scene box's centre
+  // (MarchStep). SPEC's Δ spans ≈ 6 pixels of a full-size view but under 2 of a 256-px one;
+  // 3 pixels helps the full-size terrace and costs the full-size pollen, at the same sample
+  // budget (bench/README.md "Accuracy"), so SPEC's Δ stays the default.
+  double step_pixels = 0.0;
   OccupancyOptions occupancy;
   RayBudgetOptions rays;
   LearningRateSchedule schedule;  // its total_steps follows `steps`
