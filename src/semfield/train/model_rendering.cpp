@@ -27,8 +27,7 @@ MemoryEstimate EstimateViewMapMemory(const TrainingOptions& options, const Datas
   const double per_pixel = sizeof(Ray) + sizeof(RenderedRay) + 3 * sizeof(float) +
                            (5.0 + 3 * dataset.SegmentCount()) * sizeof(float);
   estimate.Add("output.view_map_stride", "one view's maps", pixels * per_pixel);
-  const double longest_ray = options.LongestRaySamples(
-      MarchStep(options, dataset, DatasetSceneBox(dataset, options.scene_box)));
+  const double longest_ray = options.LongestRaySamples(MarchStep(options, dataset));
   // A batch's samples: t, Δ, position, f, ∇f (9 floats), and their per-ray buffers.
   estimate.Add("render.step", "a rendering batch's samples",
                kRenderBatch * longest_ray * (9 + 3) * sizeof(float));

@@ -79,8 +79,7 @@ MemoryEstimate EstimateTrainingMemory(const TrainingOptions& options, const Data
   const double cells = std::pow(static_cast<double>(options.occupancy.resolution), 3);
   // Per cell: the alpha average and two marks, and an update's point and value.
   estimate.Add("occupancy.resolution", "occupancy grid", cells * (sizeof(float) + 2 + 16));
-  const double longest_ray = options.LongestRaySamples(
-      MarchStep(options, dataset, DatasetSceneBox(dataset, options.scene_box)));
+  const double longest_ray = options.LongestRaySamples(MarchStep(options, dataset));
   const double samples = kMostSamplesPerTarget * static_cast<double>(options.rays.target_samples) +
                          longest_ray +
                          (options.solid_prior.enabled ? options.solid_prior.points : 0);

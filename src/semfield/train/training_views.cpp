@@ -52,6 +52,11 @@ double MarchStep(const TrainingOptions& options, const Dataset& dataset,
   return std::isfinite(footprint) ? std::min(step, options.step_pixels * footprint) : step;
 }
 
+double MarchStep(const TrainingOptions& options, const Dataset& dataset) {
+  if (options.step_pixels == 0) return options.march.step;
+  return MarchStep(options, dataset, DatasetSceneBox(dataset, options.scene_box));
+}
+
 TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene_box,
                                    double half_extent, bool with_normal_targets) {
   if (with_normal_targets && dataset.manifest.detector != DetectorType::k4Q)

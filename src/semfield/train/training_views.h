@@ -47,6 +47,8 @@ double PixelFootprint(const Dataset& dataset, const SceneBox& scene_box);
 // The march step Δ of a run over `scene_box`, training units: render.step, or
 // render.step_pixels pixel footprints where that is shorter.
 double MarchStep(const TrainingOptions& options, const Dataset& dataset, const SceneBox& scene_box);
+// The same over the dataset's scene box (DatasetSceneBox), computed only if step_pixels asks.
+double MarchStep(const TrainingOptions& options, const Dataset& dataset);
 
 // `with_normal_targets`: compute the single-view normal targets (4Q datasets only).
 TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene_box,
