@@ -206,6 +206,70 @@ TEST(CoarseGeometry, HoleFractionCutsAtLeastThatShareOfTheSpecimen) {
   EXPECT_THROW(options.Check(), InputError);
 }
 
+// A closed box with outward (counter-clockwise) triangles, appended to `mesh`.
+void AddBox(TriangleMesh& mesh, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const int base = static_cast<int>(mesh.vertices.size());
+  for (int k = 0; k < 8; ++k)  // corner k: x from bit 0, y from bit 1, z from bit 2
+    mesh.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(),
+                               k & 4 ? hi.z() : lo.z());
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    mesh.triangles.emplace_back(base + q[0], base + q[1], base + q[2]);
+    mesh.triangles.emplace_back(base + q[0], base + q[2], base + q[3]);
+  }
+}
+
+// Parts that only touch (a block standing on another, as a CAD export of several bodies
+// has them) are one solid: the coarse surface runs over the top of the stack and down its
+// sides, with nothing at the faces where they touch. Counting one of two coincident faces
+// left the lower block empty and the upper one floating.
+// Parts that only touch (a block standing on another, as a CAD export of several bodies
+// has them) are one solid: the coarse surface runs over the top of the stack and down its
+// sides, with nothing at the faces where they touch, whichever part the mesh lists first.
+// Counting one of two coincident faces left the lower block empty when it was the upper
+// block's bottom.
+class TouchingParts : public ::testing::TestWithParam<bool> {};
+
+TEST_P(TouchingParts, AreOneSolidInTheCoarseGeometry) {
+  TriangleMesh stack;
+  const bool lower_first = GetParam();
+  if (lower_first) AddBox(stack, {-6, -6, -0.1}, {6, 6, 4});
+  AddBox(stack, {-3, -3, 4}, {3, 3, 10});
+  if (!lower_first) AddBox(stack, {-6, -6, -0.1}, {6, 6, 4});
+  const RayCaster truth(stack, true);
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d(-6, -6, -0.1), Eigen::Vector3d(6, 6, 10));
+  Eigen::AlignedBox3d region = bounds;
+  region.min() -= Eigen::Vector3d::Constant(3);
+  region.max() += Eigen::Vector3d::Constant(3);
+  CoarseGeometryOptions options;
+  options.blur_um = 0.4;
+  options.noise_amplitude_um = 0;
+  const RayCaster coarse(MakeCoarseGeometry(truth, region, bounds, options, 1), false);
+  // The points where a ray crosses the coarse surface, up to t_max.
+  auto crossings = [&](const Ray& ray, double t_max) {
+    std::vector<Eigen::Vector3d> points;
+    for (RayHit hit = coarse.Intersect(ray, 0, t_max); hit.Hit();
+         hit = coarse.Intersect(ray, hit.t + 1e-4, t_max))
+      points.push_back(ray.At(hit.t));
+    return points;
+  };
+  // Down the middle: the stack's top, then only the grid's floor below the substrate.
+  const auto down = crossings({{0.3, 0.2, 20}, {0, 0, -1}}, 40);
+  ASSERT_FALSE(down.empty());
+  EXPECT_NEAR(down.front().z(), 10, 0.5);
+  for (std::size_t k = 1; k < down.size(); ++k)
+    EXPECT_LT(down[k].z(), 0) << "a surface at z " << down[k].z();
+  // Across the lower block, halfway up: its two sides and nothing between them.
+  const auto across = crossings({{-12, 0.2, 2}, {1, 0, 0}}, 24);
+  ASSERT_EQ(across.size(), 2u);
+  EXPECT_NEAR(across[0].x(), -6, 0.5);
+  EXPECT_NEAR(across[1].x(), 6, 0.5);
+}
+
+INSTANTIATE_TEST_SUITE_P(CoarseGeometry, TouchingParts, ::testing::Bool(),
+                         [](const auto& info) { return info.param ? "LowerFirst" : "UpperFirst"; });
+
 TEST(Specimens, AreClosedManifoldsOfTheAdvertisedSizeOnTheSubstrate) {
   struct Expected {
     ProceduralSpecimen kind;

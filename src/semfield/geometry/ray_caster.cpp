@@ -71,12 +71,51 @@ RayCaster::RayCaster(const TriangleMesh& mesh, bool substrate)
   // triangles, which depth maps and the inside/outside counting of the coarse geometry rely
   // on. Shadow rays use a second, non-robust BVH (11 % faster): a slip there is one
   // Monte Carlo ray in ~10⁷ counted as unhidden.
-  embree_->scene = embree_->Build(RTC_SCENE_FLAG_ROBUST);
+  // The context filter lets AllHits see every triangle along a ray.
+  embree_->scene = embree_->Build(
+      static_cast<RTCSceneFlags>(RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION));
 }
 
 RayCaster::~RayCaster() = default;
 
 namespace {
+
+// AllHits' context: Embree hands the filter a pointer to `context`, its first member.
+struct HitCollector {
+  RTCIntersectContext context;
+  std::vector<std::pair<float, unsigned>>* hits;
+};
+
+// Records every candidate hit and rejects it, so that the traversal goes on past it.
+void CollectHit(const RTCFilterFunctionNArguments* args) {
+  const auto* collector = reinterpret_cast<const HitCollector*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] == 0) continue;
+    collector->hits->emplace_back(RTCRayN_tfar(args->ray, args->N, i),
+                                  RTCHitN_primID(args->hit, args->N, i));
+    args->valid[i] = 0;
+  }
+}
+
+RTCRayHit EmbreeRay(const Ray& ray, double t_min, double t_max) {
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(ray.origin.x());
+  rh.ray.org_y = static_cast<float>(ray.origin.y());
+  rh.ray.org_z = static_cast<float>(ray.origin.z());
+  rh.ray.dir_x = static_cast<float>(ray.direction.x());
+  rh.ray.dir_y = static_cast<float>(ray.direction.y());
+  rh.ray.dir_z = static_cast<float>(ray.direction.z());
+  rh.ray.tnear = static_cast<float>(t_min);
+  rh.ray.tfar =
+      std::isfinite(t_max) ? static_cast<float>(t_max) : std::numeric_limits<float>::infinity();
+  rh.ray.time = 0;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
 
 // Ray parameter where origin + t·direction meets the plane z = 0, or +∞.
 double SubstrateDistance(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction) {
@@ -100,40 +139,48 @@ RayHit RayCaster::Intersect(const Ray& ray, double t_min, double t_max) const {
   if (!triangles_.empty()) {
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
-    RTCRayHit rh;
-    rh.ray.org_x = static_cast<float>(ray.origin.x());
-    rh.ray.org_y = static_cast<float>(ray.origin.y());
-    rh.ray.org_z = static_cast<float>(ray.origin.z());
-    rh.ray.dir_x = static_cast<float>(ray.direction.x());
-    rh.ray.dir_y = static_cast<float>(ray.direction.y());
-    rh.ray.dir_z = static_cast<float>(ray.direction.z());
-    rh.ray.tnear = static_cast<float>(t_min);
-    rh.ray.tfar =
-        std::isfinite(best) ? static_cast<float>(best) : std::numeric_limits<float>::infinity();
-    rh.ray.time = 0;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    RTCRayHit rh = EmbreeRay(ray, t_min, best);
     rtcIntersect1(embree_->scene, &context, &rh);
+    // Embree only reports hits before the substrate's distance.
     if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
-      const int triangle = static_cast<int>(rh.hit.primID);
-      const Eigen::Vector3d& n = normals_[triangle];
-      const double along = ray.direction.dot(n);
-      // Refine in double: the plane of the hit triangle.
-      double t = rh.ray.tfar;
-      if (std::abs(along) > 1e-12)
-        t = (vertices_[triangles_[triangle][0]] - ray.origin).dot(n) / along;
-      if (!(t > t_min)) t = rh.ray.tfar;
-      // Embree only reports hits before the substrate's distance.
-      best = t;
-      hit.triangle = triangle;
-      hit.normal = along <= 0 ? n : Eigen::Vector3d(-n);
+      hit = TriangleHit(ray, static_cast<int>(rh.hit.primID), rh.ray.tfar, t_min);
+      best = hit.t;
     }
   }
   hit.t = best;
   return hit;
+}
+
+RayHit RayCaster::TriangleHit(const Ray& ray, int triangle, float t_embree, double t_min) const {
+  const Eigen::Vector3d& n = normals_[triangle];
+  const double along = ray.direction.dot(n);
+  // Refine in double: the plane of the hit triangle.
+  double t = t_embree;
+  if (std::abs(along) > 1e-12) t = (vertices_[triangles_[triangle][0]] - ray.origin).dot(n) / along;
+  if (!(t > t_min)) t = t_embree;
+  RayHit hit;
+  hit.t = t;
+  hit.triangle = triangle;
+  hit.normal = along <= 0 ? n : Eigen::Vector3d(-n);
+  return hit;
+}
+
+std::vector<RayHit> RayCaster::AllHits(const Ray& ray, double t_min, double t_max) const {
+  std::vector<RayHit> hits;
+  if (triangles_.empty()) return hits;
+  std::vector<std::pair<float, unsigned>> found;
+  HitCollector collector{{}, &found};
+  rtcInitIntersectContext(&collector.context);
+  collector.context.filter = CollectHit;
+  RTCRayHit rh = EmbreeRay(ray, t_min, t_max);
+  rtcIntersect1(embree_->scene, &collector.context, &rh);
+  hits.reserve(found.size());
+  for (const auto& [t, triangle] : found)
+    hits.push_back(TriangleHit(ray, static_cast<int>(triangle), t, t_min));
+  std::sort(hits.begin(), hits.end(), [](const RayHit& a, const RayHit& b) {
+    return a.t < b.t || (a.t == b.t && a.triangle < b.triangle);
+  });
+  return hits;
 }
 
 void RayCaster::OccludedPacket(const Eigen::Vector3d* origins, const Eigen::Vector3f* directions,

@@ -35,6 +35,11 @@ class RayCaster {
   // the hit triangle, so depth maps are as exact as the mesh.
   RayHit Intersect(const Ray& ray, double t_min = 0.0,
                    double t_max = std::numeric_limits<double>::infinity()) const;
+  // Every crossing of the ray with the mesh (not the substrate) with t in (t_min, t_max),
+  // nearest first, each with its distance refined as Intersect's: where two parts touch, both
+  // of their coincident triangles; where the ray passes through a shared edge or vertex, each
+  // triangle there may give one.
+  std::vector<RayHit> AllHits(const Ray& ray, double t_min, double t_max) const;
   // Occlusion of `count` ≤ kPacket rays (a packet: they share the BVH walk, which pays
   // when they run close and nearly parallel): occluded[k] tells whether the mesh or the
   // substrate lies on origins[k] + t·directions[k], t ∈ (0, t_max[k]).
@@ -42,6 +47,7 @@ class RayCaster {
   void OccludedPacket(const Eigen::Vector3d* origins, const Eigen::Vector3f* directions,
                       const float* t_max, int count, bool* occluded) const;
 
+  const Eigen::Vector3i& Triangle(int triangle) const { return triangles_[triangle]; }
   // Outward unit normal of a triangle (counter-clockwise seen from outside).
   const Eigen::Vector3d& TriangleNormal(int triangle) const { return normals_[triangle]; }
   // Bounds of the mesh (without the substrate).
@@ -49,6 +55,9 @@ class RayCaster {
   bool HasSubstrate() const { return substrate_; }
 
  private:
+  // The hit of `triangle` that Embree found at t_embree, its distance refined in double.
+  RayHit TriangleHit(const Ray& ray, int triangle, float t_embree, double t_min) const;
+
   struct Embree;
   std::unique_ptr<Embree> embree_;
   std::vector<Eigen::Vector3d> vertices_;

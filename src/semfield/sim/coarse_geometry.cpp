@@ -41,30 +41,46 @@ struct Grid {
 };
 
 // Occupancy by downward rays along each grid column: the winding number (entering +1,
-// leaving −1, from the triangle's outward normal) counts overlapping closed parts right.
+// leaving −1, from the triangle's outward normal) counts overlapping closed parts right, and
+// parts that only touch too: the ray sees both of two coincident faces (RayCaster::AllHits),
+// the lower part's top as well as the upper one's bottom.
 void FillOccupancy(const RayCaster& truth, Grid& grid) {
   const double top = grid.origin.z() + grid.spacing * (grid.nz + 1);
+  // Hits closer than this (far above Embree's single-precision resolution, far below any
+  // feature) on triangles that share a vertex are one crossing of one surface, through an
+  // edge or a vertex.
+  const double same_crossing = 1e-3 * grid.spacing;
+  auto share_vertex = [&](int a, int b) {
+    const Eigen::Vector3i &p = truth.Triangle(a), &q = truth.Triangle(b);
+    for (int u = 0; u < 3; ++u)
+      for (int v = 0; v < 3; ++v)
+        if (p[u] == q[v]) return true;
+    return false;
+  };
 #pragma omp parallel for schedule(dynamic, 1)
   for (int j = 0; j < grid.ny; ++j) {
     std::vector<std::pair<double, int>> crossings;
+    std::vector<RayHit> counted;
     for (int i = 0; i < grid.nx; ++i) {
       const Eigen::Vector3d p = grid.Point(i, j, 0);
       const Ray ray{{p.x(), p.y(), top}, -Eigen::Vector3d::UnitZ()};
       crossings.clear();
-      double t = 0;
-      for (int guard = 0; guard < 10000; ++guard) {
-        const RayHit hit = truth.Intersect(ray, t);
-        if (!hit.Hit()) break;
-        t = hit.t;
-        if (hit.triangle == RayHit::kSubstrate) {
-          crossings.emplace_back(ray.At(t).z(), 1);
-          break;  // solid all the way down
-        }
-        crossings.emplace_back(ray.At(t).z(), truth.TriangleNormal(hit.triangle).z() > 0 ? 1 : -1);
-        // Past the hit by more than Embree's single-precision resolution, far less than any
-        // feature: the same triangle is not found again.
-        t += 1e-3 * grid.spacing;
+      counted.clear();
+      // Below the substrate everything is solid: the mesh counts down to it.
+      const double substrate =
+          truth.HasSubstrate() && top > 0 ? top : std::numeric_limits<double>::infinity();
+      for (const RayHit& hit : truth.AllHits(ray, 0, substrate)) {
+        const int sign = truth.TriangleNormal(hit.triangle).z() > 0 ? 1 : -1;
+        const bool again = std::any_of(counted.begin(), counted.end(), [&](const RayHit& c) {
+          return hit.t - c.t < same_crossing &&
+                 (truth.TriangleNormal(c.triangle).z() > 0 ? 1 : -1) == sign &&
+                 share_vertex(c.triangle, hit.triangle);
+        });
+        if (again) continue;
+        counted.push_back(hit);
+        crossings.emplace_back(ray.At(hit.t).z(), sign);
       }
+      if (std::isfinite(substrate)) crossings.emplace_back(0.0, 1);
       int winding = 0;
       size_t next = 0;
       for (int k = grid.nz - 1; k >= 0; --k) {
