@@ -47,6 +47,7 @@ class RayCaster {
   void OccludedPacket(const Eigen::Vector3d* origins, const Eigen::Vector3f* directions,
                       const float* t_max, int count, bool* occluded) const;
 
+  // A triangle's vertex indices, as in the mesh.
   const Eigen::Vector3i& Triangle(int triangle) const { return triangles_[triangle]; }
   // Outward unit normal of a triangle (counter-clockwise seen from outside).
   const Eigen::Vector3d& TriangleNormal(int triangle) const { return normals_[triangle]; }

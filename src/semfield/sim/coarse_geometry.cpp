@@ -46,6 +46,9 @@ struct Grid {
 // the lower part's top as well as the upper one's bottom.
 void FillOccupancy(const RayCaster& truth, Grid& grid) {
   const double top = grid.origin.z() + grid.spacing * (grid.nz + 1);
+  // Below the substrate everything is solid: the mesh counts down to it.
+  const double substrate =
+      truth.HasSubstrate() && top > 0 ? top : std::numeric_limits<double>::infinity();
   // Hits closer than this (far above Embree's single-precision resolution, far below any
   // feature) on triangles that share a vertex are one crossing of one surface, through an
   // edge or a vertex.
@@ -66,9 +69,6 @@ void FillOccupancy(const RayCaster& truth, Grid& grid) {
       const Ray ray{{p.x(), p.y(), top}, -Eigen::Vector3d::UnitZ()};
       crossings.clear();
       counted.clear();
-      // Below the substrate everything is solid: the mesh counts down to it.
-      const double substrate =
-          truth.HasSubstrate() && top > 0 ? top : std::numeric_limits<double>::infinity();
       for (const RayHit& hit : truth.AllHits(ray, 0, substrate)) {
         const int sign = truth.TriangleNormal(hit.triangle).z() > 0 ? 1 : -1;
         const bool again = std::any_of(counted.begin(), counted.end(), [&](const RayHit& c) {
