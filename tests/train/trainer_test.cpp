@@ -95,6 +95,42 @@ TEST_F(SmallTerrace, ResumeEqualsUninterrupted) {
   EXPECT_EQ(resumed.bse_parameters().d, straight.bse_parameters().d);
 }
 
+// A checkpoint written before a setting existed resumes under the value that behaves as the
+// code before it did, and only under that value.
+TEST_F(SmallTerrace, ACheckpointFromBeforeASettingResumesUnderItsOldBehaviour) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  TrainingOptions options = SmallOptions(4);
+  testing::TempDir checkpoint;
+  {
+    Model model(dataset, options);
+    Trainer trainer(model, options);
+    trainer.Step();
+    trainer.SaveCheckpoint(checkpoint.path());
+  }
+  std::ifstream in(checkpoint / "state.json");
+  nlohmann::json state = nlohmann::json::parse(in);
+  in.close();
+  ASSERT_EQ(state["settings"].erase("render.step_pixels"), 1u);
+  std::ofstream(checkpoint / "state.json") << state.dump();
+  {
+    Model model(dataset, options);
+    Trainer trainer(model, options);
+    EXPECT_NO_THROW(trainer.LoadCheckpoint(checkpoint.path()));
+    EXPECT_EQ(trainer.step(), 1);
+  }
+  options.step_pixels = 0.1;
+  Model model(dataset, options);
+  Trainer trainer(model, options);
+  try {
+    trainer.LoadCheckpoint(checkpoint.path());
+    ADD_FAILURE() << "a checkpoint from before render.step_pixels resumed under 0.1";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("render.step_pixels 0 in the checkpoint, 0.1 now"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST_F(SmallTerrace, CorruptCheckpointIsRejected) {
   const Dataset dataset = ReadDataset(dir_->path());
   const TrainingOptions options = SmallOptions(4);

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <string_view>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -30,6 +32,11 @@ constexpr char kStateFile[] = "state.json";
 constexpr char kParamsFile[] = "params.bin";
 // 2: occupancy inside marks; 3: the dataset's fingerprint and the state's settings.
 constexpr char kCheckpointFormat[] = "semfield-checkpoint/3";
+// State settings added after checkpoints began to record them, each with the value that
+// behaves as the code before it: a checkpoint that lacks one was written under that value.
+constexpr std::pair<std::string_view, std::string_view> kSettingsAddedLater[] = {
+    {"render.step_pixels", "0"},
+};
 
 }  // namespace
 
@@ -381,7 +388,13 @@ void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
   const std::map<std::string, std::string> settings = options_.StateSettings(weights_);
   for (const auto& [key, value] : settings) {
     const auto it = state.settings.find(key);
-    const std::string was = it == state.settings.end() ? "unset" : it->second;
+    std::string was = "unset";
+    if (it != state.settings.end()) {
+      was = it->second;
+    } else {
+      for (const auto& [added, before] : kSettingsAddedLater)
+        if (key == added) was = before;
+    }
     if (was != value)
       differences.push_back(key + " " + was + " in the checkpoint, " + value + " now");
   }
