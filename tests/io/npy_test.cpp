@@ -112,6 +112,20 @@ TEST(Npy, RejectsMalformedArrays) {
   EXPECT_THROW(ToMatrix(ints, "ints", 2, 3), InputError);  // wrong dtype for a matrix
 }
 
+// An array named as stored is written as it is: the archive holds its bytes in full, and
+// reads back the same as a deflated one.
+TEST(Npz, StoredArraysAreWrittenUncompressed) {
+  testing::TempDir dir;
+  NpzArchive archive;
+  archive["zeros"] = FromFloatImage(FloatImage::Zero(100, 100));
+  WriteNpz(dir / "deflated.npz", archive);
+  WriteNpz(dir / "stored.npz", archive, {"zeros"});
+  EXPECT_LT(std::filesystem::file_size(dir / "deflated.npz"), 5000u);
+  EXPECT_GT(std::filesystem::file_size(dir / "stored.npz"), 40000u);
+  EXPECT_EQ(ReadNpz(dir / "stored.npz").at("zeros").data, archive.at("zeros").data);
+  EXPECT_EQ(ReadNpz(dir / "deflated.npz").at("zeros").data, archive.at("zeros").data);
+}
+
 TEST(Npz, RoundTripAndTruncation) {
   testing::TempDir dir;
   NpzArchive archive;

@@ -105,7 +105,8 @@ NpzArchive ReadNpz(const std::filesystem::path& path) {
   return ParseNpz(ReadFileBytes(path), path.string());
 }
 
-void WriteNpz(const std::filesystem::path& path, const NpzArchive& archive) {
+void WriteNpz(const std::filesystem::path& path, const NpzArchive& archive,
+              const std::set<std::string>& stored) {
   WriteAtomically(path, [&](const std::filesystem::path& temporary) {
     int code = 0;
     std::unique_ptr<zip_t, ZipCloser> zip(
@@ -125,7 +126,8 @@ void WriteNpz(const std::filesystem::path& path, const NpzArchive& archive) {
         if (source) zip_source_free(source);
         ThrowFileError(path, "cannot add '" + entry + "': " + zip_strerror(zip.get()));
       }
-      zip_set_file_compression(zip.get(), index, ZIP_CM_DEFLATE, 1);
+      zip_set_file_compression(zip.get(), index, stored.count(name) ? ZIP_CM_STORE : ZIP_CM_DEFLATE,
+                               1);
     }
     if (zip_close(zip.get()) != 0)
       ThrowFileError(path, std::string("cannot write archive: ") + zip_strerror(zip.get()));

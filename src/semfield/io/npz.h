@@ -2,6 +2,7 @@
 // .npz archives (a zip of .npy files, as numpy.savez writes them), through libzip.
 #include <filesystem>
 #include <map>
+#include <set>
 #include <span>
 #include <string>
 
@@ -17,8 +18,11 @@ NpzArchive ReadNpz(const std::filesystem::path& path);
 // The same from bytes in memory; `what` names the source in messages.
 NpzArchive ParseNpz(std::span<const std::byte> bytes, const std::string& what);
 
-// Written atomically (temporary name, then rename), deflate-compressed.
-void WriteNpz(const std::filesystem::path& path, const NpzArchive& archive);
+// Written atomically (temporary name, then rename), deflate-compressed except the arrays named
+// in `stored`, which are kept as they are (numpy reads both): for arrays that deflate shrinks
+// little at much CPU.
+void WriteNpz(const std::filesystem::path& path, const NpzArchive& archive,
+              const std::set<std::string>& stored = {});
 
 // The named array, or InputError "<file>: no array '<name>' (has: a, b, ...)".
 const NpyArray& RequireArray(const NpzArchive& archive, const std::string& name,

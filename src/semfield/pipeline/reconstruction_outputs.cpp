@@ -186,7 +186,10 @@ void WriteViewMaps(const ViewMaps& maps, const fs::path& folder) {
   archive["bse_predicted"] = Stack(predicted, false);
   archive["shadow_map"] = Stack(shadow, false);
   archive["shadow_mask"] = Stack(mask, false);
-  WriteNpz(folder / (stem + ".npz"), archive);
+  // Deflate leaves the rendered BSE, normal and shadow maps at 0.66–0.78 of their size for
+  // ≈ 0.7 s of CPU a full-size view: stored, the 37 views' maps take 20 % more disk and their
+  // writing 12–17 % less time beside the rendering (bench/README.md "Issue 18").
+  WriteNpz(folder / (stem + ".npz"), archive, {"bse_predicted", "normal_map", "shadow_map"});
 
   float lo = INFINITY, hi = -INFINITY;
   for (Eigen::Index i = 0; i < maps.z_depth.size(); ++i) {
