@@ -187,8 +187,8 @@ void WriteViewMaps(const ViewMaps& maps, const fs::path& folder) {
   archive["shadow_map"] = Stack(shadow, false);
   archive["shadow_mask"] = Stack(mask, false);
   // Deflate leaves the rendered BSE, normal and shadow maps at 0.66–0.78 of their size for
-  // ≈ 0.7 s of CPU a full-size view: stored, the 37 views' maps take 20 % more disk and their
-  // writing 12–17 % less time beside the rendering (bench/README.md "Issue 18").
+  // ≈ 0.7 s of CPU a full-size view, taken from the next view's rendering: stored, the 37
+  // views' maps take 20 % more disk and 12–17 % less time (bench/README.md "Issue 18").
   WriteNpz(folder / (stem + ".npz"), archive, {"bse_predicted", "normal_map", "shadow_map"});
 
   float lo = INFINITY, hi = -INFINITY;
