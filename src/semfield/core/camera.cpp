@@ -81,9 +81,8 @@ double Camera::RayDistancePerDepth(double u, double v) const {
 
 double Camera::PixelFootprint(const Eigen::Vector3d& world) const {
   const Eigen::Vector3d uvz = Project(world);
-  const Eigen::Vector3d here = BackProject(uvz.x(), uvz.y(), uvz.z());
-  const double along_u = (BackProject(uvz.x() + 1, uvz.y(), uvz.z()) - here).norm();
-  const double along_v = (BackProject(uvz.x(), uvz.y() + 1, uvz.z()) - here).norm();
+  const double along_u = (BackProject(uvz.x() + 1, uvz.y(), uvz.z()) - world).norm();
+  const double along_v = (BackProject(uvz.x(), uvz.y() + 1, uvz.z()) - world).norm();
   return std::sqrt(along_u * along_v);
 }
 

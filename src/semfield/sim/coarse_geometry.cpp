@@ -60,33 +60,33 @@ void FillOccupancy(const RayCaster& truth, Grid& grid) {
         if (p[u] == q[v]) return true;
     return false;
   };
+  struct Crossing {
+    double z;
+    int sign;      // +1 entering, −1 leaving (downwards)
+    int triangle;  // RayHit::kSubstrate for the substrate
+  };
 #pragma omp parallel for schedule(dynamic, 1)
   for (int j = 0; j < grid.ny; ++j) {
-    std::vector<std::pair<double, int>> crossings;
-    std::vector<RayHit> counted;
+    std::vector<Crossing> crossings;  // downwards
     for (int i = 0; i < grid.nx; ++i) {
       const Eigen::Vector3d p = grid.Point(i, j, 0);
       const Ray ray{{p.x(), p.y(), top}, -Eigen::Vector3d::UnitZ()};
       crossings.clear();
-      counted.clear();
       for (const RayHit& hit : truth.AllHits(ray, 0, substrate)) {
-        const int sign = truth.TriangleNormal(hit.triangle).z() > 0 ? 1 : -1;
-        const bool again = std::any_of(counted.begin(), counted.end(), [&](const RayHit& c) {
-          return hit.t - c.t < same_crossing &&
-                 (truth.TriangleNormal(c.triangle).z() > 0 ? 1 : -1) == sign &&
-                 share_vertex(c.triangle, hit.triangle);
+        const Crossing crossing{ray.At(hit.t).z(),
+                                truth.TriangleNormal(hit.triangle).z() > 0 ? 1 : -1, hit.triangle};
+        const bool again = std::any_of(crossings.begin(), crossings.end(), [&](const Crossing& c) {
+          return c.z - crossing.z < same_crossing && c.sign == crossing.sign &&
+                 share_vertex(c.triangle, crossing.triangle);
         });
-        if (again) continue;
-        counted.push_back(hit);
-        crossings.emplace_back(ray.At(hit.t).z(), sign);
+        if (!again) crossings.push_back(crossing);
       }
-      if (std::isfinite(substrate)) crossings.emplace_back(0.0, 1);
+      if (std::isfinite(substrate)) crossings.push_back({0.0, 1, RayHit::kSubstrate});
       int winding = 0;
       size_t next = 0;
       for (int k = grid.nz - 1; k >= 0; --k) {
         const double z = grid.Point(i, j, k).z();
-        while (next < crossings.size() && crossings[next].first > z)
-          winding += crossings[next++].second;
+        while (next < crossings.size() && crossings[next].z > z) winding += crossings[next++].sign;
         grid.values[grid.Index(i, j, k)] = winding > 0 ? 1.0f : 0.0f;
       }
     }
