@@ -196,6 +196,32 @@ TEST_F(SmallTerrace, AStepsSamplesAreHeldToTwiceTheTarget) {
   EXPECT_NEAR(samples_item(doubled) / samples_item(options), 2.0, 0.1);
 }
 
+// A step's phases (run.json's seconds.training_phases) are laps within the step's own time:
+// none negative, together no more than it, and the ones every step runs took some time.
+TEST_F(SmallTerrace, AStepsPhasesLieWithinItsTime) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  const TrainingOptions options = SmallOptions(2);
+  Model model(dataset, options);
+  Trainer trainer(model, options);
+  const StepStats stats = trainer.Step();
+  const StepPhases& p = stats.phases;
+  const double parts[] = {p.occupancy, p.rays,      p.march,         p.field,
+                          p.losses,    p.optimiser, p.field_backward};
+  double sum = 0;
+  for (double part : parts) {
+    EXPECT_GE(part, 0);
+    sum += part;
+  }
+  EXPECT_LE(sum, stats.seconds);
+  for (double part : {p.occupancy, p.march, p.field, p.field_backward, p.optimiser})
+    EXPECT_GT(part, 0);
+  StepPhases total;
+  total += p;
+  total += p;
+  EXPECT_EQ(total.field, 2 * p.field);
+  EXPECT_EQ(total.optimiser, 2 * p.optimiser);
+}
+
 // Δ is held to render.step_pixels pixel footprints at the scene's centre: the 96-px views'
 // pixels are coarse, so at 3 of them SPEC's Δ stands; at a tenth of one Δ is that tenth, in
 // training units; render.step_pixels = 0 leaves render.step as it is.

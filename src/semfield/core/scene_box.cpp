@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <vector>
 
 #include "semfield/core/error.h"
 
@@ -109,9 +111,14 @@ SceneBox SceneBoxFromDepth(std::span<const DepthView> views, const SceneBoxOptio
     }
   }
   if (options.common_view_fraction > 0) {
+    // Each point projected into every view: labelled in parallel, gathered in order.
+    std::vector<std::uint8_t> in_common(points.size());
+#pragma omp parallel for schedule(static)
+    for (std::int64_t k = 0; k < static_cast<std::int64_t>(points.size()); ++k)
+      in_common[k] = InCommonField(views, points[k], options.common_view_fraction);
     std::vector<Eigen::Vector3d> common;
-    for (const Eigen::Vector3d& p : points)
-      if (InCommonField(views, p, options.common_view_fraction)) common.push_back(p);
+    for (std::size_t k = 0; k < points.size(); ++k)
+      if (in_common[k]) common.push_back(points[k]);
     // Views that share no region (not a tilt series about one centre): bound them all.
     if (!common.empty()) points = std::move(common);
   }

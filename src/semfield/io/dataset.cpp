@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "semfield/core/error.h"
+#include "semfield/core/parallel.h"
 #include "semfield/io/image_file.h"
 #include "semfield/io/npz.h"
 
@@ -123,15 +124,22 @@ Dataset ReadDataset(const fs::path& root) {
   if (!fs::is_directory(camera_dir)) ThrowFileError(camera_dir, "missing camera folder");
   const std::map<int, fs::path> cameras = NumberedFiles(camera_dir, ".npz");
   if (cameras.empty()) ThrowFileError(camera_dir, "holds no NNN.npz camera files");
+  std::vector<fs::path> camera_paths;
   for (const auto& [number, path] : cameras) {
-    if (number != static_cast<int>(dataset.views.size()) + 1) {
+    if (number != static_cast<int>(camera_paths.size()) + 1) {
       ThrowFileError(
-          camera_dir / (ViewFileStem(static_cast<int>(dataset.views.size()) + 1) + ".npz"),
+          camera_dir / (ViewFileStem(static_cast<int>(camera_paths.size()) + 1) + ".npz"),
           "missing: views must be numbered 1.." + std::to_string(cameras.rbegin()->first) +
               " without gaps");
     }
-    dataset.views.push_back(ReadView(path, number, dataset.manifest.projection, root));
+    camera_paths.push_back(path);
   }
+  // Views are read on threads of their own (decompression dominates), checked as in order.
+  std::vector<std::optional<View>> read(camera_paths.size());
+  ParallelForEach(static_cast<std::int64_t>(read.size()), [&](std::int64_t i) {
+    read[i] = ReadView(camera_paths[i], static_cast<int>(i) + 1, dataset.manifest.projection, root);
+  });
+  for (std::optional<View>& view : read) dataset.views.push_back(std::move(*view));
 
   // Segment folders: Q1..Q3 always, Q4 for 4Q. The folders present decide the detector
   // unless the manifest named one.
@@ -169,8 +177,8 @@ Dataset ReadDataset(const fs::path& root) {
     ThrowFileError(root / "SE", "missing (the manifest lists SE images)");
   dataset.manifest.se_images = se;
 
-  int with_bse = 0;
-  for (View& view : dataset.views) {
+  ParallelForEach(static_cast<std::int64_t>(dataset.views.size()), [&](std::int64_t i) {
+    View& view = dataset.views[i];
     const std::string name = ViewFileStem(view.index) + ".png";
     const bool any = std::any_of(images.begin() + 1, images.end(),
                                  [&](const auto& m) { return m.count(view.index) > 0; });
@@ -183,7 +191,6 @@ Dataset ReadDataset(const fs::path& root) {
         CheckSameSize(path, image.rows(), image.cols(), view);
         view.segments.push_back(std::move(image));
       }
-      ++with_bse;
     }
     const fs::path se_path = root / "SE" / name;
     if (se && fs::exists(se_path)) {
@@ -191,7 +198,9 @@ Dataset ReadDataset(const fs::path& root) {
       CheckSameSize(se_path, image.rows(), image.cols(), view);
       view.se = std::move(image);
     }
-  }
+  });
+  const auto with_bse = std::count_if(dataset.views.begin(), dataset.views.end(),
+                                      [](const View& view) { return view.HasBse(); });
   if (with_bse == 0) ThrowFileError(root, "no view has BSE images (all views are depth-only)");
   return dataset;
 }
@@ -212,31 +221,22 @@ void WriteDataset(const Dataset& dataset, const fs::path& root) {
   const bool se = std::any_of(dataset.views.begin(), dataset.views.end(),
                               [](const View& v) { return v.se.has_value(); });
   if (se) fs::create_directories(root / "SE");
-  // Compression dominates: views are written in parallel, each to its own files. The first
-  // error is rethrown after the loop (exceptions must not leave an OpenMP region).
-  std::exception_ptr error;
-#pragma omp parallel for schedule(dynamic, 1)
-  for (std::int64_t i = 0; i < static_cast<std::int64_t>(dataset.views.size()); ++i) {
-    try {
-      const View& view = dataset.views[i];
-      const std::string stem = ViewFileStem(view.index);
-      NpzArchive archive;
-      archive["intrinsic_mat"] = FromMatrix(view.camera.K());
-      archive["extrinsic_mat"] = FromMatrix(view.camera.Extrinsic());
-      if (view.HasDepth()) {
-        archive["depth_map"] = FromFloatImage(view.depth);
-        archive["conf_map"] = FromFloatImage(view.confidence);
-      }
-      WriteNpz(root / "camera" / (stem + ".npz"), archive);
-      for (size_t q = 0; q < view.segments.size(); ++q)
-        WriteGreyImage(root / ("Q" + std::to_string(q + 1)) / (stem + ".png"), view.segments[q]);
-      if (view.se) WriteGreyImage(root / "SE" / (stem + ".png"), *view.se);
-    } catch (...) {
-#pragma omp critical(semfield_write_dataset)
-      if (!error) error = std::current_exception();
+  // Compression dominates: views are written in parallel, each to its own files.
+  ParallelForEach(static_cast<std::int64_t>(dataset.views.size()), [&](std::int64_t i) {
+    const View& view = dataset.views[i];
+    const std::string stem = ViewFileStem(view.index);
+    NpzArchive archive;
+    archive["intrinsic_mat"] = FromMatrix(view.camera.K());
+    archive["extrinsic_mat"] = FromMatrix(view.camera.Extrinsic());
+    if (view.HasDepth()) {
+      archive["depth_map"] = FromFloatImage(view.depth);
+      archive["conf_map"] = FromFloatImage(view.confidence);
     }
-  }
-  if (error) std::rethrow_exception(error);
+    WriteNpz(root / "camera" / (stem + ".npz"), archive);
+    for (size_t q = 0; q < view.segments.size(); ++q)
+      WriteGreyImage(root / ("Q" + std::to_string(q + 1)) / (stem + ".png"), view.segments[q]);
+    if (view.se) WriteGreyImage(root / "SE" / (stem + ".png"), *view.se);
+  });
   Manifest manifest = dataset.manifest;
   manifest.se_images = se;
   WriteManifest(root / "scene.yaml", manifest);

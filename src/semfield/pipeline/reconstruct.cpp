@@ -78,7 +78,16 @@ void WriteRunRecord(const ReconstructionSummary& s, const fs::path& path) {
       {"samples", s.samples},
       {"samples_per_second", s.training_seconds > 0 ? s.samples / s.training_seconds : 0.0},
       {"seconds",
-       {{"training", s.training_seconds},
+       {{"setup", s.setup_seconds},
+        {"training", s.training_seconds},
+        {"training_phases",
+         {{"occupancy", s.training_phases.occupancy},
+          {"rays", s.training_phases.rays},
+          {"march", s.training_phases.march},
+          {"field", s.training_phases.field},
+          {"losses", s.training_phases.losses},
+          {"field_backward", s.training_phases.field_backward},
+          {"optimiser", s.training_phases.optimiser}}},
         {"extraction", s.extraction_seconds},
         {"view_maps", s.view_map_seconds},
         {"total", s.seconds}}},
@@ -98,6 +107,7 @@ void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::pat
   while (!trainer.Done()) {
     const StepStats s = trainer.Step();
     summary.samples += s.samples;
+    summary.training_phases += s.phases;
     summary.last_step = s;
     history.Append(s);
     const int done = trainer.step() - summary.start_step;
@@ -324,6 +334,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
     summary.seconds = SecondsSince(start);
     return summary;
   };
+  summary.setup_seconds = SecondsSince(start);
   Train(options, *trainer, output, history, observer, summary);
   if (summary.termination == ReconstructionSummary::Termination::kStopped)
     return stopped(ReconstructionSummary::Phase::kTraining);

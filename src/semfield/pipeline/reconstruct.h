@@ -83,6 +83,8 @@ struct ReconstructionSummary {
   std::int64_t samples = 0;  // field samples of this run's steps
   double training_seconds = 0, seconds = 0;
   double extraction_seconds = 0, view_map_seconds = 0;  // the extraction includes writing meshes
+  double setup_seconds = 0;    // the model and its training views, up to the first step
+  StepPhases training_phases;  // this run's steps, summed
   StepStats last_step;
   // Filled when the run finished (not when stopped):
   std::size_t triangles = 0;

@@ -82,9 +82,13 @@ BseLossResult BseLoss(std::span<const BseRay> rays, const BseForwardModel& model
     Eigen::Vector3d dF_dn;
     BseParameterGradient dF_dparams;
   };
+  // The forward model per pair in parallel (the step's largest serial part before); the
+  // sums below stay in ray order, so the loss and gradients do not depend on the threads.
   std::vector<Pair> pairs(rays.size() * K);
   std::vector<std::uint8_t> keep(rays.size() * K, 0);
-  for (size_t r = 0; r < rays.size(); ++r) {
+  std::int64_t kept = 0;
+#pragma omp parallel for schedule(static) reduction(+ : kept)
+  for (std::int64_t r = 0; r < static_cast<std::int64_t>(rays.size()); ++r) {
     const BseRay& ray = rays[r];
     if (!(ray.normal.squaredNorm() > 0)) continue;
     if (!ComputeBseAngles(ray.normal, *ray.R_w2c).Valid()) continue;
@@ -96,9 +100,10 @@ BseLossResult BseLoss(std::span<const BseRay> rays, const BseForwardModel& model
       const double gain = options.signed_d ? params.d[i] : std::abs(params.d[i]);
       if (options.shadow_mask && !(std::abs(p.residual) < options.shadow_alpha * gain)) continue;
       keep[r * K + i] = 1;
-      ++result.kept;
+      ++kept;
     }
   }
+  result.kept = kept;
   for (size_t r = 0; r < rays.size(); ++r) {
     Eigen::Vector3d d_n = Eigen::Vector3d::Zero();
     for (int i = 0; i < K; ++i) {

@@ -38,7 +38,32 @@ constexpr std::pair<std::string_view, std::string_view> kSettingsAddedLater[] = 
     {"render.step_pixels", "0"},
 };
 
+// Seconds since the last lap (or the clock's start).
+class LapClock {
+ public:
+  double Lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double seconds = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return seconds;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
 }  // namespace
+
+StepPhases& StepPhases::operator+=(const StepPhases& o) {
+  occupancy += o.occupancy;
+  rays += o.rays;
+  march += o.march;
+  field += o.field;
+  losses += o.losses;
+  field_backward += o.field_backward;
+  optimiser += o.optimiser;
+  return *this;
+}
 
 // The step's rays and what the dataset says about their pixels.
 struct Trainer::RayBatch {
@@ -143,16 +168,23 @@ Trainer::RayBatch Trainer::SampleRays() const {
   batch.confidence.resize(R);
   for (int r = 0; r < R; ++r) {
     const int v = pick_view(rng), col = pick_col(rng), row = pick_row(rng);
-    batch.rays[r] = scene.PixelRay(v, col, row);
     batch.view[r] = v;
     batch.pixel[r] = row * scene.width + col;
+  }
+  // In parallel: the targets' reads are cache misses, one view's maps after another's.
+#pragma omp parallel for schedule(static)
+  for (int r = 0; r < R; ++r) {
+    const int v = batch.view[r], col = batch.pixel[r] % scene.width,
+              row = batch.pixel[r] / scene.width;
+    batch.rays[r] = scene.PixelRay(v, col, row);
     batch.depth[r] = scene.views[v].depth(row, col);
     batch.confidence[r] = scene.views[v].confidence(row, col);
   }
   return batch;
 }
 
-void Trainer::Render(RayBatch& rays, RenderedBatch& out) {
+void Trainer::Render(RayBatch& rays, RenderedBatch& out, StepPhases& phases) {
+  LapClock clock;
   MarchRays(rays.rays, model_.scene().training_box, &model_.occupancy(), march_,
             StreamSeed(options_.seed, step(), kJitter), out.samples);
   const std::int64_t most = kMostSamplesPerTarget * options_.rays.target_samples;
@@ -176,7 +208,9 @@ void Trainer::Render(RayBatch& rays, RenderedBatch& out) {
   const std::size_t N = out.samples.SampleCount() + out.solid_points.size() / 3;
   out.sdf.resize(N);
   out.gradient.resize(3 * N);
+  phases.march += clock.Lap();
   model_.field().ForwardForTraining(points, N, out.sdf.data(), out.gradient.data(), field_batch_);
+  phases.field += clock.Lap();
   const int R = rays.size();
   const NeusSettings neus = model_.neus();
   out.depth.resize(R);
@@ -187,6 +221,7 @@ void Trainer::Render(RayBatch& rays, RenderedBatch& out) {
     out.depth[r] = c.depth;
     out.normal[r] = c.Normal().cast<double>();
   }
+  phases.losses += clock.Lap();
 }
 
 Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const RenderedBatch& rendered,
@@ -234,15 +269,17 @@ Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const Render
       for (std::size_t j = 0; j < bse_rays.size(); ++j)
         for (int k = 0; k < 3; ++k) g.normal[3 * bse_rays[j] + k] = d_target_normal[3 * j + k];
     } else {
+      // Gathered in parallel: each segment's pixel is a cache miss in an image of its own.
       std::vector<float> observed(bse_rays.size() * K);
-      std::vector<BseRay> inputs;
+      std::vector<BseRay> inputs(bse_rays.size());
+#pragma omp parallel for schedule(static)
       for (std::size_t j = 0; j < bse_rays.size(); ++j) {
         const int r = bse_rays[j];
         const TrainingView& view = scene.views[rays.view[r]];
         for (int i = 0; i < K; ++i) observed[j * K + i] = view.segments[i].data()[rays.pixel[r]];
         const int pixel = rays.pixel[r];
-        inputs.push_back({rendered.normal[r], &view.camera->R(), observed.data() + j * K,
-                          view.predicted_shadow.At(pixel % scene.width, pixel / scene.width)});
+        inputs[j] = {rendered.normal[r], &view.camera->R(), observed.data() + j * K,
+                     view.predicted_shadow.At(pixel % scene.width, pixel / scene.width)};
       }
       BseLossOptions bse_options;
       bse_options.shadow_mask = options_.shadow_mask && step() >= options_.shadow_mask_start_step;
@@ -267,7 +304,9 @@ Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const Render
 }
 
 // The renderer per ray, then the field once for all samples; s and Φ; one AdamW step.
-void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const LossGradients& losses) {
+void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const LossGradients& losses,
+                       StepPhases& phases) {
+  LapClock clock;
   const int R = rays.size();
   const std::size_t N = rendered.sdf.size();
   const NeusSettings neus = model_.neus();
@@ -286,7 +325,9 @@ void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const Loss
   }
   for (std::size_t i = 0; i < N; ++i) d_sdf[i] += losses.sdf_direct[i];
   for (std::size_t i = 0; i < 3 * N; ++i) d_grad[i] += losses.grad_direct[i];
+  phases.losses += clock.Lap();
   model_.field().Backward(field_batch_, d_sdf.data(), d_grad.data());
+  phases.field_backward += clock.Lap();
   ParameterStore& store = model_.parameters();
   store.gradients(model_.variance_group())[0] +=
       static_cast<float>(d_s * 10.0 * neus.s);  // s = e^{10v}
@@ -300,12 +341,15 @@ void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const Loss
           : options_.bse_learning_rate;
   store.set_learning_rate(model_.bse_group(), bse_on ? bse_rate : 0.0);
   adam_.Step(store, options_.schedule.Factor(step()));
+  phases.optimiser += clock.Lap();
 }
 
 StepStats Trainer::Step() {
   const auto start = std::chrono::steady_clock::now();
-  if (step() % options_.occupancy.update_interval == 0) UpdateOccupancy();
   StepStats stats;
+  LapClock clock;
+  if (step() % options_.occupancy.update_interval == 0) UpdateOccupancy();
+  stats.phases.occupancy = clock.Lap();
   stats.step = step();
   stats.s = model_.s();
   RayBatch rays = SampleRays();
@@ -313,9 +357,12 @@ StepStats Trainer::Step() {
   if (options_.solid_prior.enabled && options_.solid_prior.weight > 0)
     rendered.solid_points = DrawSolidPoints(model_.scene(), options_.solid_prior,
                                             StreamSeed(options_.seed, step(), kSolidPrior));
-  Render(rays, rendered);
+  stats.phases.rays = clock.Lap();
+  Render(rays, rendered, stats.phases);
+  clock.Lap();
   const LossGradients losses = ComputeLosses(rays, rendered, stats);
-  Backward(rays, rendered, losses);
+  stats.phases.losses += clock.Lap();
+  Backward(rays, rendered, losses, stats.phases);
   const std::size_t N = rendered.samples.SampleCount();
   budget_.Update(static_cast<std::int64_t>(N));
 

@@ -17,6 +17,20 @@
 
 namespace semfield {
 
+// Wall-clock seconds of a step's parts, in the order they run (trainer.cpp); summed over a
+// run in run.json, they show where its training time goes.
+struct StepPhases {
+  double occupancy = 0;  // the occupancy grid's refresh (every update_interval steps)
+  double rays = 0;       // picking the rays and their targets; the solid prior's points
+  double march = 0;      // marching the rays through the occupancy grid
+  double field = 0;      // the field's f and ∇ₓf at the samples and solid points
+  double losses = 0;     // compositing, the losses, and compositing's backward pass
+  double field_backward = 0;
+  double optimiser = 0;  // AdamW
+
+  StepPhases& operator+=(const StepPhases& other);
+};
+
 struct StepStats {
   int step = 0;
   int rays = 0;
@@ -29,6 +43,7 @@ struct StepStats {
   double lr_factor = 0;
   double occupied_fraction = 0;
   double seconds = 0;
+  StepPhases phases;
 };
 
 // A step's samples are held to this many times render.target_samples (plus one ray's
@@ -75,10 +90,11 @@ class Trainer {
 
   void UpdateOccupancy();
   RayBatch SampleRays() const;
-  void Render(RayBatch& rays, RenderedBatch& rendered);
+  void Render(RayBatch& rays, RenderedBatch& rendered, StepPhases& phases);
   LossGradients ComputeLosses(const RayBatch& rays, const RenderedBatch& rendered,
                               StepStats& stats) const;
-  void Backward(const RayBatch& rays, RenderedBatch& rendered, const LossGradients& losses);
+  void Backward(const RayBatch& rays, RenderedBatch& rendered, const LossGradients& losses,
+                StepPhases& phases);
 
   Model& model_;
   TrainingOptions options_;

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "semfield/core/error.h"
+#include "semfield/core/parallel.h"
 #include "semfield/io/image_file.h"
 
 namespace semfield {
@@ -73,10 +74,15 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
   scene.width = dataset.Width();
   scene.height = dataset.Height();
   const Eigen::Matrix3d flip = Eigen::Vector3d(1, -1, -1).asDiagonal();
-  for (const View& view : dataset.views) {
+  for (const View& view : dataset.views)
     if (view.camera.width() != scene.width || view.camera.height() != scene.height)
       throw InputError("view " + ViewFileStem(view.index) + ": image size differs from view 001's");
-    TrainingView tv;
+  // Views are prepared on threads of their own; their counts are summed in view order.
+  scene.views.resize(dataset.views.size());
+  std::vector<std::int64_t> targets(dataset.views.size()), outside(dataset.views.size());
+  ParallelForEach(static_cast<std::int64_t>(dataset.views.size()), [&](std::int64_t v) {
+    const View& view = dataset.views[v];
+    TrainingView& tv = scene.views[v];
     tv.index = view.index;
     tv.camera = &view.camera;
     tv.depth = view.HasDepth() ? FloatImage(RayDistanceDepth(view.camera, view.depth) *
@@ -88,12 +94,12 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
       for (int c = 0; c < scene.width; ++c) {
         float& d = tv.depth(r, c);
         if (std::isnan(d)) continue;
-        ++scene.depth_targets;
+        ++targets[v];
         const Ray ray = view.camera.PixelCentreRay(c, r);
         const Eigen::Vector3d p = scene.frame.ToTraining(ray.origin) + double{d} * ray.direction;
         if (!scene.training_box.Contains(p)) {
           d = NAN;
-          ++scene.depth_outside_box;
+          ++outside[v];
         }
       }
     }
@@ -113,7 +119,10 @@ TrainingScene PrepareTrainingScene(const Dataset& dataset, const SceneBox& scene
         }
       }
     }
-    scene.views.push_back(std::move(tv));
+  });
+  for (std::size_t v = 0; v < dataset.views.size(); ++v) {
+    scene.depth_targets += targets[v];
+    scene.depth_outside_box += outside[v];
   }
   // Under 1 % inside: the box is not where the data is.
   if (scene.depth_targets > 0 && scene.depth_outside_box > 0.99 * scene.depth_targets) {
