@@ -14,31 +14,68 @@ constexpr char kMagic[8] = {'S', 'E', 'M', 'F', 'P', 'R', 'M', '1'};
 constexpr uint32_t kVersion = 1;
 
 // FNV-1a over 8-byte words (the tail byte by byte): cheap on 200 MB, and any flipped or
-// lost byte changes it.
-uint64_t Checksum(const std::vector<char>& bytes, size_t size) {
-  uint64_t h = 14695981039346656037ull;
-  size_t i = 0;
-  for (; i + 8 <= size; i += 8) {
-    uint64_t word;
-    std::memcpy(&word, bytes.data() + i, 8);
-    h = (h ^ word) * 1099511628211ull;
+// lost byte changes it. Fed in pieces of any size, it folds the words at multiples of 8 bytes
+// from the start, as over one buffer.
+class WordChecksum {
+ public:
+  void Add(const char* data, size_t size) {
+    while (size > 0 && pending_size_ > 0) {
+      pending_[pending_size_++] = *data++;
+      --size;
+      if (pending_size_ == 8) {
+        Fold(pending_);
+        pending_size_ = 0;
+      }
+    }
+    for (; size >= 8; data += 8, size -= 8) Fold(data);
+    std::memcpy(pending_ + pending_size_, data, size);
+    pending_size_ += size;
   }
-  for (; i < size; ++i) h = (h ^ static_cast<unsigned char>(bytes[i])) * 1099511628211ull;
-  return h;
+  uint64_t Final() const {
+    uint64_t h = h_;
+    for (size_t i = 0; i < pending_size_; ++i)
+      h = (h ^ static_cast<unsigned char>(pending_[i])) * kPrime;
+    return h;
+  }
+
+ private:
+  static constexpr uint64_t kPrime = 1099511628211ull;
+  void Fold(const char* word8) {
+    uint64_t word;
+    std::memcpy(&word, word8, 8);
+    h_ = (h_ ^ word) * kPrime;
+  }
+  uint64_t h_ = 14695981039346656037ull;
+  char pending_[8] = {};
+  size_t pending_size_ = 0;
+};
+
+uint64_t Checksum(const std::vector<char>& bytes, size_t size) {
+  WordChecksum checksum;
+  checksum.Add(bytes.data(), size);
+  return checksum.Final();
 }
 
+// Streams the file's bytes to `out`, folding them into the checksum as they go: the ~200 MB
+// of a field with its moments are not gathered in memory first (which cost a second of a
+// full-size run's checkpoint in copies and page faults).
 class Writer {
  public:
+  explicit Writer(std::ofstream& out) : out_(out) {}
   template <typename V>
   void Put(const V& value) {
-    const char* p = reinterpret_cast<const char*>(&value);
-    bytes.insert(bytes.end(), p, p + sizeof(V));
+    PutBytes(&value, sizeof(V));
   }
   void PutBytes(const void* data, size_t size) {
     const char* p = static_cast<const char*>(data);
-    bytes.insert(bytes.end(), p, p + size);
+    checksum_.Add(p, size);
+    out_.write(p, static_cast<std::streamsize>(size));
   }
-  std::vector<char> bytes;
+  uint64_t checksum() const { return checksum_.Final(); }
+
+ private:
+  std::ofstream& out_;
+  WordChecksum checksum_;
 };
 
 class Reader {
@@ -69,41 +106,41 @@ class Reader {
 
 void SaveParameters(const std::filesystem::path& path, const ParameterStore& store,
                     const AdamW* optimizer) {
-  Writer w;
-  w.PutBytes(kMagic, sizeof(kMagic));
-  w.Put(kVersion);
-  w.Put(static_cast<uint32_t>(store.group_count()));
-  w.Put(static_cast<int64_t>(optimizer ? optimizer->step_count() : -1));
-  for (ParameterGroupId id = 0; id < store.group_count(); ++id) {
-    const ParameterGroup& g = store.group(id);
-    w.Put(static_cast<uint32_t>(g.name.size()));
-    w.PutBytes(g.name.data(), g.name.size());
-    w.Put(static_cast<uint64_t>(g.size));
-    w.Put(static_cast<uint64_t>(g.options.row_width));
-  }
-  // Moments of groups added after the optimiser's last step are zero.
-  std::vector<float> zeros;
-  for (ParameterGroupId id = 0; id < store.group_count(); ++id) {
-    const ParameterGroup& g = store.group(id);
-    w.PutBytes(store.values(id).data(), g.size * sizeof(float));
-    if (!optimizer) continue;
-    for (std::span<const float> moment : {optimizer->first_moment(), optimizer->second_moment()}) {
-      if (moment.size() >= g.offset + g.size) {
-        w.PutBytes(moment.data() + g.offset, g.size * sizeof(float));
-      } else {
-        zeros.assign(g.size, 0.0f);
-        w.PutBytes(zeros.data(), g.size * sizeof(float));
-      }
-    }
-  }
-  w.Put(Checksum(w.bytes, w.bytes.size()));
-
   std::filesystem::path temporary = path;
   temporary += ".tmp";
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) ThrowFileError(temporary, "cannot open for writing");
-    out.write(w.bytes.data(), static_cast<std::streamsize>(w.bytes.size()));
+    Writer w(out);
+    w.PutBytes(kMagic, sizeof(kMagic));
+    w.Put(kVersion);
+    w.Put(static_cast<uint32_t>(store.group_count()));
+    w.Put(static_cast<int64_t>(optimizer ? optimizer->step_count() : -1));
+    for (ParameterGroupId id = 0; id < store.group_count(); ++id) {
+      const ParameterGroup& g = store.group(id);
+      w.Put(static_cast<uint32_t>(g.name.size()));
+      w.PutBytes(g.name.data(), g.name.size());
+      w.Put(static_cast<uint64_t>(g.size));
+      w.Put(static_cast<uint64_t>(g.options.row_width));
+    }
+    // Moments of groups added after the optimiser's last step are zero.
+    std::vector<float> zeros;
+    for (ParameterGroupId id = 0; id < store.group_count(); ++id) {
+      const ParameterGroup& g = store.group(id);
+      w.PutBytes(store.values(id).data(), g.size * sizeof(float));
+      if (!optimizer) continue;
+      for (std::span<const float> moment :
+           {optimizer->first_moment(), optimizer->second_moment()}) {
+        if (moment.size() >= g.offset + g.size) {
+          w.PutBytes(moment.data() + g.offset, g.size * sizeof(float));
+        } else {
+          zeros.assign(g.size, 0.0f);
+          w.PutBytes(zeros.data(), g.size * sizeof(float));
+        }
+      }
+    }
+    const uint64_t checksum = w.checksum();
+    out.write(reinterpret_cast<const char*>(&checksum), sizeof(checksum));
     out.flush();
     if (!out) ThrowFileError(temporary, "write failed");
   }

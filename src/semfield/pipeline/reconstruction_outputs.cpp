@@ -5,11 +5,14 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "semfield/core/error.h"
+#include "semfield/core/parallel.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/image_file.h"
@@ -109,14 +112,18 @@ void LossHistory::Flush() {
 
 void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
                  const fs::path& folder) {
-  WriteMesh(folder / "mesh.ply", mesh);
-  WriteMesh(folder / "mesh.obj", mesh);
+  std::vector<std::pair<fs::path, const TriangleMesh*>> files = {{folder / "mesh.ply", &mesh},
+                                                                 {folder / "mesh.obj", &mesh}};
+  TriangleMesh um;
   if (um_per_unit) {
-    TriangleMesh um = mesh;
+    um = mesh;
     TransformVertices(um, *um_per_unit, Eigen::Vector3d::Zero());
     for (const char* name : {"mesh_um.ply", "mesh_um.obj", "mesh_um.stl"})
-      WriteMesh(folder / name, um);
+      files.emplace_back(folder / name, &um);
   }
+  // A file per thread: formatting the OBJs' numbers takes most of the time.
+  ParallelForEach(static_cast<std::int64_t>(files.size()),
+                  [&](std::int64_t i) { WriteMesh(files[i].first, *files[i].second); });
 }
 
 void WriteBseOutputs(const Model& model, const fs::path& folder) {
