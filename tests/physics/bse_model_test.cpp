@@ -142,6 +142,37 @@ TEST(BseForwardModel, UntiltedViewSeesTheWorldNormal) {
   EXPECT_TRUE(BseCameraNormal(n, Eigen::Vector3d(1, -1, -1).asDiagonal()).isApprox(n, 1e-15));
 }
 
+// All segments at once (the view maps' path) give what Evaluate gives segment by segment,
+// for 3Q and 4Q and normals on either side of the pole.
+TEST(BseForwardModel, EvaluatingEverySegmentAtOnceMatchesOneByOne) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.2, 1.0, 0.1).normalized()).toRotationMatrix() *
+      Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal());
+  for (const std::vector<double>& azimuths :
+       {std::vector<double>{-65.0, 205.0, 115.0, 25.0}, std::vector<double>{90.0, 210.0, 330.0}}) {
+    const BseForwardModel model(azimuths);
+    const int K = model.SegmentCount();
+    BseParameters params = BseParameters::Initial(K);
+    for (int i = 0; i < K; ++i) {
+      params.c[i] = 0.1 + 0.05 * i;
+      params.d[i] = 0.6 - 0.1 * i;
+      params.e[i] = 0.3 + 0.02 * i;
+    }
+    params.p = {0.1, -0.3, 0.05, 0.02};
+    std::vector<double> all(K);
+    for (int trial = 0; trial < 50; ++trial) {
+      const Eigen::Vector3d n(normal(rng), normal(rng), normal(rng));
+      model.EvaluateSegments(params, n, R, all);
+      for (int i = 0; i < K; ++i) EXPECT_DOUBLE_EQ(all[i], model.Evaluate(params, i, n, R));
+    }
+    std::vector<double> short_span(K - 1);
+    EXPECT_THROW(model.EvaluateSegments(params, Eigen::Vector3d::UnitZ(), R, short_span),
+                 std::logic_error);
+  }
+}
+
 TEST(BseForwardModel, RejectsMismatchedParameters) {
   const BseForwardModel model({-65.0, 205.0, 115.0, 25.0});
   EXPECT_THROW(model.Evaluate(BseParameters::Initial(3), 0, 0.1, 0.2), std::logic_error);

@@ -117,4 +117,19 @@ double BseForwardModel::Evaluate(const BseParameters& params, int segment,
   return g * shape + params.c[segment];
 }
 
+void BseForwardModel::EvaluateSegments(const BseParameters& params, const Eigen::Vector3d& n_world,
+                                       const Eigen::Matrix3d& R_w2c, std::span<double> F) const {
+  if (static_cast<int>(F.size()) != SegmentCount())
+    throw std::logic_error("BseForwardModel::EvaluateSegments: one value per segment");
+  CheckSegment(params, 0, SegmentCount());
+  const Eigen::Vector3d m = BseCameraNormal(n_world, R_w2c);
+  const double theta = std::acos(std::clamp(m.z(), -1.0, 1.0));
+  const double g = Polynomial(params.p, theta);
+  for (int segment = 0; segment < SegmentCount(); ++segment) {
+    const double in_plane = m.x() * cos_azimuth_[segment] + m.y() * sin_azimuth_[segment];
+    const double shape = params.d[segment] * in_plane + params.e[segment] * m.z();
+    F[segment] = g * shape + params.c[segment];
+  }
+}
+
 }  // namespace semfield

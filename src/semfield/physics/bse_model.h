@@ -9,6 +9,7 @@
 //   g(θ) = 1 + p₁θ + p₂θ² + p₃θ³ + p₄θ⁴
 //   F_i = d_i·g(θ)·sin θ·cos(φ − φ_i) + e_i·g(θ)·cos θ + c_i
 #include <array>
+#include <span>
 #include <vector>
 
 #include <Eigen/Core>
@@ -68,6 +69,10 @@ class BseForwardModel {
   double Evaluate(const BseParameters& params, int segment, const Eigen::Vector3d& n_world,
                   const Eigen::Matrix3d& R_w2c, Eigen::Vector3d* dF_dn = nullptr,
                   BseParameterGradient* dF_dparams = nullptr) const;
+  // F_i of every segment for one world normal (F: SegmentCount() values), as Evaluate gives
+  // them, with the normal's angles found once (the renderer's per-pixel maps).
+  void EvaluateSegments(const BseParameters& params, const Eigen::Vector3d& n_world,
+                        const Eigen::Matrix3d& R_w2c, std::span<double> F) const;
 
  private:
   std::vector<double> azimuth_rad_, cos_azimuth_, sin_azimuth_;

@@ -142,6 +142,7 @@ ViewMaps Model::RenderViewMaps(int view, const ViewMapOptions& options,
   const Eigen::Vector3d axis = tv.camera->ViewDirection();
 #pragma omp parallel for schedule(dynamic, 16)
   for (int r = 0; r < H; ++r) {
+    std::vector<double> predicted(K);
     for (int c = 0; c < W; ++c) {
       const std::size_t i = static_cast<std::size_t>(r) * W + c;
       const RenderedRay& ray = rendered[i];
@@ -153,8 +154,9 @@ ViewMaps Model::RenderViewMaps(int view, const ViewMapOptions& options,
       const Eigen::Vector3d n = ray.normal.cast<double>();
       for (int k = 0; k < 3; ++k) maps.normal[k](r, c) = ray.normal[k];
       if (!ComputeBseAngles(n, tv.camera->R()).Valid()) continue;
+      model.EvaluateSegments(params, n, tv.camera->R(), predicted);
       for (int q = 0; q < K; ++q) {
-        const double F = model.Evaluate(params, q, n, tv.camera->R());
+        const double F = predicted[q];
         maps.predicted[q](r, c) = static_cast<float>(F);
         if (!tv.HasBse()) continue;
         const double residual = std::abs(F - tv.segments[q](r * stride, c * stride));
