@@ -338,8 +338,10 @@ void Train(Model& model, const TrainingOptions& options) {
   while (!trainer.Done()) trainer.Step();
 }
 
+// Against the simulator's truth at every other pixel with a depth target: rays composited
+// (within windows near `surface` if given), or cast onto `surface` with `cast`.
 Errors Measure(const Model& model, const Dataset& dataset, const fs::path& root,
-               const RayCaster* surface = nullptr) {
+               const RayCaster* surface = nullptr, bool cast = false) {
   Errors e;
   std::int64_t n = 0;
   const TrainingScene& scene = model.scene();
@@ -357,7 +359,7 @@ Errors Measure(const Model& model, const Dataset& dataset, const fs::path& root,
         rays.push_back(scene.PixelRay(static_cast<int>(v), c, r));
         pixels.push_back(r * static_cast<int>(z.cols()) + c);
       }
-    const auto rendered = model.RenderRays(rays, surface);
+    const auto rendered = cast ? model.CastRays(rays, *surface) : model.RenderRays(rays, surface);
     const FloatImage truth_distance =
         RayDistanceDepth(dataset.views[v].camera, z) * static_cast<float>(scene.frame.scale);
     for (std::size_t i = 0; i < rays.size(); ++i) {
@@ -471,6 +473,43 @@ TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
   // light already lost went round again: 0.25 steps and 0.57°).
   EXPECT_LT(depth_gap / both, 0.1 * with_bse.march_step());
   EXPECT_LT(normal_gap / both, 0.1);
+
+  // The view maps' rays cast onto the surface: the pixels compositing finds a hit, each at
+  // the field's zero crossing (one Newton step from the mesh's hit) with the field's normal.
+  const auto onto = with_bse.CastRays(rays, surface);
+  int cast_disagree = 0;
+  std::vector<float> points;
+  std::vector<Eigen::Vector3f> normals;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    const bool a = composited[i].opacity >= 0.5f, b = onto[i].opacity >= 0.5f;
+    if (a != b) ++cast_disagree;
+    if (!b) continue;
+    const Eigen::Vector3f x = rays[i].At(onto[i].depth).cast<float>();
+    points.insert(points.end(), x.data(), x.data() + 3);
+    normals.push_back(onto[i].normal);
+  }
+  ASSERT_FALSE(normals.empty());
+  std::vector<float> f(normals.size()), g(3 * normals.size());
+  with_bse.field().ForwardWithGradient(points.data(), normals.size(), f.data(), g.data());
+  double off_surface = 0, normal_turn = 0;
+  for (std::size_t k = 0; k < normals.size(); ++k) {
+    const Eigen::Map<const Eigen::Vector3f> gradient(g.data() + 3 * k);
+    off_surface += std::abs(f[k]) / gradient.norm();
+    normal_turn +=
+        std::acos(std::clamp(gradient.normalized().dot(normals[k]), -1.0f, 1.0f)) * 180 / M_PI;
+  }
+  off_surface /= normals.size();
+  normal_turn /= normals.size();
+  const Errors cast_errors = Measure(with_bse, dataset, dir_->path(), &surface, true);
+  std::printf(
+      "cast: depth error %.4f, normal error %.2f°; %d disagree with compositing on a hit; "
+      "|f|/|∇f| %.2g steps, normal %.3f° from the field's there; s %.1f, step %.4f\n",
+      cast_errors.depth, cast_errors.normal_deg, cast_disagree, off_surface / with_bse.march_step(),
+      normal_turn, with_bse.s(), with_bse.march_step());
+  EXPECT_LT(cast_disagree, 0.02 * rays.size());
+  EXPECT_LT(off_surface, 0.1 * with_bse.march_step());
+  // This short run's field is still blurry (s·Δ < 2π/√3): the view maps composite it.
+  EXPECT_FALSE(with_bse.SharpAtTheStep());
 }
 
 }  // namespace

@@ -129,9 +129,9 @@ class TrainedModel {
                    Eigen::VectorXd* values,
                    Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>* gradients) const;
   // A view's maps (0-based view; errors name it 1-based, as the files do) at every
-  // `stride`-th pixel, as the run writes them: each
-  // ray composited near where it meets the extracted surface (kSurfaceWindowSteps), the
-  // surface extracted at the run's resolution on the first call.
+  // `stride`-th pixel, as the run writes them (Model::RenderViewMaps, cast onto or
+  // composited near the extracted surface), the surface extracted at the run's resolution on
+  // the first call.
   ViewMaps RenderView(int view, int stride) const;
   // The zero level set at `resolution` (the run's own if 0), inside `region` (scene units)
   // if given, components no view sees dropped as the run did; scene units.

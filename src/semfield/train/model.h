@@ -59,6 +59,9 @@ struct ViewMaps {
 // a grazing ray), is composited again, from the box's entry to its exit.
 inline constexpr int kSurfaceWindowSteps = 12;
 inline constexpr float kSurfaceWindowLeak = 1e-3f;
+// The smallest |cos θ| a surface window is sized for, and a cast ray trusted at: at a more
+// grazing crossing the window reaches its longest and the ray is likely composited again.
+inline constexpr float kGrazingCosine = 0.05f;
 
 // The memory RenderViewMaps takes for one view of this dataset at this stride: its rays,
 // the maps, and one rendering batch of samples.
@@ -113,8 +116,27 @@ class Model {
   // in training, in batches to bound memory; `surface`: see kSurfaceWindowSteps.
   std::vector<RenderedRay> RenderRays(std::span<const Ray> rays,
                                       const RayCaster* surface = nullptr) const;
+  // The surface's depth and normal along rays that meet `surface` (the extracted zero level
+  // set, training coordinates) cleanly: the field's zero crossing, one Newton step from the
+  // mesh's hit, and the field's normal there, with opacity 1. That is what compositing
+  // converges to as the surface sharpens (NeuS's weights peak at the crossing), from one field
+  // evaluation a ray instead of a window of samples, and without compositing's blur of
+  // gradients up to a step off the surface. A ray that misses gets opacity 0; one whose
+  // crossing the mesh does not pin down (the field's zero more than half a step from the hit,
+  // a crossing from inside or grazer than kGrazingCosine) is composited near the surface
+  // (RenderRays).
+  std::vector<RenderedRay> CastRays(std::span<const Ray> rays, const RayCaster& surface) const;
+  // Cast onto `surface` (CastRays) once the field is sharp (SharpAtTheStep), composited
+  // otherwise (RenderRays, within windows near `surface` if given).
   ViewMaps RenderViewMaps(int view, const ViewMapOptions& options,
                           const RayCaster* surface = nullptr) const;
+  // Whether NeuS's logistic density is narrower than the march resolves: its standard
+  // deviation π/(√3·s) under half a step. Then compositing's weights fall on one or two
+  // samples, so its depth snaps to them and its normal mixes gradients up to a step off the
+  // surface, and the zero crossing is the better estimate of both; before, the composite
+  // spreads over several samples and the zero level set of a field that is still blurry
+  // lies off the surface its rendering fits.
+  bool SharpAtTheStep() const;
 
  private:
   const Dataset& dataset_;

@@ -11,9 +11,6 @@ namespace semfield {
 
 namespace {
 constexpr std::size_t kRenderBatch = 8192;  // rays marched and evaluated together
-// The smallest |cos θ| a surface window is sized for: at a more grazing crossing the
-// window reaches its longest and the ray is likely composited again.
-constexpr float kGrazingCosine = 0.05f;
 }  // namespace
 
 MemoryEstimate EstimateViewMapMemory(const TrainingOptions& options, const Dataset& dataset,
@@ -114,6 +111,59 @@ std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
   return out;
 }
 
+std::vector<RenderedRay> Model::CastRays(std::span<const Ray> rays,
+                                         const RayCaster& surface) const {
+  const std::int64_t n = static_cast<std::int64_t>(rays.size());
+  std::vector<double> hit_t(rays.size(), -1);  // negative: a miss
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::int64_t r = 0; r < n; ++r) {
+    const RayHit hit = surface.Intersect(rays[r]);
+    if (hit.Hit()) hit_t[r] = hit.t;
+  }
+  std::vector<std::size_t> hits;
+  for (std::size_t r = 0; r < rays.size(); ++r)
+    if (hit_t[r] >= 0) hits.push_back(r);
+  const std::int64_t m = static_cast<std::int64_t>(hits.size());
+  std::vector<float> points(3 * hits.size()), sdf(hits.size()), gradient(3 * hits.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < m; ++k) {
+    const Ray& ray = rays[hits[k]];
+    Eigen::Map<Eigen::Vector3f>(points.data() + 3 * k) = ray.At(hit_t[hits[k]]).cast<float>();
+  }
+  field_->ForwardWithGradient(points.data(), hits.size(), sdf.data(), gradient.data());
+
+  std::vector<RenderedRay> out(rays.size());
+  std::vector<char> composite(hits.size(), 0);
+  const double half_step = 0.5 * march_.step;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < m; ++k) {
+    const Eigen::Vector3d g =
+        Eigen::Map<const Eigen::Vector3f>(gradient.data() + 3 * k).cast<double>();
+    const Eigen::Vector3d& direction = rays[hits[k]].direction;
+    const double slope = g.dot(direction), norm = g.norm();  // f's rate along the ray
+    const double shift = -sdf[k] / slope;                    // Newton: to f = 0
+    if (!(-slope >= kGrazingCosine * norm && norm > 0 && std::abs(shift) <= half_step)) {
+      composite[k] = 1;
+      continue;
+    }
+    out[hits[k]] = {static_cast<float>(hit_t[hits[k]] + shift), 1.0f, (g / norm).cast<float>()};
+  }
+  std::vector<Ray> rest_rays;
+  std::vector<std::size_t> rest_index;
+  for (std::int64_t k = 0; k < m; ++k)
+    if (composite[k]) {
+      rest_rays.push_back(rays[hits[k]]);
+      rest_index.push_back(hits[k]);
+    }
+  const std::vector<RenderedRay> rest = RenderRays(rest_rays, &surface);
+  for (std::size_t k = 0; k < rest.size(); ++k) out[rest_index[k]] = rest[k];
+  return out;
+}
+
+bool Model::SharpAtTheStep() const {
+  return M_PI / (std::sqrt(3.0) * neus().s) < 0.5 * march_.step;
+}
+
 ViewMaps Model::RenderViewMaps(int view, const ViewMapOptions& options,
                                const RayCaster* surface) const {
   const TrainingScene& scene = scene_;
@@ -124,7 +174,8 @@ ViewMaps Model::RenderViewMaps(int view, const ViewMapOptions& options,
   rays.reserve(static_cast<std::size_t>(H) * W);
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) rays.push_back(scene.PixelRay(view, c * stride, r * stride));
-  const std::vector<RenderedRay> rendered = RenderRays(rays, surface);
+  const std::vector<RenderedRay> rendered =
+      surface && SharpAtTheStep() ? CastRays(rays, *surface) : RenderRays(rays, surface);
 
   ViewMaps maps;
   maps.index = tv.index;
