@@ -5,6 +5,7 @@
 //
 // Points are uniform in the box (the worst case for caches: no two points share corners).
 #include <omp.h>
+#include <bit>
 
 #include <cstdint>
 #include <random>
@@ -205,6 +206,31 @@ void BM_Gather(benchmark::State& state) {
   state.counters["table_MB"] = rows * 8.0 / 1e6;
 }
 
+// The same reads of 4-byte rows (two bfloat16 features widened to float): the roofline a
+// half-precision table would have, at half the bytes per level.
+void BM_GatherHalf(benchmark::State& state) {
+  const uint32_t rows = static_cast<uint32_t>(state.range(0));
+  static const std::vector<uint32_t> table(7000000, 0x3F803F80u);  // (1, 1) in bfloat16
+  const int64_t per_thread = 1 << 22;
+  for (auto _ : state) {
+    float total = 0;
+#pragma omp parallel reduction(+ : total)
+    {
+      const uint64_t base = static_cast<uint64_t>(omp_get_thread_num()) << 40;
+      float sum = 0;
+      for (int64_t i = 0; i < per_thread; ++i) {
+        const uint32_t r = static_cast<uint32_t>((uint64_t(Mix(base + i)) * rows) >> 32);
+        const uint32_t row = table[r];
+        sum += std::bit_cast<float>(row << 16) + std::bit_cast<float>(row & 0xFFFF0000u);
+      }
+      total += sum;
+    }
+    benchmark::DoNotOptimize(total);
+  }
+  state.SetItemsProcessed(state.iterations() * per_thread * omp_get_max_threads());
+  state.counters["table_MB"] = rows * 4.0 / 1e6;
+}
+
 // Random read-modify-write of 8-byte rows, as the backward scatter does.
 void BM_Scatter(benchmark::State& state) {
   const uint32_t rows = static_cast<uint32_t>(state.range(0));
@@ -251,6 +277,12 @@ BENCHMARK(BM_AdamStep)->Arg(1 << 18)->Unit(benchmark::kMillisecond)->UseRealTime
 BENCHMARK(BM_AdamStepAfterSurfaceBatch)->Arg(1 << 16)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StreamFourArrays)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Gather)
+    ->Arg(7000000)
+    ->Arg(1 << 19)
+    ->Arg(40000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_GatherHalf)
     ->Arg(7000000)
     ->Arg(1 << 19)
     ->Arg(40000)
