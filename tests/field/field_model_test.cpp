@@ -202,6 +202,18 @@ TEST(ParameterStore, GroupsAndTouchedRows) {
   EXPECT_EQ(store.gradients(a)[2], 0.0f);
   EXPECT_EQ(store.touched_rows(a)[1], 0);
   EXPECT_EQ(store.gradients(b)[0], 0.0f);
+
+  // A table of 70 rows (the last of its blocks of 32 rows partial): touched rows in the
+  // first and the last block are cleared, with their flags.
+  const ParameterGroupId c = store.AddGroup("long", 140, {0.01, 0.0, 2});
+  for (int row : {0, 31, 64, 69}) {
+    store.gradients(c)[2 * row] = 1;
+    store.gradients(c)[2 * row + 1] = -1;
+    store.touched_rows(c)[row] = 1;
+  }
+  store.ZeroGradients();
+  for (float g : store.gradients(c)) EXPECT_EQ(g, 0.0f);
+  for (std::uint8_t t : store.touched_rows(c)) EXPECT_EQ(t, 0);
 }
 
 }  // namespace
