@@ -184,9 +184,9 @@ inline uint32_t Mix(uint64_t i) {
   return static_cast<uint32_t>(i >> 32);
 }
 
-void BM_Gather(benchmark::State& state) {
-  const uint32_t rows = static_cast<uint32_t>(state.range(0));
-  const std::vector<float>& table = Table();
+// Independent reads of random rows among `rows`, `read_row(r)` each, on every thread.
+template <typename ReadRow>
+void RandomRowReads(benchmark::State& state, uint32_t rows, double row_bytes, ReadRow read_row) {
   const int64_t per_thread = 1 << 22;
   for (auto _ : state) {
     float total = 0;
@@ -194,41 +194,30 @@ void BM_Gather(benchmark::State& state) {
     {
       const uint64_t base = static_cast<uint64_t>(omp_get_thread_num()) << 40;
       float sum = 0;
-      for (int64_t i = 0; i < per_thread; ++i) {
-        const uint32_t r = static_cast<uint32_t>((uint64_t(Mix(base + i)) * rows) >> 32);
-        sum += table[2 * r] + table[2 * r + 1];
-      }
+      for (int64_t i = 0; i < per_thread; ++i)
+        sum += read_row(static_cast<uint32_t>((uint64_t(Mix(base + i)) * rows) >> 32));
       total += sum;
     }
     benchmark::DoNotOptimize(total);
   }
   state.SetItemsProcessed(state.iterations() * per_thread * omp_get_max_threads());
-  state.counters["table_MB"] = rows * 8.0 / 1e6;
+  state.counters["table_MB"] = rows * row_bytes / 1e6;
+}
+
+void BM_Gather(benchmark::State& state) {
+  const std::vector<float>& table = Table();
+  RandomRowReads(state, static_cast<uint32_t>(state.range(0)), 8,
+                 [&table](uint32_t r) { return table[2 * r] + table[2 * r + 1]; });
 }
 
 // The same reads of 4-byte rows (two bfloat16 features widened to float): the roofline a
 // half-precision table would have, at half the bytes per level.
 void BM_GatherHalf(benchmark::State& state) {
-  const uint32_t rows = static_cast<uint32_t>(state.range(0));
   static const std::vector<uint32_t> table(7000000, 0x3F803F80u);  // (1, 1) in bfloat16
-  const int64_t per_thread = 1 << 22;
-  for (auto _ : state) {
-    float total = 0;
-#pragma omp parallel reduction(+ : total)
-    {
-      const uint64_t base = static_cast<uint64_t>(omp_get_thread_num()) << 40;
-      float sum = 0;
-      for (int64_t i = 0; i < per_thread; ++i) {
-        const uint32_t r = static_cast<uint32_t>((uint64_t(Mix(base + i)) * rows) >> 32);
-        const uint32_t row = table[r];
-        sum += std::bit_cast<float>(row << 16) + std::bit_cast<float>(row & 0xFFFF0000u);
-      }
-      total += sum;
-    }
-    benchmark::DoNotOptimize(total);
-  }
-  state.SetItemsProcessed(state.iterations() * per_thread * omp_get_max_threads());
-  state.counters["table_MB"] = rows * 4.0 / 1e6;
+  RandomRowReads(state, static_cast<uint32_t>(state.range(0)), 4, [](uint32_t r) {
+    const uint32_t row = table[r];
+    return std::bit_cast<float>(row << 16) + std::bit_cast<float>(row & 0xFFFF0000u);
+  });
 }
 
 // Random read-modify-write of 8-byte rows, as the backward scatter does.
