@@ -19,9 +19,10 @@ MemoryEstimate EstimateViewMapMemory(const TrainingOptions& options, const Datas
   if (stride <= 0) return estimate;
   const double pixels = std::ceil(static_cast<double>(dataset.Width()) / stride) *
                         std::ceil(static_cast<double>(dataset.Height()) / stride);
-  // Per pixel: the ray, its window and result; the maps (depth, opacity, normal, and three
-  // per segment).
-  const double per_pixel = sizeof(Ray) + sizeof(RenderedRay) + 3 * sizeof(float) +
+  // Per pixel: the ray, its window or its cast (the hit's t and index, point, f and ∇f),
+  // its result; the maps (depth, opacity, normal, and three per segment).
+  const double cast = sizeof(double) + sizeof(std::size_t) + 7 * sizeof(float) + 1;
+  const double per_pixel = sizeof(Ray) + sizeof(RenderedRay) + std::max(3.0 * sizeof(float), cast) +
                            (5.0 + 3 * dataset.SegmentCount()) * sizeof(float);
   estimate.Add("output.view_map_stride", "one view's maps", pixels * per_pixel);
   const double longest_ray = options.LongestRaySamples(MarchStep(options, dataset));
