@@ -1,5 +1,6 @@
 """semfield.Model: the trained field of a result folder."""
 import json
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -84,3 +85,26 @@ def test_rendered_views_and_the_detector_model(finished):
 def test_loading_what_is_not_a_result_names_the_file(tmp_path):
     with pytest.raises(semfield.InputError, match="dataset.json"):
         semfield.Model.load(tmp_path)
+
+
+def test_threads_that_share_a_model_get_what_one_thread_gets(finished):
+    # The calls release the GIL, and the field keeps scratch buffers between calls: the model
+    # runs one field call at a time. Batches of different sizes, so that each call resizes them.
+    model = semfield.Model.load(finished)
+    vertices, _ = model.extract_mesh()
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    rng = np.random.default_rng(3)
+    batches = [lo + (hi - lo) * rng.random((20000 + 7000 * k, 3)) for k in range(4)]
+    alone = [model.sdf_and_gradient(points) for points in batches]
+    with ThreadPoolExecutor(4) as pool:
+        together = list(pool.map(model.sdf_and_gradient, batches * 4))
+    for k, (f, g) in enumerate(together):
+        np.testing.assert_array_equal(f, alone[k % 4][0])
+        np.testing.assert_array_equal(g, alone[k % 4][1])
+    # Views rendered from threads of a freshly loaded model (the first call extracts the
+    # surface they are rendered against) are those rendered one after another.
+    fresh = semfield.Model.load(finished)
+    with ThreadPoolExecutor(3) as pool:
+        rendered = list(pool.map(lambda v: fresh.render_view(v, stride=2), [1, 2, 3]))
+    for view, maps in zip([1, 2, 3], rendered):
+        np.testing.assert_array_equal(maps["normal"], model.render_view(view, stride=2)["normal"])

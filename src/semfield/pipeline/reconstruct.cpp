@@ -422,10 +422,13 @@ void TrainedModel::EvaluateSdf(
     const Eigen::Vector3d p = frame.ToTraining(points.row(i).transpose());
     for (int k = 0; k < 3; ++k) x[3 * i + k] = static_cast<float>(p[k]);
   }
-  if (gradients)
-    model_->field().ForwardWithGradient(x.data(), n, f.data(), g.data());
-  else
-    model_->field().Forward(x.data(), n, f.data());
+  {
+    const std::lock_guard lock(field_mutex_);
+    if (gradients)
+      model_->field().ForwardWithGradient(x.data(), n, f.data(), g.data());
+    else
+      model_->field().Forward(x.data(), n, f.data());
+  }
   // f is a distance in training units; its gradient is unitless under the uniform scaling.
   if (values) {
     values->resize(n);
@@ -444,13 +447,12 @@ ViewMaps TrainedModel::RenderView(int view, int stride) const {
     ThrowSettingError("view", fmt::format("{} is not a view of the dataset (1…{})", view + 1,
                                           dataset_->views.size()));
   if (stride < 1) ThrowSettingError("stride", "must be at least 1");
-  // Once, also when several threads render at a time (the Python package releases the GIL).
-  std::call_once(surface_once_, [this] {
+  const std::lock_guard lock(field_mutex_);
+  if (!surface_) {
     ReconstructionSummary summary;
     surface_ =
         std::make_unique<RayCaster>(semfield::ExtractMesh(options_, *model_, summary), false);
-  });
-
+  }
   const ViewMapOptions map_options{.stride = stride,
                                    .shadow_mask = options_.training.shadow_mask,
                                    .shadow_alpha = trainer_->weights().shadow_alpha};
@@ -465,7 +467,11 @@ TriangleMesh TrainedModel::ExtractMesh(int resolution,
   const TrainingScene& scene = model_->scene();
   SceneBox box = TrainingRegion(scene, region);
   ReconstructionSummary summary;
-  TriangleMesh mesh = semfield::ExtractMesh(options, *model_, summary, &box);
+  TriangleMesh mesh;
+  {
+    const std::lock_guard lock(field_mutex_);
+    mesh = semfield::ExtractMesh(options, *model_, summary, &box);
+  }
   TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
   return mesh;
 }

@@ -144,7 +144,9 @@ class TrainedModel {
   std::unique_ptr<Model> model_;
   std::unique_ptr<Trainer> trainer_;
   mutable std::unique_ptr<RayCaster> surface_;  // training coordinates; RenderView's
-  mutable std::once_flag surface_once_;
+  // The field runs one call at a time (it keeps scratch buffers between calls), and the
+  // Python package calls these methods from any thread, without the GIL.
+  mutable std::mutex field_mutex_;
 };
 
 // Whether `output` holds a complete checkpoint that `resume` could continue from.
