@@ -164,7 +164,7 @@ TEST(BseForwardModel, EvaluatingEverySegmentAtOnceMatchesOneByOne) {
     std::vector<double> all(K);
     for (int trial = 0; trial < 50; ++trial) {
       const Eigen::Vector3d n(normal(rng), normal(rng), normal(rng));
-      model.EvaluateSegments(params, n, R, all);
+      EXPECT_EQ(model.EvaluateSegments(params, n, R, all), ComputeBseAngles(n, R).Valid());
       for (int i = 0; i < K; ++i) EXPECT_DOUBLE_EQ(all[i], model.Evaluate(params, i, n, R));
     }
     std::vector<double> short_span(K - 1);

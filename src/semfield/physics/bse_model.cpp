@@ -117,7 +117,7 @@ double BseForwardModel::Evaluate(const BseParameters& params, int segment,
   return g * shape + params.c[segment];
 }
 
-void BseForwardModel::EvaluateSegments(const BseParameters& params, const Eigen::Vector3d& n_world,
+bool BseForwardModel::EvaluateSegments(const BseParameters& params, const Eigen::Vector3d& n_world,
                                        const Eigen::Matrix3d& R_w2c, std::span<double> F) const {
   if (static_cast<int>(F.size()) != SegmentCount())
     throw std::logic_error("BseForwardModel::EvaluateSegments: one value per segment");
@@ -130,6 +130,7 @@ void BseForwardModel::EvaluateSegments(const BseParameters& params, const Eigen:
     const double shape = params.d[segment] * in_plane + params.e[segment] * m.z();
     F[segment] = g * shape + params.c[segment];
   }
+  return BseAngles{theta, 0}.Valid();
 }
 
 }  // namespace semfield

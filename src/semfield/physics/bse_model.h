@@ -70,8 +70,9 @@ class BseForwardModel {
                   const Eigen::Matrix3d& R_w2c, Eigen::Vector3d* dF_dn = nullptr,
                   BseParameterGradient* dF_dparams = nullptr) const;
   // F_i of every segment for one world normal (F: SegmentCount() values), as Evaluate gives
-  // them, with the normal's angles found once (the renderer's per-pixel maps).
-  void EvaluateSegments(const BseParameters& params, const Eigen::Vector3d& n_world,
+  // them, with the normal's angles found once (the renderer's per-pixel maps). Returns
+  // whether the normal lies where the model holds (BseAngles::Valid); F is filled either way.
+  bool EvaluateSegments(const BseParameters& params, const Eigen::Vector3d& n_world,
                         const Eigen::Matrix3d& R_w2c, std::span<double> F) const;
 
  private:

@@ -205,8 +205,7 @@ ViewMaps Model::RenderViewMaps(int view, const ViewMapOptions& options,
       maps.z_depth(r, c) = static_cast<float>(distance * rays[i].direction.dot(axis));
       const Eigen::Vector3d n = ray.normal.cast<double>();
       for (int k = 0; k < 3; ++k) maps.normal[k](r, c) = ray.normal[k];
-      if (!ComputeBseAngles(n, tv.camera->R()).Valid()) continue;
-      model.EvaluateSegments(params, n, tv.camera->R(), predicted);
+      if (!model.EvaluateSegments(params, n, tv.camera->R(), predicted)) continue;
       for (int q = 0; q < K; ++q) {
         const double F = predicted[q];
         maps.predicted[q](r, c) = static_cast<float>(F);
