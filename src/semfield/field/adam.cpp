@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <stdexcept>
 
 #include "semfield/core/error.h"
@@ -23,8 +22,6 @@ struct Update {
   }
 };
 
-constexpr int64_t kBlockRows = 32;  // a multiple of 8
-
 // Rows [r0, r1) of one block, `width` features each, a row updated unless `lazy` and its
 // flag in `touched` (the block's flags) is clear. Every element is computed and the result
 // selected (branch-free: a touched row is as likely as not, so a branch would mispredict half
@@ -34,7 +31,7 @@ template <int kWidth>
 inline void UpdateBlock(const Update& update, bool lazy, const uint8_t* touched, int64_t r0,
                         int64_t r1, float* p, float* m, float* v, float* g, int64_t width) {
   if constexpr (kWidth > 0) {
-    alignas(64) int32_t keep[kBlockRows * kWidth];  // 32-bit, as wide as the values
+    alignas(64) int32_t keep[kTouchedBlockRows * kWidth];  // 32-bit, as wide as the values
     const int64_t count = (r1 - r0) * kWidth;
     for (int64_t r = 0; r < r1 - r0; ++r)
       for (int j = 0; j < kWidth; ++j) keep[r * kWidth + j] = !lazy || touched[r] != 0;
@@ -62,21 +59,17 @@ inline void UpdateBlock(const Update& update, bool lazy, const uint8_t* touched,
   }
 }
 
-// The lazy update over blocks of kBlockRows rows: a block no sample reached is skipped
+// The lazy update over blocks of kTouchedBlockRows rows: a block no sample reached is skipped
 // after one look at its flags. kWidth > 0 fixes the row width at compile time; 0 takes it
 // from `width`.
 template <int kWidth>
 void LazyStep(const Update& update, bool lazy, int64_t rows, uint8_t* touched, float* p, float* m,
               float* v, float* g, int64_t width = kWidth) {
-  const int64_t blocks = (rows + kBlockRows - 1) / kBlockRows;
+  const int64_t blocks = (rows + kTouchedBlockRows - 1) / kTouchedBlockRows;
 #pragma omp parallel for schedule(static)
   for (int64_t b = 0; b < blocks; ++b) {
-    const int64_t r0 = b * kBlockRows, r1 = std::min(rows, r0 + kBlockRows);
-    uint64_t flags[kBlockRows / 8] = {};  // the block's touched flags, 8 to a word
-    std::memcpy(flags, touched + r0, r1 - r0);
-    uint64_t any = 0;
-    for (const uint64_t word : flags) any |= word;
-    if (lazy && any == 0) continue;
+    const int64_t r0 = b * kTouchedBlockRows, r1 = std::min(rows, r0 + kTouchedBlockRows);
+    if (lazy && !AnyTouched(touched + r0, r1 - r0)) continue;
     UpdateBlock<kWidth>(update, lazy, touched + r0, r0, r1, p, m, v, g, width);
     std::fill(touched + r0, touched + r1, 0);
   }

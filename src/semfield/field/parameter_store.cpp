@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <stdexcept>
 
 #include "semfield/core/error.h"
@@ -75,22 +74,16 @@ void ParameterStore::ZeroGradients() {
       std::fill(grad, grad + g.size, 0.0f);
       continue;
     }
-    // Block by block, as AdamW's lazy step: a block no row of which was touched is skipped
-    // after one look at its flags, a touched one cleared whole (its other rows are zero
-    // already), so the loop neither branches nor calls memset per 8-byte row.
-    constexpr int64_t kBlockRows = 32;  // a multiple of 8
+    // Block by block, as AdamW's lazy step: a touched block is cleared whole (its other rows
+    // are zero already), so the loop neither branches nor calls memset per 8-byte row.
     const int64_t width = static_cast<int64_t>(g.options.row_width);
     const int64_t rows = static_cast<int64_t>(g.rows());
-    const int64_t blocks = (rows + kBlockRows - 1) / kBlockRows;
+    const int64_t blocks = (rows + kTouchedBlockRows - 1) / kTouchedBlockRows;
     uint8_t* touched = touched_[i].data();
 #pragma omp parallel for schedule(static)
     for (int64_t b = 0; b < blocks; ++b) {
-      const int64_t r0 = b * kBlockRows, r1 = std::min(rows, r0 + kBlockRows);
-      uint64_t flags[kBlockRows / 8] = {};
-      std::memcpy(flags, touched + r0, r1 - r0);
-      uint64_t any = 0;
-      for (const uint64_t word : flags) any |= word;
-      if (any == 0) continue;
+      const int64_t r0 = b * kTouchedBlockRows, r1 = std::min(rows, r0 + kTouchedBlockRows);
+      if (!AnyTouched(touched + r0, r1 - r0)) continue;
       std::fill(grad + r0 * width, grad + r1 * width, 0.0f);
       std::fill(touched + r0, touched + r1, 0);
     }

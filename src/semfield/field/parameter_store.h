@@ -6,6 +6,7 @@
 // group later (which may move the buffer) never leaves a module with a dangling view.
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <span>
 #include <string>
@@ -15,6 +16,19 @@
 namespace semfield {
 
 using ParameterGroupId = int;
+
+// A lazy group's rows are swept in blocks of this many (AdamW's step, ZeroGradients): a block
+// whose touched flags are all clear is skipped after one look at them.
+inline constexpr std::int64_t kTouchedBlockRows = 32;  // a multiple of 8
+
+// Whether any of `count` (at most kTouchedBlockRows) touched flags is set, read 8 at a time.
+inline bool AnyTouched(const std::uint8_t* flags, std::int64_t count) {
+  std::uint64_t words[kTouchedBlockRows / 8] = {};
+  std::memcpy(words, flags, static_cast<std::size_t>(count));
+  std::uint64_t any = 0;
+  for (const std::uint64_t word : words) any |= word;
+  return any != 0;
+}
 
 struct ParameterGroupOptions {
   double learning_rate = 0.01;  // base learning rate (the optimiser multiplies a schedule in)

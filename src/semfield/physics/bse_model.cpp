@@ -91,8 +91,7 @@ double BseForwardModel::Evaluate(const BseParameters& params, int segment,
   const Eigen::Vector3d m = BseCameraNormal(n_world, R_w2c);
   const double theta = std::acos(std::clamp(m.z(), -1.0, 1.0));
   const double g = Polynomial(params.p, theta);
-  // sin θ·cos(φ − φ_i) = m_x cos φ_i + m_y sin φ_i for a unit m: no atan2 needed.
-  const double in_plane = m.x() * cos_azimuth_[segment] + m.y() * sin_azimuth_[segment];
+  const double in_plane = InPlane(m, segment);
   const double d = params.d[segment], e = params.e[segment];
   const double shape = d * in_plane + e * m.z();
   if (dF_dparams) {
@@ -126,8 +125,7 @@ bool BseForwardModel::EvaluateSegments(const BseParameters& params, const Eigen:
   const double theta = std::acos(std::clamp(m.z(), -1.0, 1.0));
   const double g = Polynomial(params.p, theta);
   for (int segment = 0; segment < SegmentCount(); ++segment) {
-    const double in_plane = m.x() * cos_azimuth_[segment] + m.y() * sin_azimuth_[segment];
-    const double shape = params.d[segment] * in_plane + params.e[segment] * m.z();
+    const double shape = params.d[segment] * InPlane(m, segment) + params.e[segment] * m.z();
     F[segment] = g * shape + params.c[segment];
   }
   return BseAngles{theta, 0}.Valid();

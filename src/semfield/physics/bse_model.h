@@ -76,6 +76,10 @@ class BseForwardModel {
                         const Eigen::Matrix3d& R_w2c, std::span<double> F) const;
 
  private:
+  // sin θ·cos(φ − φ_i) of a unit camera-frame normal m: m_x cos φ_i + m_y sin φ_i (no atan2).
+  double InPlane(const Eigen::Vector3d& m, int segment) const {
+    return m.x() * cos_azimuth_[segment] + m.y() * sin_azimuth_[segment];
+  }
   std::vector<double> azimuth_rad_, cos_azimuth_, sin_azimuth_;
 };
 

@@ -133,8 +133,7 @@ std::vector<RenderedRay> Model::CastRays(std::span<const Ray> rays,
   }
   field_->ForwardWithGradient(points.data(), hits.size(), sdf.data(), gradient.data());
 
-  std::vector<RenderedRay> out(rays.size());
-  std::vector<char> composite(hits.size(), 0);
+  std::vector<RenderedRay> out(rays.size());  // opacity 0 until cast
   const double half_step = 0.5 * march_.step;
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < m; ++k) {
@@ -143,18 +142,16 @@ std::vector<RenderedRay> Model::CastRays(std::span<const Ray> rays,
     const Eigen::Vector3d& direction = rays[hits[k]].direction;
     const double slope = g.dot(direction), norm = g.norm();  // f's rate along the ray
     const double shift = -sdf[k] / slope;                    // Newton: to f = 0
-    if (!(-slope >= kGrazingCosine * norm && norm > 0 && std::abs(shift) <= half_step)) {
-      composite[k] = 1;
-      continue;
-    }
+    if (!(-slope >= kGrazingCosine * norm && norm > 0 && std::abs(shift) <= half_step)) continue;
     out[hits[k]] = {static_cast<float>(hit_t[hits[k]] + shift), 1.0f, (g / norm).cast<float>()};
   }
+  // Hits the cast did not trust (still at opacity 0) are composited near the surface.
   std::vector<Ray> rest_rays;
   std::vector<std::size_t> rest_index;
-  for (std::int64_t k = 0; k < m; ++k)
-    if (composite[k]) {
-      rest_rays.push_back(rays[hits[k]]);
-      rest_index.push_back(hits[k]);
+  for (const std::size_t r : hits)
+    if (out[r].opacity == 0) {
+      rest_rays.push_back(rays[r]);
+      rest_index.push_back(r);
     }
   const std::vector<RenderedRay> rest = RenderRays(rest_rays, &surface);
   for (std::size_t k = 0; k < rest.size(); ++k) out[rest_index[k]] = rest[k];
