@@ -1,5 +1,6 @@
 #include "semfield/train/losses.h"
 
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -30,6 +31,26 @@ TEST(Losses, DepthIsConfidenceWeightedL1OverValidRays) {
   EXPECT_NEAR(d[0], -2.0 * 1.0 / 3, 1e-6);
   EXPECT_EQ(d[1], 0.0f);
   EXPECT_NEAR(d[2], 2.0 * 0.01 / 3, 1e-6);
+}
+
+// A silhouette: a ray aimed at a grazing side (coarse conf 0.1) that renders a frontal surface
+// behind it, a ray aimed at that frontal surface (conf 0.9) that renders the grazing side, and
+// a ray that rendered nothing.
+TEST(Losses, DepthConfidenceModes) {
+  const std::vector<float> coarse = {0.1f, 0.9f, 0.2f};
+  const Eigen::Vector3d down(0, 0, -1);
+  const std::vector<Ray> rays = {{{0, 0, 5}, down}, {{1, 0, 5}, down}, {{2, 0, 5}, down}};
+  const std::vector<Eigen::Vector3d> rendered = {
+      {0, 0.6, 0.8}, {std::sin(1.4), 0, std::cos(1.4)}, Eigen::Vector3d::Zero()};
+  std::vector<float> conf(3);
+  DepthConfidences(DepthConfidence::kCoarse, coarse, rendered, rays, conf);
+  EXPECT_EQ(conf, coarse);
+  DepthConfidences(DepthConfidence::kCoarseOrRendered, coarse, rendered, rays, conf);
+  EXPECT_NEAR(conf[0], 0.8, 1e-6);  // |n̂·d| of the frontal surface it rendered
+  EXPECT_NEAR(conf[1], 0.9, 1e-6);  // the coarse conf, larger than cos 1.4 = 0.17
+  EXPECT_NEAR(conf[2], 0.2, 1e-6);  // nothing rendered: the coarse conf
+  DepthConfidences(DepthConfidence::kNone, coarse, rendered, rays, conf);
+  EXPECT_EQ(conf, std::vector<float>(3, 1.0f));
 }
 
 TEST(Losses, NormalTargetIsMeanL1OverRaysWithATarget) {

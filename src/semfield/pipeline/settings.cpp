@@ -76,6 +76,7 @@ Registry MakeRegistry(ReconstructionOptions& c) {
   Flag(r, "train.shadow_mask", t.shadow_mask);
   Flag(r, "train.lazy_adam", t.lazy_adam);
   Flag(r, "loss.depth_mean_over_sampled_rays", t.depth_mean_over_sampled_rays);
+  Choice(r, "loss.depth_confidence", t.depth_confidence);
   Flag(r, "train.bse_lr_restart", t.bse_lr_restart);
   Flag(r, "loss.shadow_mask_signed_d", t.shadow_mask_signed_d);
   Flag(r, "train.decay_all_groups", t.decay_all_groups);

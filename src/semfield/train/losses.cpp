@@ -1,5 +1,6 @@
 #include "semfield/train/losses.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 
@@ -35,6 +36,25 @@ double DepthLoss(std::span<const float> rendered, std::span<const float> target,
     d_rendered[r] = static_cast<float>(weight * w * Sign(diff) / valid);
   }
   return valid ? loss / valid : 0.0;
+}
+
+void DepthConfidences(DepthConfidence mode, std::span<const float> coarse,
+                      std::span<const Eigen::Vector3d> rendered_normal, std::span<const Ray> rays,
+                      std::span<float> out) {
+  for (size_t r = 0; r < out.size(); ++r) {
+    switch (mode) {
+      case DepthConfidence::kCoarse:
+        out[r] = coarse[r];
+        break;
+      case DepthConfidence::kCoarseOrRendered:
+        out[r] = std::max(coarse[r],
+                          static_cast<float>(std::abs(rendered_normal[r].dot(rays[r].direction))));
+        break;
+      case DepthConfidence::kNone:
+        out[r] = 1.0f;
+        break;
+    }
+  }
 }
 
 double EikonalLoss(std::span<const float> gradient, double weight, std::span<float> d_gradient) {

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "semfield/core/camera.h"
 #include "semfield/physics/bse_model.h"
 
 namespace semfield {
@@ -15,6 +16,25 @@ namespace semfield {
 // no coarse depth. d_rendered[r] = weight·∂L/∂D̂_r (0 for rays without a target).
 double DepthLoss(std::span<const float> rendered, std::span<const float> target,
                  std::span<const float> confidence, double weight, std::span<float> d_rendered);
+
+// What L_depth's conf is. SPEC's is the coarse surface's |cos| to the ray at the target
+// pixel: it turns a ray's depth residual into the surface's offset along its normal, right
+// for small residuals on a smooth surface. At a silhouette it is not: a ray whose target is
+// the particle's grazing side (conf ≈ 0) but that renders the substrate behind costs a tenth
+// of what a ray whose target is that substrate (conf ≈ 1) costs for rendering the side, so
+// any push moves silhouettes inward (bench/README.md "Accuracy").
+enum class DepthConfidence {
+  kCoarse,            // SPEC §7: the coarse surface's |cos|
+  kCoarseOrRendered,  // the larger of that and the rendered normal's |cos| to the ray
+  kNone,              // conf = 1 on every ray
+};
+
+// Per ray, the conf L_depth weighs it by: the coarse confidence, raised (kCoarseOrRendered)
+// to |n̂·d| of the rendered normal and the ray's direction (n̂ = 0 where nothing was
+// rendered), or 1 (kNone). The result is a weight, not differentiated.
+void DepthConfidences(DepthConfidence mode, std::span<const float> coarse,
+                      std::span<const Eigen::Vector3d> rendered_normal, std::span<const Ray> rays,
+                      std::span<float> out);
 
 // L_eik = mean over samples of (‖∇f‖ − 1)²; gradients: 3 floats per sample, xyz.
 // Adds weight·∂L/∂(∇f) to d_gradient.

@@ -36,6 +36,7 @@ constexpr char kCheckpointFormat[] = "semfield-checkpoint/3";
 // behaves as the code before it: a checkpoint that lacks one was written under that value.
 constexpr std::pair<std::string_view, std::string_view> kSettingsAddedLater[] = {
     {"render.step_pixels", "0"},
+    {"loss.depth_confidence", "coarse"},
 };
 
 // Seconds since the last lap (or the clock's start).
@@ -246,7 +247,10 @@ Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const Render
         sampled_targets[r] = NAN;
     depth_targets = sampled_targets;
   }
-  stats.depth = DepthLoss(rendered.depth, depth_targets, rays.confidence, weights_.depth, g.depth);
+  std::vector<float> confidence(R);
+  DepthConfidences(options_.depth_confidence, rays.confidence, rendered.normal, rays.rays,
+                   confidence);
+  stats.depth = DepthLoss(rendered.depth, depth_targets, confidence, weights_.depth, g.depth);
   stats.eikonal = EikonalLoss(rendered.gradient, weights_.eikonal, g.grad_direct);
   stats.sparse = SparsityLoss(rendered.sdf, weights_.sparse, g.sdf_direct);
   const std::size_t first_solid = rendered.samples.SampleCount();

@@ -24,6 +24,7 @@ std::map<std::string, std::string> TrainingOptions::StateSettings(const LossWeig
   put("train.", "shadow_mask", shadow_mask);
   put("train.", "lazy_adam", lazy_adam);
   put("loss.", "depth_mean_over_sampled_rays", depth_mean_over_sampled_rays);
+  put("loss.", "depth_confidence", ToString(depth_confidence));
   put("train.", "bse_lr_restart", bse_lr_restart);
   put("loss.", "shadow_mask_signed_d", shadow_mask_signed_d);
   put("train.", "decay_all_groups", decay_all_groups);

@@ -12,6 +12,7 @@
 #include "semfield/field/sdf_field.h"
 #include "semfield/render/occupancy_grid.h"
 #include "semfield/render/ray_marcher.h"
+#include "semfield/train/losses.h"
 #include "semfield/train/predicted_shadows.h"
 #include "semfield/train/schedule.h"
 #include "semfield/train/solid_prior.h"
@@ -30,6 +31,15 @@ struct EnumNames<GradientMode> {
   static constexpr EnumName<GradientMode> kNames[] = {{GradientMode::kFull, "full"},
                                                       {GradientMode::kSimplified, "simplified"},
                                                       {GradientMode::kSingleView, "single-view"}};
+};
+
+template <>
+struct EnumNames<DepthConfidence> {
+  static constexpr std::string_view kWhat = "depth confidence";
+  static constexpr EnumName<DepthConfidence> kNames[] = {
+      {DepthConfidence::kCoarse, "coarse"},
+      {DepthConfidence::kCoarseOrRendered, "coarse-or-rendered"},
+      {DepthConfidence::kNone, "none"}};
 };
 
 struct TrainingOptions {
@@ -63,6 +73,7 @@ struct TrainingOptions {
   // L_depth's mean over the rays that got samples as well as a target (ours: every ray with a
   // target, so a ray that finds no occupied cell dilutes the term).
   bool depth_mean_over_sampled_rays = false;
+  DepthConfidence depth_confidence = DepthConfidence::kCoarse;  // L_depth's conf (losses.h)
   // The BSE learning rate decays from its full value at bse_start_step (the reference's
   // chained scheduler: 0.01·γ^(k − 1000)); ours follows the global factor, 0.63× that.
   bool bse_lr_restart = false;
