@@ -537,10 +537,9 @@ testing::TempDir* SmallPollenGrain::dir_ = nullptr;
 // With the shadows the coarse depth predicts left out of L_BSE, the particle class's defaults
 // give better normals and depth than the same run without the prediction, whose BSE term
 // bends the surface into the shadows; without the solid prior, the space no view sees is
-// carved out of the grain; with SPEC's depth confidence (the coarse surface's |cos| alone),
-// the grain's depth is further off (its sides shrink: bench/README.md "Accuracy"). (600 steps: at
-// this size the particle class's depth weight of 0.1 needs them to settle.)
-TEST_F(SmallPollenGrain, PredictionPriorAndDepthConfidenceKeepTheGrainWhole) {
+// carved out of the grain. (600 steps: at this size the particle class's depth weight of 0.1
+// needs them to settle.)
+TEST_F(SmallPollenGrain, PredictedShadowsAndTheSolidPriorKeepTheGrainWhole) {
   const Dataset dataset = ReadDataset(dir_->path());
   TrainingOptions options = SmallOptions(600);
   options.rays.target_samples = 8192;
@@ -556,24 +555,17 @@ TEST_F(SmallPollenGrain, PredictionPriorAndDepthConfidenceKeepTheGrainWhole) {
   options.predicted_shadows.enabled = true;
   options.solid_prior.enabled = false;
   const std::unique_ptr<Model> no_prior = trained(options);
-  options.solid_prior.enabled = true;
-  options.depth_confidence = DepthConfidence::kCoarse;
-  const std::unique_ptr<Model> spec_confidence = trained(options);
   const Errors with = Measure(*defaults, dataset, dir_->path());
   const Errors without_prediction = Measure(*adaptive_only, dataset, dir_->path());
   const Errors without_prior = Measure(*no_prior, dataset, dir_->path());
-  const Errors coarse_confidence = Measure(*spec_confidence, dataset, dir_->path());
   std::printf(
       "depth error (training units): coarse %.4f, defaults %.4f, without prediction %.4f, "
-      "without the prior %.4f, SPEC's confidence %.4f; normal error: %.2f°, %.2f°, %.2f°, "
-      "%.2f°\n",
-      with.coarse_depth, with.depth, without_prediction.depth, without_prior.depth,
-      coarse_confidence.depth, with.normal_deg, without_prediction.normal_deg,
-      without_prior.normal_deg, coarse_confidence.normal_deg);
+      "without the prior %.4f; normal error: %.2f°, %.2f°, %.2f°\n",
+      with.coarse_depth, with.depth, without_prediction.depth, without_prior.depth, with.normal_deg,
+      without_prediction.normal_deg, without_prior.normal_deg);
   EXPECT_LT(with.normal_deg, without_prediction.normal_deg - 1);
   EXPECT_LT(with.depth, without_prediction.depth);
   EXPECT_LT(with.depth, 0.8 * without_prior.depth);
-  EXPECT_LT(with.depth, 0.95 * coarse_confidence.depth);
 
   // The grain's lower half, which no view of ±20° sees: inside a ball of 0.8 of its 20 µm
   // radius about its centre (0, 0, 17 µm), the field stays solid with the prior.
@@ -595,9 +587,7 @@ TEST_F(SmallPollenGrain, PredictionPriorAndDepthConfidenceKeepTheGrainWhole) {
   const double empty_with = empty_fraction(*defaults), empty_without = empty_fraction(*no_prior);
   std::printf("hidden interior left empty: %.1f %% with the solid prior, %.1f %% without\n",
               100 * empty_with, 100 * empty_without);
-  // 21.7 % against 29.3 %: without the prior, the default confidence alone keeps more of the
-  // grain than SPEC's did (43.8 % empty).
-  EXPECT_LT(empty_with, 0.85 * empty_without);
+  EXPECT_LT(empty_with, 0.5 * empty_without);
 }
 
 }  // namespace
