@@ -158,7 +158,6 @@ constexpr std::pair<const char*, const char*> kReferencePreset[] = {
     {"train.detector_guess", "false"},
     {"loss.depth_mean_over_sampled_rays", "true"},
     {"loss.shadow_mask_signed_d", "true"},
-    {"loss.depth_confidence", "coarse"},
     {"scene.cube", "true"},
     {"scene.common_view_fraction", "0"},
     {"shadow.predict", "false"},

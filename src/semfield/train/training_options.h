@@ -73,9 +73,7 @@ struct TrainingOptions {
   // L_depth's mean over the rays that got samples as well as a target (ours: every ray with a
   // target, so a ray that finds no occupied cell dilutes the term).
   bool depth_mean_over_sampled_rays = false;
-  // L_depth's conf (losses.h). The reference's is SPEC's, kCoarse; ours keeps a silhouette
-  // from moving inward more cheaply than outward.
-  DepthConfidence depth_confidence = DepthConfidence::kCoarseOrRendered;
+  DepthConfidence depth_confidence = DepthConfidence::kCoarse;  // L_depth's conf (losses.h)
   // The BSE learning rate decays from its full value at bse_start_step (the reference's
   // chained scheduler: 0.01·γ^(k − 1000)); ours follows the global factor, 0.63× that.
   bool bse_lr_restart = false;
