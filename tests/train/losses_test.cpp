@@ -34,23 +34,36 @@ TEST(Losses, DepthIsConfidenceWeightedL1OverValidRays) {
 }
 
 // A silhouette: a ray aimed at a grazing side (coarse conf 0.1) that renders a frontal surface
-// behind it, a ray aimed at that frontal surface (conf 0.9) that renders the grazing side, and
-// a ray that rendered nothing.
+// behind it, a ray aimed at that frontal surface (conf 0.9) that renders the grazing side in
+// front of it, a ray that rendered nothing, and a ray whose target (conf 0.1) lies deep behind
+// the frontal surface it renders: coarse noise, which only kCoarseOrRendered trusts.
 TEST(Losses, DepthConfidenceModes) {
-  const std::vector<float> coarse = {0.1f, 0.9f, 0.2f};
+  const std::vector<float> coarse = {0.1f, 0.9f, 0.2f, 0.1f};
+  const std::vector<float> target = {4.0f, 4.5f, 4.2f, 6.0f};
+  const std::vector<float> rendered_depth = {4.5f, 4.0f, 0.0f, 4.5f};
   const Eigen::Vector3d down(0, 0, -1);
-  const std::vector<Ray> rays = {{{0, 0, 5}, down}, {{1, 0, 5}, down}, {{2, 0, 5}, down}};
+  const std::vector<Ray> rays = {
+      {{0, 0, 5}, down}, {{1, 0, 5}, down}, {{2, 0, 5}, down}, {{3, 0, 5}, down}};
+  const Eigen::Vector3d frontal(0, 0.6, 0.8);
   const std::vector<Eigen::Vector3d> rendered = {
-      {0, 0.6, 0.8}, {std::sin(1.4), 0, std::cos(1.4)}, Eigen::Vector3d::Zero()};
-  std::vector<float> conf(3);
-  DepthConfidences(DepthConfidence::kCoarse, coarse, rendered, rays, conf);
-  EXPECT_EQ(conf, coarse);
-  DepthConfidences(DepthConfidence::kCoarseOrRendered, coarse, rendered, rays, conf);
+      frontal, {std::sin(1.4), 0, std::cos(1.4)}, Eigen::Vector3d::Zero(), frontal};
+  std::vector<float> conf(4);
+  auto confidences = [&](DepthConfidence mode) {
+    DepthConfidences(mode, coarse, target, rendered_depth, rendered, rays, conf);
+    return conf;
+  };
+  EXPECT_EQ(confidences(DepthConfidence::kCoarse), coarse);
+  confidences(DepthConfidence::kCoarseOrRendered);
   EXPECT_NEAR(conf[0], 0.8, 1e-6);  // |n̂·d| of the frontal surface it rendered
   EXPECT_NEAR(conf[1], 0.9, 1e-6);  // the coarse conf, larger than cos 1.4 = 0.17
   EXPECT_NEAR(conf[2], 0.2, 1e-6);  // nothing rendered: the coarse conf
-  DepthConfidences(DepthConfidence::kNone, coarse, rendered, rays, conf);
-  EXPECT_EQ(conf, std::vector<float>(3, 1.0f));
+  EXPECT_NEAR(conf[3], 0.8, 1e-6);  // the frontal surface's, though the target asks to carve
+  confidences(DepthConfidence::kCoarseOrRenderedBehind);
+  EXPECT_NEAR(conf[0], 0.8, 1e-6);  // rendered beyond the target: raised
+  EXPECT_NEAR(conf[1], 0.9, 1e-6);
+  EXPECT_NEAR(conf[2], 0.2, 1e-6);
+  EXPECT_NEAR(conf[3], 0.1, 1e-6);  // rendered in front of the target: the coarse conf
+  EXPECT_EQ(confidences(DepthConfidence::kNone), std::vector<float>(4, 1.0f));
 }
 
 TEST(Losses, NormalTargetIsMeanL1OverRaysWithATarget) {

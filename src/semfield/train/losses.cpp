@@ -39,16 +39,23 @@ double DepthLoss(std::span<const float> rendered, std::span<const float> target,
 }
 
 void DepthConfidences(DepthConfidence mode, std::span<const float> coarse,
+                      std::span<const float> target, std::span<const float> rendered_depth,
                       std::span<const Eigen::Vector3d> rendered_normal, std::span<const Ray> rays,
                       std::span<float> out) {
+  auto raised = [&](size_t r) {
+    return std::max(coarse[r],
+                    static_cast<float>(std::abs(rendered_normal[r].dot(rays[r].direction))));
+  };
   for (size_t r = 0; r < out.size(); ++r) {
     switch (mode) {
       case DepthConfidence::kCoarse:
         out[r] = coarse[r];
         break;
       case DepthConfidence::kCoarseOrRendered:
-        out[r] = std::max(coarse[r],
-                          static_cast<float>(std::abs(rendered_normal[r].dot(rays[r].direction))));
+        out[r] = raised(r);
+        break;
+      case DepthConfidence::kCoarseOrRenderedBehind:
+        out[r] = rendered_depth[r] > target[r] ? raised(r) : coarse[r];
         break;
       case DepthConfidence::kNone:
         out[r] = 1.0f;

@@ -23,16 +23,23 @@ double DepthLoss(std::span<const float> rendered, std::span<const float> target,
 // the particle's grazing side (conf ≈ 0) but that renders the substrate behind costs a tenth
 // of what a ray whose target is that substrate (conf ≈ 1) costs for rendering the side, so
 // any push moves silhouettes inward (bench/README.md "Accuracy").
+// Raising the weight both ways has a cost: a target too deep (coarse noise, a hole's edge) that
+// the rendered frontal surface sits in front of then weighs fully, and the field carves a
+// tunnel toward it (the suite's pollen from the worse start). kCoarseOrRenderedBehind raises it
+// only where the field renders beyond the target, i.e. lacks material the target shows.
 enum class DepthConfidence {
-  kCoarse,            // SPEC §7: the coarse surface's |cos|
-  kCoarseOrRendered,  // the larger of that and the rendered normal's |cos| to the ray
-  kNone,              // conf = 1 on every ray
+  kCoarse,                  // SPEC §7: the coarse surface's |cos|
+  kCoarseOrRendered,        // the larger of that and the rendered normal's |cos| to the ray
+  kCoarseOrRenderedBehind,  // that larger one where the rendered depth lies beyond the target
+  kNone,                    // conf = 1 on every ray
 };
 
-// Per ray, the conf L_depth weighs it by: the coarse confidence, raised (kCoarseOrRendered)
-// to |n̂·d| of the rendered normal and the ray's direction (n̂ = 0 where nothing was
-// rendered), or 1 (kNone). The result is a weight, not differentiated.
+// Per ray, the conf L_depth weighs it by: the coarse confidence, raised (kCoarseOrRendered;
+// kCoarseOrRenderedBehind where rendered_depth > target) to |n̂·d| of the rendered normal and
+// the ray's direction (n̂ = 0 where nothing was rendered), or 1 (kNone). The result is a
+// weight, not differentiated.
 void DepthConfidences(DepthConfidence mode, std::span<const float> coarse,
+                      std::span<const float> target, std::span<const float> rendered_depth,
                       std::span<const Eigen::Vector3d> rendered_normal, std::span<const Ray> rays,
                       std::span<float> out);
 

@@ -248,8 +248,8 @@ Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const Render
     depth_targets = sampled_targets;
   }
   std::vector<float> confidence(R);
-  DepthConfidences(options_.depth_confidence, rays.confidence, rendered.normal, rays.rays,
-                   confidence);
+  DepthConfidences(options_.depth_confidence, rays.confidence, rays.depth, rendered.depth,
+                   rendered.normal, rays.rays, confidence);
   stats.depth = DepthLoss(rendered.depth, depth_targets, confidence, weights_.depth, g.depth);
   stats.eikonal = EikonalLoss(rendered.gradient, weights_.eikonal, g.grad_direct);
   stats.sparse = SparsityLoss(rendered.sdf, weights_.sparse, g.sdf_direct);

@@ -39,6 +39,7 @@ struct EnumNames<DepthConfidence> {
   static constexpr EnumName<DepthConfidence> kNames[] = {
       {DepthConfidence::kCoarse, "coarse"},
       {DepthConfidence::kCoarseOrRendered, "coarse-or-rendered"},
+      {DepthConfidence::kCoarseOrRenderedBehind, "coarse-or-rendered-behind"},
       {DepthConfidence::kNone, "none"}};
 };
 
