@@ -26,7 +26,9 @@ double DepthLoss(std::span<const float> rendered, std::span<const float> target,
 // Raising the weight both ways has a cost: a target too deep (coarse noise, a hole's edge) that
 // the rendered frontal surface sits in front of then weighs fully, and the field carves a
 // tunnel toward it (the suite's pollen from the worse start). kCoarseOrRenderedBehind raises it
-// only where the field renders beyond the target, i.e. lacks material the target shows.
+// only where the field renders beyond the target, i.e. lacks material the target shows: no
+// tunnel, but a weight that depends on the residual's sign fits a quantile of noisy targets,
+// and noisy starts grow outward. Neither is the default.
 enum class DepthConfidence {
   kCoarse,                  // SPEC §7: the coarse surface's |cos|
   kCoarseOrRendered,        // the larger of that and the rendered normal's |cos| to the ray
