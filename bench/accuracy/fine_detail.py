@@ -68,6 +68,21 @@ def profile(semfield, result, dataset, name, start, end, samples):
     return s, z, truth
 
 
+def profiles(args):
+    """(s, z, truth) along every line of the grid that meets the result's mesh."""
+    for name, start, end in lines(args.extent, args.spacing):
+        read = profile(args.semfield, args.result, args.dataset, "fine_" + name, start, end,
+                       args.samples)
+        if read is not None:
+            yield read
+
+
+def peaks(r, valid, threshold, near):
+    """Indices where r ≥ threshold is the largest of r within ±near samples."""
+    return [i for i in range(1, len(r) - 1) if valid[i] and r[i] >= threshold
+            and r[i] >= np.nanmax(r[max(0, i - near):i + near + 1])]
+
+
 def residual(z, window):
     """z less its grey opening (NaN where z is NaN or the window meets a gap)."""
     filled = np.where(np.isfinite(z), z, -1e9)
@@ -80,12 +95,7 @@ def residual(z, window):
 def ridges(args):
     found, heights, false_ridges, aliased, length = [], [], 0, 0, 0.0
     pairs = []
-    for name, start, end in lines(args.extent, args.spacing):
-        read = profile(args.semfield, args.result, args.dataset, "fine_" + name, start, end,
-                       args.samples)
-        if read is None:
-            continue
-        s, z, truth = read
+    for s, z, truth in profiles(args):
         ds = s[1] - s[0]
         window = max(3, int(round(args.opening / ds)) | 1)
         rt, rz = residual(truth, window), residual(z, window)
@@ -98,27 +108,16 @@ def ridges(args):
         pairs.append((rt[both], rz[both]))
         length += both.sum() * ds
         half, near = int(round(0.12 / ds)), int(round(0.3 / ds))
-        true_peaks = []
-        for i in range(1, len(s) - 1):
-            if not both[i] or rt[i] < 0.3:
-                continue
-            lo, hi = max(0, i - near), min(len(s), i + near + 1)
-            if rt[i] < np.nanmax(rt[lo:hi]):
-                continue
-            true_peaks.append(i)
+        true_peaks = peaks(rt, both, 0.3, near)
+        for i in true_peaks:
             window_z = rz[max(0, i - half):i + half + 1]
             h = np.nanmax(window_z) if np.isfinite(window_z).any() else 0.0
             heights.append(h / rt[i])
             found.append(h >= 0.5 * rt[i])
-        for i in range(1, len(s) - 1):
-            if not both[i] or rz[i] < 0.225:
-                continue
-            lo, hi = max(0, i - near), min(len(s), i + near + 1)
-            if rz[i] < np.nanmax(rz[lo:hi]):
-                continue
+        for i in peaks(rz, both, 0.225, near):
             if not any(abs(i - j) <= near for j in true_peaks):
                 false_ridges += 1
-                aliased += np.nanmax(rt[lo:hi]) >= 0.1
+                aliased += np.nanmax(rt[max(0, i - near):i + near + 1]) >= 0.1
     if not heights:
         sys.exit("no true ridge on any line: is DATASET the pollen?")
     rt = np.concatenate([p[0] for p in pairs])
@@ -152,12 +151,7 @@ def parallel_step(s, z, at, tread, gap):
 
 def steps(args):
     true_heights, found_heights = [], []
-    for name, start, end in lines(args.extent, args.spacing):
-        read = profile(args.semfield, args.result, args.dataset, "fine_" + name, start, end,
-                       args.samples)
-        if read is None:
-            continue
-        s, z, truth = read
+    for s, z, truth in profiles(args):
         grid = np.arange(s[0] + args.tread, s[-1] - args.tread, 0.05)
         fits = [parallel_step(s, truth, at, args.tread, args.gap) for at in grid]
         h = np.array([f[0] for f in fits])
