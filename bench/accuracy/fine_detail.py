@@ -152,13 +152,15 @@ def parallel_step(s, z, at, tread, gap):
 def steps(args):
     true_heights, found_heights = [], []
     for s, z, truth in profiles(args):
-        grid = np.arange(s[0] + args.tread, s[-1] - args.tread, 0.05)
+        pitch = 0.05  # µm between the positions a step height is read at
+        reach = int(round(0.3 / pitch))
+        grid = np.arange(s[0] + args.tread, s[-1] - args.tread, pitch)
         fits = [parallel_step(s, truth, at, args.tread, args.gap) for at in grid]
         h = np.array([f[0] for f in fits])
         rms = np.array([f[1] for f in fits])
         flat = (rms < 0.05) & (np.abs(h) >= args.min_step) & (np.abs(h) <= args.max_step)
         for k in np.flatnonzero(flat):
-            near = slice(max(0, k - 6), k + 7)  # ±0.3 µm
+            near = slice(max(0, k - reach), k + reach + 1)
             if np.abs(h[k]) < np.nanmax(np.abs(h[near])):
                 continue
             mine = [parallel_step(s, z, at, args.tread, args.gap)[0] for at in grid[near]]

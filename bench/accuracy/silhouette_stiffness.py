@@ -20,6 +20,15 @@ import argparse
 import numpy as np
 
 
+def neus_alpha(f, cos, step, s):
+    """SPEC §5's alpha at cos-anneal ratio 1 (src/semfield/render/neus.h; it matches
+    tests/data/neus_alpha.json's anneal-1 cases)."""
+    c = np.where(cos < 0, cos, 0.0)  # c = -relu(-cos)
+    a = 1 / (1 + np.exp(-s * (f - c * step / 2)))
+    b = 1 / (1 + np.exp(-s * (f + c * step / 2)))
+    return np.clip((a - b + 1e-5) / (a + 1e-5), 0, 1)
+
+
 def render(b, radius, substrate, step, s, offsets, start=3.0):
     """D̂ and the rendered normal's |cos| of the ray x = b, y = 0 going down from z = start,
     averaged over the stratified offsets."""
@@ -32,11 +41,7 @@ def render(b, radius, substrate, step, s, offsets, start=3.0):
         plane = p[:, 2] - substrate
         f = np.minimum(sphere, plane)
         n = np.where((sphere < plane)[:, None], p / to_centre[:, None], [0.0, 0.0, 1.0])
-        cos = -n[:, 2]  # the ray's direction is (0, 0, -1)
-        c = np.where(cos < 0, cos, 0.0)  # anneal ratio 1: c = -relu(-cos)
-        a = 1 / (1 + np.exp(-s * (f - c * step / 2)))
-        bb = 1 / (1 + np.exp(-s * (f + c * step / 2)))
-        alpha = np.clip((a - bb + 1e-5) / (a + 1e-5), 0, 1)
+        alpha = neus_alpha(f, -n[:, 2], step, s)  # the ray's direction is (0, 0, -1)
         w = alpha * np.concatenate([[1.0], np.cumprod(1 - alpha)[:-1]])
         depths.append((w * t).sum())
         normal = (w[:, None] * n).sum(0)
