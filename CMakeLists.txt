@@ -16,14 +16,14 @@ option(SEMFIELD_BUILD_PYTHON "Build the Python package (pybind11)" ON)
 set(SEMFIELD_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined")
 # "auto": the highest x86-64 level the build machine runs, x86-64-v4 (AVX-512) or x86-64-v3
 # (AVX2 + FMA; Haswell / Zen 1 and later), as GROMACS picks its SIMD level; the field's
-# kernels are 11-18 % faster with AVX-512 (bench/README.md). A binary runs only on machines
+# kernels are faster with AVX-512 (bench/README.md "Field"). A binary runs only on machines
 # of that level: set a level (or "" for the compiler's default) to build for others.
 set(SEMFIELD_ARCH "auto" CACHE STRING "Value of -march (auto: the build machine's x86-64 level; empty: compiler default)")
 
 if(SEMFIELD_BUILD_PYTHON)
   # The static libraries go into the extension module too: position-independent code, and
   # no semantic interposition, so that calls within the library stay direct and inlinable
-  # as in the executables (bench/README.md "Python package" measured the field with it).
+  # as in the executables (bench/README.md "Field" measures the field built so).
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
   add_compile_options(-fno-semantic-interposition)
   # Debian's interpreter, whose numpy, pytest and matplotlib the package is tested with
@@ -42,7 +42,7 @@ include(SemfieldDependencies)
 # exactly those (build/module_include/<module>), so that an upward include fails to compile,
 # and refuses a dependency on a later module (tests/layering probes it).
 set(SEMFIELD_MODULE_ORDER core io plot acquisition field physics geometry render mesh sim train baseline coarse eval measure
-                          pipeline report)
+                          pipeline report workflow)
 add_subdirectory(src/semfield)
 add_subdirectory(apps/semfield)
 if(SEMFIELD_BUILD_PYTHON)

@@ -22,14 +22,14 @@
 #include "semfield/acquisition/vendor_tiffs.h"
 #include "semfield/core/error.h"
 #include "semfield/io/dataset.h"
-#include "semfield/io/dataset_fingerprint.h"
-#include "semfield/io/output_folder.h"
 #include "semfield/pipeline/evaluation.h"
 #include "semfield/pipeline/reconstruct.h"
 #include "semfield/pipeline/settings.h"
 #include "semfield/report/report.h"
-#include "semfield/sim/simulate.h"
-#include "semfield/sim/specimens.h"
+#include "semfield/workflow/baseline_result.h"
+#include "semfield/workflow/coarse_dataset.h"
+#include "semfield/workflow/run.h"
+#include "semfield/workflow/simulated_acquisition.h"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -94,8 +94,8 @@ py::dict ManifestDict(const Manifest& m) {
 }
 
 // Progress to a Python callable and stops from it or from Ctrl-C, called from the thread
-// that runs Reconstruct (which holds no GIL).
-class PythonObserver : public ReconstructionObserver {
+// that runs Reconstruct or Run (which holds no GIL).
+class PythonObserver : public RunObserver {
  public:
   explicit PythonObserver(py::object callback) : callback_(std::move(callback)) {}
 
@@ -121,6 +121,19 @@ class PythonObserver : public ReconstructionObserver {
     }
   }
 
+  void OnStage(RunStage stage, std::optional<double> done_seconds) override {
+    if (callback_.is_none() || error_) return;
+    py::gil_scoped_acquire gil;
+    py::dict d;
+    d["stage"] = std::string(ToString(stage));
+    d["done_seconds"] = done_seconds ? py::cast(*done_seconds) : py::none();
+    try {
+      stop_by_callback_ |= py::bool_(callback_(d));
+    } catch (py::error_already_set& e) {
+      error_.emplace(std::move(e));
+    }
+  }
+
   bool StopRequested() override {
     py::gil_scoped_acquire gil;
     if (PyErr_CheckSignals() != 0) {
@@ -130,8 +143,15 @@ class PythonObserver : public ReconstructionObserver {
     return interrupted_ || stop_by_callback_ || error_.has_value();
   }
 
-  bool interrupted() const { return interrupted_; }
-  std::optional<py::error_already_set>& error() { return error_; }
+  // After the run: the callback's exception, or KeyboardInterrupt after a Ctrl-C (the run
+  // stopped with a checkpoint, as Ctrl-C in the CLI).
+  void RaiseIfStopped() {
+    if (error_) throw std::move(*error_);
+    if (interrupted_) {
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+      throw py::error_already_set();
+    }
+  }
 
  private:
   py::object callback_;
@@ -157,7 +177,7 @@ py::dict SummaryDict(const ReconstructionSummary& s, const fs::path& output,
   d["seconds"] = s.seconds;
   d["triangles"] = s.triangles;
   d["output"] = output;
-  d["mesh"] = d["finished"].cast<bool>() ? py::cast(output / "mesh.ply") : py::none();
+  d["mesh"] = d["finished"].cast<bool>() ? py::cast(ResultFolder(output).mesh()) : py::none();
   d["report"] = report ? py::cast(*report) : py::none();
   d["brief"] = s.BriefReport();
   return d;
@@ -174,7 +194,6 @@ py::dict ReconstructForPython(const fs::path& dataset_path, const fs::path& outp
     options = ReconstructionSettings(*dataset, config, overrides);
     options.resume = resume;
     options.overwrite = overwrite;
-    options.settings_record = DumpConfig(options);
   }
   PythonObserver observer(std::move(callback));
   ReconstructionSummary summary;
@@ -183,14 +202,77 @@ py::dict ReconstructForPython(const fs::path& dataset_path, const fs::path& outp
     py::gil_scoped_release release;
     summary = Reconstruct(options, *dataset, output, &observer);
     if (summary.termination == ReconstructionSummary::Termination::kFinished && report)
-      page = WriteReport(output, *dataset).page;
+      page = WriteReport(ResultFolder::Open(output)).page;
   }
-  if (observer.error()) throw std::move(*observer.error());
-  if (observer.interrupted()) {
-    PyErr_SetNone(PyExc_KeyboardInterrupt);  // after the checkpoint, as Ctrl-C in the CLI
-    throw py::error_already_set();
-  }
+  observer.RaiseIfStopped();
   return SummaryDict(summary, output, page);
+}
+
+py::dict RunForPython(const fs::path& files, const fs::path& output, RunOptions options,
+                      py::object callback) {
+  PythonObserver observer(std::move(callback));
+  RunSummary summary;
+  {
+    py::gil_scoped_release release;
+    summary = Run(files, output, options, &observer);
+  }
+  observer.RaiseIfStopped();
+  py::dict d;
+  d["finished"] = summary.finished;
+  d["continued"] = summary.continued;
+  d["import"] = summary.import_folder;
+  d["dataset"] = summary.dataset;
+  d["output"] = summary.result;
+  d["mesh"] = summary.finished ? py::cast(ResultFolder(summary.result).mesh()) : py::none();
+  d["report"] = summary.report ? py::cast(*summary.report) : py::none();
+  d["reconstruction"] = summary.reconstruction
+                            ? py::object(SummaryDict(*summary.reconstruction, summary.result,
+                                                     summary.report))
+                            : py::none();
+  return d;
+}
+
+// The coarse stage's settings by the names of semfield.coarse's keywords.
+CoarseOptions CoarseOptionsFrom(const py::dict& settings) {
+  CoarseOptions options;
+  StereoOptions& s = options.stereo;
+  for (const auto& [key_object, value] : settings) {
+    const std::string key = py::str(key_object);
+    if (key == "neighbours")
+      s.neighbours = value.cast<int>();
+    else if (key == "window")
+      s.window = value.cast<int>();
+    else if (key == "downsample")
+      s.downsample = value.cast<int>();
+    else if (key == "max_neighbour_angle")
+      s.max_neighbour_angle_deg = value.cast<double>();
+    else if (key == "refine_poses")
+      options.refine_poses = value.cast<bool>();
+    else if (key == "refine_tilts")
+      options.poses.out_of_plane = value.cast<bool>();
+    else if (key == "estimate_azimuths")
+      options.estimate_azimuths = value.cast<bool>();
+    else
+      ThrowSettingError(key,
+                        "not a setting of the coarse geometry (valid: neighbours, window, "
+                        "downsample, max_neighbour_angle, refine_poses, refine_tilts, "
+                        "estimate_azimuths)");
+  }
+  options.Check();
+  return options;
+}
+
+ImportOptions ImportOptionsFor(const std::string& detector, const std::vector<double>& azimuths,
+                               const std::string& projection, const std::string& views_csv,
+                               const std::string& specimen_class, const std::string& name) {
+  ImportOptions options;
+  if (!detector.empty()) options.detector = ParseEnum<DetectorType>(detector);
+  options.segment_azimuths_deg = azimuths;
+  options.projection = ParseEnum<Projection>(projection);
+  if (!views_csv.empty()) options.views_csv = views_csv;
+  if (!specimen_class.empty()) options.specimen = ParseEnum<SpecimenClass>(specimen_class);
+  options.name = name;
+  return options;
 }
 
 }  // namespace
@@ -271,38 +353,23 @@ PYBIND11_MODULE(_semfield, m) {
       [](const fs::path& output, const std::string& specimen, int width, int height,
          double tilt_min, double tilt_max, double tilt_step, int shadow_rays, bool se,
          std::uint64_t seed, bool overwrite, bool single_axis_stage, const std::string& tiff) {
-        SimulationOptions options;
-        options.stage.single_axis = single_axis_stage;
-        std::optional<VendorTiffOptions> tiffs;
-        if (!tiff.empty()) {
-          tiffs.emplace();
-          tiffs->vendor = ParseEnum<Vendor>(tiff);
-          if (!single_axis_stage)
-            ThrowSettingError("tiff", "vendor TIFFs need single_axis_stage=True");
-        }
-        options.width = width;
-        options.height = height;
-        options.stage.tilt_min_deg = tilt_min;
-        options.stage.tilt_max_deg = tilt_max;
-        options.stage.tilt_step_deg = tilt_step;
-        options.shadow_rays_per_segment = shadow_rays;
-        options.se_images = se;
-        options.seed = seed;
-        const ProceduralSpecimen kind = ParseEnum<ProceduralSpecimen>(specimen);
-        options.name = std::string(ToString(kind));
-        options.specimen_class = ClassOf(kind);
-        options.Check();
+        SimulatedAcquisitionOptions options;
+        options.specimen = ParseEnum<ProceduralSpecimen>(specimen);
+        SimulationOptions& s = options.simulation;
+        s.stage.single_axis = single_axis_stage;
+        s.width = width;
+        s.height = height;
+        s.stage.tilt_min_deg = tilt_min;
+        s.stage.tilt_max_deg = tilt_max;
+        s.stage.tilt_step_deg = tilt_step;
+        s.shadow_rays_per_segment = shadow_rays;
+        s.se_images = se;
+        s.seed = seed;
+        if (!tiff.empty()) options.tiff = VendorTiffOptions{.vendor = ParseEnum<Vendor>(tiff)};
+        options.overwrite = overwrite;
         py::gil_scoped_release release;
-        const TriangleMesh mesh = MakeSpecimen(kind, {});
-        OutputFolder folder(output, "simulate");
-        folder.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "truth", "tiff"},
-                          overwrite);
-        const SimulationSummary s = Simulate(mesh, options, output);
-        if (tiffs) {
-          tiffs->pixel_size_um = s.pixel_size_um;
-          WriteVendorTiffs(ReadDataset(output), *tiffs, output / "tiff");
-        }
-        return std::make_pair(s.views, s.pixel_size_um);
+        const SimulatedAcquisitionSummary summary = SimulateAcquisition(options, output);
+        return std::make_pair(summary.simulation.views, summary.simulation.pixel_size_um);
       },
       py::arg("output"), py::arg("specimen"), py::arg("width"), py::arg("height"),
       py::arg("tilt_min"), py::arg("tilt_max"), py::arg("tilt_step"), py::arg("shadow_rays"),
@@ -315,13 +382,8 @@ PYBIND11_MODULE(_semfield, m) {
          const std::vector<double>& azimuths, const std::string& projection,
          const std::string& views_csv, const std::string& specimen_class, const std::string& name,
          bool overwrite) {
-        ImportOptions options;
-        if (!detector.empty()) options.detector = ParseEnum<DetectorType>(detector);
-        options.segment_azimuths_deg = azimuths;
-        options.projection = ParseEnum<Projection>(projection);
-        if (!views_csv.empty()) options.views_csv = views_csv;
-        if (!specimen_class.empty()) options.specimen = ParseEnum<SpecimenClass>(specimen_class);
-        options.name = name;
+        ImportOptions options =
+            ImportOptionsFor(detector, azimuths, projection, views_csv, specimen_class, name);
         options.overwrite = overwrite;
         ImportSummary summary;
         {
@@ -348,6 +410,70 @@ PYBIND11_MODULE(_semfield, m) {
       py::arg("projection"), py::arg("views_csv"), py::arg("specimen_class"), py::arg("name"),
       py::arg("overwrite"));
 
+  m.def(
+      "coarse",
+      [](const fs::path& dataset, const fs::path& output, const py::dict& settings,
+         bool overwrite) {
+        CoarseDatasetOptions options;
+        options.coarse = CoarseOptionsFrom(settings);
+        options.overwrite = overwrite;
+        nlohmann::json report;
+        {
+          py::gil_scoped_release release;
+          report = CoarseDataset(dataset, output, options).ToJson();
+        }
+        return ToPython(report);
+      },
+      py::arg("dataset"), py::arg("output"), py::arg("settings"), py::arg("overwrite"));
+
+  m.def(
+      "baseline",
+      [](const std::string& method, const fs::path& dataset, const fs::path& output,
+         double voxel_size, double truncation, int view, double min_signal, double max_slope,
+         bool overwrite) {
+        BaselineOptions options;
+        options.method = ParseEnum<BaselineMethod>(method);
+        options.tsdf.voxel_size = voxel_size;
+        options.tsdf.truncation = truncation;
+        options.photometric.view = view;
+        options.photometric.min_signal = min_signal;
+        options.photometric.max_slope = max_slope;
+        options.overwrite = overwrite;
+        nlohmann::json report;
+        {
+          py::gil_scoped_release release;
+          report = RunBaseline(dataset, output, options).ToJson();
+        }
+        return ToPython(report);
+      },
+      py::arg("method"), py::arg("dataset"), py::arg("output"), py::arg("voxel_size"),
+      py::arg("truncation"), py::arg("view"), py::arg("min_signal"), py::arg("max_slope"),
+      py::arg("overwrite"));
+
+  m.def(
+      "run",
+      [](const fs::path& files, const fs::path& output, const std::vector<std::string>& overrides,
+         const std::string& config, py::object callback, bool overwrite, bool report,
+         const std::string& detector, const std::vector<double>& azimuths,
+         const std::string& projection, const std::string& views_csv,
+         const std::string& specimen_class, const std::string& name, const std::string& tilt,
+         const py::dict& coarse) {
+        RunOptions options;
+        options.coarse = CoarseOptionsFrom(coarse);
+        options.import =
+            ImportOptionsFor(detector, azimuths, projection, views_csv, specimen_class, name);
+        if (!tilt.empty()) options.import.tilts_deg = ParseTiltSeries(tilt);
+        options.overrides = overrides;
+        options.config = config;
+        options.overwrite = overwrite;
+        options.report = report;
+        return RunForPython(files, output, std::move(options), std::move(callback));
+      },
+      py::arg("files"), py::arg("output"), py::arg("overrides"), py::arg("config"),
+      py::arg("callback"), py::arg("overwrite"), py::arg("report"), py::arg("detector"),
+      py::arg("azimuths"), py::arg("projection"), py::arg("views_csv"),
+      py::arg("specimen_class"), py::arg("name"), py::arg("tilt"), py::arg("coarse"));
+
   m.def("reconstruct", &ReconstructForPython, py::arg("dataset"), py::arg("output"),
         py::arg("overrides"), py::arg("config"), py::arg("callback"), py::arg("resume"),
         py::arg("overwrite"), py::arg("report"));
@@ -364,7 +490,7 @@ PYBIND11_MODULE(_semfield, m) {
         nlohmann::json metrics;
         {
           py::gil_scoped_release release;
-          metrics = EvaluateResult(result, truth, options);
+          metrics = EvaluateResult(result, truth, options).ToJson();
         }
         return ToPython(metrics);
       },
@@ -376,14 +502,10 @@ PYBIND11_MODULE(_semfield, m) {
       [](const fs::path& result, const std::vector<int>& views,
          const std::vector<fs::path>& compare) {
         py::gil_scoped_release release;
-        std::string made_from;
-        if (!ReadDatasetRecord(result, &made_from))
-          ThrowFileError(result / "dataset.json", "not found: not the output of a reconstruction");
-        const Dataset dataset = ReadDataset(made_from);
         ReportOptions options;
         options.views = views;
         options.compare = compare;
-        return WriteReport(result, dataset, options).page;
+        return WriteReport(ResultFolder::Open(result), options).page;
       },
       py::arg("result"), py::arg("views"), py::arg("compare"));
 

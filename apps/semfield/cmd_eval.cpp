@@ -1,22 +1,14 @@
 // `semfield eval RESULT --truth DATASET`: the metrics of SPEC §10 for a reconstruction of a
 // simulated dataset (EvaluateResult), written as RESULT/metrics.json.
-#include <filesystem>
-#include <memory>
-#include <string>
-#include <vector>
-
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "semfield/core/error.h"
-#include "semfield/io/atomic_file.h"
 #include "semfield/pipeline/evaluation.h"
+#include "semfield/pipeline/result_folder.h"
 
 namespace semfield::cli {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct EvalArgs {
   std::string result, truth, output;
@@ -27,11 +19,10 @@ struct EvalArgs {
 int RunEval(const EvalArgs& args) {
   EvaluationOptions options = args.options;
   if (!args.roi_um.empty()) options.region_um = RegionFromMicrometres(args.roi_um, 1.0);
-  const nlohmann::json metrics = EvaluateResult(args.result, args.truth, options);
-  WriteTextAtomically(
-      args.output.empty() ? fs::path(args.result) / "metrics.json" : fs::path(args.output),
-      metrics.dump(2) + "\n");
-  fmt::print("{}\n", metrics["summary"].get<std::string>());
+  const EvaluationSummary summary = EvaluateResult(args.result, args.truth, options);
+  WriteMetrics(summary, args.output.empty() ? ResultFolder(args.result).metrics()
+                                            : std::filesystem::path(args.output));
+  fmt::print("{}\n", summary.BriefReport());
   return 0;
 }
 

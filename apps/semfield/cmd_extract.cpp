@@ -1,27 +1,14 @@
 // `semfield extract RESULT [--resolution N] [--roi …]`: a reconstruction's surface again from
 // its checkpoint, at another resolution or in a region, without training.
-#include <filesystem>
-#include <memory>
-#include <optional>
-#include <string>
-#include <vector>
-
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
-#include "semfield/core/error.h"
-#include "semfield/io/dataset.h"
-#include "semfield/io/dataset_fingerprint.h"
 #include "semfield/pipeline/reconstruct.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
-#include "semfield/pipeline/settings.h"
-#include "stages.h"
 
 namespace semfield::cli {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct ExtractArgs {
   std::string result, output;
@@ -30,34 +17,21 @@ struct ExtractArgs {
 };
 
 int RunExtract(const ExtractArgs& args) {
-  const fs::path result = args.result;
-  std::string made_from;
-  const std::optional<DatasetFingerprint> recorded = ReadDatasetRecord(result, &made_from);
-  if (!recorded)
-    ThrowFileError(result / "dataset.json",
-                   "not found: RESULT must be the output folder of semfield reconstruct");
-  const Dataset dataset = ReadDataset(made_from);
-  const std::vector<std::string> differences =
-      recorded->Differences(DatasetFingerprint::Of(dataset), "the result's", "the dataset's");
-  if (!differences.empty())
-    ThrowFileError(result / "dataset.json", "the dataset it names (" + made_from +
-                                                ") has changed since: " + differences.front());
-  // The settings the run recorded, so that the field is rebuilt as it was trained.
+  const ResultFolder result = ResultFolder::Open(args.result);
   std::vector<std::string> overrides;
   if (args.resolution > 0)
     overrides.push_back(fmt::format("extract.resolution={}", args.resolution));
-  ReconstructionOptions options =
-      ReconstructionSettings(dataset, (result / "config.yaml").string(), overrides);
+  // The settings the run recorded, so that the field is rebuilt as it was trained.
+  const ReconstructionOptions options = result.ReadSettings(overrides);
+  const Dataset& dataset = result.dataset();
   std::optional<SceneBox> region;
-  if (!args.roi_um.empty()) {
-    // µm, or scene units where the dataset gives no scale.
+  if (!args.roi_um.empty())  // µm, or scene units where the dataset gives no scale
     region = RegionFromMicrometres(args.roi_um, dataset.manifest.um_per_unit.value_or(1.0));
-  }
-  const fs::path output = args.output.empty()
-                              ? result / fmt::format("extract_{}", options.extract.resolution)
-                              : fs::path(args.output);
+  const std::filesystem::path output =
+      args.output.empty() ? result.extraction(options.extract.resolution)
+                          : std::filesystem::path(args.output);
   ReconstructionSummary summary;
-  const TriangleMesh mesh = ExtractFromCheckpoint(options, dataset, result, region, &summary);
+  const TriangleMesh mesh = ExtractFromCheckpoint(result, options, region, &summary);
   WriteMeshes(mesh, dataset.manifest.um_per_unit, output);
   spdlog::info("mesh: {} triangles ({} of {} components kept) at {}³ → {}", mesh.triangles.size(),
                summary.components_kept, summary.components, options.extract.resolution,

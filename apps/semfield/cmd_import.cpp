@@ -1,54 +1,18 @@
 // `semfield import TIFF_DIR -o DATASET`: a microscope's TIFFs to a dataset with cameras
 // (docs/import.md).
-#include <cmath>
-#include <cstdlib>
-#include <filesystem>
-#include <optional>
-
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
 #include "import_args.h"
 #include "semfield/acquisition/import.h"
-#include "semfield/core/error.h"
-#include "semfield/geometry/ray_caster.h"
-#include "semfield/io/mesh_io.h"
-#include "semfield/sim/coarse_geometry.h"
+#include "semfield/workflow/coarse_mesh.h"
+#include "semfield/workflow/simulated_acquisition.h"
 
 namespace semfield::cli {
-namespace {
-
-// --tilt: "-18:1:18" (first, step, last) or "-10,0,10".
-std::vector<double> ParseTiltSeries(const std::string& text) {
-  std::vector<double> values;
-  const char separator = text.find(':') != std::string::npos ? ':' : ',';
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t end = std::min(text.find(separator, start), text.size());
-    const std::string part = text.substr(start, end - start);
-    char* stop = nullptr;
-    const double v = std::strtod(part.c_str(), &stop);
-    if (part.empty() || *stop != '\0' || !std::isfinite(v))
-      ThrowSettingError("--tilt", "'" + part + "' in '" + text + "' is not a number");
-    values.push_back(v);
-    start = end + 1;
-  }
-  if (separator == ',') return values;
-  if (values.size() != 3 || values[1] == 0 || (values[2] - values[0]) / values[1] < 0 ||
-      (values[2] - values[0]) / values[1] > 10000)
-    ThrowSettingError("--tilt", "'" + text + "' is not FIRST:STEP:LAST with a step towards LAST");
-  std::vector<double> series;
-  const int steps = static_cast<int>(std::floor((values[2] - values[0]) / values[1] + 1e-9));
-  for (int i = 0; i <= steps; ++i) series.push_back(values[0] + i * values[1]);
-  return series;
-}
-
-}  // namespace
 
 ImportOptions ToImportOptions(const ImportArgs& args) {
   ImportOptions options;
   if (!args.tilt.empty()) options.tilts_deg = ParseTiltSeries(args.tilt);
-  if (!args.metashape_depth.empty()) options.metashape_depth = args.metashape_depth;
   if (!args.detector.empty()) options.detector = ParseEnum<DetectorType>(args.detector);
   options.projection = ParseEnum<Projection>(args.projection);
   options.segment_azimuths_deg = args.azimuths;
@@ -57,26 +21,8 @@ ImportOptions ToImportOptions(const ImportArgs& args) {
   if (!args.specimen_class.empty())
     options.specimen = ParseEnum<SpecimenClass>(args.specimen_class);
   options.name = args.name;
-  options.overwrite = args.overwrite;
   if (!args.colmap.empty()) options.colmap_model = args.colmap;
   if (!args.metashape.empty()) options.metashape_cameras = args.metashape;
-  if (!args.coarse_mesh.empty()) {
-    TriangleMesh mesh = ReadMesh(args.coarse_mesh);
-    const double um = MicrometresPerUnit(args.mesh_unit);
-    for (Eigen::Vector3d& v : mesh.vertices) v *= um;
-    options.coarse_depth = [mesh = std::move(mesh), &args](Dataset& dataset) {
-      const RayCaster caster(mesh, false);
-      for (View& view : dataset.views) {
-        CoarseDepth depth = RenderCoarseDepth(caster, view.camera);
-        if (!(depth.depth.array() == depth.depth.array()).any())
-          throw InputError(args.coarse_mesh + ": view " + ViewFileStem(view.index) +
-                           " does not see the mesh (it must lie in the dataset's frame: µm, "
-                           "origin at the eucentric point, z up)");
-        view.depth = std::move(depth.depth);
-        view.confidence = std::move(depth.confidence);
-      }
-    };
-  }
   return options;
 }
 
@@ -91,30 +37,49 @@ void LogImport(const ImportSummary& summary, const std::string& output) {
                                     : "cameras only: coarse geometry comes next");
 }
 
-void AddImportOptions(CLI::App* cmd, ImportArgs& a) {
-  ImportArgs* args = &a;
-  cmd->add_option("--views", args->views_csv, "views.csv (default: FOLDER/views.csv if present)");
-  cmd->add_option("--detector", args->detector, "4Q or 3Q (default: 4Q if a Q4 image exists)");
-  cmd->add_option("--azimuths", args->azimuths, "Segment azimuths, degrees (default: SPEC §1)");
-  cmd->add_option("--projection", args->projection, "orthographic, or pinhole (f = WD / pixel)")
+void AddImportOptions(CLI::App* cmd, ImportArgs& args) {
+  cmd->add_option("--views", args.views_csv, "views.csv (default: FOLDER/views.csv if present)");
+  cmd->add_option("--detector", args.detector, "4Q or 3Q (default: 4Q if a Q4 image exists)");
+  cmd->add_option("--azimuths", args.azimuths, "Segment azimuths, degrees (default: SPEC §1)");
+  cmd->add_option("--projection", args.projection, "orthographic, or pinhole (f = WD / pixel)")
       ->capture_default_str();
-  cmd->add_option("--crop-bottom", args->crop_bottom,
+  cmd->add_option("--crop-bottom", args.crop_bottom,
                   "Rows of data bar to crop (default: from the metadata)");
-  cmd->add_option("--specimen-class", args->specimen_class, "TPL, pollen, SiC or other");
-  cmd->add_option("--name", args->name, "Dataset name (default: the folder's)");
-  cmd->add_option("--colmap", args->colmap,
+  cmd->add_option("--specimen-class", args.specimen_class, "TPL, pollen, SiC or other");
+  cmd->add_option("--name", args.name, "Dataset name (default: the folder's)");
+  cmd->add_option("--colmap", args.colmap,
                   "COLMAP text model (cameras.txt, images.txt) of these files: its cameras "
                   "replace the nominal ones");
-  cmd->add_option("--metashape", args->metashape,
+  cmd->add_option("--metashape", args.metashape,
                   "Agisoft Metashape camera export (XML) of these files: its cameras replace the "
                   "nominal ones");
-  cmd->add_option("--tilt", args->tilt,
+  cmd->add_option("--tilt", args.tilt,
                   "Stage tilts of the views in file-name order, FIRST:STEP:LAST or a comma list "
                   "(degrees), over the metadata (views.csv's tilt_deg wins)");
 }
 
+namespace {
+
+struct ImportCommandArgs {
+  std::string folder, output, coarse_mesh, mesh_unit = "um", metashape_depth;
+  bool overwrite = false;
+  ImportArgs import;
+};
+
+int RunImport(const ImportCommandArgs& args) {
+  ImportOptions options = ToImportOptions(args.import);
+  options.overwrite = args.overwrite;
+  if (!args.metashape_depth.empty()) options.metashape_depth = args.metashape_depth;
+  if (!args.coarse_mesh.empty())
+    options.coarse_depth = CoarseDepthFromMesh(args.coarse_mesh, MicrometresPerUnit(args.mesh_unit));
+  LogImport(ImportAcquisition(args.folder, options, args.output), args.output);
+  return 0;
+}
+
+}  // namespace
+
 Command AddImportCommand(CLI::App& app) {
-  auto args = std::make_shared<ImportArgs>();
+  auto args = std::make_shared<ImportCommandArgs>();
   CLI::App* cmd = app.add_subcommand("import",
                                      "A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN, "
                                      "Hitachi, JEOL) to a dataset with cameras");
@@ -122,7 +87,7 @@ Command AddImportCommand(CLI::App& app) {
   cmd->add_option("-o,--output", args->output, "Dataset folder to write")->required();
   cmd->add_flag("--overwrite", args->overwrite,
                 "Replace what another command or the user left in the folder");
-  AddImportOptions(cmd, *args);
+  AddImportOptions(cmd, args->import);
   cmd->add_option("--metashape-depth", args->metashape_depth,
                   "Folder of the depth maps Metashape exported for those cameras (32-bit float "
                   "TIFF, CAMERA.tif): the views' coarse depth");
@@ -131,11 +96,7 @@ Command AddImportCommand(CLI::App& app) {
                   "depth and confidence are rendered into every view");
   cmd->add_option("--mesh-unit", args->mesh_unit, "Unit of the mesh: nm, um, mm, m")
       ->capture_default_str();
-  return {cmd, [args] {
-            LogImport(ImportAcquisition(args->folder, ToImportOptions(*args), args->output),
-                      args->output);
-            return 0;
-          }};
+  return {cmd, [args] { return RunImport(*args); }};
 }
 
 }  // namespace semfield::cli

@@ -1,22 +1,12 @@
 // `semfield report RESULT`: the figures and the HTML page of a reconstruction, drawn again
 // from its folder (semfield reconstruct writes them at its end).
-#include <filesystem>
-#include <memory>
-#include <string>
-#include <vector>
-
 #include <fmt/format.h>
 
 #include "commands.h"
-#include "semfield/core/error.h"
-#include "semfield/io/dataset.h"
-#include "semfield/io/dataset_fingerprint.h"
 #include "semfield/report/report.h"
 
 namespace semfield::cli {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct ReportArgs {
   std::string result;
@@ -25,14 +15,8 @@ struct ReportArgs {
 };
 
 int RunReport(ReportArgs& args) {
-  const fs::path result = args.result;
-  std::string made_from;
-  if (!ReadDatasetRecord(result, &made_from))
-    ThrowFileError(result / "dataset.json",
-                   "not found: RESULT must be the output folder of semfield reconstruct");
-  const Dataset dataset = ReadDataset(made_from);
   for (const std::string& c : args.compare) args.options.compare.emplace_back(c);
-  const ReportSummary summary = WriteReport(result, dataset, args.options);
+  const ReportSummary summary = WriteReport(ResultFolder::Open(args.result), args.options);
   fmt::print("report: {}\n", summary.page.string());
   return 0;
 }

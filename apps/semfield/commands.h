@@ -34,7 +34,4 @@ Command AddReportCommand(CLI::App& app);
 // InputError naming --roi unless each min < max.
 SceneBox RegionFromMicrometres(const std::vector<double>& roi_um, double um);
 
-// µm per unit of a mesh file ("nm", "um", "mm", "m"); InputError naming --mesh-unit otherwise.
-double MicrometresPerUnit(const std::string& unit);
-
 }  // namespace semfield::cli

@@ -16,10 +16,11 @@
 namespace {
 
 // libgomp reads its wait policy once, as it loads, before main. By default a thread that
-// reaches a barrier first spins for a while; passive lets it sleep at once. The full-size
-// reconstruction on 2 cores ran 9 % faster passive, with the same mesh (bench/README "Issue
-// 18"): the spinning takes CPU from the thread still in serial code and from the
-// view maps' writer. A policy the user set, or a spin count, is kept.
+// reaches a barrier first spins for a while; passive lets it sleep at once, which leaves the
+// CPU to the thread still in serial code and to the view maps' writer: the full-size
+// reconstruction on 2 cores is faster so, with the same mesh (bench/README.md
+// "Reconstruction"). So the program starts itself once more with OMP_WAIT_POLICY=passive
+// (the README says so), unless the user set a policy or a spin count.
 void PreferPassiveOpenMpWaits(char** argv) {
   if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
   std::error_code error;  // the binary's own path, so that the process keeps its name

@@ -2,7 +2,7 @@
 # bench/accuracy/terrace_layers.sh DIR: the full-size terrace (37 views of 1024×768 px) with the
 # default settings, scored against its truth, its TSDF beside it, and its 0.5 µm layers read
 # along a profile from the top outwards (bench/README.md "Accuracy", docs/outputs.md).
-# About 25 minutes on 2 cores (simulation 8, reconstruction 14). SEMFIELD names the binary.
+# A long run (its timings: bench/README.md "Accuracy"). SEMFIELD names the binary.
 set -euo pipefail
 [[ $# -eq 1 ]] || { sed -n 2,5p "$0"; exit 2; }
 dir=$1

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # NFH-SEM from a microscope's files against NFH-SEM from the simulator's coarse geometry
-# (issue "coarse geometry"). Per specimen: simulate a ZEISS acquisition, `semfield run` its
-# TIFFs (import, coarse geometry, reconstruction: no npz read), `semfield reconstruct` the
-# simulated dataset itself; score both, and the TSDF of both datasets' coarse depth, against
+# (bench/README.md "Coarse geometry"). Per specimen: simulate a ZEISS acquisition, `semfield
+# run` its TIFFs (import, coarse geometry, reconstruction: no npz read), `semfield reconstruct`
+# the simulated dataset itself; score both, and the TSDF of both datasets' coarse depth, against
 # the truth (the run's after `--align`). Prints one Markdown table row per specimen.
 #
 #   bench/coarse/from_tiffs.sh OUT [SPECIMEN ...] [-- key=value ...]

@@ -60,17 +60,20 @@ void Report(benchmark::State& state, size_t n) {
 
 // (1) f alone.
 void BM_Forward(benchmark::State& state) {
+  FieldScratch scratch;
   const size_t n = state.range(0);
   Setup& s = SetupFor(n);
-  for (auto _ : state) s.field.Forward(s.points.data(), n, s.f.data());
+  for (auto _ : state) s.field.Forward(s.points.data(), n, s.f.data(), scratch);
   Report(state, n);
 }
 
 // (2) f and ∇ₓf.
 void BM_ForwardWithGradient(benchmark::State& state) {
+  FieldScratch scratch;
   const size_t n = state.range(0);
   Setup& s = SetupFor(n);
-  for (auto _ : state) s.field.ForwardWithGradient(s.points.data(), n, s.f.data(), s.grad.data());
+  for (auto _ : state)
+    s.field.ForwardWithGradient(s.points.data(), n, s.f.data(), s.grad.data(), scratch);
   Report(state, n);
 }
 
@@ -89,10 +92,11 @@ void BM_TrainingPass(benchmark::State& state) {
 
 // The same pass with ForwardWithGradient, whose Backward reads the table again.
 void BM_TrainingPassRereading(benchmark::State& state) {
+  FieldScratch scratch;
   const size_t n = state.range(0);
   Setup& s = SetupFor(n);
   for (auto _ : state) {
-    s.field.ForwardWithGradient(s.points.data(), n, s.f.data(), s.grad.data());
+    s.field.ForwardWithGradient(s.points.data(), n, s.f.data(), s.grad.data(), scratch);
     s.field.Backward(s.points.data(), n, s.dl_df.data(), s.dl_dgrad.data());
     s.store.ZeroGradients();
   }

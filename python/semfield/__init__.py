@@ -1,10 +1,12 @@
 """semfield: 3D surfaces of SEM specimens from tilt series with a segmented BSE detector.
 
 The C++ library's calls, from Python: read a dataset (its images and coarse depth as
-numpy arrays over the library's memory), simulate one with ground truth, reconstruct it
-with NFH-SEM (the same dotted settings as ``semfield reconstruct``), look into the trained
-field (SDF and gradient, rendered views, meshes at any resolution, the learned detector
-model), score a result against a simulation's truth, and draw the report.
+numpy arrays over the library's memory), simulate one with ground truth, import a
+microscope's files, make coarse geometry from the images, reconstruct with NFH-SEM (the
+same dotted settings as ``semfield reconstruct``) or run the whole workflow from files,
+compute the non-neural baselines, look into the trained field (SDF and gradient, rendered
+views, meshes at any resolution, the learned detector model), score a result against a
+simulation's truth, and draw the report.
 
 Errors in the input arrive as :class:`InputError` (a ``ValueError``) with the message the
 command line prints, naming the file or the setting. Long calls release the GIL.
@@ -27,7 +29,7 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 import numpy as np
 
 # As the command line does (apps/semfield/main.cpp): OpenMP threads that wait sleep instead
-# of spinning, 9 % faster on 2 cores. libgomp reads this when it loads, so it takes effect
+# of spinning, which is faster on few cores (bench/README.md "Reconstruction"). libgomp reads this when it loads, so it takes effect
 # only if nothing imported before semfield has loaded it; a policy already set is kept.
 if "GOMP_SPINCOUNT" not in os.environ:
     os.environ.setdefault("OMP_WAIT_POLICY", "passive")
@@ -41,12 +43,15 @@ __all__ = [
     "InputError",
     "Model",
     "View",
+    "baseline",
+    "coarse",
     "default_settings",
     "evaluate",
     "import_tiffs",
     "read_dataset",
     "reconstruct",
     "report",
+    "run",
     "simulate",
 ]
 
@@ -111,6 +116,55 @@ def import_tiffs(
         name, bool(overwrite))
 
 
+def coarse(
+    dataset: Union[PathLike, Dataset],
+    output: PathLike,
+    *,
+    neighbours: int = 5,
+    window: int = 7,
+    downsample: int = 0,
+    max_neighbour_angle: float = 15.0,
+    refine_poses: bool = True,
+    refine_tilts: bool = False,
+    estimate_azimuths: bool = True,
+    overwrite: bool = False,
+) -> dict:
+    """Coarse geometry from a dataset's own images into another dataset folder, as
+    ``semfield coarse`` does (docs/coarse.md): every view's depth and confidence by
+    multi-view stereo, the poses refined, the segment azimuths estimated (unless the
+    dataset's are user-given or ``estimate_azimuths`` is False). Returns coarse.json's
+    document (tracks, pose refinement, views, segment azimuths, seconds)."""
+    root = dataset.root if isinstance(dataset, Dataset) else dataset
+    settings = {"neighbours": int(neighbours), "window": int(window),
+                "downsample": int(downsample), "max_neighbour_angle": float(max_neighbour_angle),
+                "refine_poses": bool(refine_poses), "refine_tilts": bool(refine_tilts),
+                "estimate_azimuths": bool(estimate_azimuths)}
+    return _semfield.coarse(os.fspath(root), os.fspath(output), settings, bool(overwrite))
+
+
+def baseline(
+    method: str,
+    dataset: Union[PathLike, Dataset],
+    output: PathLike,
+    *,
+    voxel_size: float = 0.0,
+    truncation: float = 4.0,
+    view: int = 0,
+    min_signal: float = 0.02,
+    max_slope: float = 1.7320508075688772,
+    overwrite: bool = False,
+) -> dict:
+    """A non-neural baseline of SPEC §11 into a result folder, as ``semfield baseline``
+    does (docs/baselines.md): ``method`` "tsdf" (the coarse depth fused; ``voxel_size`` in
+    scene units, 0 automatic, ``truncation`` in voxels) or "photometric" (single-view BSE
+    photometric stereo of the 1-based ``view``, 0: the top view). Returns baseline.json's
+    document; :func:`evaluate` and :func:`report` read the folder like a reconstruction's."""
+    root = dataset.root if isinstance(dataset, Dataset) else dataset
+    return _semfield.baseline(method, os.fspath(root), os.fspath(output), float(voxel_size),
+                              float(truncation), int(view), float(min_signal), float(max_slope),
+                              bool(overwrite))
+
+
 def _overrides(settings: Optional[Mapping[str, Any]], keywords: Mapping[str, Any]) -> list[str]:
     """Dotted settings as the CLI's key=value list: a mapping {"train.steps": 500} and
     keywords with "__" for the dot (train__steps=500)."""
@@ -157,6 +211,48 @@ def reconstruct(
         os.fspath(root), os.fspath(output), _overrides(settings, keywords),
         os.fspath(config) if config is not None else "", callback, bool(resume),
         bool(overwrite), bool(report))
+
+
+def run(
+    files: PathLike,
+    output: PathLike,
+    settings: Optional[Mapping[str, Any]] = None,
+    *,
+    config: Optional[PathLike] = None,
+    callback: Optional[Callable[[dict], Any]] = None,
+    overwrite: bool = False,
+    report: bool = True,
+    detector: Optional[str] = None,
+    azimuths: Sequence[float] = (),
+    projection: str = "orthographic",
+    views_csv: Optional[PathLike] = None,
+    specimen_class: Optional[str] = None,
+    name: str = "",
+    tilt: Optional[str] = None,
+    coarse: Optional[Mapping[str, Any]] = None,
+    **keywords: Any,
+) -> dict:
+    """A microscope's files to a mesh, as ``semfield run`` does: import (``output/import``;
+    the keywords of :func:`import_tiffs`, and ``tilt`` as "FIRST:STEP:LAST" or "a,b,c"),
+    coarse geometry (``output/dataset``; ``coarse``: the keywords of :func:`coarse` as a
+    mapping, e.g. {"downsample": 1}), reconstruction (``output/reconstruction``, the
+    settings as for :func:`reconstruct`) and its report. The same call again continues where
+    the last one stopped; other files or settings are refused, naming what differs, unless
+    ``overwrite``.
+
+    ``callback`` gets the reconstruction's progress dicts (as :func:`reconstruct`'s) and, as
+    each stage starts or is found done, {"stage": "import" | "coarse" | "reconstruct",
+    "done_seconds": None or the earlier call's seconds}; True from it stops the
+    reconstruction with a checkpoint, as Ctrl-C does (then KeyboardInterrupt). Returns
+    finished, continued, import, dataset, output (the result folder), mesh, report (paths,
+    None where not written) and reconstruction (:func:`reconstruct`'s summary, None when an
+    earlier call did it)."""
+    return _semfield.run(
+        os.fspath(files), os.fspath(output), _overrides(settings, keywords),
+        os.fspath(config) if config is not None else "", callback, bool(overwrite),
+        bool(report), detector or "", [float(a) for a in azimuths], projection,
+        os.fspath(views_csv) if views_csv is not None else "", specimen_class or "", name,
+        tilt or "", dict(coarse or {}))
 
 
 def default_settings(specimen: str = "other") -> str:
@@ -231,7 +327,7 @@ class Model:
         """View ``view``'s (1-based, as the files number them) maps at every ``stride``-th
         pixel: depth (z-depth, NaN where no surface), opacity, normal (H, W, 3),
         bse_predicted, psi (ψ̂ = |F − b|) and mask (K, H, W), as views/NNN.npz holds them."""
-        return self._trained.render_view(int(view) - 1, int(stride))
+        return self._trained.render_view(int(view), int(stride))
 
     def extract_mesh(self, resolution: int = 0,
                      region: Optional[Sequence[float]] = None) -> tuple[np.ndarray, np.ndarray]:

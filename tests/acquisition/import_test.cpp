@@ -344,7 +344,7 @@ TEST(Import, TiltSeriesFromTheCommandLine) {
   options.tilts_deg.pop_back();
   const std::string error =
       ErrorOf([&] { ImportAcquisition(dir / "tiff", options, dir / "other"); });
-  EXPECT_TRUE(Has(error, "--tilt")) << error;
+  EXPECT_TRUE(Has(error, "setting 'tilt'")) << error;
   EXPECT_TRUE(Has(error, "gives 4 tilts, but")) << error;
 }
 

@@ -54,23 +54,23 @@ class CliReliability : public ::testing::Test {
 };
 testing::TempDir* CliReliability::dir_ = nullptr;
 
-// Problem 1 of the reliability issue: a second run into a folder that holds a checkpoint
-// silently replaced it. Now it is refused, and the checkpoint is untouched.
+// A second run into a folder that holds a checkpoint must not silently replace it: it is
+// refused, and the checkpoint is untouched.
 TEST_F(CliReliability, AFreshRunDoesNotReplaceAnEarlierRunsCheckpoint) {
   const fs::path out = dir_->path() / "rerun";
   ASSERT_EQ(RunSemfield(Reconstruct(out)).status, 0);
   const std::string state = Slurp(out / "checkpoint/state.json");
   const testing::CliResult again = RunSemfield(Reconstruct(out, "train.steps=8"));
   EXPECT_EQ(again.status, 2) << again.output;
-  EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find("continue it with resume"), std::string::npos) << again.output;
   EXPECT_EQ(Slurp(out / "checkpoint/state.json"), state);
   const testing::CliResult overwrite = RunSemfield(Reconstruct(out, "train.steps=8 --overwrite"));
   ASSERT_EQ(overwrite.status, 0) << overwrite.output;
   EXPECT_NE(Slurp(out / "checkpoint/state.json"), state);
 }
 
-// Problem 4: --resume checked neither the dataset nor most settings, and a failed resume
-// still rewrote config.yaml. Now every difference is listed and nothing is written.
+// --resume checks the dataset and the settings, and a failed resume must not rewrite
+// config.yaml: every difference is listed and nothing is written.
 TEST_F(CliReliability, AResumeMustMatchTheDatasetAndTheSettings) {
   const fs::path out = dir_->path() / "resume_check";
   ASSERT_EQ(RunSemfield(Reconstruct(out, "train.steps=10")).status, 0);
@@ -105,7 +105,7 @@ TEST_F(CliReliability, AResumeMustMatchTheDatasetAndTheSettings) {
   EXPECT_EQ(longer.status, 0) << longer.output;
   EXPECT_NE(longer.output.find("at step 10"), std::string::npos) << longer.output;
 
-  // Problem 8: eval scored a result against any truth. Now it must be the result's dataset.
+  // eval must not score a result against any truth: it must be the result's dataset.
   const testing::CliResult foreign =
       RunSemfield("eval " + out.string() + " --truth " + other.string());
   EXPECT_EQ(foreign.status, 2) << foreign.output;
@@ -117,8 +117,8 @@ TEST_F(CliReliability, AResumeMustMatchTheDatasetAndTheSettings) {
   EXPECT_EQ(own.output.find("was made from"), std::string::npos) << own.output;
 }
 
-// Problem 3: a baseline written over a reconstruction's folder kept its views and Φ̂, which
-// `eval` then scored as the baseline's.
+// A baseline written over a reconstruction's folder must not keep its views and Φ̂, which
+// `eval` would then score as the baseline's.
 TEST_F(CliReliability, ABaselineDoesNotMixWithAReconstructionsOutputs) {
   const fs::path out = dir_->path() / "mixed";
   ASSERT_EQ(RunSemfield(Reconstruct(out)).status, 0);
@@ -135,7 +135,7 @@ TEST_F(CliReliability, ABaselineDoesNotMixWithAReconstructionsOutputs) {
     EXPECT_TRUE(fs::exists(out / own)) << own;
 }
 
-// Problem 3, simulate: re-simulating into a dataset folder left a mixed dataset.
+// The same for simulate: re-simulating into a dataset folder must not leave a mixed dataset.
 TEST_F(CliReliability, SimulatingAgainReplacesTheWholeDataset) {
   const fs::path out = dir_->path() / "resimulated";
   ASSERT_EQ(testing::SimulateTinyTerrace(out.string(), "--views none:0,x:-20,x:20").status, 0);
@@ -222,6 +222,45 @@ TEST_F(CliReliability, KilledAtRandomAndResumedEqualsUninterrupted) {
   EXPECT_EQ(Slurp(out / "bse_parameters.json"), Slurp(straight / "bse_parameters.json"));
   std::printf("%d kills in %d attempts (run of %.0f ms alone); checkpoint step after each:%s\n",
               kills, attempts, run_ms, reached.c_str());
+}
+
+// Every command that reads a result opens it one way (ResultFolder::Open): once the dataset
+// it was made from has changed, extract, report, heightmap, profile and eval refuse it with
+// the same words, and write nothing.
+TEST_F(CliReliability, AResultWhoseDatasetChangedIsRefusedByEveryReader) {
+  const fs::path data = dir_->path() / "changing";
+  fs::copy(Data(), data, fs::copy_options::recursive);
+  const fs::path out = dir_->path() / "of_changing", tsdf = dir_->path() / "tsdf_of_changing";
+  ASSERT_EQ(RunSemfield("reconstruct " + data.string() + " -o " + out.string() +
+                        " train.steps=10 train.bse_start_step=5 train.shadow_mask_start_step=8"
+                        " field.log2_table_size=12 render.target_samples=8192"
+                        " occupancy.resolution=32 extract.resolution=64 output.view_map_stride=4")
+                .status,
+            0);
+  ASSERT_EQ(RunSemfield("baseline tsdf " + data.string() + " -o " + tsdf.string()).status, 0);
+  // Both are readable while the dataset is as it was.
+  ASSERT_EQ(RunSemfield("heightmap " + out.string()).status, 0);
+  ASSERT_EQ(RunSemfield("heightmap " + tsdf.string()).status, 0);
+  fs::copy_file(data / "Q1" / "002.png", data / "Q1" / "001.png",
+                fs::copy_options::overwrite_existing);
+  const std::string profile = " --from -10 0 --to 10 0";
+  for (const std::string& command :
+       {"extract " + out.string() + " --resolution 32", "report " + out.string(),
+        "heightmap " + out.string() + " -o " + (dir_->path() / "maps").string(),
+        "profile " + out.string() + profile, "eval " + out.string() + " --truth " + data.string(),
+        "report " + tsdf.string(), "profile " + tsdf.string() + profile,
+        "eval " + tsdf.string() + " --truth " + data.string()}) {
+    const testing::CliResult r = RunSemfield(command);
+    EXPECT_EQ(r.status, 2) << command << "\n" << r.output;
+    EXPECT_NE(r.output.find("dataset.json: was made from " + fs::absolute(data).string() +
+                            ", which has changed since: view 001 differs"),
+              std::string::npos)
+        << command << "\n" << r.output;
+  }
+  EXPECT_FALSE(fs::exists(out / "extract_32"));
+  EXPECT_FALSE(fs::exists(dir_->path() / "maps"));
+  EXPECT_FALSE(fs::exists(out / "profiles"));
+  EXPECT_FALSE(fs::exists(out / "metrics.json"));
 }
 
 }  // namespace

@@ -46,8 +46,8 @@ TEST(Cli, InfoFailsOnAnInvalidDataset) {
   EXPECT_NE(r.output.find("Q2/002.png"), std::string::npos) << r.output;
 }
 
-// Problem 9 of the reliability issue: command-line mistakes exited 104/105, and paths the OS
-// refuses (a symlink loop) were internal errors (exit 3).
+// Command-line mistakes and paths the OS refuses (a symlink loop) exit 2 with the reason,
+// not with some other code or as internal errors (exit 3).
 TEST(Cli, UsageAndFilesystemErrorsExitTwoWithTheReason) {
   const testing::CliResult unknown = RunSemfield("plan --no-such-flag");
   EXPECT_EQ(unknown.status, 2) << unknown.output;
@@ -145,7 +145,8 @@ TEST(Cli, RunGoesFromVendorTiffsToAMeshAndResumes) {
   EXPECT_NE(first.output.find("stage 2/3 coarse"), std::string::npos) << first.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "reconstruction" / "mesh.ply"));
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "dataset" / "coarse" / "coarse.json"));
-  const nlohmann::json record = nlohmann::json::parse(testing::Slurp(dir / "out" / "run.json"));
+  const nlohmann::json record =
+      nlohmann::json::parse(testing::Slurp(dir / "out" / "stages.json"));
   EXPECT_EQ(record["stages"].size(), 3u);
   const std::string scene = testing::Slurp(dir / "out" / "dataset" / "scene.yaml");
   EXPECT_NE(scene.find("detector: 3Q"), std::string::npos) << scene;
@@ -181,8 +182,9 @@ TEST(Cli, RunGoesFromVendorTiffsToAMeshAndResumes) {
   EXPECT_LT(metrics["alignment"]["angle_deg"].get<double>(), 1.0);
   const testing::CliResult other = RunSemfield(run + " --window 9");
   EXPECT_NE(other.status, 0);
-  EXPECT_NE(other.output.find("holds a run of other files or settings"), std::string::npos)
+  EXPECT_NE(other.output.find("records a run of other files or settings"), std::string::npos)
       << other.output;
+  EXPECT_NE(other.output.find("coarse.window was 7, is 9 now"), std::string::npos) << other.output;
 }
 
 TEST(Cli, PlanPrintsThirtySevenPoses) {
@@ -323,7 +325,7 @@ TEST_F(CliReconstruct, ExtractAndHeightmapReadAFinishedRun) {
   EXPECT_EQ(RunSemfield("report " + run.string() + " --view 9").status, 2);
   const testing::CliResult bad_view = RunSemfield("heightmap " + run.string() + " --view 99");
   EXPECT_EQ(bad_view.status, 2);
-  EXPECT_NE(bad_view.output.find("--view"), std::string::npos) << bad_view.output;
+  EXPECT_NE(bad_view.output.find("setting 'view'"), std::string::npos) << bad_view.output;
 }
 
 TEST_F(CliReconstruct, ProfileReadsTheTerracesLayersAndNamesBadInput) {
@@ -369,7 +371,7 @@ TEST_F(CliReconstruct, ProfileReadsTheTerracesLayersAndNamesBadInput) {
   const testing::CliResult name =
       RunSemfield("profile " + result.string() + " --from 0 0 --to 1 1 --name ../x");
   EXPECT_EQ(name.status, 2);
-  EXPECT_NE(name.output.find("--name"), std::string::npos) << name.output;
+  EXPECT_NE(name.output.find("setting 'name'"), std::string::npos) << name.output;
   EXPECT_EQ(RunSemfield("profile " + result.string() + " --from 0 0 --to 1 1 --smoothing 0").status,
             2);
 }
@@ -400,7 +402,7 @@ TEST_F(CliReconstruct, BadSettingsAndDatasetsAreClearErrors) {
 }
 
 // Settings whose memory cannot fit are refused before the run takes its folder, naming the
-// setting and the estimate (they used to end in std::bad_alloc or SIGABRT after minutes);
+// setting and the estimate (instead of std::bad_alloc or SIGABRT minutes into the run);
 // so is a config file of aliases that expand without bound.
 TEST_F(CliReconstruct, WhatCannotFitInMemoryIsRefusedBeforeAnythingIsWritten) {
   const std::filesystem::path out = dir_->path() / "too_big";
@@ -413,7 +415,7 @@ TEST_F(CliReconstruct, WhatCannotFitInMemoryIsRefusedBeforeAnythingIsWritten) {
     EXPECT_FALSE(std::filesystem::exists(out)) << args;
   };
   const std::string run = "reconstruct " + Data() + " -o " + out.string() + kSmall;
-  // The issue's case, on whatever this machine has.
+  // Samples per step that no machine's memory holds, refused on whatever this machine has.
   expect_refused(run + " render.max_rays=16777216 render.target_samples=1099511627776", "",
                  "setting 'render.target_samples' (one step's samples");
   expect_refused(run + " field.log2_table_size=22 field.levels=24 field.features=8",

@@ -46,7 +46,7 @@ TEST(FrankotChellappa, IntegratesTheAnalyticGradientOfATiltedBump) {
   const double rms = RmsAfterMean(h, truth);
   const double range = truth.maxCoeff() - truth.minCoeff();
   std::printf("Frankot-Chellappa: RMS error %.4f px of a %.2f px relief\n", rms, range);
-  // Measured 0.0047 px (0.04 % of the relief): mirrored, the tilt needs no wrap-around.
+  // Well below the bound: mirrored, the tilt needs no wrap-around.
   EXPECT_LT(rms, 0.015);
 }
 

@@ -153,9 +153,9 @@ TEST(PhotometricStereo, RecoversSlopesAndHeightOfARenderedRelief4QAnd3Q) {
         type == DetectorType::k4Q ? "4Q" : "3Q", e.rms, e.max_true, result.gain, rms, bias,
         relief_range);
     EXPECT_EQ(facing, static_cast<int>(result.mesh.triangles.size()));
-    // Measured (4Q, 3Q): slope RMS 0.0028, 0.0029 with slopes up to 0.46 (8-bit quantisation
-    // and the linearisation's 1–2 % compression); height RMS 0.0097, 0.0094 and mean 0.0005,
-    // 0.0004 scene units of a 4.6 relief.
+    // What is left, for 4Q and 3Q alike, is 8-bit quantisation and the linearisation's slight
+    // compression of the slopes; the heights inherit it, a small fraction of the relief, with
+    // next to no mean offset.
     EXPECT_LT(e.rms, 0.01);
     EXPECT_LT(rms, 0.03);
     EXPECT_LT(std::abs(bias), 0.01);
@@ -179,8 +179,8 @@ TEST(PhotometricStereo, UnknownSegmentGainsBiasTheSlopesALittle) {
     const SlopeErrors e = CompareSlopes(EstimateSlopes(segments, lin, {}), relief);
     std::printf("%s with the simulator's segment gains: slope RMS error %.4f\n",
                 type == DetectorType::k4Q ? "4Q" : "3Q", e.rms);
-    // Measured 0.045 (4Q), 0.091 (3Q: three segments average their gain errors less, and
-    // their k is smaller).
+    // A wider bound for 3Q: three segments average their gain errors less, and their k is
+    // smaller.
     EXPECT_LT(e.rms, type == DetectorType::k4Q ? 0.06 : 0.12);
   }
 }

@@ -76,8 +76,8 @@ TEST_F(SimulatedTerrace, TsdfOfTheCoarseDepthIsAsGoodAsTheCoarseGeometry) {
       m.accuracy, m.completeness, m.fscore, m.normal_error_mean_deg, UpwardArea(mesh),
       coarse_.chamfer, coarse_.accuracy, coarse_.completeness, coarse_.fscore,
       coarse_.normal_error_mean_deg);
-  // Measured: Chamfer 2.18 µm against the coarse mesh's 2.19, F-score 0.33 against 0.30,
-  // normal error 26.3° against 27.8°: the fusion reproduces the coarse geometry.
+  // The fusion reproduces the coarse geometry: Chamfer, F-score and normal error all close to
+  // the coarse mesh's.
   EXPECT_LT(m.chamfer, 1.1 * coarse_.chamfer);
   EXPECT_GT(m.fscore, 0.9 * coarse_.fscore);
   EXPECT_LT(m.normal_error_mean_deg, coarse_.normal_error_mean_deg + 3);
@@ -95,7 +95,7 @@ TEST_F(SimulatedTerrace, PhotometricStereoOfTheTopViewGivesAFacingHeightField) {
       "completeness %.3f), normal error %.1f°, upward %.2f\n",
       result.view, result.gain, result.mesh.triangles.size(), m.chamfer, m.accuracy, m.completeness,
       m.normal_error_mean_deg, UpwardArea(result.mesh));
-  // Measured: Chamfer 2.42 µm (1.1 × the coarse mesh's), normal error 20.0° (the BSE images
+  // Normals better than the coarse mesh's, a Chamfer distance a little worse (the BSE images
   // carry the normals; the integrated heights drift with the slope errors).
   EXPECT_LT(m.chamfer, 1.5 * coarse_.chamfer);
   EXPECT_LT(m.normal_error_mean_deg, 25);

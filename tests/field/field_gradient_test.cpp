@@ -384,6 +384,7 @@ TEST(FieldGradient, NullArgumentsMeanNotAskedOrZero) {
 // The float32 field (the production path, SPEC-sized: 16 levels, 2^19 rows, 12 hashed
 // levels) against the float64 kernels on the same parameters.
 TEST(FieldPrecision, Float32PathMatchesFloat64) {
+  FieldScratch scratch;
   const FieldOptions options;
   ParameterStore store;
   SdfField field(options, kBox, store);
@@ -419,13 +420,13 @@ TEST(FieldPrecision, Float32PathMatchesFloat64) {
   std::vector<float> points_f(points.begin(), points.end());
   std::vector<double> points_d(points_f.begin(), points_f.end());
   std::vector<float> f(n), g(3 * n);
-  field.ForwardWithGradient(points_f.data(), n, f.data(), g.data());
+  field.ForwardWithGradient(points_f.data(), n, f.data(), g.data(), scratch);
   std::vector<double> fd, gd;
   reference.Eval(points_d, &fd, &gd);
   // Bounds: float32 resolves u ∈ [0, 1] to 2^−24, i.e. the position in a cell of the finest
   // level (2048 cells) to 2048·2^−24 ≈ 1.2e−4, and the finest levels dominate ∇ₓf (∂t/∂x
-  // grows with the resolution); measured: f 2e−6 RMS, ∇ₓf and dL/dΘ 1.3e−4 to 1.7e−4 RMS,
-  // 1e−3 (∇ₓf) and 9e−3 (one table entry) worst case.
+  // grows with the resolution), so ∇ₓf and dL/dΘ get wider bounds than f, and the worst case
+  // (a single component, such as one table entry) wider ones than the RMS.
   EXPECT_LT(MaxRelativeError(f, fd), 1e-4);
   EXPECT_LT(MaxRelativeError(g, gd), 5e-3);
   EXPECT_LT(RmsRelativeError(f, fd), 1e-5);
@@ -456,6 +457,7 @@ TEST(FieldPrecision, Float32PathMatchesFloat64) {
 // Results do not depend on the thread count, bit for bit (see sdf_field.h for why), over
 // several chunks with a ragged last block.
 TEST(FieldThreads, ResultsAreBitwiseIndependentOfThreadCount) {
+  FieldScratch scratch;
   const std::vector<double> pd = RandomPoints(40000 + 77, 71, 0.05);
   const std::vector<float> points(pd.begin(), pd.end());
   const size_t n = points.size() / 3;
@@ -486,7 +488,7 @@ TEST(FieldThreads, ResultsAreBitwiseIndependentOfThreadCount) {
       field.ForwardForTraining(points.data(), n, r.f.data(), r.g.data(), batch);
       field.Backward(batch, a.data(), b.data());
     } else {
-      field.ForwardWithGradient(points.data(), n, r.f.data(), r.g.data());
+      field.ForwardWithGradient(points.data(), n, r.f.data(), r.g.data(), scratch);
       field.Backward(points.data(), n, a.data(), b.data());
     }
     const auto tg = store.gradients(field.hash_grid_group());
@@ -516,6 +518,7 @@ TEST(FieldThreads, ResultsAreBitwiseIndependentOfThreadCount) {
 // ForwardWithGradient + Backward does: f and ∇ₓf bit for bit, gradients up to the rounding
 // of contracting J with dL/d∇ₓf in another order.
 TEST(FieldTraining, KeptBatchGivesTheSameGradients) {
+  FieldScratch scratch;
   const std::vector<double> pd = RandomPoints(20000, 81, 0.05);
   const std::vector<float> points(pd.begin(), pd.end());
   const size_t n = points.size() / 3;
@@ -531,7 +534,7 @@ TEST(FieldTraining, KeptBatchGivesTheSameGradients) {
   for (float& v : store.values(field.mlp_group())) v += 0.3f * normal(rng);
   for (float& v : store.values(field.hash_grid_group())) v = 0.3f * normal(rng);
   std::vector<float> f1(n), g1(3 * n), f2(n), g2(3 * n);
-  field.ForwardWithGradient(points.data(), n, f1.data(), g1.data());
+  field.ForwardWithGradient(points.data(), n, f1.data(), g1.data(), scratch);
   field.Backward(points.data(), n, a.data(), b.data());
   const auto tg = store.gradients(field.hash_grid_group());
   const auto mg = store.gradients(field.mlp_group());

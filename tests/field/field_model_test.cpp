@@ -19,6 +19,7 @@ const SceneBox kBox{{-5.0, -5.0, -5.0}, {5.0, 5.0, 5.0}};
 // sphere of radius 0.5 in the MLP's input coordinates 2u − 1. Checked with the real grid
 // (16 levels, 2^19 rows).
 TEST(FieldInit, ZeroLevelSetIsTheSphereOfTheGeometricInit) {
+  FieldScratch scratch;
   ParameterStore store;
   FieldOptions options;
   options.seed = 3;
@@ -36,14 +37,14 @@ TEST(FieldInit, ZeroLevelSetIsTheSphereOfTheGeometricInit) {
   std::vector<double> lo(rays, 0.0), hi(rays, 1.0);
   std::vector<float> points(3 * rays), f(rays), grad(3 * rays);
   for (int i = 0; i < rays; ++i) points[3 * i] = points[3 * i + 1] = points[3 * i + 2] = 0;
-  field.Forward(points.data(), rays, f.data());
+  field.Forward(points.data(), rays, f.data(), scratch);
   for (int i = 0; i < rays; ++i) ASSERT_LT(f[i], 0.0f);
   for (int iter = 0; iter < 30; ++iter) {
     for (int i = 0; i < rays; ++i) {
       const double t = 0.5 * (lo[i] + hi[i]);
       for (int a = 0; a < 3; ++a) points[3 * i + a] = static_cast<float>(5 * t * dirs[3 * i + a]);
     }
-    field.Forward(points.data(), rays, f.data());
+    field.Forward(points.data(), rays, f.data(), scratch);
     for (int i = 0; i < rays; ++i) (f[i] < 0 ? lo[i] : hi[i]) = 0.5 * (lo[i] + hi[i]);
   }
   // 64 random hidden units approximate ‖2u − 1‖ only on average over directions (seed 3:
@@ -53,7 +54,7 @@ TEST(FieldInit, ZeroLevelSetIsTheSphereOfTheGeometricInit) {
   for (double r : lo) mean_radius += r / rays;
   EXPECT_NEAR(mean_radius, 0.5, 0.05);
   // On that sphere the gradient points outwards.
-  field.ForwardWithGradient(points.data(), rays, f.data(), grad.data());
+  field.ForwardWithGradient(points.data(), rays, f.data(), grad.data(), scratch);
   double mean_cos = 0;
   for (int i = 0; i < rays; ++i) {
     const Eigen::Vector3f g(grad[3 * i], grad[3 * i + 1], grad[3 * i + 2]);
@@ -84,6 +85,7 @@ TEST(FieldSize, SizeOfIsWhatTheFieldAllocates) {
 }
 
 TEST(FieldDomain, PointsOutsideTheBoxAreClampedForTheEncoding) {
+  FieldScratch scratch;
   ParameterStore store;
   FieldOptions options;
   options.log2_table_size = 14;
@@ -95,14 +97,14 @@ TEST(FieldDomain, PointsOutsideTheBoxAreClampedForTheEncoding) {
   const float inside[3] = {5.0f, 1.0f, -2.0f};
   const float outside[3] = {5.0001f, 1.0f, -2.0f};
   float f_in, f_out, g_out[3];
-  field.Forward(inside, 1, &f_in);
-  field.ForwardWithGradient(outside, 1, &f_out, g_out);
+  field.Forward(inside, 1, &f_in, scratch);
+  field.ForwardWithGradient(outside, 1, &f_out, g_out, scratch);
   EXPECT_NEAR(f_in, f_out, 1e-3f);
   // Along x, beyond the face, only the xyz input moves f: its derivative is
   // Σⱼ w₂ⱼ σ'(zⱼ) W₁ⱼₓ · 2/extent, which matches a finite difference taken outside.
   const float further[3] = {5.01f, 1.0f, -2.0f};
   float f_further;
-  field.Forward(further, 1, &f_further);
+  field.Forward(further, 1, &f_further, scratch);
   EXPECT_NEAR(g_out[0], (f_further - f_out) / (5.01f - 5.0001f),
               0.05f * std::abs(g_out[0]) + 1e-3f);
 }
@@ -110,6 +112,7 @@ TEST(FieldDomain, PointsOutsideTheBoxAreClampedForTheEncoding) {
 // A few hundred AdamW steps regress f to the SDF of a box (half-sizes 3, 2, 1.5 training
 // units) with an eikonal term; the initialisation is a sphere, so the fit must move.
 TEST(FieldFit, AdamRegressesTheSdfOfABox) {
+  FieldScratch scratch;
   ParameterStore store;
   FieldOptions options;
   options.log2_table_size = 15;
@@ -142,7 +145,7 @@ TEST(FieldFit, AdamRegressesTheSdfOfABox) {
   sample(4000, test_points, test_target);
   auto near_surface_error = [&] {
     std::vector<float> f(test_target.size());
-    field.Forward(test_points.data(), f.size(), f.data());
+    field.Forward(test_points.data(), f.size(), f.data(), scratch);
     double sum = 0;
     int count = 0;
     for (size_t i = 0; i < f.size(); ++i) {
@@ -174,8 +177,8 @@ TEST(FieldFit, AdamRegressesTheSdfOfABox) {
     field.Backward(batch, dl_df.data(), dl_dgrad.data());
     adam.Step(store);
   }
-  // Measured (seed 7): mean |f − sdf| within 0.5 of the surface 0.18 → 0.027; eikonal
-  // term (‖∇f‖ − 1)² 0.64 at the initialisation (‖∇ₓf‖ ≈ 2/extent = 0.2) → 0.07.
+  // Training brings f close to the sdf within 0.5 of the surface, and the eikonal term
+  // (‖∇f‖ − 1)² down from ≈ 0.64 at the initialisation (‖∇ₓf‖ ≈ 2/extent = 0.2).
   const double final_error = near_surface_error();
   EXPECT_GT(initial_error, 0.1);
   EXPECT_LT(final_error, 0.05) << "initial " << initial_error;

@@ -19,6 +19,7 @@ set(probe_eval "semfield/eval/surface_metrics.h")
 set(probe_measure "semfield/measure/height_profile.h")
 set(probe_pipeline "semfield/pipeline/reconstruct.h")
 set(probe_report "semfield/report/report.h")
+set(probe_workflow "semfield/workflow/run.h")
 
 function(layering_probe name module header expect)
   add_test(NAME layering.${name}

@@ -3,7 +3,7 @@
 if(NOT SEMFIELD_BUILD_PYTHON)
   return()
 endif()
-foreach(name dataset reconstruct model evaluate docs)
+foreach(name dataset reconstruct model evaluate workflows docs)
   add_test(NAME python.${name}
            COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
                    "${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py")

@@ -88,8 +88,8 @@ def test_loading_what_is_not_a_result_names_the_file(tmp_path):
 
 
 def test_threads_that_share_a_model_get_what_one_thread_gets(finished):
-    # The calls release the GIL, and the field keeps scratch buffers between calls: the model
-    # runs one field call at a time. Batches of different sizes, so that each call resizes them.
+    # The calls release the GIL and run at once, each with buffers of its own (the field keeps
+    # no state between calls). Batches of different sizes, so that each call sizes its own.
     model = semfield.Model.load(finished)
     vertices, _ = model.extract_mesh()
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)

@@ -58,7 +58,7 @@ def test_keyboard_interrupt_stops_with_a_checkpoint(tiny, tmp_path):
     finally:
         timer.cancel()
     assert (out / "checkpoint").is_dir()
-    with pytest.raises(semfield.InputError, match="--resume"):
+    with pytest.raises(semfield.InputError, match="continue it with resume"):
         semfield.reconstruct(tiny, out, SMALL)  # a fresh run refuses the checkpoint
 
 

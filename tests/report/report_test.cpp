@@ -83,7 +83,7 @@ void WriteResult(const fs::path& dir, bool views, bool detector) {
                   "p": [0, 0, 0, 0], "segment_azimuths_deg": [-65, 205, 115, 25]})");
   if (views) {
     fs::create_directories(dir / "views");
-    WriteViewMaps(FlatMaps(1), dir / "views");
+    WriteViewMaps(FlatMaps(1), ResultFolder(dir));
   }
 }
 
@@ -181,7 +181,7 @@ TEST(Report, SaysWhatItCannotDrawAndRefusesBadInput) {
     WriteReport(dir.path(), TopViewDataset(), bad);
     FAIL() << "view 2 of a one-view dataset";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("--view"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'view'"), std::string::npos) << e.what();
   }
   fs::remove(dir / "mesh.ply");
   try {
@@ -197,8 +197,8 @@ TEST(ViewMaps, ReadBackAsWritten) {
   ViewMaps maps = FlatMaps(3);
   maps.normal[0](2, 5) = 0.25f;
   maps.predicted[2](7, 1) = 0.75f;
-  WriteViewMaps(maps, dir.path());
-  const ViewMaps back = ReadViewMaps(dir / "003.npz", 3);
+  WriteViewMaps(maps, ResultFolder(dir.path()));
+  const ViewMaps back = ReadViewMaps(dir / "views" / "003.npz", 3);
   EXPECT_EQ(back.index, 3);
   EXPECT_TRUE(std::isnan(back.z_depth(0, 0)));
   EXPECT_EQ(back.z_depth(1, 1), 9.0f);

@@ -13,7 +13,7 @@
 #include "semfield/io/dataset.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/npz.h"
-#include "semfield/sim/coarse_geometry.h"
+#include "semfield/sim/simulated_coarse.h"
 #include "semfield/sim/specimens.h"
 #include "support/temp_dir.h"
 
@@ -191,13 +191,13 @@ TEST(CoarseGeometry, HoleFractionCutsAtLeastThatShareOfTheSpecimen) {
   Eigen::AlignedBox3d region = bounds;
   region.min() -= Eigen::Vector3d::Constant(4);
   region.max() += Eigen::Vector3d::Constant(4);
-  CoarseGeometryOptions options;
+  SimulatedCoarseOptions options;
   options.hole_radius_um = 1.0;
   const double whole =
-      SpecimenPartArea(MakeCoarseGeometry(truth, region, bounds, options, 7), bounds);
+      SpecimenPartArea(SimulateCoarseGeometry(truth, region, bounds, options, 7), bounds);
   options.hole_fraction = 0.1;
   const double holed =
-      SpecimenPartArea(MakeCoarseGeometry(truth, region, bounds, options, 7), bounds);
+      SpecimenPartArea(SimulateCoarseGeometry(truth, region, bounds, options, 7), bounds);
   ASSERT_GT(whole, 0);
   const double cut = 1 - holed / whole;
   EXPECT_GE(cut, 0.1);
@@ -242,10 +242,10 @@ TEST_P(TouchingParts, AreOneSolidInTheCoarseGeometry) {
   Eigen::AlignedBox3d region = bounds;
   region.min() -= Eigen::Vector3d::Constant(3);
   region.max() += Eigen::Vector3d::Constant(3);
-  CoarseGeometryOptions options;
+  SimulatedCoarseOptions options;
   options.blur_um = 0.4;
   options.noise_amplitude_um = 0;
-  const RayCaster coarse(MakeCoarseGeometry(truth, region, bounds, options, 1), false);
+  const RayCaster coarse(SimulateCoarseGeometry(truth, region, bounds, options, 1), false);
   // The points where a ray crosses the coarse surface, up to t_max.
   auto crossings = [&](const Ray& ray, double t_max) {
     std::vector<Eigen::Vector3d> points;

@@ -58,6 +58,7 @@ testing::TempDir* SmallTerrace::dir_ = nullptr;
 
 // Field values at fixed random points of the training box.
 std::vector<float> Probe(const Model& model) {
+  FieldScratch scratch;
   std::mt19937 rng(9);
   const SceneBox& box = model.scene().training_box;
   std::vector<float> points(3 * 1000), f(1000);
@@ -65,7 +66,7 @@ std::vector<float> Probe(const Model& model) {
     for (int k = 0; k < 3; ++k)
       points[3 * i + k] = static_cast<float>(
           box.lo[k] + (box.hi[k] - box.lo[k]) * std::uniform_real_distribution<>(0, 1)(rng));
-  model.field().Forward(points.data(), 1000, f.data());
+  model.field().Forward(points.data(), 1000, f.data(), scratch);
   return f;
 }
 
@@ -241,7 +242,7 @@ TEST_F(SmallTerrace, TheMarchStepIsHeldToPixelFootprints) {
 }
 
 // A step whose rays meet no occupied cell (an empty grid, as a corrupt checkpoint's fuzzed
-// occupancy had it) trains on nothing and stays finite; it used to throw a logic_error.
+// occupancy had it) trains on nothing and stays finite, without a logic_error.
 TEST_F(SmallTerrace, AStepWithoutSamplesIsFinite) {
   const Dataset dataset = ReadDataset(dir_->path());
   const TrainingOptions options = SmallOptions(4);
@@ -405,6 +406,7 @@ TEST_F(SmallTerrace, PhiStartsFromTheDatasetsDetectorGuess) {
 }
 
 TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
+  FieldScratch scratch;
   const Dataset dataset = ReadDataset(dir_->path());
   TrainingOptions options = SmallOptions(300);
   Model with_bse(dataset, options);
@@ -490,7 +492,7 @@ TEST_F(SmallTerrace, TrainingBeatsTheCoarseGeometryAndBseHelps) {
   }
   ASSERT_FALSE(normals.empty());
   std::vector<float> f(normals.size()), g(3 * normals.size());
-  with_bse.field().ForwardWithGradient(points.data(), normals.size(), f.data(), g.data());
+  with_bse.field().ForwardWithGradient(points.data(), normals.size(), f.data(), g.data(), scratch);
   double off_surface = 0, normal_turn = 0;
   for (std::size_t k = 0; k < normals.size(); ++k) {
     const Eigen::Map<const Eigen::Vector3f> gradient(g.data() + 3 * k);

@@ -16,6 +16,7 @@
 #include "semfield/acquisition/tiff_file.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stage.h"
+#include "semfield/core/text.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/output_folder.h"
@@ -24,17 +25,6 @@ namespace semfield {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-std::string Trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return "";
-  return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
-}
 
 // views.csv: a header naming the columns, then one line per file. `file` is required; the
 // other columns supply or override the metadata.
@@ -59,11 +49,11 @@ std::map<std::string, TableRow> ReadViewsTable(const fs::path& path) {
   std::vector<std::string> columns;
   std::string text;
   for (int line = 1; std::getline(in, text); ++line) {
-    text = Trim(text);
+    text = std::string(Trim(text));
     if (text.empty() || text[0] == '#') continue;
     std::vector<std::string> cells;
     std::stringstream cells_in(text);
-    for (std::string cell; std::getline(cells_in, cell, ',');) cells.push_back(Trim(cell));
+    for (std::string cell; std::getline(cells_in, cell, ',');) cells.emplace_back(Trim(cell));
     if (columns.empty()) {
       for (const std::string& c : cells) {
         if (std::find(kTableColumns.begin(), kTableColumns.end(), Lower(c)) == kTableColumns.end())
@@ -238,7 +228,7 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
   if (!(*m.pixel_size_um > 0))
     ThrowFileError(path, fmt::format("pixel size {} µm is not positive", *m.pixel_size_um));
   if (!m.tilt_deg && options.tilts_deg.empty())
-    ThrowFileError(path, "no stage tilt in the metadata; give --tilt for the series, or " +
+    ThrowFileError(path, "no stage tilt in the metadata; give the tilt series (tilt), or " +
                              SuggestedLine(path, "tilt_deg", "10"));
   if (!m.rotation_deg) {
     m.rotation_deg = 0;
@@ -462,6 +452,85 @@ void UseDepthMaps(const fs::path& folder, const std::vector<MatchedCamera>& came
 
 }  // namespace
 
+std::vector<double> ParseTiltSeries(const std::string& text) {
+  std::vector<double> values;
+  const char separator = text.find(':') != std::string::npos ? ':' : ',';
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t end = std::min(text.find(separator, start), text.size());
+    const std::string part = text.substr(start, end - start);
+    char* stop = nullptr;
+    const double v = std::strtod(part.c_str(), &stop);
+    if (part.empty() || *stop != '\0' || !std::isfinite(v))
+      ThrowSettingError("tilt", "'" + part + "' in '" + text + "' is not a number");
+    values.push_back(v);
+    start = end + 1;
+  }
+  if (separator == ',') return values;
+  if (values.size() != 3 || values[1] == 0 || (values[2] - values[0]) / values[1] < 0 ||
+      (values[2] - values[0]) / values[1] > 10000)
+    ThrowSettingError("tilt", "'" + text + "' is not FIRST:STEP:LAST with a step towards LAST");
+  std::vector<double> series;
+  const int steps = static_cast<int>(std::floor((values[2] - values[0]) / values[1] + 1e-9));
+  for (int i = 0; i <= steps; ++i) series.push_back(values[0] + i * values[1]);
+  return series;
+}
+
+void ImportOptions::Check() const {
+  if (crop_bottom && *crop_bottom < 0) ThrowSettingError("crop_bottom", "must be >= 0 rows");
+  for (const double tilt : tilts_deg)
+    if (!std::isfinite(tilt)) ThrowSettingError("tilt", "holds a tilt that is not a number");
+  if (colmap_model && metashape_cameras)
+    throw InputError("colmap and metashape exclude each other (one source of cameras)");
+  if (metashape_depth && !metashape_cameras)
+    throw InputError("metashape_depth needs the cameras it belongs to (metashape)");
+  if (metashape_depth && coarse_depth)
+    throw InputError("metashape_depth and coarse_mesh exclude each other (one coarse depth)");
+}
+
+nlohmann::json ImportSummary::ToJson() const {
+  nlohmann::json report;
+  report["format"] = "semfield-import/1";
+  report["source"] = source.string();
+  report["views"] = views;
+  report["detector"] = std::string(ToString(detector));
+  report["projection"] = std::string(ToString(projection));
+  report["pixel_size_um"] = pixel_size_um;
+  report["image_size"] = {width, height};
+  report["bse_8bit_map"] = {{"lo", bse_lo}, {"hi", bse_hi}};
+  report["se_8bit_map"] = {{"lo", se_lo}, {"hi", se_hi}};
+  report["assumptions"] = assumptions;
+  for (const ImportedFile& f : files) {
+    const AcquisitionMetadata& m = f.metadata;
+    nlohmann::json entry = {{"file", f.path.filename().string()},
+                            {"vendor", f.vendor},
+                            {"view", f.view},
+                            {"channel", f.channel.Name()},
+                            {"tilt_deg", f.tilt_deg},
+                            {"rotation_deg", f.rotation_deg},
+                            {"pixel_size_um", f.pixel_size_um},
+                            {"cropped_rows", f.cropped_rows},
+                            {"transposed", f.transposed},
+                            {"from_views_csv", f.from_table},
+                            {"bits", f.bits},
+                            {"detector", m.detector},
+                            {"acquired", m.acquired}};
+    if (m.working_distance_mm) entry["working_distance_mm"] = *m.working_distance_mm;
+    if (m.voltage_kv) entry["voltage_kv"] = *m.voltage_kv;
+    if (m.magnification) entry["magnification"] = *m.magnification;
+    nlohmann::json fields = nlohmann::json::object();
+    for (const auto& [key, value] : m.fields) {
+      // Latin-1 text (ZEISS units) is not valid UTF-8: keep ASCII, mark the rest.
+      std::string ascii;
+      for (unsigned char c : value) ascii += c < 0x80 ? static_cast<char>(c) : '?';
+      fields[key] = ascii;
+    }
+    entry["metadata"] = std::move(fields);
+    report["files"].push_back(std::move(entry));
+  }
+  return report;
+}
+
 Camera StageCamera(Projection projection, double tilt_deg, double rotation_deg, double pixel_um,
                    int width, int height, double working_distance_um) {
   const Eigen::Matrix3d R = SingleAxisStageRotation(tilt_deg, rotation_deg);
@@ -476,9 +545,8 @@ Camera StageCamera(Projection projection, double tilt_deg, double rotation_deg, 
 
 ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& options,
                                 const fs::path& output) {
+  options.Check();
   if (!fs::is_directory(folder)) ThrowFileError(folder, "is not a folder of TIFF files");
-  if (options.crop_bottom && *options.crop_bottom < 0)
-    ThrowSettingError("--crop-bottom", "must be >= 0 rows");
   std::vector<fs::path> paths;
   for (const auto& entry : fs::directory_iterator(folder)) {
     const std::string ext = Lower(entry.path().extension().string());
@@ -501,12 +569,12 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   for (const fs::path& path : paths)
     files.push_back(LoadFile(path, table, table_path, options, summary.assumptions));
   if (!options.tilts_deg.empty()) {
-    std::vector<std::string> named;  // the views --tilt is for, in file-name order
+    std::vector<std::string> named;  // the views the tilt series is for, in file-name order
     for (const LoadedFile& f : files)
       if (f.tilt_from_option && std::find(named.begin(), named.end(), f.group) == named.end())
         named.push_back(f.group);
     if (named.size() != options.tilts_deg.size())
-      ThrowSettingError("--tilt", fmt::format("gives {} tilts, but the files without a tilt in "
+      ThrowSettingError("tilt", fmt::format("gives {} tilts, but the files without a tilt in "
                                               "views.csv form {} views (by name without the "
                                               "channel token, from {})",
                                               options.tilts_deg.size(), named.size(),
@@ -627,12 +695,6 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
     dataset.views.push_back(std::move(view));
   }
 
-  if (options.colmap_model && options.metashape_cameras)
-    throw InputError("--colmap and --metashape exclude each other");
-  if (options.metashape_depth && !options.metashape_cameras)
-    throw InputError("--metashape-depth needs the cameras it belongs to (--metashape)");
-  if (options.metashape_depth && options.coarse_depth)
-    throw InputError("--metashape-depth and --coarse-mesh exclude each other");
   if (options.colmap_model)
     UseCalibratedCameras(ReadColmapModel(*options.colmap_model),
                          *options.colmap_model / "images.txt", order, groups, dataset, summary);
@@ -645,8 +707,9 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   }
   if (options.coarse_depth) options.coarse_depth(dataset);
   OutputFolder out(output, "import");
-  out.StartFresh({"scene.yaml", "camera", "Q1", "Q2", "Q3", "Q4", "SE", "import_report.json"},
-                 options.overwrite);
+  std::vector<std::string> outputs = DatasetEntries();
+  outputs.push_back("import_report.json");
+  out.StartFresh(outputs, options.overwrite);
   WriteDataset(dataset, output);
 
   summary.views = static_cast<int>(dataset.views.size());
@@ -655,48 +718,16 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   summary.pixel_size_um = first.pixel;
   summary.width = first.image.width;
   summary.height = first.image.height;
-  nlohmann::json report;
-  report["format"] = "semfield-import/1";
-  report["source"] = fs::absolute(folder).string();
-  report["views"] = summary.views;
-  report["detector"] = std::string(ToString(detector));
-  report["projection"] = std::string(ToString(options.projection));
-  report["pixel_size_um"] = summary.pixel_size_um;
-  report["image_size"] = {summary.width, summary.height};
-  report["bse_8bit_map"] = {{"lo", summary.bse_lo}, {"hi", summary.bse_hi}};
-  report["se_8bit_map"] = {{"lo", summary.se_lo}, {"hi", summary.se_hi}};
-  report["assumptions"] = summary.assumptions;
+  summary.source = fs::absolute(folder);
+  summary.projection = options.projection;
   for (const LoadedFile& f : files) {
-    summary.files.push_back(f.info);
-    const AcquisitionMetadata& m = f.info.metadata;
-    nlohmann::json entry = {{"file", f.info.path.filename().string()},
-                            {"vendor", f.info.vendor},
-                            {"view", f.info.view},
-                            {"channel", f.info.channel.Name()},
-                            {"tilt_deg", f.tilt},
-                            {"rotation_deg", f.rotation},
-                            {"pixel_size_um", f.pixel},
-                            {"cropped_rows", f.info.cropped_rows},
-                            {"transposed", f.info.transposed},
-                            {"from_views_csv", f.info.from_table},
-                            {"bits", f.image.bits},
-                            {"detector", m.detector},
-                            {"acquired", m.acquired}};
-    if (m.working_distance_mm) entry["working_distance_mm"] = *m.working_distance_mm;
-    if (m.voltage_kv) entry["voltage_kv"] = *m.voltage_kv;
-    if (m.magnification) entry["magnification"] = *m.magnification;
-    nlohmann::json fields = nlohmann::json::object();
-    for (const auto& [key, value] : m.fields) {
-      // Latin-1 text (ZEISS units) is not valid UTF-8: keep ASCII, mark the rest.
-      std::string ascii;
-      for (unsigned char c : value) ascii += c < 0x80 ? static_cast<char>(c) : '?';
-      fields[key] = ascii;
-    }
-    entry["metadata"] = std::move(fields);
-    report["files"].push_back(std::move(entry));
+    ImportedFile& info = summary.files.emplace_back(f.info);
+    info.tilt_deg = f.tilt;
+    info.rotation_deg = f.rotation;
+    info.pixel_size_um = f.pixel;
+    info.bits = f.image.bits;
   }
-  out.Record({"import_report.json"});
-  WriteTextAtomically(output / "import_report.json", report.dump(2) + "\n");
+  WriteTextAtomically(output / "import_report.json", summary.ToJson().dump(2) + "\n");
   return summary;
 }
 

@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "semfield/acquisition/vendor_metadata.h"
 #include "semfield/core/camera.h"
 #include "semfield/io/dataset.h"
@@ -52,6 +54,8 @@ struct ImportOptions {
   // Called with the dataset before it is written, to give its views coarse depth (the CLI's
   // --coarse-mesh renders a mesh into every view); unset: cameras only.
   std::function<void(Dataset&)> coarse_depth;
+
+  void Check() const;  // InputError naming the setting (crop_bottom, tilt, colmap, ...)
 };
 
 // What was read from one file and what it became.
@@ -64,6 +68,9 @@ struct ImportedFile {
   std::vector<std::string> from_table;  // fields views.csv supplied
   bool transposed = false;              // stored transposed relative to the vendor's size
   int cropped_rows = 0;
+  // As imported (the metadata's, or views.csv's where it gives them).
+  double tilt_deg = 0, rotation_deg = 0, pixel_size_um = 0;
+  int bits = 8;
 };
 
 struct ImportSummary {
@@ -77,6 +84,10 @@ struct ImportSummary {
   std::vector<std::string> assumptions;  // what was not in the files and was assumed
   // The 8-bit maps: 8-bit = round(255 · (value − lo) / (hi − lo)).
   double bse_lo = 0, bse_hi = 255, se_lo = 0, se_hi = 255;
+  std::filesystem::path source;  // the folder of files, absolute
+  Projection projection = Projection::kOrthographic;
+
+  nlohmann::json ToJson() const;  // import_report.json
 };
 
 // Reads every .tif/.tiff in `folder`, writes the dataset into `output` (with
@@ -86,6 +97,10 @@ struct ImportSummary {
 // images of one channel in one view, a view without all the segments.
 ImportSummary ImportAcquisition(const std::filesystem::path& folder, const ImportOptions& options,
                                 const std::filesystem::path& output);
+
+// A tilt series as its user writes it: "-18:1:18" (first, step, last) or "-10,0,10", in
+// degrees; InputError naming the setting `tilt` for anything else.
+std::vector<double> ParseTiltSeries(const std::string& text);
 
 // The camera of a view at this stage tilt and rotation (degrees), for an image of
 // width × height pixels of pixel_um; `working_distance_um` places a pinhole's centre.

@@ -29,10 +29,18 @@ std::optional<std::pair<double, double>> TiltAndRotation(const Eigen::Matrix3d& 
 
 }  // namespace
 
+void VendorTiffOptions::Check() const {
+  if (bits != 8 && bits != 16) ThrowSettingError("tiff_bits", "must be 8 or 16");
+  if (data_bar_rows < -1 || data_bar_rows > 100000)
+    ThrowSettingError("data_bar_rows", "must be -1 (a twelfth of the height) or rows in [0, 100000]");
+  if (!(voltage_kv > 0 && voltage_kv <= 1000)) ThrowSettingError("voltage_kv", "must be in (0, 1000] kV");
+  if (!(pixel_size_um >= 0 && std::isfinite(pixel_size_um)))
+    ThrowSettingError("pixel_size_um", "must be a finite size >= 0 (0: the manifest's)");
+}
+
 void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
                       const std::filesystem::path& folder) {
-  if (options.bits != 8 && options.bits != 16)
-    throw InputError("vendor TIFFs: bits must be 8 or 16");
+  options.Check();
   const double pixel = options.pixel_size_um > 0 ? options.pixel_size_um
                                                  : dataset.manifest.pixel_size_um.value_or(0);
   if (!(pixel > 0)) throw InputError("vendor TIFFs: the pixel size is unknown");
@@ -44,7 +52,7 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
     if (!pose)
       throw InputError(fmt::format(
           "view {:03d} is tilted about the stage's y axis, which a single-axis stage with rotation "
-          "cannot reproduce: simulate with --single-axis-stage",
+          "cannot reproduce: simulate it on a single-axis stage",
           view.index));
     const int width = view.camera.width(), height = view.camera.height();
     const int bar = options.data_bar_rows >= 0 ? options.data_bar_rows : std::max(1, height / 12);

@@ -17,6 +17,8 @@ struct VendorTiffOptions {
   int data_bar_rows = -1;  // rows of the data bar below the image; −1: a twelfth of the height
   double voltage_kv = 5;
   double pixel_size_um = 0;  // 0: the manifest's (pinhole datasets have none)
+
+  void Check() const;  // InputError naming the setting
 };
 
 // Every camera must be one of a single-axis stage with rotation (import.h's StageCamera):

@@ -1,7 +1,6 @@
 #include "semfield/baseline/photometric_stereo.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -11,15 +10,12 @@
 #include "semfield/baseline/frankot_chellappa.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stage.h"
+#include "semfield/core/stopwatch.h"
 #include "semfield/io/image_file.h"
 #include "semfield/physics/detector.h"
 
 namespace semfield {
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 }  // namespace
 
@@ -146,7 +142,7 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
   const Camera& camera = view.camera;
   const int H = camera.height(), W = camera.width();
 
-  auto start = std::chrono::steady_clock::now();
+  Stopwatch start;
   std::vector<FloatImage> segments;
   for (const ByteImage& image : view.segments) segments.push_back(PrepareBseImage(image));
   const BseForwardModel model(dataset.manifest.segment_azimuths_deg);
@@ -154,7 +150,7 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
       LineariseBseResponse(model, NominalBseParameters(dataset.manifest.segment_azimuths_deg));
   out.gain = linear.gain;
   const SlopeField slopes = EstimateSlopes(segments, linear, options);
-  out.seconds_slopes = Seconds(start);
+  out.seconds_slopes = start.Seconds();
 
   // Pixel size: an orthographic camera's own; a pinhole camera's at the scene box centre
   // (the view is then treated as orthographic at that scale).
@@ -169,14 +165,14 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
     out.pixel_size_y = z * camera.PixelSizeY();
   }
 
-  start = std::chrono::steady_clock::now();
+  start = Stopwatch();
   // Image rows run down, the §6 frame's y up: ∂h/∂row = −s_y·(pixel height).
   const FloatImage dh_dcol = slopes.slope_x * static_cast<float>(out.pixel_size_x);
   const FloatImage dh_drow = slopes.slope_y * static_cast<float>(-out.pixel_size_y);
   const FloatImage height = FrankotChellappa(dh_dcol, dh_drow);
-  out.seconds_integration = Seconds(start);
+  out.seconds_integration = start.Seconds();
 
-  start = std::chrono::steady_clock::now();
+  start = Stopwatch();
   // The integration leaves the height's offset free. It is anchored to the coarse depth of
   // the same view, as the neural reconstruction is: the median over pixels with signal and
   // depth of (coarse z-depth + h), h pointing toward the detector, i.e. along −z. The coarse
@@ -220,7 +216,7 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
       if (a >= 0 && d >= 0 && b >= 0) out.mesh.triangles.emplace_back(a, d, b);
       if (b >= 0 && d >= 0 && e >= 0) out.mesh.triangles.emplace_back(b, d, e);
     }
-  out.seconds_meshing = Seconds(start);
+  out.seconds_meshing = start.Seconds();
   if (out.mesh.Empty())
     throw InputError("view " + std::to_string(out.view) + ": the height field has no triangles");
   return out;

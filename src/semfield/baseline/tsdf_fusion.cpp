@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -11,6 +10,7 @@
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include "semfield/core/error.h"
+#include "semfield/core/stopwatch.h"
 
 namespace semfield {
 namespace {
@@ -19,10 +19,6 @@ constexpr int kBlock = 8;  // voxels per block side: one OpenVDB leaf node
 constexpr int kBlockVoxels = kBlock * kBlock * kBlock;
 // 2²⁰ blocks are 537 M voxels: ~5 GB with the fused values and the OpenVDB leaves.
 constexpr std::int64_t kMaxActiveBlocks = std::int64_t{1} << 20;
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 // Distance between neighbouring depth samples at z-depth z, scene units (the larger axis).
 double PixelFootprint(const Camera& camera, double z) {
@@ -210,7 +206,7 @@ TriangleMesh FuseDepthMaps(std::span<const TsdfView> views, const SceneBox& box,
   st.voxels = grid.voxels;
 
   // Activation: views in parallel; a block is marked by storing 1, whichever view does it.
-  auto start = std::chrono::steady_clock::now();
+  Stopwatch start;
   const std::int64_t block_count =
       static_cast<std::int64_t>(grid.blocks.x()) * grid.blocks.y() * grid.blocks.z();
   std::vector<std::uint8_t> marks(block_count, 0);
@@ -226,10 +222,10 @@ TriangleMesh FuseDepthMaps(std::span<const TsdfView> views, const SceneBox& box,
                       "the depth band covers " + std::to_string(st.active_blocks) +
                           " blocks of 8³ voxels, more than " + std::to_string(kMaxActiveBlocks) +
                           " (use a larger voxel)");
-  st.seconds_activation = Seconds(start);
+  st.seconds_activation = start.Seconds();
 
   // Fusion: blocks in parallel, each voxel's views in a fixed order (deterministic).
-  start = std::chrono::steady_clock::now();
+  start = Stopwatch();
   std::vector<float> values(active.size() * kBlockVoxels);
   std::vector<std::uint8_t> known(active.size() * kBlockVoxels, 0);
 #pragma omp parallel for schedule(dynamic, 16)
@@ -242,9 +238,9 @@ TriangleMesh FuseDepthMaps(std::span<const TsdfView> views, const SceneBox& box,
       known[j * kBlockVoxels + v] = FuseVoxel(views, x, tau, &values[j * kBlockVoxels + v]);
     }
   }
-  st.seconds_fusion = Seconds(start);
+  st.seconds_fusion = start.Seconds();
 
-  start = std::chrono::steady_clock::now();
+  start = Stopwatch();
   openvdb::initialize();
   // Unknown voxels are inactive; their value (the background, free space) never makes a
   // triangle because triangles touching them are dropped below.
@@ -304,7 +300,7 @@ TriangleMesh FuseDepthMaps(std::span<const TsdfView> views, const SceneBox& box,
     add(q[0], q[1], q[2]);
     add(q[0], q[2], q[3]);
   }
-  st.seconds_meshing = Seconds(start);
+  st.seconds_meshing = start.Seconds();
   return mesh;
 }
 

@@ -1,5 +1,5 @@
 #pragma once
-// Pose refinement (issue "coarse geometry"): bundle adjustment of the nominal stage poses
+// Pose refinement of the coarse geometry: bundle adjustment of the nominal stage poses
 // against the feature tracks, in Ceres. Per view a rotation correction ω (angle-axis, in the
 // camera frame, about the world origin: R = exp(ω)·R₀; by default only its component about
 // the beam) and a drift δ of the image
@@ -24,7 +24,7 @@ struct PoseRefinementOptions {
   // Also refine the rotations out of the image plane (about camera x and y). Off by default:
   // with tracks over a few neighbouring views, orthographic views trade those rotations
   // against depth (the bas-relief ambiguity), and the stage's tilt reading is the better
-  // value (bench/README.md, "Pose refinement"); the rotation in the image plane and the
+  // value (bench/README.md "Coarse geometry"); the rotation in the image plane and the
   // drift are well determined.
   bool out_of_plane = false;
   double sigma_tilt_deg = 0.2;      // prior on the rotation about the tilt axis

@@ -1,6 +1,5 @@
 #include "semfield/coarse/coarse_geometry.h"
 
-#include <chrono>
 #include <cmath>
 #include <numbers>
 
@@ -8,15 +7,12 @@
 #include <spdlog/spdlog.h>
 
 #include "semfield/core/error.h"
+#include "semfield/core/stopwatch.h"
 #include "semfield/geometry/ray_caster.h"
-#include "semfield/sim/coarse_geometry.h"
+#include "semfield/sim/simulated_coarse.h"
 
 namespace semfield {
 namespace {
-
-double Since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 double Coverage(const FloatImage& depth) {
   if (depth.size() == 0) return 0;
@@ -72,7 +68,7 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
   CoarseReport report;
 
   // Sparse points: the depth range of every view.
-  auto start = std::chrono::steady_clock::now();
+  Stopwatch start;
   report_progress("features", 0);
   FeatureTracks features = MatchFeatureTracks(dataset, options.features);
   if (options.refine_poses && static_cast<int>(features.tracks.size()) >= kFewestTracksToRefine) {
@@ -116,7 +112,7 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
   report.track_rms_px = points.empty() ? 0 : std::sqrt(sum / points.size());
   report.pairs = static_cast<int>(features.pairs.size());
   for (const MatchedPair& p : features.pairs) report.matched_pairs += p.inliers > 0;
-  report.seconds_features = Since(start);
+  report.seconds_features = start.Seconds();
   spdlog::info("coarse: {} tracks ({:.2f} px rms) from {} of {} view pairs, {:.1f} s",
                report.tracks, report.track_rms_px, report.matched_pairs, report.pairs,
                report.seconds_features);
@@ -132,13 +128,13 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
   }
 
   // Dense depth.
-  start = std::chrono::steady_clock::now();
+  start = Stopwatch();
   report_progress("stereo", 0);
   std::vector<DepthRange> ranges(n);
   for (int v = 0; v < n; ++v) ranges[v] = SweepRange(dataset.views[v].camera, points);
   report.stereo_downsample = options.stereo.DownsampleFor(dataset.Width());
   std::vector<StereoDepth> stereo = SweepDepth(dataset, ranges, options.stereo);
-  report.seconds_stereo = Since(start);
+  report.seconds_stereo = start.Seconds();
   report.views.resize(n);
   double coverage = 0;
   for (int v = 0; v < n; ++v) {
@@ -154,7 +150,7 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
                100 * coverage, report.stereo_downsample, report.seconds_stereo);
 
   // Fusion, then the fused surface back into every view.
-  start = std::chrono::steady_clock::now();
+  start = Stopwatch();
   report_progress("fusion", 0);
   for (int v = 0; v < n; ++v) {
     View& view = dataset.views[v];
@@ -182,14 +178,14 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
     report.views[v].coverage = Coverage(view.depth);
     report_progress("fusion", (v + 1.0) / n);
   }
-  report.seconds_fusion = Since(start);
+  report.seconds_fusion = start.Seconds();
   spdlog::info("coarse: fused mesh of {} triangles (voxel {:.4g}), {:.1f} s", mesh.triangles.size(),
                stats.voxel_size, report.seconds_fusion);
 
   // The segments' azimuths from the fused surface's normals.
   if (options.estimate_azimuths &&
       dataset.manifest.segment_azimuths_source != AzimuthSource::kGiven) {
-    start = std::chrono::steady_clock::now();
+    start = Stopwatch();
     report_progress("azimuths", 0);
     for (int v = 0; v < n; ++v) {
       const Camera& c = dataset.views[v].camera;
@@ -206,7 +202,7 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
     }
     const AzimuthSamples samples = CollectAzimuthSamples(dataset, normals);
     AzimuthEstimate estimate = FitSegmentAzimuths(samples);
-    report.seconds_azimuths = Since(start);
+    report.seconds_azimuths = start.Seconds();
     const std::string layout =
         fmt::format("the {} layout from {:.1f}°",
                     estimate.layout_handedness > 0 ? "counter-clockwise" : "clockwise",
@@ -226,7 +222,7 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
       spdlog::warn(
           "coarse: the images do not determine the segment azimuths: the free fit {:.1f}° is "
           "{:.1f}° from the nearest layout a detector is built as ({}); the dataset keeps "
-          "{:.1f}° ({}): give --azimuths if they are wrong",
+          "{:.1f}° ({}): give the segment azimuths (segment_azimuths_deg in scene.yaml) if they are wrong",
           fmt::join(estimate.FreeAzimuthsDeg(), "°, "), estimate.layout_max_deviation_deg, layout,
           fmt::join(dataset.manifest.segment_azimuths_deg, "°, "),
           ToString(dataset.manifest.segment_azimuths_source));

@@ -1,6 +1,6 @@
 #pragma once
 // `semfield coarse`: coarse geometry from a dataset's own images, what the reference gets
-// from commercial photogrammetry (issue "coarse geometry"). Feature tracks give the depth
+// from commercial photogrammetry. Feature tracks give the depth
 // range; plane-sweep stereo gives each view a depth map; the depth maps are fused (the TSDF
 // of baseline/) into a mesh, which is rendered back into every view as the depth_map and
 // conf_map that `semfield reconstruct` consumes; from its normals the BSE segments' azimuths

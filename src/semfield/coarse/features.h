@@ -1,5 +1,5 @@
 #pragma once
-// Feature tracks across the views of a tilt series (issue "coarse geometry", pose refinement):
+// Feature tracks across the views of a tilt series (for the coarse geometry's pose refinement):
 // SIFT keypoints per view, matched between views whose viewing directions are close (within
 // two tilt steps, which also links the x and y series through their shared untilted view),
 // with Lowe's ratio test, then verified by RANSAC on the epipolar geometry (the affine

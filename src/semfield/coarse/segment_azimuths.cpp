@@ -93,7 +93,7 @@ AzimuthEstimate FitSegmentAzimuths(const AzimuthSamples& samples) {
   if (n < 100)
     throw InputError(fmt::format(
         "segment azimuths: {} usable pixels (confident coarse normals below 60° incidence); at "
-        "least 100 are needed: give the azimuths (--azimuths)",
+        "least 100 are needed: give the segment azimuths (segment_azimuths_deg in scene.yaml)",
         n));
   AzimuthEstimate out;
   Eigen::MatrixXd A(n, 4);
@@ -159,7 +159,7 @@ AzimuthEstimate FitSegmentAzimuths(const AzimuthSamples& samples) {
     if (fit.d < 1e-3)
       throw InputError(fmt::format(
           "segment azimuths: segment Q{} does not depend on the surface's tilt (fitted contrast "
-          "{:.2g}): is it connected? Give the azimuths (--azimuths)",
+          "{:.2g}): is it connected? Give the segment azimuths (segment_azimuths_deg in scene.yaml)",
           q + 1, fit.d));
     out.segments.push_back(fit);
   }

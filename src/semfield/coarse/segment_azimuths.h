@@ -1,5 +1,5 @@
 #pragma once
-// The BSE segments' azimuths from coarse normals (issue "coarse geometry"): no vendor records
+// The BSE segments' azimuths from coarse normals (part of the coarse geometry): no vendor records
 // them. Away from shadows and at moderate incidence, the SPEC §6 model with g ≈ 1 is linear in
 // the normal m in the detector frame (x right, y up, z towards the detector):
 //   I_i ≈ c_i + a_i·m_x + b_i·m_y + e_i·m_z,   a_i = d_i·cos φ_i,  b_i = d_i·sin φ_i,

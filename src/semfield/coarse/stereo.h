@@ -1,5 +1,5 @@
 #pragma once
-// Dense depth per view by plane-sweep stereo (issue "coarse geometry"): for each hypothesis
+// Dense depth per view by plane-sweep stereo (for the coarse geometry): for each hypothesis
 // of constant z-depth in the reference view, every neighbour image is warped onto it by the
 // plane's homography (exact for orthographic and pinhole cameras alike: a plane maps to a
 // plane), and compared by zero-mean normalised cross-correlation (ZNCC) over a window;
@@ -28,7 +28,7 @@ struct StereoOptions {
   int min_consistent = 2;        // neighbours whose depth agrees (fewer if fewer compared)
   double consistency_steps = 2.0;  // agreement within this many plane steps
   // Work on images reduced by this factor (1, 2, 4): the planes needed scale with the
-  // resolution too, so half resolution is 8× faster; coarse depth needs no more (the
+  // resolution too, so half resolution is an eighth of the work; coarse depth needs no more (the
   // photogrammetry the reference uses computes its depth maps at half resolution by default).
   // 0: automatic, the largest factor that leaves the images at least kAutomaticWidth wide
   // (2 for 1024-wide images, 1 below): smaller images lose the texture stereo matches.

@@ -37,8 +37,10 @@ void SceneBox::Check() const {
 }
 
 void SceneBoxOptions::Check(std::string_view prefix) const {
-  if (!(lower_quantile >= 0 && lower_quantile < upper_quantile && upper_quantile <= 1))
-    ThrowSettingError(prefix, "lower_quantile", "need 0 <= lower < upper <= 1");
+  if (!(lower_quantile >= 0 && lower_quantile < 1))
+    ThrowSettingError(prefix, "lower_quantile", "must be in [0, 1)");
+  if (!(upper_quantile > lower_quantile && upper_quantile <= 1))
+    ThrowSettingError(prefix, "upper_quantile", "must be in (lower_quantile, 1]");
   if (!(margin >= 0 && margin <= 10)) ThrowSettingError(prefix, "margin", "must be in [0, 10]");
   if (max_points_per_view <= 0)
     ThrowSettingError(prefix, "max_points_per_view", "must be positive");

@@ -47,7 +47,7 @@ struct SceneBoxOptions {
   int max_points_per_view = 50000;  // depth pixels sampled per view (evenly strided)
   // Only points inside the images of at least this fraction of the views are bounded: the
   // substrate that only the tilted views reach at their edges would otherwise set the box
-  // (2.5–3× the specimen's width on the simulated particles), and with it the training
+  // (several times the specimen's width on the simulated particles), and with it the training
   // units, so that the march step and the hash grid's cells are coarser on the specimen
   // (measured: bench/README.md "Accuracy"). 0 bounds every point (SPEC §3 as written).
   double common_view_fraction = 0.9;

@@ -64,9 +64,9 @@ struct FieldShape {
 FieldShape MakeShape(const FieldOptions& options);
 
 // Points per chunk: large enough that one level sweep reads most of a level's rows several
-// times, so the level stays cached across the sweep (2^18 uniform points, one thread:
-// forward 98 ms at 16384, 91 ms at 65536, 88 ms at 262144), small enough that the chunk's
-// buffers stay modest (65536 points: 10 MB for f, 36 MB with ∇ₓf).
+// times, so the level stays cached across the sweep (larger chunks gain little more:
+// bench/README.md "Field"), small enough that the chunk's buffers stay modest (65536 points:
+// 10 MB for f, 36 MB with ∇ₓf).
 inline constexpr size_t kChunkPoints = 65536;
 inline constexpr int kBlockPoints = 128;
 
@@ -140,9 +140,9 @@ inline float SelectBySign(float x, float if_non_negative, float if_negative) {
 }
 
 // exp(y) for y ≤ 0 without a libm call, so that loops over the hidden units vectorise
-// (expf and log1pf were 35 % of the forward pass). Cody–Waite reduction and Cephes' degree-6
-// polynomial: relative error below 2e−7; y < −87 is taken as −87 (exp ≈ 1.6e−38, zero for
-// every sum it enters).
+// (libm's expf and log1pf, a call per hidden unit, took a large share of the forward pass:
+// bench/README.md "Field"). Cody–Waite reduction and Cephes' degree-6 polynomial: relative
+// error below 2e−7; y < −87 is taken as −87 (exp ≈ 1.6e−38, zero for every sum it enters).
 inline float ExpNonPositive(float y) {
   y = SelectBySign(y + 87.0f, y, -87.0f);
   const float n = (y * 1.44269504f + 12582912.0f) - 12582912.0f;  // round to nearest

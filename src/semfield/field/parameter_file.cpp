@@ -57,8 +57,8 @@ uint64_t Checksum(const std::vector<char>& bytes, size_t size) {
 }
 
 // Streams the file's bytes to `out`, folding them into the checksum as they go: the ~200 MB
-// of a field with its moments are not gathered in memory first (which cost a second of a
-// full-size run's checkpoint in copies and page faults).
+// of a field with its moments are not gathered in memory first (which made every full-size
+// checkpoint slow with copies and page faults: bench/README.md "Reconstruction").
 class Writer {
  public:
   explicit Writer(std::ofstream& out) : out_(out) {}

@@ -116,7 +116,7 @@ SdfField::SdfField(const FieldOptions& options, const SceneBox& domain, Paramete
       domain_(domain),
       store_(store),
       shape_(std::make_unique<field_internal::FieldShape>(field_internal::MakeShape(options))),
-      workspace_(std::make_unique<field_internal::Workspace<float>>()) {
+      backward_workspace_(std::make_unique<field_internal::Workspace<float>>()) {
   domain_.Check();
   hash_grid_ = store_.AddGroup(
       "hash_grid", shape_->table_rows * options.features,
@@ -127,15 +127,21 @@ SdfField::SdfField(const FieldOptions& options, const SceneBox& domain, Paramete
 
 SdfField::~SdfField() = default;
 
-void SdfField::Forward(const float* points, size_t n, float* f) const {
-  ForwardWithGradient(points, n, f, nullptr);
+FieldScratch::FieldScratch() : workspace_(std::make_unique<field_internal::Workspace<float>>()) {}
+FieldScratch::~FieldScratch() = default;
+FieldScratch::FieldScratch(FieldScratch&&) noexcept = default;
+FieldScratch& FieldScratch::operator=(FieldScratch&&) noexcept = default;
+
+void SdfField::Forward(const float* points, size_t n, float* f, FieldScratch& scratch) const {
+  ForwardWithGradient(points, n, f, nullptr, scratch);
 }
 
-void SdfField::ForwardWithGradient(const float* points, size_t n, float* f, float* grad) const {
+void SdfField::ForwardWithGradient(const float* points, size_t n, float* f, float* grad,
+                                   FieldScratch& scratch) const {
   const field_internal::FieldParams<float> params{store_.values(hash_grid_).data(),
                                                   store_.values(mlp_).data()};
   field_internal::Evaluate(*shape_, domain_, params, points, n, f, grad, options_.threads,
-                           *workspace_);
+                           *scratch.workspace_);
 }
 
 FieldBatch::FieldBatch() : workspace_(std::make_unique<field_internal::Workspace<float>>()) {}
@@ -165,7 +171,7 @@ void SdfField::Backward(const float* points, size_t n, const float* dl_df, const
                                                     store_.touched_rows(hash_grid_).data(),
                                                     store_.gradients(mlp_).data()};
   field_internal::Backward(*shape_, domain_, params, points, n, dl_df, dl_dgrad, grads,
-                           options_.threads, *workspace_);
+                           options_.threads, *backward_workspace_);
 }
 
 void SdfField::Backward(FieldBatch& batch, const float* dl_df, const float* dl_dgrad) {

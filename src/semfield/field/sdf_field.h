@@ -16,8 +16,9 @@
 // Threads. Each call runs an OpenMP team of FieldOptions::threads. Results do not
 // depend on the thread count, bit for bit: per-point outputs are computed by one thread
 // each; hash-table gradients are accumulated one level per thread, in point order; MLP
-// gradients are summed over fixed blocks of points in block order. A field object runs one
-// call at a time (it keeps scratch buffers between calls).
+// gradients are summed over fixed blocks of points in block order. The const calls keep no
+// state in the field: their buffers are the caller's (FieldScratch, FieldBatch), so threads
+// may evaluate one field at once, each with its own. Backward runs one call at a time.
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -83,6 +84,20 @@ class FieldBatch {
   std::size_t count_ = 0;
 };
 
+// The buffers of the field's inference calls (Forward, ForwardWithGradient), owned by the
+// caller. Keep one across calls: its buffers grow to the largest batch and serve every call.
+class FieldScratch {
+ public:
+  FieldScratch();
+  ~FieldScratch();
+  FieldScratch(FieldScratch&&) noexcept;
+  FieldScratch& operator=(FieldScratch&&) noexcept;
+
+ private:
+  friend class SdfField;
+  std::unique_ptr<field_internal::Workspace<float>> workspace_;
+};
+
 class SdfField {
  public:
   // Adds the groups "hash_grid" (lazy, rows of `features` floats, level after level) and
@@ -94,9 +109,10 @@ class SdfField {
   SdfField& operator=(const SdfField&) = delete;
 
   // f(x). f: n floats.
-  void Forward(const float* points, size_t n, float* f) const;
+  void Forward(const float* points, size_t n, float* f, FieldScratch& scratch) const;
   // f(x) and ∇ₓf(x); either output may be null (grad null: the cost of Forward).
-  void ForwardWithGradient(const float* points, size_t n, float* f, float* grad) const;
+  void ForwardWithGradient(const float* points, size_t n, float* f, float* grad,
+                           FieldScratch& scratch) const;
   // ForwardWithGradient (grad not null) for a training pass: the batch's encoding goes into
   // `batch` for Backward(batch, ...), so that each point's corners are fetched once per pass.
   // The points array must stay alive and unchanged until then, and so must the parameters.
@@ -130,7 +146,7 @@ class SdfField {
   ParameterGroupId hash_grid_;
   ParameterGroupId mlp_;
   std::unique_ptr<field_internal::FieldShape> shape_;
-  std::unique_ptr<field_internal::Workspace<float>> workspace_;  // scratch of the other calls
+  std::unique_ptr<field_internal::Workspace<float>> backward_workspace_;  // Backward(points, …)'s
 };
 
 }  // namespace semfield

@@ -69,8 +69,8 @@ RayCaster::RayCaster(const TriangleMesh& mesh, bool substrate)
     for (int a = 0; a < 3; ++a) embree_->indices.push_back(static_cast<unsigned>(t[a]));
   // Robust mode: primary rays through shared edges and vertices never slip between
   // triangles, which depth maps and the inside/outside counting of the coarse geometry rely
-  // on. Shadow rays use a second, non-robust BVH (11 % faster): a slip there is one
-  // Monte Carlo ray in ~10⁷ counted as unhidden.
+  // on. Shadow rays use a second, non-robust BVH: faster, and a slip there is one
+  // Monte Carlo ray in ~10⁷ counted as unhidden (bench/README.md "Simulator").
   // The context filter lets AllHits see every triangle along a ray.
   embree_->scene = embree_->Build(
       static_cast<RTCSceneFlags>(RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION));

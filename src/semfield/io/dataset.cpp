@@ -108,6 +108,13 @@ View ReadView(const fs::path& npz_path, int index, Projection projection, const 
 
 }  // namespace
 
+std::vector<std::string> DatasetEntries() {
+  std::vector<std::string> entries = {"scene.yaml", "camera"};
+  for (int q = 1; q <= kMaxSegments; ++q) entries.push_back("Q" + std::to_string(q));
+  entries.push_back("SE");
+  return entries;
+}
+
 std::string ViewFileStem(int index) {
   std::string s = std::to_string(index);
   return std::string(s.size() < 3 ? 3 - s.size() : 0, '0') + s;

@@ -9,6 +9,7 @@
 // A view whose npz exists but whose Q1 image does not is a depth-only ("virtual") view.
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "semfield/core/camera.h"
@@ -56,6 +57,10 @@ Dataset ReadDataset(const std::filesystem::path& root);
 // Writes the layout above (and scene.yaml), each file atomically. Reading the result gives
 // back the same arrays bit for bit.
 void WriteDataset(const Dataset& dataset, const std::filesystem::path& root);
+
+// What WriteDataset writes into a dataset folder, relative to it: scene.yaml, camera, Q1…Q4
+// and SE (the layout above), for the commands that record their outputs (OutputFolder).
+std::vector<std::string> DatasetEntries();
 
 // Name of view `index`'s files without extension: "001" (wider past 999 views).
 std::string ViewFileStem(int index);

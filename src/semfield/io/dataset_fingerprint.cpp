@@ -13,7 +13,7 @@ namespace semfield {
 namespace {
 
 // FNV-1a over 64-bit words (the tail byte by byte): a checksum against mix-ups, not an
-// adversary; fast enough for 37 full-size views (≈ 0.3 GB/s).
+// adversary; fast enough not to matter beside reading 37 full-size views.
 class Checksum {
  public:
   void Add(const void* data, std::size_t bytes) {
@@ -114,26 +114,6 @@ std::vector<std::string> DatasetFingerprint::Differences(const DatasetFingerprin
                               count > 8 ? fmt::format(" and {} more", count - 8) : "",
                               count > 1 ? "" : "s"));
   return out;
-}
-
-void WriteDatasetRecord(const Dataset& dataset, const std::filesystem::path& folder) {
-  const nlohmann::json j = {{"dataset", std::filesystem::absolute(dataset.root).string()},
-                            {"fingerprint", DatasetFingerprint::Of(dataset).ToJson()}};
-  WriteTextAtomically(folder / "dataset.json", j.dump(2) + "\n");
-}
-
-std::optional<DatasetFingerprint> ReadDatasetRecord(const std::filesystem::path& folder,
-                                                    std::string* dataset_path) {
-  const std::filesystem::path path = folder / "dataset.json";
-  if (!std::filesystem::exists(path)) return std::nullopt;
-  try {
-    std::ifstream in(path);
-    const nlohmann::json j = nlohmann::json::parse(in);
-    if (dataset_path) *dataset_path = j.at("dataset").get<std::string>();
-    return DatasetFingerprint::FromJson(j.at("fingerprint"));
-  } catch (const std::exception& e) {  // nlohmann's errors and std::stoull's
-    ThrowFileError(path, std::string("corrupt: ") + e.what());
-  }
 }
 
 }  // namespace semfield

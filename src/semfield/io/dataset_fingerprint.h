@@ -29,12 +29,4 @@ struct DatasetFingerprint {
                                        std::string_view other_name) const;
 };
 
-// dataset.json in a result folder: which dataset (path and fingerprint) the result was made
-// from, so that `semfield eval` can refuse another dataset's truth.
-void WriteDatasetRecord(const Dataset& dataset, const std::filesystem::path& folder);
-// The fingerprint a result folder records (dataset.json), or nullopt if it records none.
-// InputError naming the file if it is corrupt.
-std::optional<DatasetFingerprint> ReadDatasetRecord(const std::filesystem::path& folder,
-                                                    std::string* dataset_path = nullptr);
-
 }  // namespace semfield

@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 
 #include "semfield/core/error.h"
+#include "semfield/core/text.h"
 #include "semfield/io/atomic_file.h"
 
 namespace semfield {
@@ -23,11 +24,6 @@ namespace semfield {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string Lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
-  return s;
-}
 
 // Polygon → triangle fan, indices already 0-based and range-checked by CheckMesh later.
 void AddPolygon(TriangleMesh& mesh, const std::vector<int>& polygon, const fs::path& path,

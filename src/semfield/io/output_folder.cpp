@@ -91,13 +91,13 @@ OutputFolder::~OutputFolder() {
 void OutputFolder::StartFresh(const std::vector<std::string>& outputs, bool overwrite) {
   if (!overwrite && !previous_command_.empty() && previous_command_ != command_)
     ThrowFileError(path_, "holds the outputs of `semfield " + previous_command_ +
-                              "`: write into another folder, or give --overwrite to replace them");
+                              "`: write into another folder, or overwrite them (which removes them)");
   for (const std::string& o : outputs) {
     if (!fs::exists(fs::symlink_status(path_ / o)) || recorded_.count(o)) continue;
     if (!overwrite)
       ThrowFileError(path_ / o,
                      "exists and no semfield run recorded it: write into another "
-                     "folder, or give --overwrite to replace it");
+                     "folder, or overwrite it (which removes it)");
     std::error_code ec;
     fs::remove_all(path_ / o, ec);
     if (ec) ThrowFileError(path_ / o, "cannot remove: " + ec.message());

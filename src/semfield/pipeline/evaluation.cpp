@@ -1,6 +1,7 @@
 #include "semfield/pipeline/evaluation.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -12,6 +13,8 @@
 #include "semfield/eval/rigid_alignment.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/dataset_fingerprint.h"
+#include "semfield/pipeline/result_folder.h"
+#include "semfield/io/atomic_file.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/npz.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
@@ -46,17 +49,17 @@ nlohmann::json SurfaceJson(const SurfaceMetrics& m) {
           {"normal_error_median_deg", m.normal_error_median_deg}};
 }
 
-// --align: the result (in the frame and units of the dataset it was made from) scaled to the
+nlohmann::json OptionalJson(const std::optional<double>& value) {
+  return value ? nlohmann::json(*value) : nlohmann::json(nullptr);
+}
+
+// align: the result (in the frame and units of the dataset it was made from) scaled to the
 // truth's units and moved onto the truth: first by the two datasets' cameras of the same
 // views, then by point-to-plane ICP. Returns the transform; `mesh` is moved.
-Alignment AlignToTruth(const fs::path& result, const std::string& made_from, const Dataset& truth,
-                       const TriangleMesh& truth_mesh, const SceneBox& region, TriangleMesh& mesh,
-                       RigidTransform& from_cameras) {
-  if (made_from.empty())
-    ThrowFileError(result, "records no dataset it was made from: --align needs its cameras");
-  const Dataset source = ReadDataset(made_from);
+Alignment AlignToTruth(const Dataset& source, const Dataset& truth, const TriangleMesh& truth_mesh,
+                       const SceneBox& region, TriangleMesh& mesh, RigidTransform& from_cameras) {
   if (!source.manifest.um_per_unit || !truth.manifest.um_per_unit)
-    ThrowSettingError("--align", "needs both datasets in known units (um_per_unit in scene.yaml)");
+    ThrowSettingError("align", "needs both datasets in known units (um_per_unit in scene.yaml)");
   const double scale = *source.manifest.um_per_unit / *truth.manifest.um_per_unit;
   for (Eigen::Vector3d& v : mesh.vertices) v *= scale;
   RigidTransform initial;
@@ -71,10 +74,10 @@ Alignment AlignToTruth(const fs::path& result, const std::string& made_from, con
     for (const View& v : truth.views) to.push_back(v.camera);
     initial = TransformBetweenCameras(from, to);
   } else {
-    spdlog::warn("--align: {} views against the truth's {}: ICP starts from the identity",
+    spdlog::warn("align: {} views against the truth's {}: ICP starts from the identity",
                  source.views.size(), truth.views.size());
   }
-  spdlog::info("--align: from the cameras {:.3f}° and ({:.3f}, {:.3f}, {:.3f})", initial.AngleDeg(),
+  spdlog::info("align: from the cameras {:.3f}° and ({:.3f}, {:.3f}, {:.3f})", initial.AngleDeg(),
                initial.translation.x(), initial.translation.y(), initial.translation.z());
   from_cameras = initial;
   const Alignment alignment = AlignSurfaces(mesh, truth_mesh, region, initial);
@@ -84,28 +87,86 @@ Alignment AlignToTruth(const fs::path& result, const std::string& made_from, con
 
 }  // namespace
 
-nlohmann::json EvaluateResult(const fs::path& result, const fs::path& truth_root,
-                              const EvaluationOptions& args) {
+void EvaluationOptions::Check() const {
+  if (mesh.empty() || fs::path(mesh).is_absolute() || fs::path(mesh).filename() != mesh)
+    ThrowSettingError("mesh", "'" + mesh + "' must be a file name inside the result");
+  if (region_um) {
+    if (!region_um->lo.allFinite() || !region_um->hi.allFinite() ||
+        !(region_um->lo.array() < region_um->hi.array()).all())
+      ThrowSettingError("region", "needs finite (xmin, ymin, zmin) < (xmax, ymax, zmax)");
+  }
+  if (!std::isfinite(surface.fscore_threshold))
+    ThrowSettingError("fscore_threshold", "must be a finite distance (µm)");
+  surface.Check();
+}
+
+std::string EvaluationSummary::BriefReport() const {
+  std::string line =
+      fmt::format("Chamfer {:.4f} µm, normal error {:.2f}° (median {:.2f}°), F-score {:.3f}",
+                  reconstruction.chamfer, reconstruction.normal_error_mean_deg,
+                  reconstruction.normal_error_median_deg, reconstruction.fscore);
+  line += e_bse ? fmt::format(", E_BSE {:.4f}", *e_bse) : ", E_BSE n/a";
+  line += s_shadow ? fmt::format(", S_shadow {:.2f}", *s_shadow) : ", S_shadow n/a";
+  return line;
+}
+
+nlohmann::json EvaluationSummary::ToJson() const {
+  nlohmann::json alignment_json;
+  if (alignment) {
+    const RigidTransform& c = alignment->from_cameras;
+    const RigidTransform& T = alignment->transform;
+    nlohmann::json cameras_json;
+    cameras_json["angle_deg"] = c.AngleDeg();
+    cameras_json["translation_um"] = {c.translation.x(), c.translation.y(), c.translation.z()};
+    alignment_json = {
+        {"from_cameras", cameras_json},
+        {"rotation", {T.rotation.row(0), T.rotation.row(1), T.rotation.row(2)}},
+        {"translation_um", {T.translation.x(), T.translation.y(), T.translation.z()}},
+        {"angle_deg", T.AngleDeg()},
+        {"point_to_plane_rms_um",
+         {{"before", alignment->rms_before_um}, {"after", alignment->rms_after_um}}},
+        {"iterations", alignment->iterations}};
+  }
+  return {{"reconstruction", SurfaceJson(reconstruction)},
+          {"alignment", alignment_json},
+          {"definitions",
+           {{"units", "µm"},
+            {"truth_mesh", truth_mesh.string()},
+            {"truth_samples", fmt::format("area-uniform on the truth mesh, kept where one of the "
+                                          "dataset's {} views sees them",
+                                          truth_views)},
+            {"samples_per_surface", samples_per_surface},
+            {"fscore_threshold_um", fscore_threshold_um},
+            {"region_of_interest_scene_units",
+             {{"lo", {region.lo.x(), region.lo.y(), region.lo.z()}},
+              {"hi", {region.hi.x(), region.hi.y(), region.hi.z()}}}},
+            {"E_BSE_angles", 600}}},
+          {"E_BSE", OptionalJson(e_bse)},
+          {"S_shadow", OptionalJson(s_shadow)},
+          {"summary", BriefReport()}};
+}
+
+void WriteMetrics(const EvaluationSummary& summary, const fs::path& path) {
+  WriteTextAtomically(path, summary.ToJson().dump(2) + "\n");
+}
+
+EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& truth_root,
+                                 const EvaluationOptions& args) {
+  args.Check();
+  const ResultFolder result = ResultFolder::Open(result_path);
   const Dataset dataset = ReadDataset(truth_root);
   if (!dataset.manifest.truth)
     ThrowFileError(truth_root / "scene.yaml", "names no truth folder (not a simulated dataset)");
   const fs::path truth = truth_root / *dataset.manifest.truth;
-  std::string made_from;
-  if (const auto recorded = ReadDatasetRecord(result, &made_from)) {
-    const std::vector<std::string> differences =
-        recorded->Differences(DatasetFingerprint::Of(dataset), "the result's", "the truth's");
-    // Aligned, a result of another dataset of the same acquisition (imported from its files)
-    // is scored against this one's truth.
-    if (!differences.empty() && !args.align)
-      ThrowFileError(result, "was made from " + made_from + ", not from " + truth_root.string() +
-                                 ": " + differences.front() +
-                                 " (score a result against the dataset it was made from)");
-  } else {
-    spdlog::warn(
-        "{} records no dataset (made before semfield wrote dataset.json): the truth "
-        "is taken to belong to it",
-        result.string());
-  }
+  const std::vector<std::string> differences =
+      DatasetFingerprint::Of(result.dataset())
+          .Differences(DatasetFingerprint::Of(dataset), "the result's", "the truth's");
+  // Aligned, a result of another dataset of the same acquisition (imported from its files)
+  // is scored against this one's truth.
+  if (!differences.empty() && !args.align)
+    ThrowFileError(result_path, "was made from " + result.dataset().root.string() + ", not from " +
+                                    truth_root.string() + ": " + differences.front() +
+                                    " (score a result against the dataset it was made from)");
   const double um = dataset.manifest.um_per_unit.value_or(1.0);
   // What some view sees is what a reconstruction can recover: the truth counts only where a
   // view's ray reaches it, so that the substrate under the specimen and faces hidden in the
@@ -113,98 +174,63 @@ nlohmann::json EvaluateResult(const fs::path& result, const fs::path& truth_root
   // occludes (truth/visible_mesh.ply keeps the substrate's large triangles whole).
   const fs::path truth_mesh_path = truth / "mesh.ply";
   const TriangleMesh truth_mesh = ReadMesh(truth_mesh_path);
-  TriangleMesh reconstruction = ReadMesh(result / args.mesh);
+  TriangleMesh reconstruction = ReadMesh(result.path() / args.mesh);
   SurfaceMetricOptions options = args.surface;
   for (const View& view : dataset.views) options.truth_views.push_back(view.camera);
   options.fscore_threshold /= um;  // the option is in µm, the meshes in scene units
   if (args.region_um) options.region = SceneBox{args.region_um->lo / um, args.region_um->hi / um};
-  nlohmann::json alignment_json;
+  EvaluationSummary summary;
   if (args.align) {
     RigidTransform from_cameras;
     const Alignment alignment =
-        AlignToTruth(result, made_from, dataset, truth_mesh,
+        AlignToTruth(result.dataset(), dataset, truth_mesh,
                      options.region ? *options.region : RegionOfInterest(truth_mesh),
                      reconstruction, from_cameras);
-    const RigidTransform& T = alignment.transform;
-    nlohmann::json cameras_json;
-    cameras_json["angle_deg"] = from_cameras.AngleDeg();
-    cameras_json["translation_um"] = {from_cameras.translation.x() * um,
-                                      from_cameras.translation.y() * um,
-                                      from_cameras.translation.z() * um};
-    alignment_json = {
-        {"from_cameras", cameras_json},
-        {"rotation", {T.rotation.row(0), T.rotation.row(1), T.rotation.row(2)}},
-        {"translation_um",
-         {T.translation.x() * um, T.translation.y() * um, T.translation.z() * um}},
-        {"angle_deg", T.AngleDeg()},
-        {"point_to_plane_rms_um",
-         {{"before", alignment.rms_before * um}, {"after", alignment.rms_after * um}}},
-        {"iterations", alignment.iterations}};
+    RigidTransform T = alignment.transform;
+    T.translation *= um;
+    from_cameras.translation *= um;
+    summary.alignment = {.from_cameras = from_cameras,
+                         .transform = T,
+                         .rms_before_um = alignment.rms_before * um,
+                         .rms_after_um = alignment.rms_after * um,
+                         .iterations = alignment.iterations};
     spdlog::info(
         "aligned to the truth: {:.3f}° and ({:.3f}, {:.3f}, {:.3f}) µm; point-to-plane "
         "rms {:.4f} → {:.4f} µm in {} iterations",
-        T.AngleDeg(), T.translation.x() * um, T.translation.y() * um, T.translation.z() * um,
+        T.AngleDeg(), T.translation.x(), T.translation.y(), T.translation.z(),
         alignment.rms_before * um, alignment.rms_after * um, alignment.iterations);
   }
-  const SurfaceMetrics surface = CompareSurfaces(reconstruction, truth_mesh, options);
-  auto in_um = [&](SurfaceMetrics m) {
-    m.chamfer *= um, m.accuracy *= um, m.completeness *= um;
-    return m;
-  };
-  nlohmann::json out = {
-      {"reconstruction", SurfaceJson(in_um(surface))},
-      {"alignment", alignment_json},
-      {"definitions",
-       {{"units", "µm"},
-        {"truth_mesh", truth_mesh_path.string()},
-        {"truth_samples", fmt::format("area-uniform on the truth mesh, kept where one of the "
-                                      "dataset's {} views sees them",
-                                      options.truth_views.size())},
-        {"samples_per_surface", options.samples},
-        {"fscore_threshold_um", args.surface.fscore_threshold},
-        {"region_of_interest_scene_units",
-         {{"lo", {surface.region.lo.x(), surface.region.lo.y(), surface.region.lo.z()}},
-          {"hi", {surface.region.hi.x(), surface.region.hi.y(), surface.region.hi.z()}}}},
-        {"E_BSE_angles", 600}}}};
-  std::string summary =
-      fmt::format("Chamfer {:.4f} µm, normal error {:.2f}° (median {:.2f}°), F-score {:.3f}",
-                  surface.chamfer * um, surface.normal_error_mean_deg,
-                  surface.normal_error_median_deg, surface.fscore);
+  SurfaceMetrics surface = CompareSurfaces(reconstruction, truth_mesh, options);
+  summary.region = surface.region;
+  surface.chamfer *= um, surface.accuracy *= um, surface.completeness *= um;
+  summary.reconstruction = surface;
+  summary.truth_mesh = truth_mesh_path;
+  summary.truth_views = static_cast<int>(options.truth_views.size());
+  summary.samples_per_surface = options.samples;
+  summary.fscore_threshold_um = args.surface.fscore_threshold;
   // A result without a learned detector model or shadow maps (a baseline of SPEC §11, a
-  // reconstruction run without view maps) has no E_BSE or S_shadow: null, "n/a" in the summary.
-  if (fs::exists(result / "bse_parameters.json")) {
+  // reconstruction run without view maps) has no E_BSE or S_shadow.
+  if (fs::exists(result.bse_parameters())) {
     const BseForwardModel model(dataset.manifest.segment_azimuths_deg);
-    const double e = BseModelError(model, ReadBseParameters(truth / "bse_parameters.json"),
-                                   ReadBseParameters(result / "bse_parameters.json"));
-    out["E_BSE"] = e;
-    summary += fmt::format(", E_BSE {:.4f}", e);
-  } else {
-    out["E_BSE"] = nullptr;
-    summary += ", E_BSE n/a";
+    summary.e_bse = BseModelError(model, ReadBseParameters(truth / "bse_parameters.json"),
+                                  ReadBseParameters(result.bse_parameters()));
   }
   const auto first_bse_view = std::find_if(dataset.views.begin(), dataset.views.end(),
                                            [](const View& v) { return v.HasBse(); });
   if (first_bse_view != dataset.views.end() &&
-      fs::exists(result / "views" / (ViewFileStem(first_bse_view->index) + ".npz"))) {
+      fs::exists(result.view_maps(first_bse_view->index))) {
     std::vector<std::vector<FloatImage>> true_maps, estimated;
     for (const View& view : dataset.views) {
       if (!view.HasBse()) continue;
-      const std::string name = ViewFileStem(view.index) + ".npz";
-      true_maps.push_back(ShadowMaps(truth / name));
-      estimated.push_back(ShadowMaps(result / "views" / name));
+      true_maps.push_back(ShadowMaps(truth / (ViewFileStem(view.index) + ".npz")));
+      estimated.push_back(ShadowMaps(result.view_maps(view.index)));
       if (estimated.back().front().rows() != true_maps.back().front().rows())
-        ThrowFileError(result / "views" / name,
+        ThrowFileError(result.view_maps(view.index),
                        "view maps are not at full resolution (output.view_map_stride must be 1)");
     }
-    const double s = ShadowScore(true_maps, estimated);
-    out["S_shadow"] = s;
-    summary += fmt::format(", S_shadow {:.2f}", s);
-  } else {
-    out["S_shadow"] = nullptr;
-    summary += ", S_shadow n/a";
+    summary.s_shadow = ShadowScore(true_maps, estimated);
   }
-  out["summary"] = summary;
-  return out;
+  return summary;
 }
 
 }  // namespace semfield

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "semfield/core/scene_box.h"
+#include "semfield/eval/rigid_alignment.h"
 #include "semfield/eval/surface_metrics.h"
 
 namespace semfield {
@@ -22,15 +23,42 @@ struct EvaluationOptions {
   // from the simulated TIFFs): by the two datasets' cameras of the same views, then ICP.
   bool align = false;
   SurfaceMetricOptions surface;  // fscore_threshold in µm
+
+  void Check() const;  // InputError naming the setting (mesh, region, samples, ...)
 };
 
-// The metrics document: "reconstruction" (Chamfer, accuracy, completeness in µm, precision,
-// recall, F-score, normal errors), "E_BSE" and "S_shadow" (null without a detector model or
-// full-size view maps), "alignment", "definitions" and a one-line "summary". InputError
-// naming the file: a truth dataset that is not simulated, a result made from another
-// dataset (unless aligned), missing or corrupt files.
-nlohmann::json EvaluateResult(const std::filesystem::path& result,
-                              const std::filesystem::path& truth_dataset,
-                              const EvaluationOptions& options = {});
+// What the evaluation found, in µm; ToJson() is metrics.json.
+struct EvaluationSummary {
+  SurfaceMetrics reconstruction;  // Chamfer, accuracy, completeness in µm
+  std::optional<double> e_bse;    // without a learned detector model: none
+  std::optional<double> s_shadow;  // without full-size view maps: none
+  struct AlignmentReport {
+    RigidTransform from_cameras;  // translation in µm
+    RigidTransform transform;     // translation in µm
+    double rms_before_um = 0, rms_after_um = 0;
+    int iterations = 0;
+  };
+  std::optional<AlignmentReport> alignment;
+  // What was measured how: the truth mesh, its samples, the threshold and region.
+  std::filesystem::path truth_mesh;
+  int truth_views = 0;
+  int samples_per_surface = 0;
+  double fscore_threshold_um = 0;
+  SceneBox region;  // scene units
+
+  std::string BriefReport() const;  // one line: Chamfer, normal error, F-score, E_BSE, S_shadow
+  nlohmann::json ToJson() const;    // "reconstruction", "E_BSE", "S_shadow", "alignment",
+                                    // "definitions", "summary"
+};
+
+// InputError naming the file: a result ResultFolder::Open refuses, a truth dataset that is
+// not simulated, a result made from another dataset (unless aligned), missing or corrupt
+// files.
+// metrics.json (EvaluationSummary::ToJson), written atomically.
+void WriteMetrics(const EvaluationSummary& summary, const std::filesystem::path& path);
+
+EvaluationSummary EvaluateResult(const std::filesystem::path& result,
+                                 const std::filesystem::path& truth_dataset,
+                                 const EvaluationOptions& options = {});
 
 }  // namespace semfield

@@ -1,7 +1,6 @@
 #include "semfield/pipeline/reconstruct.h"
 
 #include <algorithm>
-#include <chrono>
 #include <future>
 #include <optional>
 
@@ -10,9 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "semfield/core/error.h"
+#include "semfield/core/stopwatch.h"
 #include "semfield/geometry/ray_caster.h"
-#include "semfield/io/atomic_file.h"
-#include "semfield/io/dataset_fingerprint.h"
 #include "semfield/io/output_folder.h"
 #include "semfield/mesh/mesh_ops.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
@@ -23,86 +21,15 @@ namespace semfield {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// A run's checkpoints, one complete unit at a time: a new one is written into
-// checkpoint.partial and renamed to checkpoint; the one before waits as checkpoint.previous
-// until then. A process killed at any moment leaves at least one complete checkpoint once
-// the first is written.
-constexpr char kCheckpoint[] = "checkpoint";
-constexpr char kPartial[] = "checkpoint.partial";
-constexpr char kPrevious[] = "checkpoint.previous";
-
-void SaveCheckpoint(const Trainer& trainer, const fs::path& output) {
-  const fs::path current = output / kCheckpoint, partial = output / kPartial,
-                 previous = output / kPrevious;
-  fs::remove_all(partial);
-  trainer.SaveCheckpoint(partial);
-  if (fs::exists(current)) {
-    fs::remove_all(previous);
-    fs::rename(current, previous);
-  }
-  fs::rename(partial, current);
-  fs::remove_all(previous);
-}
-
-// The folder's complete checkpoints, newest first.
-std::vector<fs::path> CheckpointsNewestFirst(const fs::path& output) {
-  std::vector<std::pair<int, fs::path>> found;
-  for (const char* name : {kCheckpoint, kPartial, kPrevious})
-    if (const auto step = Trainer::CheckpointStep(output / name))
-      found.emplace_back(*step, output / name);
-  std::stable_sort(found.begin(), found.end(),
-                   [](const auto& a, const auto& b) { return a.first > b.first; });
-  std::vector<fs::path> paths;
-  for (const auto& [step, path] : found) paths.push_back(path);
-  return paths;
-}
 
 bool StopRequested(ReconstructionObserver* observer) {
   return observer && observer->StopRequested();
 }
 
 // Training until done or stopped; checkpoints on the way and at the end.
-// run.json: how the finished run went, for the report and for scripts.
-void WriteRunRecord(const ReconstructionSummary& s, const fs::path& path) {
-  const nlohmann::json j = {
-      {"steps", s.end_step},
-      {"start_step", s.start_step},
-      {"resumed_from",
-       s.resumed_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.resumed_from.string())},
-      {"samples", s.samples},
-      {"samples_per_second", s.training_seconds > 0 ? s.samples / s.training_seconds : 0.0},
-      {"seconds",
-       {{"setup", s.setup_seconds},
-        {"training", s.training_seconds},
-        {"training_phases",
-         {{"occupancy", s.training_phases.occupancy},
-          {"rays", s.training_phases.rays},
-          {"march", s.training_phases.march},
-          {"field", s.training_phases.field},
-          {"losses", s.training_phases.losses},
-          {"field_backward", s.training_phases.field_backward},
-          {"optimiser", s.training_phases.optimiser}}},
-        {"extraction", s.extraction_seconds},
-        {"view_maps", s.view_map_seconds},
-        {"total", s.seconds}}},
-      {"final_loss", s.last_step.loss},
-      {"mesh",
-       {{"triangles", s.triangles},
-        {"triangles_extracted", s.triangles_extracted},
-        {"components_kept", s.components_kept},
-        {"components", s.components}}}};
-  WriteTextAtomically(path, j.dump(2) + "\n");
-}
-
-void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::path& output,
+void Train(const ReconstructionOptions& options, Trainer& trainer, const ResultFolder& output,
            LossHistory& history, ReconstructionObserver* observer, ReconstructionSummary& summary) {
-  const auto start = Clock::now();
+  const Stopwatch start;
   const int total = options.training.steps;
   while (!trainer.Done()) {
     const StepStats s = trainer.Step();
@@ -113,7 +40,7 @@ void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::pat
     const int done = trainer.step() - summary.start_step;
     if (trainer.step() % options.log_every == 0 || trainer.Done()) {
       history.Flush();
-      const double elapsed = SecondsSince(start);
+      const double elapsed = start.Seconds();
       if (observer)
         observer->OnProgress({.step = trainer.step(),
                               .total_steps = total,
@@ -124,7 +51,7 @@ void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::pat
     }
     const bool stop = StopRequested(observer);
     if (stop || (options.checkpoint_every > 0 && trainer.step() % options.checkpoint_every == 0))
-      SaveCheckpoint(trainer, output);
+      output.SaveCheckpoint(trainer);
     if (stop) {
       history.Flush();
       summary.termination = ReconstructionSummary::Termination::kStopped;
@@ -132,7 +59,7 @@ void Train(const ReconstructionOptions& options, Trainer& trainer, const fs::pat
     }
   }
   summary.end_step = trainer.step();
-  summary.training_seconds = SecondsSince(start);
+  summary.training_seconds = start.Seconds();
 }
 
 // The zero level set inside `box` (training coordinates; the training box by default), in
@@ -175,7 +102,7 @@ SceneBox TrainingRegion(const TrainingScene& scene, const std::optional<SceneBox
 // Every view's maps, each compressed and written while the next one renders. `surface`: the
 // extracted mesh in training coordinates. False if stopped after a view.
 bool WriteAllViewMaps(const ReconstructionOptions& options, const Trainer& trainer,
-                      const RayCaster& surface, const fs::path& folder,
+                      const RayCaster& surface, const ResultFolder& result,
                       ReconstructionObserver* observer) {
   const Model& model = trainer.model();
   const ViewMapOptions map_options{.stride = options.view_map_stride,
@@ -187,7 +114,7 @@ bool WriteAllViewMaps(const ReconstructionOptions& options, const Trainer& train
     ViewMaps maps = model.RenderViewMaps(static_cast<int>(v), map_options, &surface);
     if (writing.valid()) writing.get();
     writing = std::async(std::launch::async,
-                         [&folder, maps = std::move(maps)] { WriteViewMaps(maps, folder); });
+                         [&result, maps = std::move(maps)] { WriteViewMaps(maps, result); });
     spdlog::info("view maps {}/{}", v + 1, views);
     if (v + 1 < views && StopRequested(observer)) {
       writing.get();
@@ -199,33 +126,27 @@ bool WriteAllViewMaps(const ReconstructionOptions& options, const Trainer& train
 }
 
 // Readies the locked folder for the run (docs/reliability.md).
-void PrepareOutputFolder(const ReconstructionOptions& options, OutputFolder& folder) {
-  // metrics.json: `semfield eval`'s score of this folder, stale after a new run.
-  const std::vector<std::string> outputs = {
-      "config.yaml", "loss_history.csv", kCheckpoint, kPartial, kPrevious, "mesh.ply", "mesh.obj",
-      "mesh_um.ply", "mesh_um.obj", "mesh_um.stl", "bse_parameters.json", "bse_curves.csv", "views",
-      "metrics.json", "dataset.json", "run.json",
-      // WriteReport's, after a finished run:
-      "report"};
+void PrepareOutputFolder(const ReconstructionOptions& options, const ResultFolder& result,
+                         OutputFolder& folder) {
+  const std::vector<std::string> outputs = ResultFolder::ReconstructionOutputs();
   if (options.resume) {
     folder.Record(outputs);
     return;
   }
-  for (const char* name : {kCheckpoint, kPartial, kPrevious})
-    if (!options.overwrite && fs::exists(folder.path() / name))
-      ThrowFileError(folder.path(),
-                     "holds the checkpoint of an earlier run: continue it with --resume, or "
-                     "start afresh with --overwrite (which removes that run's outputs)");
+  if (!options.overwrite && result.HasCheckpoint())
+    ThrowFileError(folder.path(),
+                   "holds the checkpoint of an earlier run: continue it with resume, or start "
+                   "afresh with overwrite (which removes that run's outputs)");
   folder.StartFresh(outputs, options.overwrite);
 }
 
 // The newest checkpoint that loads; older ones when a newer one is damaged, saying so.
 fs::path ResumeNewest(const Dataset& dataset, const ReconstructionOptions& options,
-                      const fs::path& output, std::unique_ptr<Model>& model,
+                      const ResultFolder& output, std::unique_ptr<Model>& model,
                       std::unique_ptr<Trainer>& trainer) {
-  const std::vector<fs::path> candidates = CheckpointsNewestFirst(output);
+  const std::vector<fs::path> candidates = output.CheckpointsNewestFirst();
   if (candidates.empty())
-    ThrowFileError(output / kCheckpoint, "no complete checkpoint to resume from");
+    ThrowFileError(output.path(), "holds no complete checkpoint to resume from");
   std::string failures;
   for (const fs::path& candidate : candidates) {
     try {
@@ -253,12 +174,13 @@ void ReconstructionOptions::Check() const {
     ThrowSettingError("train.", "log_every", "must be in [1, 10000000]");
   if (view_map_stride < 0 || view_map_stride > 1024)
     ThrowSettingError("output.", "view_map_stride", "must be in [0, 1024]");
-  if (resume && overwrite) throw InputError("--resume and --overwrite exclude each other");
+  if (resume && overwrite)
+    throw InputError("resume and overwrite exclude each other (continue the run, or start afresh)");
 }
 
 std::string ReconstructionSummary::BriefReport() const {
   if (termination == Termination::kStopped)
-    return fmt::format("stopped at step {} of {} ({}); continue with --resume", end_step,
+    return fmt::format("stopped at step {} of {} ({})", end_step,
                        total_steps,
                        stopped_in == Phase::kTraining     ? "checkpoint saved"
                        : stopped_in == Phase::kExtraction ? "after the extraction"
@@ -285,29 +207,31 @@ MemoryEstimate EstimateReconstructionMemory(const ReconstructionOptions& options
 
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Dataset& dataset,
                                   const fs::path& output, ReconstructionObserver* observer) {
-  const auto start = Clock::now();
+  const Stopwatch start;
   options.Check();
   const MemoryEstimate memory = EstimateReconstructionMemory(options, dataset);
   const std::int64_t available = AvailableMemoryBytes();
   memory.CheckFits(available, "this reconstruction");
   spdlog::info("memory: an estimated {} at most, {} available", GiB(memory.TotalBytes()),
                GiB(static_cast<double>(available)));
+  const ResultFolder result(output);
   OutputFolder folder(output, "reconstruct");
-  PrepareOutputFolder(options, folder);
+  PrepareOutputFolder(options, result, folder);
   auto model = std::make_unique<Model>(dataset, options.training);
   auto trainer = std::make_unique<Trainer>(*model, options.training);
   ReconstructionSummary summary;
   if (options.resume) {
-    summary.resumed_from = ResumeNewest(dataset, options, output, model, trainer);
+    summary.resumed_from = ResumeNewest(dataset, options, result, model, trainer);
     spdlog::info("resumed from {} at step {}", summary.resumed_from.string(), trainer->step());
   }
-  if (!options.settings_record.empty())
-    WriteTextAtomically(output / "config.yaml", options.settings_record);
-  WriteDatasetRecord(dataset, output);
+  ReconstructionOptions recorded = options;  // with the loss weights the run resolved
+  recorded.training.weights = options.training.WeightsFor(dataset.manifest.specimen);
+  result.WriteSettings(recorded);
+  result.WriteDatasetRecord(dataset);
   summary.start_step = trainer->step();
   summary.end_step = trainer->step();
   summary.total_steps = options.training.steps;
-  LossHistory history(output / "loss_history.csv", trainer->step());
+  LossHistory history(result.loss_history(), trainer->step());
   const TrainingScene& scene = model->scene();
   spdlog::info(
       "{} views of {}x{} px, {} segments; scene box [{:.4g} {:.4g} {:.4g}]–[{:.4g} {:.4g} {:.4g}]; "
@@ -331,16 +255,16 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
   auto stopped = [&](ReconstructionSummary::Phase phase) {
     summary.termination = ReconstructionSummary::Termination::kStopped;
     summary.stopped_in = phase;
-    summary.seconds = SecondsSince(start);
+    summary.seconds = start.Seconds();
     return summary;
   };
-  summary.setup_seconds = SecondsSince(start);
-  Train(options, *trainer, output, history, observer, summary);
+  summary.setup_seconds = start.Seconds();
+  Train(options, *trainer, result, history, observer, summary);
   if (summary.termination == ReconstructionSummary::Termination::kStopped)
     return stopped(ReconstructionSummary::Phase::kTraining);
-  SaveCheckpoint(*trainer, output);
+  result.SaveCheckpoint(*trainer);
 
-  const auto extraction_start = Clock::now();
+  const Stopwatch extraction_start;
   TriangleMesh mesh = ExtractMesh(options, *model, summary);
   if (StopRequested(observer)) return stopped(ReconstructionSummary::Phase::kExtraction);
   // The view maps at full image size are cast against the surface (training coordinates).
@@ -352,27 +276,28 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
                mesh.triangles.size(), summary.extraction.fine_points,
                summary.extraction.dense_points,
                100.0 * summary.extraction.fine_points / summary.extraction.dense_points);
-  WriteBseOutputs(*model, output);
-  summary.extraction_seconds = SecondsSince(extraction_start);
-  const auto maps_start = Clock::now();
-  if (surface && !WriteAllViewMaps(options, *trainer, *surface, output / "views", observer))
+  WriteBseOutputs(*model, result);
+  summary.extraction_seconds = extraction_start.Seconds();
+  const Stopwatch maps_start;
+  if (surface && !WriteAllViewMaps(options, *trainer, *surface, result, observer))
     return stopped(ReconstructionSummary::Phase::kViewMaps);
-  summary.view_map_seconds = SecondsSince(maps_start);
-  summary.seconds = SecondsSince(start);
-  WriteRunRecord(summary, output / "run.json");
+  summary.view_map_seconds = maps_start.Seconds();
+  summary.seconds = start.Seconds();
+  result.WriteRunRecord(summary);
   spdlog::info("wrote {}", output.string());
   return summary;
 }
 
-TriangleMesh ExtractFromCheckpoint(const ReconstructionOptions& options, const Dataset& dataset,
-                                   const fs::path& output, const std::optional<SceneBox>& region,
+TriangleMesh ExtractFromCheckpoint(const ResultFolder& result, const ReconstructionOptions& options,
+                                   const std::optional<SceneBox>& region,
                                    ReconstructionSummary* summary) {
   options.Check();
   EstimateExtractionMemory(options.extract, "extract.")
       .CheckFits(AvailableMemoryBytes(), "this extraction");
+  const Dataset& dataset = result.dataset();
   auto model = std::make_unique<Model>(dataset, options.training);
   auto trainer = std::make_unique<Trainer>(*model, options.training);
-  const fs::path checkpoint = ResumeNewest(dataset, options, output, model, trainer);
+  const fs::path checkpoint = ResumeNewest(dataset, options, result, model, trainer);
   spdlog::info("the field of {} at step {}", checkpoint.string(), trainer->step());
   const TrainingScene& scene = model->scene();
   SceneBox box = TrainingRegion(scene, region);
@@ -386,30 +311,26 @@ TriangleMesh ExtractFromCheckpoint(const ReconstructionOptions& options, const D
 }
 
 std::unique_ptr<TrainedModel> TrainedModel::Load(const fs::path& output) {
-  std::string made_from;
-  const std::optional<DatasetFingerprint> recorded = ReadDatasetRecord(output, &made_from);
-  if (!recorded)
-    ThrowFileError(output / "dataset.json",
-                   "not found: not the output folder of semfield reconstruct");
-  std::unique_ptr<TrainedModel> t(new TrainedModel);
-  t->dataset_ = std::make_unique<Dataset>(ReadDataset(made_from));
-  const std::vector<std::string> differences = recorded->Differences(
-      DatasetFingerprint::Of(*t->dataset_), "the result's", made_from + "'s now");
-  if (!differences.empty())
-    ThrowFileError(
-        output, "was made from " + made_from + ", which has changed since: " + differences.front());
-  if (!fs::exists(output / "config.yaml"))
-    ThrowFileError(output / "config.yaml", "not found: the run's settings are needed");
-  t->options_ = ReconstructionSettings(*t->dataset_, (output / "config.yaml").string(), {});
-  t->model_ = std::make_unique<Model>(*t->dataset_, t->options_.training);
-  t->trainer_ = std::make_unique<Trainer>(*t->model_, t->options_.training);
-  ResumeNewest(*t->dataset_, t->options_, output, t->model_, t->trainer_);
-  return t;
+  std::unique_ptr<TrainedModel> t(new TrainedModel(ResultFolder::Open(output)));
+  t->options_ = t->result_.ReadSettings();
+  t->model_ = std::make_unique<Model>(t->dataset(), t->options_.training);
+  // The newest checkpoint that loads; older ones when a newer one is damaged.
+  const std::vector<fs::path> candidates = t->result_.CheckpointsNewestFirst();
+  if (candidates.empty()) ThrowFileError(output, "holds no complete checkpoint of a trained model");
+  std::string failures;
+  for (const fs::path& candidate : candidates) {
+    try {
+      t->step_ = LoadTrainedModel(candidate, t->options_.training, *t->model_);
+      return t;
+    } catch (const InputError& e) {
+      failures += std::string(failures.empty() ? "" : "; ") + e.what();
+      t->model_ = std::make_unique<Model>(t->dataset(), t->options_.training);
+    }
+  }
+  throw InputError("cannot load the trained model: " + failures);
 }
 
 TrainedModel::~TrainedModel() = default;
-
-int TrainedModel::step() const { return trainer_->step(); }
 
 void TrainedModel::EvaluateSdf(
     const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& points,
@@ -422,13 +343,9 @@ void TrainedModel::EvaluateSdf(
     const Eigen::Vector3d p = frame.ToTraining(points.row(i).transpose());
     for (int k = 0; k < 3; ++k) x[3 * i + k] = static_cast<float>(p[k]);
   }
-  {
-    const std::lock_guard lock(field_mutex_);
-    if (gradients)
-      model_->field().ForwardWithGradient(x.data(), n, f.data(), g.data());
-    else
-      model_->field().Forward(x.data(), n, f.data());
-  }
+  FieldScratch scratch;
+  model_->field().ForwardWithGradient(x.data(), n, f.data(), gradients ? g.data() : nullptr,
+                                      scratch);
   // f is a distance in training units; its gradient is unitless under the uniform scaling.
   if (values) {
     values->resize(n);
@@ -442,21 +359,20 @@ void TrainedModel::EvaluateSdf(
 }
 
 ViewMaps TrainedModel::RenderView(int view, int stride) const {
-  // Named as the files number views (1-based), as the CLI's --view.
-  if (view < 0 || view >= static_cast<int>(dataset_->views.size()))
-    ThrowSettingError("view", fmt::format("{} is not a view of the dataset (1…{})", view + 1,
-                                          dataset_->views.size()));
+  if (view < 1 || view > static_cast<int>(dataset().views.size()))
+    ThrowSettingError("view", fmt::format("{} is not a view of the dataset (1…{})", view,
+                                          dataset().views.size()));
   if (stride < 1) ThrowSettingError("stride", "must be at least 1");
-  const std::lock_guard lock(field_mutex_);
-  if (!surface_) {
+  std::call_once(surface_once_, [this] {
     ReconstructionSummary summary;
     surface_ =
         std::make_unique<RayCaster>(semfield::ExtractMesh(options_, *model_, summary), false);
-  }
-  const ViewMapOptions map_options{.stride = stride,
-                                   .shadow_mask = options_.training.shadow_mask,
-                                   .shadow_alpha = trainer_->weights().shadow_alpha};
-  return model_->RenderViewMaps(view, map_options, surface_.get());
+  });
+  const ViewMapOptions map_options{
+      .stride = stride,
+      .shadow_mask = options_.training.shadow_mask,
+      .shadow_alpha = options_.training.WeightsFor(dataset().manifest.specimen).shadow_alpha};
+  return model_->RenderViewMaps(view - 1, map_options, surface_.get());
 }
 
 TriangleMesh TrainedModel::ExtractMesh(int resolution,
@@ -467,17 +383,9 @@ TriangleMesh TrainedModel::ExtractMesh(int resolution,
   const TrainingScene& scene = model_->scene();
   SceneBox box = TrainingRegion(scene, region);
   ReconstructionSummary summary;
-  TriangleMesh mesh;
-  {
-    const std::lock_guard lock(field_mutex_);
-    mesh = semfield::ExtractMesh(options, *model_, summary, &box);
-  }
+  TriangleMesh mesh = semfield::ExtractMesh(options, *model_, summary, &box);
   TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
   return mesh;
-}
-
-bool HasResumableCheckpoint(const fs::path& output) {
-  return !CheckpointsNewestFirst(output).empty();
 }
 
 }  // namespace semfield

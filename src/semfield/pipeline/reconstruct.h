@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
-#include <mutex>
+#include <mutex>  // std::once_flag
 #include <optional>
 #include <string>
 
@@ -15,6 +15,7 @@
 #include "semfield/geometry/ray_caster.h"
 #include "semfield/io/dataset.h"
 #include "semfield/mesh/extract.h"
+#include "semfield/pipeline/result_folder.h"
 #include "semfield/train/model.h"
 #include "semfield/train/trainer.h"
 #include "semfield/train/training_options.h"
@@ -35,12 +36,10 @@ struct ReconstructionOptions {
   bool drop_unseen = true;
   // The output folder (docs/reliability.md): a fresh run refuses a folder that holds a
   // checkpoint; `resume` continues from its newest complete checkpoint (same settings);
-  // `overwrite` first removes every output an earlier run recorded there.
+  // `overwrite` first removes every output an earlier run recorded there. Neither is a
+  // setting of the result: config.yaml records every other field (settings.h).
   bool resume = false;
   bool overwrite = false;
-  // Written as config.yaml once the folder is locked and a resume has loaded: the settings as
-  // the caller states them (the CLI: every key with its value, as YAML); empty: none.
-  std::string settings_record;
 
   void Check() const;  // InputError naming the setting by its key (train.steps, extract.band, ...)
 };
@@ -96,60 +95,59 @@ struct ReconstructionSummary {
 };
 
 // The dataset and the options are checked first (InputError naming the file or setting).
+// config.yaml records the options once the folder is locked and a resume has loaded.
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Dataset& dataset,
                                   const std::filesystem::path& output,
                                   ReconstructionObserver* observer = nullptr);
 
-// The surface of the newest complete checkpoint in `output` again, without training: at
-// another extract.resolution, or only inside `region` (scene units), components no view
-// sees dropped as `drop_unseen` says. `options` and `dataset` must be those the checkpoint
-// was trained with (InputError naming what differs). In scene units.
-TriangleMesh ExtractFromCheckpoint(const ReconstructionOptions& options, const Dataset& dataset,
-                                   const std::filesystem::path& output,
+// The surface of the newest complete checkpoint of an opened result again, without training:
+// at another extract.resolution, or only inside `region` (scene units), components no view
+// sees dropped as `drop_unseen` says. `options` are the result's settings
+// (ResultFolder::ReadSettings) with the extraction's changed; InputError naming what differs
+// from the checkpoint's. In scene units.
+TriangleMesh ExtractFromCheckpoint(const ResultFolder& result, const ReconstructionOptions& options,
                                    const std::optional<SceneBox>& region = std::nullopt,
                                    ReconstructionSummary* summary = nullptr);
 
 // A result folder's trained model again, for looking into it (the Python package's
-// semfield.Model): the dataset the folder's dataset.json names (refused if it has changed),
-// the settings of its config.yaml, and the field, s and Φ of its newest complete checkpoint.
+// semfield.Model): the result opened (ResultFolder::Open: refused if its dataset has
+// changed), the settings of its config.yaml, and the field, s and Φ of its newest complete
+// checkpoint, without the optimiser's state. Its const methods may be called from several
+// threads at once (the Python package calls them from any thread, without the GIL): each
+// call evaluates the field with scratch buffers of its own.
 class TrainedModel {
  public:
-  // InputError naming the file for a folder without dataset.json, config.yaml or a complete
-  // checkpoint, or whose dataset differs from the one it was made from.
+  // InputError naming the file for a folder that ResultFolder::Open refuses, or without
+  // config.yaml or a complete checkpoint.
   static std::unique_ptr<TrainedModel> Load(const std::filesystem::path& output);
   ~TrainedModel();
 
-  const Dataset& dataset() const { return *dataset_; }
+  const Dataset& dataset() const { return result_.dataset(); }
   const ReconstructionOptions& options() const { return options_; }
   const Model& model() const { return *model_; }
-  int step() const;  // the checkpoint's
+  int step() const { return step_; }  // the checkpoint's
 
   // f and ∇f at points in scene units (rows of x, y, z), in scene units.
   void EvaluateSdf(const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& points,
                    Eigen::VectorXd* values,
                    Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>* gradients) const;
-  // A view's maps (0-based view; errors name it 1-based, as the files do) at every
-  // `stride`-th pixel, as the run writes them (Model::RenderViewMaps, cast onto or
-  // composited near the extracted surface), the surface extracted at the run's resolution on
-  // the first call.
+  // A view's maps (the 1-based view, as the files number them) at every `stride`-th pixel,
+  // as the run writes them (Model::RenderViewMaps, cast onto or composited near the
+  // extracted surface), the surface extracted at the run's resolution on the first call.
   ViewMaps RenderView(int view, int stride) const;
   // The zero level set at `resolution` (the run's own if 0), inside `region` (scene units)
   // if given, components no view sees dropped as the run did; scene units.
   TriangleMesh ExtractMesh(int resolution, const std::optional<SceneBox>& region) const;
 
  private:
-  TrainedModel() = default;
-  std::unique_ptr<Dataset> dataset_;
+  explicit TrainedModel(ResultFolder result) : result_(std::move(result)) {}
+  ResultFolder result_;
   ReconstructionOptions options_;
   std::unique_ptr<Model> model_;
-  std::unique_ptr<Trainer> trainer_;
-  mutable std::unique_ptr<RayCaster> surface_;  // training coordinates; RenderView's
-  // The field runs one call at a time (it keeps scratch buffers between calls), and the
-  // Python package calls these methods from any thread, without the GIL.
-  mutable std::mutex field_mutex_;
+  int step_ = 0;
+  // RenderView's surface (training coordinates), extracted once by the first call.
+  mutable std::once_flag surface_once_;
+  mutable std::unique_ptr<RayCaster> surface_;
 };
-
-// Whether `output` holds a complete checkpoint that `resume` could continue from.
-bool HasResumableCheckpoint(const std::filesystem::path& output);
 
 }  // namespace semfield

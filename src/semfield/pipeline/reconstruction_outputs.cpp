@@ -1,5 +1,6 @@
 #include "semfield/pipeline/reconstruction_outputs.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <numbers>
@@ -110,23 +111,51 @@ void LossHistory::Flush() {
   if (!out_) ThrowFileError(path_, "write failed");
 }
 
+std::vector<double> LossHistoryTable::Column(const std::string& name) const {
+  const auto it = std::find(columns.begin(), columns.end(), name);
+  if (it == columns.end()) return {};
+  const std::size_t k = it - columns.begin();
+  std::vector<double> out;
+  for (const auto& row : rows) out.push_back(k < row.size() ? row[k] : NAN);
+  return out;
+}
+
+LossHistoryTable ReadLossHistory(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) ThrowFileError(path, "cannot open");
+  LossHistoryTable table;
+  std::string line, cell;
+  std::getline(in, line);
+  for (std::istringstream header(line); std::getline(header, cell, ',');)
+    table.columns.push_back(cell);
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::vector<double>& row = table.rows.emplace_back();
+    for (std::istringstream cells(line); std::getline(cells, cell, ',');) {
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      row.push_back(end != cell.c_str() ? v : NAN);
+    }
+  }
+  return table;
+}
+
 void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
                  const fs::path& folder) {
-  std::vector<std::pair<fs::path, const TriangleMesh*>> files = {{folder / "mesh.ply", &mesh},
-                                                                 {folder / "mesh.obj", &mesh}};
+  std::vector<std::pair<fs::path, const TriangleMesh*>> files;
   TriangleMesh um;
   if (um_per_unit) {
     um = mesh;
     TransformVertices(um, *um_per_unit, Eigen::Vector3d::Zero());
-    for (const char* name : {"mesh_um.ply", "mesh_um.obj", "mesh_um.stl"})
-      files.emplace_back(folder / name, &um);
   }
+  for (const std::string& name : ResultFolder::MeshFiles(um_per_unit.has_value()))
+    files.emplace_back(folder / name, name.starts_with("mesh_um") ? &um : &mesh);
   // A file per thread: formatting the OBJs' numbers takes most of the time.
   ParallelForEach(static_cast<std::int64_t>(files.size()),
                   [&](std::int64_t i) { WriteMesh(files[i].first, *files[i].second); });
 }
 
-void WriteBseOutputs(const Model& model, const fs::path& folder) {
+void WriteBseOutputs(const Model& model, const ResultFolder& result) {
   const BseParameters p = model.bse_parameters();
   const BseForwardModel& bse = model.bse_model();
   nlohmann::json j = {{"c", p.c},
@@ -136,7 +165,7 @@ void WriteBseOutputs(const Model& model, const fs::path& folder) {
                       {"segment_azimuths_deg", nlohmann::json::array()}};
   for (int i = 0; i < bse.SegmentCount(); ++i)
     j["segment_azimuths_deg"].push_back(bse.AzimuthRad(i) * 180 / std::numbers::pi);
-  WriteTextAtomically(folder / "bse_parameters.json", j.dump(2) + "\n");
+  WriteTextAtomically(result.bse_parameters(), j.dump(2) + "\n");
   // F_i(θ, φ_i) for θ in [0°, 60°): the learned forward-model curves (SPEC §8).
   std::ostringstream csv;
   csv << "theta_deg";
@@ -148,7 +177,7 @@ void WriteBseOutputs(const Model& model, const fs::path& folder) {
       csv << "," << bse.Evaluate(p, i, deg * std::numbers::pi / 180, bse.AzimuthRad(i));
     csv << "\n";
   }
-  WriteTextAtomically(folder / "bse_curves.csv", csv.str());
+  WriteTextAtomically(result.bse_curves(), csv.str());
 }
 
 BseParameters ReadBseParameters(const fs::path& path, std::vector<double>* azimuths_deg) {
@@ -177,7 +206,8 @@ BseParameters ReadBseParameters(const fs::path& path, std::vector<double>* azimu
   }
 }
 
-void WriteViewMaps(const ViewMaps& maps, const fs::path& folder) {
+void WriteViewMaps(const ViewMaps& maps, const ResultFolder& result) {
+  const fs::path folder = result.views();
   const std::string stem = ViewFileStem(maps.index);
   const int K = static_cast<int>(maps.predicted.size());
   NpzArchive archive;
@@ -193,10 +223,10 @@ void WriteViewMaps(const ViewMaps& maps, const fs::path& folder) {
   archive["bse_predicted"] = Stack(predicted, false);
   archive["shadow_map"] = Stack(shadow, false);
   archive["shadow_mask"] = Stack(mask, false);
-  // Deflate leaves the rendered BSE, normal and shadow maps at 0.66–0.78 of their size for
-  // ≈ 0.7 s of CPU a full-size view, taken from the next view's rendering: stored, the 37
-  // views' maps take 20 % more disk and 12–17 % less time (bench/README.md "Issue 18").
-  WriteNpz(folder / (stem + ".npz"), archive, {"bse_predicted", "normal_map", "shadow_map"});
+  // Deflate shrinks the rendered BSE, normal and shadow maps little for the CPU it costs each
+  // full-size view, time taken from the next view's rendering: stored, the views' maps take a
+  // little more disk and less time (bench/README.md "Reconstruction").
+  WriteNpz(result.view_maps(maps.index), archive, {"bse_predicted", "normal_map", "shadow_map"});
 
   float lo = INFINITY, hi = -INFINITY;
   for (Eigen::Index i = 0; i < maps.z_depth.size(); ++i) {

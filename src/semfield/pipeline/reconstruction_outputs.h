@@ -5,9 +5,11 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "semfield/core/triangle_mesh.h"
+#include "semfield/pipeline/result_folder.h"
 #include "semfield/train/model.h"
 #include "semfield/train/trainer.h"
 
@@ -27,14 +29,24 @@ class LossHistory {
   std::ofstream out_;
 };
 
-// mesh.ply and mesh.obj in scene units; mesh_um.ply, mesh_um.obj and mesh_um.stl when µm
-// per scene unit is known (MeshLab, ParaView, CAD and printing tools).
+// loss_history.csv back, by column name (step, loss, depth, ..., s, bse_kept); a cell that is
+// no number is NaN. InputError naming the file when it cannot be opened.
+struct LossHistoryTable {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+
+  std::vector<double> Column(const std::string& name) const;  // empty if there is none
+};
+LossHistoryTable ReadLossHistory(const std::filesystem::path& path);
+
+// ResultFolder::MeshFiles: mesh.ply and mesh.obj in scene units; mesh_um.ply, mesh_um.obj and
+// mesh_um.stl when µm per scene unit is known (MeshLab, ParaView, CAD and printing tools).
 void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
                  const std::filesystem::path& folder);
 
 // bse_parameters.json (Φ̂ and the segment azimuths) and bse_curves.csv (F_i(θ, φ_i; Φ̂) for
 // θ = 0…59°).
-void WriteBseOutputs(const Model& model, const std::filesystem::path& folder);
+void WriteBseOutputs(const Model& model, const ResultFolder& result);
 
 // bse_parameters.json back; `azimuths_deg` (optional) receives its segment azimuths. Also
 // reads a simulated dataset's truth/bse_parameters.json (Φ̄), which has the same keys.
@@ -44,7 +56,7 @@ BseParameters ReadBseParameters(const std::filesystem::path& path,
                                 std::vector<double>* azimuths_deg = nullptr);
 
 // views/NNN.npz (the maps as arrays) and NNN_*.png (as pictures) of one view.
-void WriteViewMaps(const ViewMaps& maps, const std::filesystem::path& folder);
+void WriteViewMaps(const ViewMaps& maps, const ResultFolder& result);
 // A views/NNN.npz back (InputError naming the file for missing or misshapen arrays).
 ViewMaps ReadViewMaps(const std::filesystem::path& path, int index);
 

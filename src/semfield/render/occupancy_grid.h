@@ -22,9 +22,9 @@ struct OccupancyOptions {
   // Exponential moving average of the cell's alpha, per update. SPEC §5 (nerfacc) says 0.95;
   // a cell then takes ~120 visits to forget an alpha of 0.5, longer than our 3000 steps
   // (after step 256 a cell is visited every 2–4 updates), so the early, blurry field's cells
-  // stay occupied to the end: at step 3000 of the terrace, 62 % of the cells against 16 %
-  // for a fresh refresh. 0.8 forgets in ~28 visits and is more accurate in the same time
-  // (measured: bench/README.md "Reconstruction").
+  // stay occupied to the end, several times as many as a fresh refresh keeps. 0.8 forgets
+  // in ~28 visits and is more accurate in the same time (measured: bench/README.md
+  // "Reconstruction").
   double decay = 0.8;
   int update_interval = 16;  // training steps between updates
   // Updates before this training step visit every cell; later ones, as nerfacc's, a quarter

@@ -17,6 +17,7 @@
 #include "semfield/mesh/mesh_ops.h"
 #include "semfield/physics/bse_model.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
+#include "semfield/pipeline/result_folder.h"
 #include "semfield/pipeline/settings.h"
 #include "semfield/plot/line_chart.h"
 #include "semfield/plot/picture.h"
@@ -31,57 +32,6 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr double kDeg = std::numbers::pi / 180;
-
-// A numeric CSV with a header row (loss_history.csv); unparsable cells are NaN.
-struct CsvTable {
-  std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;
-
-  std::vector<double> Column(const std::string& name) const {
-    const auto it = std::find(columns.begin(), columns.end(), name);
-    if (it == columns.end()) return {};
-    const std::size_t k = it - columns.begin();
-    std::vector<double> out;
-    for (const auto& row : rows) out.push_back(k < row.size() ? row[k] : NAN);
-    return out;
-  }
-};
-
-CsvTable ReadCsv(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) ThrowFileError(path, "cannot open");
-  CsvTable table;
-  std::string line, cell;
-  std::getline(in, line);
-  for (std::istringstream header(line); std::getline(header, cell, ',');)
-    table.columns.push_back(cell);
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    std::vector<double>& row = table.rows.emplace_back();
-    for (std::istringstream cells(line); std::getline(cells, cell, ',');) {
-      char* end = nullptr;
-      const double v = std::strtod(cell.c_str(), &end);
-      row.push_back(end != cell.c_str() ? v : NAN);
-    }
-  }
-  return table;
-}
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-nlohmann::json ReadJsonOrNull(const fs::path& path) {
-  if (!fs::exists(path)) return nullptr;
-  try {
-    return nlohmann::json::parse(ReadText(path));
-  } catch (const nlohmann::json::exception& e) {
-    ThrowFileError(path, std::string("malformed: ") + e.what());
-  }
-}
 
 // An orthographic camera looking along `direction` at the middle of `bounds`, image up
 // along `up`, framing the box's corners with a margin; `pixel` > 0 fixes the pixel size.
@@ -190,10 +140,10 @@ double MapPixelUm(const Camera& camera, int stride, double um) {
 }
 
 // The run's output.view_map_stride (config.yaml), or the one its maps' size implies.
-int ViewMapStride(const fs::path& result, const Dataset& dataset, const ViewMaps& maps) {
-  if (fs::exists(result / "config.yaml")) {
+int ViewMapStride(const ResultFolder& result, const Dataset& dataset, const ViewMaps& maps) {
+  if (result.HasSettings()) {
     try {
-      return ReconstructionSettings(dataset, (result / "config.yaml").string(), {}).view_map_stride;
+      return ReconstructionSettings(dataset, result.settings().string(), {}).view_map_stride;
     } catch (const InputError&) {
       // A config of another version: infer it below.
     }
@@ -202,7 +152,7 @@ int ViewMapStride(const fs::path& result, const Dataset& dataset, const ViewMaps
     if ((dataset.Height() + s - 1) / s == maps.z_depth.rows() &&
         (dataset.Width() + s - 1) / s == maps.z_depth.cols())
       return s;
-  ThrowFileError(result / "views", "view maps of a size no stride gives");
+  ThrowFileError(result.views(), "view maps of a size no stride gives");
 }
 
 // One row per segment: observed (SPEC §2's blurred image), predicted, their difference,
@@ -306,7 +256,7 @@ RgbPicture BseModelCharts(const Dataset& dataset, const std::vector<const ViewMa
   return DrawPictureGrid(grid);
 }
 
-RgbPicture LossCharts(const CsvTable& history) {
+RgbPicture LossCharts(const LossHistoryTable& history) {
   const std::vector<double> step = history.Column("step");
   LineChart losses;
   losses.title = "losses (log10)";
@@ -367,29 +317,34 @@ nlohmann::json BseJson(const BseParameters& p) {
 
 }  // namespace
 
-int TopViewIndex(const Dataset& dataset) {
+int StraightDownView(const Dataset& dataset) {
   int index = 0;
   for (std::size_t v = 1; v < dataset.views.size(); ++v)
     if (dataset.views[v].camera.ViewDirection().z() <
         dataset.views[index].camera.ViewDirection().z())
       index = static_cast<int>(v);
-  return index;
+  return dataset.views.empty() ? 0 : dataset.views[index].index;
 }
 
 void ReportOptions::Check(const Dataset& dataset) const {
   for (const int v : views)
     if (v < 1 || v > static_cast<int>(dataset.views.size()))
-      ThrowSettingError("--view", fmt::format("{} is not a view of {} (1…{})", v,
-                                              dataset.root.string(), dataset.views.size()));
+      ThrowSettingError("view", fmt::format("{} is not a view of {} (1…{})", v,
+                                            dataset.root.string(), dataset.views.size()));
   if (render_width < 200 || render_width > 4096)
-    ThrowSettingError("--render-width", "must be in [200, 4096] px");
-  if (viewer_triangles < 1000) ThrowSettingError("--viewer-triangles", "must be at least 1000");
+    ThrowSettingError("render_width", "must be in [200, 4096] px");
+  if (viewer_triangles < 1000) ThrowSettingError("viewer_triangles", "must be at least 1000");
 }
 
-ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
+ReportSummary WriteReport(const ResultFolder& result, const ReportOptions& options) {
+  return WriteReport(result.path(), result.dataset(), options);
+}
+
+ReportSummary WriteReport(const fs::path& result_path, const Dataset& dataset,
                           const ReportOptions& options) {
   options.Check(dataset);
-  const fs::path folder = result / "report";
+  const ResultFolder result(result_path);
+  const fs::path folder = result.report();
   fs::create_directories(folder);
   const double um = dataset.manifest.um_per_unit.value_or(1.0);
   const std::string unit = dataset.manifest.um_per_unit ? "µm" : "scene units";
@@ -407,18 +362,18 @@ ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
     summary.figures.push_back(path);
   };
 
-  const TriangleMesh mesh = ReadMesh(result / "mesh.ply");
+  const TriangleMesh mesh = ReadMesh(result.mesh());
   spdlog::info("report: rendering the mesh ({} triangles)", mesh.triangles.size());
   add("renderings.png", Renderings(mesh, um, options.render_width), "The surface",
       "mesh.ply shaded, from the top and from three sides; µm scale bar.");
 
-  const int top = TopViewIndex(dataset);
+  const int top = StraightDownView(dataset);
   try {
-    const HeightMap map = HeightMapOfView(mesh, dataset.views[top].camera, um,
-                                          "height, view " + ViewFileStem(top + 1));
+    const HeightMap map = HeightMapOfView(mesh, dataset.views[top - 1].camera, um,
+                                          "height, view " + ViewFileStem(top));
     add("heightmap.png",
         DrawColourMap(map.height,
-                      fmt::format("height above the substrate, view {}", ViewFileStem(top + 1)),
+                      fmt::format("height above the substrate, view {}", ViewFileStem(top)),
                       "height (" + unit + ")", map.pixel_um),
         "Height map",
         "The surface's height over the substrate as the top view sees it (semfield heightmap "
@@ -429,7 +384,7 @@ ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
 
   // Per-view figures, and the maps the detector-model chart samples (up to 9 views).
   std::vector<int> views = options.views;
-  if (views.empty()) views.push_back(top + 1);
+  if (views.empty()) views.push_back(top);
   std::vector<ViewMaps> maps;
   std::vector<const ViewMaps*> sampled;
   const int count = static_cast<int>(dataset.views.size());
@@ -439,7 +394,7 @@ ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
   chart_views.erase(std::unique(chart_views.begin(), chart_views.end()), chart_views.end());
   maps.reserve(chart_views.size());
   for (const int v : chart_views) {
-    const fs::path npz = result / "views" / (ViewFileStem(v) + ".npz");
+    const fs::path npz = result.view_maps(v);
     if (!fs::exists(npz)) continue;
     maps.push_back(ReadViewMaps(npz, v));
   }
@@ -481,9 +436,9 @@ ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
   for (const ViewMaps& m : maps)
     if (dataset.views[m.index - 1].HasBse()) sampled.push_back(&m);
 
-  if (fs::exists(result / "bse_parameters.json")) {
+  if (fs::exists(result.bse_parameters())) {
     std::vector<double> azimuths;
-    const BseParameters learned = ReadBseParameters(result / "bse_parameters.json", &azimuths);
+    const BseParameters learned = ReadBseParameters(result.bse_parameters(), &azimuths);
     std::optional<BseParameters> truth;
     if (dataset.manifest.truth &&
         fs::exists(dataset.root / *dataset.manifest.truth / "bse_parameters.json"))
@@ -499,30 +454,32 @@ ReportSummary WriteReport(const fs::path& result, const Dataset& dataset,
   } else {
     page.notes.push_back("no bse_parameters.json: no detector model");
   }
-  if (fs::exists(result / "loss_history.csv")) {
-    const CsvTable history = ReadCsv(result / "loss_history.csv");
+  if (fs::exists(result.loss_history())) {
+    const LossHistoryTable history = ReadLossHistory(result.loss_history());
     if (!history.rows.empty())
       add("losses.png", LossCharts(history), "Training",
           "Each loss term per step (log10), NeuS's s and the share of BSE pairs kept.");
   }
 
-  page.run = ReadJsonOrNull(result / "run.json");
+  page.run = ReadJsonOrNull(result.run_record());
   page.metrics = nlohmann::json::array();
-  if (const nlohmann::json m = ReadJsonOrNull(result / "metrics.json"); !m.is_null())
+  if (const nlohmann::json m = ReadJsonOrNull(result.metrics()); !m.is_null())
     page.metrics.push_back({{"name", "this reconstruction"}, {"metrics", m}});
-  for (const fs::path& other : options.compare) {
-    const nlohmann::json m = ReadJsonOrNull(other / "metrics.json");
+  for (const fs::path& other_path : options.compare) {
+    const ResultFolder other(other_path);
+    const nlohmann::json m = ReadJsonOrNull(other.metrics());
     if (m.is_null()) {
-      page.notes.push_back(other.string() + " has no metrics.json (semfield eval writes it)");
+      page.notes.push_back(other_path.string() +
+                           " has no metrics.json (semfield eval writes it)");
       continue;
     }
-    const nlohmann::json baseline = ReadJsonOrNull(other / "baseline.json");
-    std::string name = other.filename().string();
+    const nlohmann::json baseline = ReadJsonOrNull(other.baseline_record());
+    std::string name = other_path.filename().string();
     if (baseline.is_object() && baseline.contains("method"))
       name += " (" + baseline["method"].get<std::string>() + ")";
     page.metrics.push_back({{"name", name}, {"metrics", m}});
   }
-  if (fs::exists(result / "config.yaml")) page.settings = ReadText(result / "config.yaml");
+  if (result.HasSettings()) page.settings = ReadTextFile(result.settings());
   page.viewer_mesh = SimplifyForDisplay(mesh, options.viewer_triangles);
   TransformVertices(page.viewer_mesh, um, Eigen::Vector3d::Zero());
   page.viewer_unit = unit;

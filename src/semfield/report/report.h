@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "semfield/io/dataset.h"
+#include "semfield/pipeline/result_folder.h"
 
 namespace semfield {
 
@@ -33,15 +34,17 @@ struct ReportSummary {
   std::vector<std::filesystem::path> figures;  // the PNGs, in the page's order
 };
 
-// Reads OUT/mesh.ply (scene units), loss_history.csv, bse_parameters.json, views/NNN.npz,
-// config.yaml, run.json and metrics.json where they exist (a figure whose inputs are
-// missing is left out, saying so), and writes OUT/report/. `dataset` is the one the result
-// was made from (its images and cameras). InputError naming the file for a missing mesh
-// or a corrupt input.
+// Reads the opened result's mesh.ply (scene units), loss_history.csv, bse_parameters.json,
+// views/NNN.npz, config.yaml, run.json and metrics.json where they exist (a figure whose
+// inputs are missing is left out, saying so), and writes its report/. InputError naming the
+// file for a missing mesh or a corrupt input.
+ReportSummary WriteReport(const ResultFolder& result, const ReportOptions& options = {});
+// The same for the files of `result` made from `dataset` (its images and cameras), not
+// checked against each other.
 ReportSummary WriteReport(const std::filesystem::path& result, const Dataset& dataset,
                           const ReportOptions& options = {});
 
-// The view looking most nearly straight down (0-based), the top view of height maps.
-int TopViewIndex(const Dataset& dataset);
+// The (1-based) view looking most nearly straight down, the top view of height maps.
+int StraightDownView(const Dataset& dataset);
 
 }  // namespace semfield

@@ -1,7 +1,6 @@
 #include "semfield/sim/simulate.h"
 
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <future>
@@ -12,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "semfield/core/error.h"
+#include "semfield/core/stopwatch.h"
 #include "semfield/geometry/ray_caster.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
@@ -50,10 +50,6 @@ void SimulationOptions::Check(std::string_view prefix) const {
 }
 
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 double BoundingRadius(const Eigen::AlignedBox3d& box) { return 0.5 * box.sizes().norm(); }
 
@@ -158,7 +154,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
                            const fs::path& output, const SimulationProgress& progress) {
   options.Check();
   CheckMesh(specimen, "specimen");
-  auto start = std::chrono::steady_clock::now();
+  Stopwatch start;
   SimulationSummary summary;
   const std::vector<Camera> cameras = SimulationCameras(specimen, options);
   const Eigen::AlignedBox3d bounds = SpecimenBounds(specimen);
@@ -169,11 +165,11 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
   summary.triangles = specimen.triangles.size();
 
   const RayCaster scene(specimen, options.substrate);
-  summary.seconds_scene = Seconds(start);
+  summary.seconds_scene = start.Seconds();
 
   // The coarse surface covers the field of the untilted view (and the specimen), from
   // below the substrate to above the specimen, with room for the blur and the noise.
-  start = std::chrono::steady_clock::now();
+  start = Stopwatch();
   const double pad = 3 * options.coarse.blur_um + 4 * options.coarse.noise_amplitude_um + 1;
   const Eigen::Vector3d centre = bounds.center();
   const double lateral = std::max(field, 0.5 * bounds.sizes().head<2>().maxCoeff() + pad);
@@ -182,10 +178,10 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
                       options.substrate ? -pad : bounds.min().z() - pad),
       Eigen::Vector3d(centre.x() + lateral, centre.y() + lateral, bounds.max().z() + pad));
   const TriangleMesh coarse_mesh =
-      MakeCoarseGeometry(scene, region, bounds, options.coarse, options.seed ^ 0xC0A55EULL);
+      SimulateCoarseGeometry(scene, region, bounds, options.coarse, options.seed ^ 0xC0A55EULL);
   summary.coarse_triangles = coarse_mesh.triangles.size();
   const RayCaster coarse(coarse_mesh, false);
-  summary.seconds_coarse = Seconds(start);
+  summary.seconds_coarse = start.Seconds();
 
   ViewRenderOptions render;
   render.detector = options.detector;
@@ -218,12 +214,12 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
   std::future<void> writing;
   for (size_t v = 0; v < cameras.size(); ++v) {
     const int index = static_cast<int>(v) + 1;
-    start = std::chrono::steady_clock::now();
+    start = Stopwatch();
     ViewTruth truth = RenderView(scene, cameras[v], index, render, &visible);
     CoarseDepth depth = RenderCoarseDepth(coarse, cameras[v]);
-    summary.seconds_views += Seconds(start);
+    summary.seconds_views += start.Seconds();
 
-    start = std::chrono::steady_clock::now();
+    start = Stopwatch();
     const std::int64_t H = options.height, W = options.width;
     auto archive = std::make_shared<NpzArchive>();
     (*archive)["depth_map"] = FromFloatImage(truth.depth);
@@ -239,12 +235,12 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
     dataset.views.push_back(View{index, cameras[v], std::move(depth.depth),
                                  std::move(depth.confidence), std::move(truth.segments),
                                  std::move(truth.se)});
-    summary.seconds_writing += Seconds(start);
+    summary.seconds_writing += start.Seconds();
     if (progress) progress(index, summary.views);
   }
   if (writing.valid()) writing.get();
 
-  start = std::chrono::steady_clock::now();
+  start = Stopwatch();
   WriteDataset(dataset, output);
   const Eigen::Vector3d square_centre(centre.x(), centre.y(), 0);
   const double square_half = 2 * field + BoundingRadius(bounds);
@@ -290,7 +286,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
                                    {"specimen_triangles", summary.triangles},
                                    {"coarse_triangles", summary.coarse_triangles}};
   WriteTextAtomically(truth_dir / "simulation.json", settings.dump(2) + "\n");
-  summary.seconds_writing += Seconds(start);
+  summary.seconds_writing += start.Seconds();
   return summary;
 }
 

@@ -23,7 +23,7 @@
 #include "semfield/io/manifest.h"
 #include "semfield/physics/detector.h"
 #include "semfield/physics/se_model.h"
-#include "semfield/sim/coarse_geometry.h"
+#include "semfield/sim/simulated_coarse.h"
 
 namespace semfield {
 
@@ -56,7 +56,7 @@ struct SimulationOptions {
   double bse_noise_sigma = 0.9142 / 255;  // intensity units (SPEC §9)
   bool se_images = true;
   SeOptions se;
-  CoarseGeometryOptions coarse;
+  SimulatedCoarseOptions coarse;
   bool substrate = true;  // the specimen stands on the plane z = 0
   std::uint64_t seed = 1;
 

@@ -27,7 +27,8 @@ struct ViewRenderOptions {
   SeOptions se;
   double shadow_offset_um = 1e-3;  // shadow rays start this far off the surface
   // Skip a segment's remaining rays when its 16 probe rays are all unhidden (see
-  // SegmentShadowSampler): about 2× faster, slightly biased toward no shadow.
+  // SegmentShadowSampler): faster, slightly biased toward no shadow (bench/README.md
+  // "Simulator").
   bool shadow_early_out = false;
   std::uint64_t seed = 1;
 

@@ -56,7 +56,16 @@ Model::Model(const Dataset& dataset, const TrainingOptions& options)
 Model::~Model() = default;
 
 SdfFunction Model::Sdf() const {
-  return [this](const float* p, std::size_t n, float* f) { field_->Forward(p, n, f); };
+  auto scratch = std::make_shared<FieldScratch>();
+  return [this, scratch](const float* p, std::size_t n, float* f) {
+    field_->Forward(p, n, f, *scratch);
+  };
+}
+
+SdfFunction Model::Sdf(FieldScratch& scratch) const {
+  return [this, &scratch](const float* p, std::size_t n, float* f) {
+    field_->Forward(p, n, f, scratch);
+  };
 }
 
 double Model::s() const { return std::exp(10.0 * store_.values(variance_group_)[0]); }

@@ -82,7 +82,10 @@ class Model {
   const TrainingScene& scene() const { return scene_; }
   const SdfField& field() const { return *field_; }
   SdfField& field() { return *field_; }
-  SdfFunction Sdf() const;                           // the field's f(x), training coordinates
+  // The field's f(x), training coordinates, with scratch buffers of its own, or the caller's
+  // (which must outlive the function).
+  SdfFunction Sdf() const;
+  SdfFunction Sdf(FieldScratch& scratch) const;
   double s() const;                                  // NeuS's s = exp(10·v)
   double march_step() const { return march_.step; }  // Δ of this scene (MarchStep)
   const BseForwardModel& bse_model() const { return bse_model_; }

@@ -36,6 +36,7 @@ std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
                                            const RayCaster* surface) const {
   const NeusSettings neus = this->neus();
   RaySampleBatch batch;
+  FieldScratch scratch;
   std::vector<float> sdf, gradient;
   // Composites rays[r] (within windows[r] if given) into out[r], for r in a batch; with
   // `front_lost`, also the light the ray had lost before its first sample, σ(−s·f) / |cos θ|
@@ -46,7 +47,7 @@ std::vector<RenderedRay> Model::RenderRays(std::span<const Ray> rays,
     const std::size_t n = batch.SampleCount();
     sdf.resize(n);
     gradient.resize(3 * n);
-    field_->ForwardWithGradient(batch.position.data(), n, sdf.data(), gradient.data());
+    field_->ForwardWithGradient(batch.position.data(), n, sdf.data(), gradient.data(), scratch);
 #pragma omp parallel for schedule(dynamic, 64)
     for (std::int64_t r = 0; r < static_cast<std::int64_t>(part.size()); ++r) {
       const std::int64_t b = batch.ray_begin[r];
@@ -131,7 +132,8 @@ std::vector<RenderedRay> Model::CastRays(std::span<const Ray> rays,
     const Ray& ray = rays[hits[k]];
     Eigen::Map<Eigen::Vector3f>(points.data() + 3 * k) = ray.At(hit_t[hits[k]]).cast<float>();
   }
-  field_->ForwardWithGradient(points.data(), hits.size(), sdf.data(), gradient.data());
+  FieldScratch scratch;
+  field_->ForwardWithGradient(points.data(), hits.size(), sdf.data(), gradient.data(), scratch);
 
   std::vector<RenderedRay> out(rays.size());  // opacity 0 until cast
   const double half_step = 0.5 * march_.step;

@@ -5,8 +5,8 @@
 // that hides less than about α of the segment passes it, and from step 1000 to 2000 there is
 // no mask at all. The L1 loss then explains those dark pixels by steep surfaces: a skirt
 // grows from a tall particle toward its shadows. Measured on the simulated pollen
-// (bench/README.md "Accuracy"): training on the same images without their shadows halves
-// the Chamfer distance. So each view's own coarse depth map, meshed as a height field, is
+// (bench/README.md "Accuracy"): training on the same images without their shadows gives a
+// far smaller Chamfer distance. So each view's own coarse depth map, meshed as a height field, is
 // ray-cast toward each segment (the sampler of the simulator's soft shadows, with an annular
 // detector of the default geometry at the dataset's azimuths), and the (pixel, segment)
 // pairs it predicts hidden leave L_BSE from the step BSE enters.

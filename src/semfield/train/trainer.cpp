@@ -1,7 +1,6 @@
 #include "semfield/train/trainer.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -13,10 +12,12 @@
 
 #include "semfield/core/counter_random.h"
 #include "semfield/core/error.h"
+#include "semfield/core/stopwatch.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/render/compositing.h"
 #include "semfield/render/ray_marcher.h"
 #include "semfield/train/losses.h"
+#include "semfield/train/settings_table.h"
 
 namespace semfield {
 namespace {
@@ -32,26 +33,75 @@ constexpr char kStateFile[] = "state.json";
 constexpr char kParamsFile[] = "params.bin";
 // 2: occupancy inside marks; 3: the dataset's fingerprint and the state's settings.
 constexpr char kCheckpointFormat[] = "semfield-checkpoint/3";
-// State settings added after checkpoints began to record them, each with the value that
-// behaves as the code before it: a checkpoint that lacks one was written under that value.
-constexpr std::pair<std::string_view, std::string_view> kSettingsAddedLater[] = {
-    {"render.step_pixels", "0"},
-    {"loss.depth_confidence", "coarse"},
+
+struct CheckpointState {
+  int step = 0;
+  std::int64_t adam_step = 0;
+  double ray_budget = 0;
+  std::size_t occupancy_cells = 0;
+  DatasetFingerprint dataset;
+  std::map<std::string, std::string> settings;
 };
 
-// Seconds since the last lap (or the clock's start).
-class LapClock {
- public:
-  double Lap() {
-    const auto now = std::chrono::steady_clock::now();
-    const double seconds = std::chrono::duration<double>(now - last_).count();
-    last_ = now;
-    return seconds;
+// A checkpoint's state.json, checked against the run that loads it: every difference of
+// dataset or settings at once (InputError naming the file).
+CheckpointState ReadCheckpointState(const std::filesystem::path& folder,
+                                    const TrainingOptions& run_options,
+                                    const LossWeights& run_weights,
+                                    const DatasetFingerprint& fingerprint, const Model& model) {
+  const auto state_path = folder / kStateFile;
+  CheckpointState state;
+  try {
+    std::ifstream in(state_path);
+    if (!in) ThrowFileError(state_path, "missing (not a checkpoint folder)");
+    const nlohmann::json json = nlohmann::json::parse(in);
+    if (json.at("format") != kCheckpointFormat)
+      ThrowFileError(state_path, "format is not " + std::string(kCheckpointFormat) +
+                                     " (written by another version of semfield)");
+    state = {json.at("step").get<int>(),
+             json.at("adam_step").get<std::int64_t>(),
+             json.at("ray_budget").get<double>(),
+             json.at("occupancy_cells").get<std::size_t>(),
+             DatasetFingerprint::FromJson(json.at("dataset")),
+             json.at("settings").get<std::map<std::string, std::string>>()};
+  } catch (const nlohmann::json::exception& e) {
+    ThrowFileError(state_path, std::string("corrupt: ") + e.what());
   }
-
- private:
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
+  if (state.step < 0) ThrowFileError(state_path, "corrupt: negative step");
+  // Everything that makes this run another than the checkpoint's, at once.
+  std::vector<std::string> differences =
+      state.dataset.Differences(fingerprint, "the checkpoint", "this dataset");
+  if (!differences.empty()) differences.front() = "the dataset: " + differences.front();
+  TrainingOptions options = run_options;
+  LossWeights weights = run_weights;
+  SettingsTable table;
+  AddTrainingSettings(table, options, weights);
+  for (const auto& [key, row] : table.rows()) {
+    if (!row.in_checkpoint) continue;
+    const std::string value = row.get();
+    const auto it = state.settings.find(key);
+    std::string was = "unset";
+    if (it != state.settings.end())
+      was = it->second;
+    else if (row.before_recorded)
+      was = *row.before_recorded;
+    if (was != value)
+      differences.push_back(key + " " + was + " in the checkpoint, " + value + " now");
+  }
+  if (state.step > run_options.steps)
+    differences.push_back("train.steps " + std::to_string(run_options.steps) + " is below the " +
+                          std::to_string(state.step) + " steps done");
+  if (!differences.empty()) {
+    std::string list;
+    for (const std::string& d : differences) list += (list.empty() ? "" : "; ") + d;
+    ThrowFileError(state_path, "belongs to another run: " + list +
+                                   " (resume needs the same dataset and settings; only "
+                                   "train.steps may grow)");
+  }
+  if (state.occupancy_cells != model.occupancy().CellCount())
+    ThrowFileError(folder / "occupancy.bin", "does not match the occupancy grid's size");
+  return state;
+}
 
 }  // namespace
 
@@ -150,7 +200,7 @@ Trainer::Trainer(Model& model, const TrainingOptions& options)
 
 void Trainer::UpdateOccupancy() {
   std::mt19937_64 rng(StreamSeed(options_.seed, step(), kOccupancy));
-  model_.occupancy().Update(model_.Sdf(), model_.s(), march_.step, rng,
+  model_.occupancy().Update(model_.Sdf(occupancy_scratch_), model_.s(), march_.step, rng,
                             step() < options_.occupancy.warmup_steps);
 }
 
@@ -185,7 +235,7 @@ Trainer::RayBatch Trainer::SampleRays() const {
 }
 
 void Trainer::Render(RayBatch& rays, RenderedBatch& out, StepPhases& phases) {
-  LapClock clock;
+  Stopwatch clock;
   MarchRays(rays.rays, model_.scene().training_box, &model_.occupancy(), march_,
             StreamSeed(options_.seed, step(), kJitter), out.samples);
   const std::int64_t most = kMostSamplesPerTarget * options_.rays.target_samples;
@@ -310,7 +360,7 @@ Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const Render
 // The renderer per ray, then the field once for all samples; s and Φ; one AdamW step.
 void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const LossGradients& losses,
                        StepPhases& phases) {
-  LapClock clock;
+  Stopwatch clock;
   const int R = rays.size();
   const std::size_t N = rendered.sdf.size();
   const NeusSettings neus = model_.neus();
@@ -349,9 +399,9 @@ void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const Loss
 }
 
 StepStats Trainer::Step() {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
   StepStats stats;
-  LapClock clock;
+  Stopwatch clock;
   if (step() % options_.occupancy.update_interval == 0) UpdateOccupancy();
   stats.phases.occupancy = clock.Lap();
   stats.step = step();
@@ -374,7 +424,7 @@ StepStats Trainer::Step() {
   stats.samples = static_cast<std::int64_t>(N);
   stats.lr_factor = options_.schedule.Factor(step());
   stats.occupied_fraction = model_.occupancy().OccupiedFraction();
-  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.seconds = start.Seconds();
   model_.set_step(step() + 1);
   return stats;
 }
@@ -406,61 +456,8 @@ std::optional<int> Trainer::CheckpointStep(const std::filesystem::path& folder) 
 }
 
 void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
-  const auto state_path = folder / kStateFile;
-  struct {
-    int step;
-    std::int64_t adam_step;
-    double ray_budget;
-    std::size_t occupancy_cells;
-    DatasetFingerprint dataset;
-    std::map<std::string, std::string> settings;
-  } state;
-  try {
-    std::ifstream in(state_path);
-    if (!in) ThrowFileError(state_path, "missing (not a checkpoint folder)");
-    const nlohmann::json json = nlohmann::json::parse(in);
-    if (json.at("format") != kCheckpointFormat)
-      ThrowFileError(state_path, "format is not " + std::string(kCheckpointFormat) +
-                                     " (written by another version of semfield)");
-    state = {json.at("step").get<int>(),
-             json.at("adam_step").get<std::int64_t>(),
-             json.at("ray_budget").get<double>(),
-             json.at("occupancy_cells").get<std::size_t>(),
-             DatasetFingerprint::FromJson(json.at("dataset")),
-             json.at("settings").get<std::map<std::string, std::string>>()};
-  } catch (const nlohmann::json::exception& e) {
-    ThrowFileError(state_path, std::string("corrupt: ") + e.what());
-  }
-  if (state.step < 0) ThrowFileError(state_path, "corrupt: negative step");
-  // Everything that makes this run another than the checkpoint's, at once.
-  std::vector<std::string> differences =
-      state.dataset.Differences(dataset_fingerprint_, "the checkpoint", "this dataset");
-  if (!differences.empty()) differences.front() = "the dataset: " + differences.front();
-  const std::map<std::string, std::string> settings = options_.StateSettings(weights_);
-  for (const auto& [key, value] : settings) {
-    const auto it = state.settings.find(key);
-    std::string was = "unset";
-    if (it != state.settings.end()) {
-      was = it->second;
-    } else {
-      for (const auto& [added, before] : kSettingsAddedLater)
-        if (key == added) was = before;
-    }
-    if (was != value)
-      differences.push_back(key + " " + was + " in the checkpoint, " + value + " now");
-  }
-  if (state.step > options_.steps)
-    differences.push_back("train.steps " + std::to_string(options_.steps) + " is below the " +
-                          std::to_string(state.step) + " steps done");
-  if (!differences.empty()) {
-    std::string list;
-    for (const std::string& d : differences) list += (list.empty() ? "" : "; ") + d;
-    ThrowFileError(state_path, "belongs to another run: " + list +
-                                   " (resume needs the same dataset and settings; only "
-                                   "train.steps may grow)");
-  }
-  if (state.occupancy_cells != model_.occupancy().CellCount())
-    ThrowFileError(folder / "occupancy.bin", "does not match the occupancy grid's size");
+  const CheckpointState state =
+      ReadCheckpointState(folder, options_, weights_, dataset_fingerprint_, model_);
   AdamW adam = adam_;
   model_.Load(folder, &adam);
   if (adam.step_count() != state.adam_step)
@@ -470,6 +467,17 @@ void Trainer::LoadCheckpoint(const std::filesystem::path& folder) {
   // At step 0 the grid has not been updated yet: its cells start occupied.
   if (state.step > 0) model_.occupancy().RefreshBits();
   budget_.set_state(state.ray_budget);
+}
+
+int LoadTrainedModel(const std::filesystem::path& folder, const TrainingOptions& options,
+                     Model& model) {
+  const CheckpointState state =
+      ReadCheckpointState(folder, options, options.WeightsFor(model.dataset().manifest.specimen),
+                          DatasetFingerprint::Of(model.dataset()), model);
+  model.Load(folder);  // the AdamW moments in params.bin are skipped
+  model.set_step(state.step);
+  if (state.step > 0) model.occupancy().RefreshBits();
+  return state.step;
 }
 
 }  // namespace semfield

@@ -103,7 +103,15 @@ class Trainer {
   AdamW adam_;
   RayBudget budget_;
   FieldBatch field_batch_;  // the pass of the current step; its buffers serve every step
+  FieldScratch occupancy_scratch_;  // the occupancy refresh's field calls
   DatasetFingerprint dataset_fingerprint_;
 };
+
+// A checkpoint's model without its optimiser, for looking into a trained model: the checks of
+// Trainer::LoadCheckpoint (the dataset and the settings are the checkpoint's; `options.steps`
+// at least its step), then the field, s, Φ and the occupancy grid, the AdamW moments left in
+// the file. Returns the checkpoint's step. `model` must have been built with `options`.
+int LoadTrainedModel(const std::filesystem::path& checkpoint, const TrainingOptions& options,
+                     Model& model);
 
 }  // namespace semfield

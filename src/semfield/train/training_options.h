@@ -93,9 +93,9 @@ struct TrainingOptions {
 
   // The weights a run uses: `weights`, or the specimen class's defaults when unset.
   LossWeights WeightsFor(SpecimenClass specimen) const;
-  // The settings that give a training state its meaning — all but `steps` and the field's
-  // thread count — named as Check names them, with their values (`weights`: the resolved
-  // ones). A checkpoint records them; a resume must match them.
+  // The settings that give a training state its meaning (the settings table's rows that a
+  // checkpoint records), named as Check names them, with their values (`weights`: the
+  // resolved ones). A checkpoint records them; a resume must match them.
   std::map<std::string, std::string> StateSettings(const LossWeights& weights) const;
   void Check() const;  // InputError naming the setting by its key (train.steps, field.levels, ...)
 

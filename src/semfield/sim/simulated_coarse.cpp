@@ -1,4 +1,4 @@
-#include "semfield/sim/coarse_geometry.h"
+#include "semfield/sim/simulated_coarse.h"
 #include "semfield/core/gaussian.h"
 
 #include <algorithm>
@@ -13,7 +13,7 @@
 
 namespace semfield {
 
-void CoarseGeometryOptions::Check(std::string_view prefix) const {
+void SimulatedCoarseOptions::Check(std::string_view prefix) const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   if (!positive(voxel_um)) ThrowSettingError(prefix, "voxel_um", "must be > 0");
   if (!std::isfinite(blur_um) || blur_um < 0) ThrowSettingError(prefix, "blur_um", "must be >= 0");
@@ -225,9 +225,9 @@ class DisplacementField {
 
 }  // namespace
 
-TriangleMesh MakeCoarseGeometry(const RayCaster& truth, const Eigen::AlignedBox3d& region,
+TriangleMesh SimulateCoarseGeometry(const RayCaster& truth, const Eigen::AlignedBox3d& region,
                                 const Eigen::AlignedBox3d& specimen,
-                                const CoarseGeometryOptions& options, std::uint64_t seed) {
+                                const SimulatedCoarseOptions& options, std::uint64_t seed) {
   options.Check("coarse.");
   if (region.isEmpty()) throw std::logic_error("empty coarse-geometry region");
   Grid grid;

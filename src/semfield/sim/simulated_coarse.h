@@ -1,5 +1,6 @@
 #pragma once
-// The coarse initial geometry (SPEC §9), the simulator's stand-in for multi-view stereo:
+// The simulator's coarse initial geometry (SPEC §9), its stand-in for multi-view stereo (the
+// coarse geometry semfield makes from images is coarse/coarse_geometry.h):
 // the true solid blurred by a level-set Gaussian (a voxel occupancy convolved with a
 // Gaussian and cut at 1/2, which rounds edges and fills narrow gaps as stereo does),
 // displaced by a smooth random 3D vector field, with optional holes; rendered to each
@@ -16,7 +17,7 @@
 
 namespace semfield {
 
-struct CoarseGeometryOptions {
+struct SimulatedCoarseOptions {
   double voxel_um = 0.4;              // grid spacing of the occupancy
   double blur_um = 1.2;               // σ of the level-set Gaussian
   double noise_amplitude_um = 0.5;    // RMS displacement per axis
@@ -31,9 +32,9 @@ struct CoarseGeometryOptions {
 
 // Builds the coarse surface of `truth` (closed parts; with its substrate, everything below
 // z = 0 is solid) inside `region` (scene units). `specimen` bounds where holes may go.
-TriangleMesh MakeCoarseGeometry(const RayCaster& truth, const Eigen::AlignedBox3d& region,
+TriangleMesh SimulateCoarseGeometry(const RayCaster& truth, const Eigen::AlignedBox3d& region,
                                 const Eigen::AlignedBox3d& specimen,
-                                const CoarseGeometryOptions& options, std::uint64_t seed);
+                                const SimulatedCoarseOptions& options, std::uint64_t seed);
 
 struct CoarseDepth {
   FloatImage depth;       // z-depth, NaN where the coarse surface is missing

@@ -1,0 +1,24 @@
+#pragma once
+// What `semfield reconstruct` and `semfield run` print while they work, and how Ctrl-C or
+// SIGTERM asks them to stop at the next checkpoint.
+#include "semfield/workflow/run.h"
+
+namespace semfield::cli {
+
+// Progress lines (step, losses, ETA) and each stage of a run; stops on SIGINT or SIGTERM,
+// which it catches from its construction to its destruction.
+class ProgressLog : public RunObserver {
+ public:
+  ProgressLog();
+  ~ProgressLog() override;
+  ProgressLog(const ProgressLog&) = delete;
+  ProgressLog& operator=(const ProgressLog&) = delete;
+
+  void OnProgress(const ReconstructionProgress& p) override;
+  bool StopRequested() override;
+  void OnStage(RunStage stage, std::optional<double> done_seconds) override;
+
+  int signal() const;  // the signal that stopped the run, or 0
+};
+
+}  // namespace semfield::cli

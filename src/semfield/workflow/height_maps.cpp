@@ -1,0 +1,62 @@
+#include "semfield/workflow/height_maps.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "semfield/core/error.h"
+#include "semfield/io/mesh_io.h"
+#include "semfield/measure/height_map.h"
+#include "semfield/plot/line_chart.h"
+#include "semfield/report/report.h"
+
+namespace semfield {
+
+namespace fs = std::filesystem;
+
+void HeightMapOptions::Check() const {
+  if (view < 0) ThrowSettingError("view", "must be a view number (1…) or 0 for the top view");
+  if (mesh.empty() || fs::path(mesh).filename() != mesh)
+    ThrowSettingError("mesh", "'" + mesh + "' must be a file name inside the result");
+}
+
+std::string HeightMapSummary::BriefReport() const {
+  return fmt::format("view {}: {}x{} px of {:.4g} {}, {} without surface → {}/{}.{{gsf,tif,png}}",
+                     ViewFileStem(view), width, height, pixel_um, in_um ? "µm" : "scene units",
+                     missing, gsf.parent_path().string(), gsf.stem().string());
+}
+
+HeightMapSummary WriteHeightMaps(const ResultFolder& result, const HeightMapOptions& options) {
+  options.Check();
+  const Dataset& dataset = result.dataset();
+  const int view = options.view == 0 ? StraightDownView(dataset) : options.view;
+  if (view > static_cast<int>(dataset.views.size()))
+    ThrowSettingError("view", fmt::format("{} is not a view of {} (1…{})", view,
+                                          dataset.root.string(), dataset.views.size()));
+  const Camera& camera = dataset.views[view - 1].camera;
+  HeightMapSummary summary;
+  summary.view = view;
+  summary.in_um = dataset.manifest.um_per_unit.has_value();
+  const double um = dataset.manifest.um_per_unit.value_or(1.0);
+  const std::string stem = ViewFileStem(view);
+  const HeightMap map = HeightMapOfView(ReadMesh(result.path() / options.mesh), camera, um,
+                                        fmt::format("height, view {}", stem));
+  const fs::path folder = options.output.empty() ? result.heightmaps() : options.output;
+  summary.gsf = folder / (stem + ".gsf");
+  summary.tiff = folder / (stem + ".tif");
+  summary.picture = folder / (stem + ".png");
+  WriteGsf(summary.gsf, map);
+  WriteHeightTiff(summary.tiff, map);
+  WriteColourMap(summary.picture, map.height,
+                 fmt::format("height map, view {} ({}x{} px of {:.4g} um)", stem, map.Width(),
+                             map.Height(), map.pixel_um),
+                 "height (µm)", map.pixel_um);
+  summary.width = map.Width();
+  summary.height = map.Height();
+  summary.pixel_um = map.pixel_um;
+  for (Eigen::Index i = 0; i < map.height.size(); ++i)
+    summary.missing += std::isnan(map.height.data()[i]);
+  return summary;
+}
+
+}  // namespace semfield

@@ -1,0 +1,133 @@
+#include "semfield/workflow/profile.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "semfield/core/error.h"
+#include "semfield/io/atomic_file.h"
+#include "semfield/io/manifest.h"
+#include "semfield/io/mesh_io.h"
+#include "semfield/plot/line_chart.h"
+
+namespace semfield {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Lines beyond a metre are no specimen's, and the ray caster's arithmetic fails on them.
+constexpr double kLargestCoordinateUm = 1e6;
+
+TriangleMesh TruthMeshUm(const fs::path& dataset) {
+  const std::optional<fs::path> manifest_path = FindManifest(dataset);
+  if (!manifest_path) ThrowFileError(dataset, "has no scene.yaml (not a dataset)");
+  const Manifest manifest = ReadManifest(*manifest_path);
+  if (!manifest.truth)
+    ThrowFileError(*manifest_path, "names no truth folder (not a simulated dataset)");
+  TriangleMesh mesh = ReadMesh(dataset / *manifest.truth / "mesh.ply");
+  for (Eigen::Vector3d& v : mesh.vertices) v *= manifest.um_per_unit.value_or(1.0);
+  return mesh;
+}
+
+std::string StepsCsv(const std::vector<Step>& steps, const std::string& source) {
+  std::string csv;
+  for (const Step& s : steps)
+    csv += fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n", source, s.s, s.from, s.to,
+                       s.level_height, s.height_across);
+  return csv;
+}
+
+}  // namespace
+
+void ProfileOptions::Check() const {
+  if (name.empty() || fs::path(name).filename() != name)
+    ThrowSettingError("name", "'" + name + "' must be a plain file name");
+  if (mesh.empty() || fs::path(mesh).filename() != mesh)
+    ThrowSettingError("mesh", "'" + mesh + "' must be a file name inside the result");
+  for (const auto& [key, point] : {std::pair{"from", from}, std::pair{"to", to}})
+    if (!point.allFinite() || point.cwiseAbs().maxCoeff() > kLargestCoordinateUm)
+      ThrowSettingError(key, fmt::format("({}, {}) µm: a point needs finite coordinates within "
+                                         "±{:g} µm",
+                                         point.x(), point.y(), kLargestCoordinateUm));
+  if ((to - from).norm() == 0) ThrowSettingError("to", "must differ from the line's start");
+  if (samples != 0 && (samples < 2 || samples > 10000000))
+    ThrowSettingError("samples", "must be in [2, 10000000] (0: one every smoothing / 20)");
+  if (!(steps.smoothing > 0 && std::isfinite(steps.smoothing)))
+    ThrowSettingError("smoothing", "must be a positive length (µm)");
+  if (!(steps.contrast >= 1 && std::isfinite(steps.contrast)))
+    ThrowSettingError("contrast", "must be at least 1");
+  if (!(steps.min_height >= 0 && std::isfinite(steps.min_height)))
+    ThrowSettingError("min_height", "must be a height >= 0 (µm)");
+}
+
+ProfileSummary WriteProfile(const fs::path& folder_path, const ProfileOptions& options) {
+  options.Check();
+  const ResultFolder result = fs::exists(ResultFolder(folder_path).dataset_record())
+                                  ? ResultFolder::Open(folder_path)
+                                  : ResultFolder(folder_path);
+  const fs::path mesh_path = result.path() / options.mesh;
+  if (!fs::exists(mesh_path))
+    ThrowFileError(mesh_path,
+                   "not found (mesh_um.ply is written when the dataset gives um_per_unit; "
+                   "name a mesh in µm as the mesh setting)");
+  const Eigen::Vector2d &from = options.from, &to = options.to;
+  const double length = (to - from).norm();
+  const int samples =
+      options.samples > 0
+          ? options.samples
+          : static_cast<int>(std::clamp(std::ceil(length / (options.steps.smoothing / 20)) + 1,
+                                        101.0, 200001.0));
+  ProfileSummary summary;
+  summary.profile = SampleHeightProfile(ReadMesh(mesh_path), from, to, samples, mesh_path.string());
+  const HeightProfile& profile = summary.profile;
+  if (std::none_of(profile.z.begin(), profile.z.end(), [](double z) { return std::isfinite(z); }))
+    ThrowSettingError("from/to", fmt::format("the line ({}, {}) → ({}, {}) µm misses the mesh",
+                                             from.x(), from.y(), to.x(), to.y()));
+  summary.steps = FindSteps(profile, options.steps);
+  if (!options.truth.empty()) {
+    summary.truth = SampleHeightProfile(TruthMeshUm(options.truth), from, to, samples,
+                                        (options.truth / "truth").string());
+    summary.truth_steps = FindSteps(*summary.truth, options.steps);
+    double sum = 0;
+    for (std::size_t i = 0; i < profile.z.size(); ++i) {
+      if (std::isfinite(profile.z[i]) && std::isfinite(summary.truth->z[i])) {
+        sum += (profile.z[i] - summary.truth->z[i]) * (profile.z[i] - summary.truth->z[i]);
+        ++summary.compared_samples;
+      }
+    }
+    if (summary.compared_samples > 0)
+      summary.rms_from_truth_um = std::sqrt(sum / summary.compared_samples);
+  }
+  const std::optional<HeightProfile>& truth = summary.truth;
+
+  const fs::path folder = result.profiles();
+  summary.csv = folder / (options.name + ".csv");
+  summary.steps_csv = folder / (options.name + "_steps.csv");
+  summary.picture = folder / (options.name + ".png");
+  std::string csv = truth ? "s_um,x_um,y_um,z_um,truth_z_um\n" : "s_um,x_um,y_um,z_um\n";
+  for (std::size_t i = 0; i < profile.s.size(); ++i) {
+    const Eigen::Vector2d xy = from + profile.s[i] / length * (to - from);
+    csv += fmt::format("{:.6f},{:.6f},{:.6f},{:.6f}", profile.s[i], xy.x(), xy.y(), profile.z[i]);
+    csv += truth ? fmt::format(",{:.6f}\n", truth->z[i]) : "\n";
+  }
+  WriteTextAtomically(summary.csv, csv);
+  WriteTextAtomically(summary.steps_csv,
+                      "source,s_um,from_um,to_um,level_height_um,height_across_um\n" +
+                          StepsCsv(summary.steps, "reconstruction") +
+                          StepsCsv(summary.truth_steps, "truth"));
+
+  LineChart chart;
+  chart.title = fmt::format("height profile ({:.2f}, {:.2f}) -> ({:.2f}, {:.2f}) um", from.x(),
+                            from.y(), to.x(), to.y());
+  chart.x_label = "distance along the line (µm)";
+  chart.y_label = "height above the substrate (µm)";
+  if (truth) chart.series.push_back({"truth", truth->s, truth->z, {150, 150, 150}, 2});
+  chart.series.push_back({"reconstruction", profile.s, profile.z, {31, 119, 180}, 2});
+  for (const Step& s : summary.steps)
+    chart.marks.push_back({s.s, fmt::format("{:+.3f}", s.level_height), {214, 39, 40}});
+  WriteLineChart(summary.picture, chart);
+  return summary;
+}
+
+}  // namespace semfield

@@ -1,0 +1,45 @@
+#pragma once
+// `semfield profile` as one call: the height profile (µm) along a line across a result's
+// mesh, the steps along it with their heights (measure/height_profile.h), as CSV and a
+// picture; with a simulated dataset's truth, its profile along the same line beside it.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "semfield/measure/height_profile.h"
+#include "semfield/pipeline/result_folder.h"
+
+namespace semfield {
+
+struct ProfileOptions {
+  Eigen::Vector2d from = Eigen::Vector2d::Zero(), to = Eigen::Vector2d::Zero();  // x, y in µm
+  std::string mesh = "mesh_um.ply";  // inside the result, µm
+  std::filesystem::path truth;       // a simulated dataset, or empty
+  std::string name = "profile";      // profiles/NAME.csv, NAME_steps.csv, NAME.png
+  int samples = 0;                   // points along the line; 0: one every smoothing / 20
+  StepOptions steps;
+
+  void Check() const;  // InputError naming the setting
+};
+
+struct ProfileSummary {
+  HeightProfile profile;
+  std::vector<Step> steps;
+  std::optional<HeightProfile> truth;
+  std::vector<Step> truth_steps;
+  std::optional<double> rms_from_truth_um;  // where both have a height
+  int compared_samples = 0;
+  std::filesystem::path csv, steps_csv, picture;
+};
+
+// The profile of the mesh in `folder`, written into its profiles/: a result folder (one with
+// dataset.json) is opened as ResultFolder::Open opens it, refused once its dataset has
+// changed; a folder without one is taken as a plain folder of meshes (a profile needs no
+// cameras). InputError naming the setting or file: a line that misses the mesh, a missing
+// mesh, a truth that is not a simulated dataset.
+ProfileSummary WriteProfile(const std::filesystem::path& folder, const ProfileOptions& options);
+
+}  // namespace semfield

@@ -1,0 +1,177 @@
+#include "semfield/workflow/run.h"
+
+#include <algorithm>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "semfield/core/error.h"
+#include "semfield/core/stopwatch.h"
+#include "semfield/io/atomic_file.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/output_folder.h"
+#include "semfield/pipeline/result_folder.h"
+#include "semfield/pipeline/settings.h"
+#include "semfield/report/report.h"
+
+namespace semfield {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kRecordFile[] = "stages.json";
+constexpr char kRecordFormat[] = "semfield-run-stages/1";
+constexpr char kImportFolder[] = "import";
+constexpr char kDatasetFolder[] = "dataset";
+constexpr char kResultFolder[] = "reconstruction";
+
+nlohmann::json OptionalPath(const std::optional<fs::path>& path) {
+  return path ? nlohmann::json(fs::absolute(*path).string()) : nlohmann::json(nullptr);
+}
+
+// What the run depends on: the acquisition's files (name, size, time) and the settings of
+// every stage.
+nlohmann::json RunInputs(const fs::path& files_folder, const RunOptions& options) {
+  nlohmann::json files = nlohmann::json::object();
+  for (const auto& entry : fs::directory_iterator(files_folder))
+    if (entry.is_regular_file())
+      files[entry.path().filename().string()] = {
+          {"bytes", fs::file_size(entry.path())},
+          {"modified", fs::last_write_time(entry.path()).time_since_epoch().count()}};
+  const ImportOptions& i = options.import;
+  const StereoOptions& s = options.coarse.stereo;
+  return {
+      {"files_folder", fs::absolute(files_folder).string()},
+      {"files", files},
+      {"import",
+       {{"detector", i.detector ? nlohmann::json(ToString(*i.detector)) : nlohmann::json(nullptr)},
+        {"azimuths", i.segment_azimuths_deg},
+        {"projection", ToString(i.projection)},
+        {"crop_bottom", i.crop_bottom ? nlohmann::json(*i.crop_bottom) : nlohmann::json(nullptr)},
+        {"tilt", i.tilts_deg},
+        {"views_csv", OptionalPath(i.views_csv)},
+        {"specimen_class", ToString(i.specimen)},
+        {"name", i.name},
+        {"colmap", OptionalPath(i.colmap_model)},
+        {"metashape", OptionalPath(i.metashape_cameras)},
+        {"metashape_depth", OptionalPath(i.metashape_depth)}}},
+      {"coarse",
+       {{"neighbours", s.neighbours},
+        {"window", s.window},
+        {"downsample", s.downsample},
+        {"max_neighbour_angle_deg", s.max_neighbour_angle_deg},
+        {"refine_poses", options.coarse.refine_poses},
+        {"refine_tilts", options.coarse.poses.out_of_plane},
+        {"estimate_azimuths", options.coarse.estimate_azimuths}}},
+      {"reconstruct",
+       {{"config", options.config.empty() ? "" : fs::absolute(options.config).string()},
+        {"overrides", options.overrides}}}};
+}
+
+// The first way `now` differs from what `recorded` ran with, in words.
+std::string FirstDifference(const nlohmann::json& recorded, const nlohmann::json& now) {
+  const nlohmann::json& a = recorded.value("files", nlohmann::json::object());
+  const nlohmann::json& b = now.at("files");
+  for (const auto& [name, file] : b.items())
+    if (!a.contains(name)) return "the file " + name + " is new";
+  for (const auto& [name, file] : a.items()) {
+    if (!b.contains(name)) return "the file " + name + " is gone";
+    if (b.at(name) != file) return "the file " + name + " has changed";
+  }
+  for (const auto& [group, settings] : now.items()) {
+    if (group == "files") continue;
+    if (!recorded.contains(group)) return "the run's record lacks " + group;
+    if (!settings.is_object()) {
+      if (recorded.at(group) != settings) return group + " differs";
+      continue;
+    }
+    for (const auto& [key, value] : settings.items())
+      if (recorded.at(group).value(key, nlohmann::json()) != value)
+        return fmt::format("{}.{} was {}, is {} now", group, key,
+                           recorded.at(group).value(key, nlohmann::json()).dump(), value.dump());
+  }
+  return "its record is of another version";
+}
+
+}  // namespace
+
+void RunOptions::Check() const {
+  import.Check();
+  coarse.Check();
+  if (!config.empty() && !fs::is_regular_file(config))
+    ThrowFileError(config, "not found (the reconstruction's settings file)");
+}
+
+RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOptions& options,
+               RunObserver* observer) {
+  options.Check();
+  if (!fs::is_directory(files_folder))
+    ThrowFileError(files_folder, "is not a folder of a microscope's files");
+  OutputFolder folder(output, "run");
+  const fs::path record_path = output / kRecordFile;
+  const nlohmann::json inputs = RunInputs(files_folder, options);
+  RunSummary summary;
+  summary.import_folder = output / kImportFolder;
+  summary.dataset = output / kDatasetFolder;
+  summary.result = output / kResultFolder;
+  nlohmann::json record;
+  if (fs::exists(record_path) && !options.overwrite) {
+    try {
+      std::ifstream in(record_path);
+      record = nlohmann::json::parse(in);
+      if (record.at("format") != kRecordFormat) throw std::runtime_error("another format");
+    } catch (const std::exception& e) {
+      ThrowFileError(record_path, std::string("not readable: ") + e.what() +
+                                      " (start afresh with overwrite)");
+    }
+    if (record.value("inputs", nlohmann::json()) != inputs)
+      ThrowFileError(record_path,
+                     "records a run of other files or settings (" +
+                         FirstDifference(record.value("inputs", nlohmann::json::object()), inputs) +
+                         "): run again with the same ones to continue it, or start afresh with "
+                         "overwrite");
+    summary.continued = true;
+  } else {
+    folder.StartFresh({kRecordFile, kImportFolder, kDatasetFolder, kResultFolder},
+                      options.overwrite);
+    record = {{"format", kRecordFormat}, {"inputs", inputs}, {"stages", nlohmann::json::object()}};
+    WriteTextAtomically(record_path, record.dump(2) + "\n");
+  }
+  for (const RunStage stage : {RunStage::kImport, RunStage::kCoarse, RunStage::kReconstruct}) {
+    const std::string name(ToString(stage));
+    if (record["stages"].contains(name)) {
+      if (observer) observer->OnStage(stage, record["stages"][name]["seconds"].get<double>());
+      continue;
+    }
+    if (observer) observer->OnStage(stage, std::nullopt);
+    const Stopwatch clock;
+    if (stage == RunStage::kImport) {
+      // A fresh import folder each time: an import has no partial state worth keeping.
+      ImportOptions import = options.import;
+      import.coarse_depth = nullptr;
+      import.overwrite = false;
+      summary.import = ImportAcquisition(files_folder, import, summary.import_folder);
+    } else if (stage == RunStage::kCoarse) {
+      summary.coarse =
+          CoarseDataset(summary.import_folder, summary.dataset,
+                        {.coarse = options.coarse, .overwrite = true});
+    } else {
+      const Dataset dataset = ReadDataset(summary.dataset);
+      ReconstructionOptions reconstruction =
+          ReconstructionSettings(dataset, options.config.string(), options.overrides);
+      reconstruction.resume = ResultFolder(summary.result).HasResumableCheckpoint();
+      reconstruction.overwrite = !reconstruction.resume;  // the run's own folder
+      summary.reconstruction = Reconstruct(reconstruction, dataset, summary.result, observer);
+      if (summary.reconstruction->termination == ReconstructionSummary::Termination::kStopped)
+        return summary;
+      if (options.report) summary.report = WriteReport(summary.result, dataset).page;
+    }
+    record["stages"][name] = {{"seconds", clock.Seconds()}};
+    WriteTextAtomically(record_path, record.dump(2) + "\n");
+  }
+  summary.finished = true;
+  return summary;
+}
+
+}  // namespace semfield

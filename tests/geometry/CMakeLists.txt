@@ -1,0 +1,1 @@
+semfield_add_test(geometry_test SOURCES segment_shadows_test.cpp)
