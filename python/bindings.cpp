@@ -483,7 +483,7 @@ PYBIND11_MODULE(_semfield, m) {
       [](const fs::path& result, const fs::path& truth, const std::string& mesh, int samples,
          double fscore_threshold, bool align) {
         EvaluationOptions options;
-        options.mesh = mesh;
+        if (!mesh.empty()) options.mesh = mesh;  // else the result's mesh.ply
         options.surface.samples = samples;
         options.surface.fscore_threshold = fscore_threshold;
         options.align = align;

@@ -264,7 +264,7 @@ def default_settings(specimen: str = "other") -> str:
 def evaluate(
     result: PathLike,
     truth: PathLike,
-    mesh: str = "mesh.ply",
+    mesh: Optional[str] = None,
     samples: int = 200000,
     fscore_threshold: float = 0.5,
     align: bool = False,
@@ -272,8 +272,8 @@ def evaluate(
     """Scores a result folder against a simulated dataset's truth (SPEC §10), as
     ``semfield eval`` does (without writing metrics.json): Chamfer, accuracy, completeness
     (µm), F-score at ``fscore_threshold`` µm, normal errors, E_BSE, S_shadow, and a
-    one-line summary."""
-    return _semfield.evaluate(os.fspath(result), os.fspath(truth), mesh, int(samples),
+    one-line summary; ``mesh`` names a mesh inside the result (None: its mesh.ply)."""
+    return _semfield.evaluate(os.fspath(result), os.fspath(truth), mesh or "", int(samples),
                               float(fscore_threshold), bool(align))
 
 

@@ -108,6 +108,13 @@ View ReadView(const fs::path& npz_path, int index, Projection projection, const 
 
 }  // namespace
 
+fs::path TruthFolder::view_maps(int view) const { return path_ / (ViewFileStem(view) + ".npz"); }
+
+std::optional<TruthFolder> TruthOf(const fs::path& root, const Manifest& manifest) {
+  if (!manifest.truth) return std::nullopt;
+  return TruthFolder(root / *manifest.truth);
+}
+
 std::vector<std::string> DatasetEntries() {
   std::vector<std::string> entries = {"scene.yaml", "camera"};
   for (int q = 1; q <= kMaxSegments; ++q) entries.push_back("Q" + std::to_string(q));

@@ -62,6 +62,27 @@ void WriteDataset(const Dataset& dataset, const std::filesystem::path& root);
 // and SE (the layout above), for the commands that record their outputs (OutputFolder).
 std::vector<std::string> DatasetEntries();
 
+// A simulated dataset's truth folder (SPEC §9; the manifest's `truth`), named once: what the
+// simulator writes and the evaluation, the report and profiles read.
+class TruthFolder {
+ public:
+  explicit TruthFolder(std::filesystem::path path) : path_(std::move(path)) {}
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path mesh() const { return path_ / "mesh.ply"; }  // with the substrate
+  std::filesystem::path visible_mesh() const { return path_ / "visible_mesh.ply"; }
+  std::filesystem::path coarse_mesh() const { return path_ / "coarse_mesh.ply"; }
+  std::filesystem::path bse_parameters() const { return path_ / "bse_parameters.json"; }
+  std::filesystem::path simulation_record() const { return path_ / "simulation.json"; }
+  std::filesystem::path view_maps(int view) const;  // NNN.npz of the 1-based view
+
+ private:
+  std::filesystem::path path_;
+};
+
+// The truth folder of the dataset at `root`, or nullopt when its manifest names none (not a
+// simulated dataset).
+std::optional<TruthFolder> TruthOf(const std::filesystem::path& root, const Manifest& manifest);
+
 // Name of view `index`'s files without extension: "001" (wider past 999 views).
 std::string ViewFileStem(int index);
 

@@ -155,9 +155,9 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
   args.Check();
   const ResultFolder result = ResultFolder::Open(result_path);
   const Dataset dataset = ReadDataset(truth_root);
-  if (!dataset.manifest.truth)
+  const std::optional<TruthFolder> truth = TruthOf(truth_root, dataset.manifest);
+  if (!truth)
     ThrowFileError(truth_root / "scene.yaml", "names no truth folder (not a simulated dataset)");
-  const fs::path truth = truth_root / *dataset.manifest.truth;
   const std::vector<std::string> differences =
       DatasetFingerprint::Of(result.dataset())
           .Differences(DatasetFingerprint::Of(dataset), "the result's", "the truth's");
@@ -172,7 +172,7 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
   // view's ray reaches it, so that the substrate under the specimen and faces hidden in the
   // substrate do not count as missing. The whole truth mesh is sampled, since it also
   // occludes (truth/visible_mesh.ply keeps the substrate's large triangles whole).
-  const fs::path truth_mesh_path = truth / "mesh.ply";
+  const fs::path truth_mesh_path = truth->mesh();
   const TriangleMesh truth_mesh = ReadMesh(truth_mesh_path);
   TriangleMesh reconstruction = ReadMesh(result.path() / args.mesh);
   SurfaceMetricOptions options = args.surface;
@@ -212,7 +212,7 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
   // reconstruction run without view maps) has no E_BSE or S_shadow.
   if (fs::exists(result.bse_parameters())) {
     const BseForwardModel model(dataset.manifest.segment_azimuths_deg);
-    summary.e_bse = BseModelError(model, ReadBseParameters(truth / "bse_parameters.json"),
+    summary.e_bse = BseModelError(model, ReadBseParameters(truth->bse_parameters()),
                                   ReadBseParameters(result.bse_parameters()));
   }
   const auto first_bse_view = std::find_if(dataset.views.begin(), dataset.views.end(),
@@ -222,7 +222,7 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
     std::vector<std::vector<FloatImage>> true_maps, estimated;
     for (const View& view : dataset.views) {
       if (!view.HasBse()) continue;
-      true_maps.push_back(ShadowMaps(truth / (ViewFileStem(view.index) + ".npz")));
+      true_maps.push_back(ShadowMaps(truth->view_maps(view.index)));
       estimated.push_back(ShadowMaps(result.view_maps(view.index)));
       if (estimated.back().front().rows() != true_maps.back().front().rows())
         ThrowFileError(result.view_maps(view.index),

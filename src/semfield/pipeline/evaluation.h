@@ -11,11 +11,12 @@
 #include "semfield/core/scene_box.h"
 #include "semfield/eval/rigid_alignment.h"
 #include "semfield/eval/surface_metrics.h"
+#include "semfield/pipeline/result_folder.h"
 
 namespace semfield {
 
 struct EvaluationOptions {
-  std::string mesh = "mesh.ply";  // inside the result, scene units
+  std::string mesh = ResultFolder::kMesh;  // inside the result, scene units
   // Where the truth counts, in µm (scene units without um_per_unit); none: the specimen's
   // bounds above the substrate + 10 % (RegionOfInterest).
   std::optional<SceneBox> region_um;

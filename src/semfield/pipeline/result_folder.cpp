@@ -84,8 +84,8 @@ fs::path ResultFolder::extraction(int resolution) const {
 }
 
 std::vector<std::string> ResultFolder::MeshFiles(bool in_um) {
-  std::vector<std::string> files = {"mesh.ply", "mesh.obj"};
-  if (in_um) files.insert(files.end(), {"mesh_um.ply", "mesh_um.obj", "mesh_um.stl"});
+  std::vector<std::string> files = {kMesh, "mesh.obj"};
+  if (in_um) files.insert(files.end(), {kMeshUm, "mesh_um.obj", "mesh_um.stl"});
   return files;
 }
 

@@ -20,6 +20,10 @@ class Trainer;
 
 class ResultFolder {
  public:
+  // The meshes the commands read by default: scene units, and µm.
+  static constexpr char kMesh[] = "mesh.ply";
+  static constexpr char kMeshUm[] = "mesh_um.ply";
+
   // The folder's files, for writing a result: nothing is read or checked.
   explicit ResultFolder(std::filesystem::path path);
 
@@ -41,8 +45,8 @@ class ResultFolder {
   std::filesystem::path baseline_record() const { return path_ / "baseline.json"; }
   std::filesystem::path bse_parameters() const { return path_ / "bse_parameters.json"; }
   std::filesystem::path bse_curves() const { return path_ / "bse_curves.csv"; }
-  std::filesystem::path mesh() const { return path_ / "mesh.ply"; }
-  std::filesystem::path mesh_um() const { return path_ / "mesh_um.ply"; }
+  std::filesystem::path mesh() const { return path_ / kMesh; }
+  std::filesystem::path mesh_um() const { return path_ / kMeshUm; }
   std::filesystem::path views() const { return path_ / "views"; }
   std::filesystem::path view_maps(int view) const;  // views/NNN.npz of the 1-based view
   std::filesystem::path report() const { return path_ / "report"; }

@@ -440,9 +440,9 @@ ReportSummary WriteReport(const fs::path& result_path, const Dataset& dataset,
     std::vector<double> azimuths;
     const BseParameters learned = ReadBseParameters(result.bse_parameters(), &azimuths);
     std::optional<BseParameters> truth;
-    if (dataset.manifest.truth &&
-        fs::exists(dataset.root / *dataset.manifest.truth / "bse_parameters.json"))
-      truth = ReadBseParameters(dataset.root / *dataset.manifest.truth / "bse_parameters.json");
+    const std::optional<TruthFolder> truth_files = TruthOf(dataset.root, dataset.manifest);
+    if (truth_files && fs::exists(truth_files->bse_parameters()))
+      truth = ReadBseParameters(truth_files->bse_parameters());
     page.detector = {{"learned", BseJson(learned)},
                      {"segment_azimuths_deg", azimuths},
                      {"truth", truth ? BseJson(*truth) : nlohmann::json(nullptr)}};

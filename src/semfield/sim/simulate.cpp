@@ -207,7 +207,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
   dataset.manifest.truth = "truth";
 
   std::vector<std::atomic<std::uint8_t>> visible(specimen.triangles.size());
-  const fs::path truth_dir = output / "truth";
+  const TruthFolder truth_files(output / *dataset.manifest.truth);
   const int segments = options.detector.SegmentCount();
   // Each view's truth archive is compressed and written on a second thread while the next
   // view renders (one in flight), so the serial zlib work does not add to the wall time.
@@ -231,7 +231,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
     if (writing.valid()) writing.get();  // rethrows a failed write
     writing = std::async(
         std::launch::async,
-        [archive, path = truth_dir / (ViewFileStem(index) + ".npz")] { WriteNpz(path, *archive); });
+        [archive, path = truth_files.view_maps(index)] { WriteNpz(path, *archive); });
     dataset.views.push_back(View{index, cameras[v], std::move(depth.depth),
                                  std::move(depth.confidence), std::move(truth.segments),
                                  std::move(truth.se)});
@@ -249,10 +249,10 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
   seen.vertices = specimen.vertices;
   for (size_t t = 0; t < specimen.triangles.size(); ++t)
     if (visible[t].load(std::memory_order_relaxed)) seen.triangles.push_back(specimen.triangles[t]);
-  WriteMesh(truth_dir / "mesh.ply", options.substrate ? Joined(specimen, square) : specimen);
-  WriteMesh(truth_dir / "visible_mesh.ply", options.substrate ? Joined(seen, square) : seen);
-  WriteMesh(truth_dir / "coarse_mesh.ply", coarse_mesh);
-  WriteTextAtomically(truth_dir / "bse_parameters.json",
+  WriteMesh(truth_files.mesh(), options.substrate ? Joined(specimen, square) : specimen);
+  WriteMesh(truth_files.visible_mesh(), options.substrate ? Joined(seen, square) : seen);
+  WriteMesh(truth_files.coarse_mesh(), coarse_mesh);
+  WriteTextAtomically(truth_files.bse_parameters(),
                       ParametersJson(render.bse, options.detector).dump(2) + "\n");
   const nlohmann::json settings = {{"seed", options.seed},
                                    {"views", summary.views},
@@ -285,7 +285,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
                                      {"noise_sigma", options.se.noise_sigma}}},
                                    {"specimen_triangles", summary.triangles},
                                    {"coarse_triangles", summary.coarse_triangles}};
-  WriteTextAtomically(truth_dir / "simulation.json", settings.dump(2) + "\n");
+  WriteTextAtomically(truth_files.simulation_record(), settings.dump(2) + "\n");
   summary.seconds_writing += start.Seconds();
   return summary;
 }

@@ -7,6 +7,7 @@
 
 #include "semfield/core/error.h"
 #include "semfield/io/atomic_file.h"
+#include "semfield/io/dataset.h"
 #include "semfield/io/manifest.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/plot/line_chart.h"
@@ -23,9 +24,9 @@ TriangleMesh TruthMeshUm(const fs::path& dataset) {
   const std::optional<fs::path> manifest_path = FindManifest(dataset);
   if (!manifest_path) ThrowFileError(dataset, "has no scene.yaml (not a dataset)");
   const Manifest manifest = ReadManifest(*manifest_path);
-  if (!manifest.truth)
-    ThrowFileError(*manifest_path, "names no truth folder (not a simulated dataset)");
-  TriangleMesh mesh = ReadMesh(dataset / *manifest.truth / "mesh.ply");
+  const std::optional<TruthFolder> truth = TruthOf(dataset, manifest);
+  if (!truth) ThrowFileError(*manifest_path, "names no truth folder (not a simulated dataset)");
+  TriangleMesh mesh = ReadMesh(truth->mesh());
   for (Eigen::Vector3d& v : mesh.vertices) v *= manifest.um_per_unit.value_or(1.0);
   return mesh;
 }
