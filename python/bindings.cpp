@@ -225,10 +225,10 @@ py::dict RunForPython(const fs::path& files, const fs::path& output, RunOptions 
   d["output"] = summary.result;
   d["mesh"] = summary.finished ? py::cast(ResultFolder(summary.result).mesh()) : py::none();
   d["report"] = summary.report ? py::cast(*summary.report) : py::none();
-  d["reconstruction"] = summary.reconstruction
-                            ? py::object(SummaryDict(*summary.reconstruction, summary.result,
-                                                     summary.report))
-                            : py::none();
+  d["reconstruction"] =
+      summary.reconstruction
+          ? py::object(SummaryDict(*summary.reconstruction, summary.result, summary.report))
+          : py::none();
   return d;
 }
 
@@ -238,25 +238,29 @@ CoarseOptions CoarseOptionsFrom(const py::dict& settings) {
   StereoOptions& s = options.stereo;
   for (const auto& [key_object, value] : settings) {
     const std::string key = py::str(key_object);
-    if (key == "neighbours")
-      s.neighbours = value.cast<int>();
-    else if (key == "window")
-      s.window = value.cast<int>();
-    else if (key == "downsample")
-      s.downsample = value.cast<int>();
-    else if (key == "max_neighbour_angle")
-      s.max_neighbour_angle_deg = value.cast<double>();
-    else if (key == "refine_poses")
-      options.refine_poses = value.cast<bool>();
-    else if (key == "refine_tilts")
-      options.poses.out_of_plane = value.cast<bool>();
-    else if (key == "estimate_azimuths")
-      options.estimate_azimuths = value.cast<bool>();
-    else
-      ThrowSettingError(key,
-                        "not a setting of the coarse geometry (valid: neighbours, window, "
-                        "downsample, max_neighbour_angle, refine_poses, refine_tilts, "
-                        "estimate_azimuths)");
+    try {
+      if (key == "neighbours")
+        s.neighbours = value.cast<int>();
+      else if (key == "window")
+        s.window = value.cast<int>();
+      else if (key == "downsample")
+        s.downsample = value.cast<int>();
+      else if (key == "max_neighbour_angle")
+        s.max_neighbour_angle_deg = value.cast<double>();
+      else if (key == "refine_poses")
+        options.refine_poses = value.cast<bool>();
+      else if (key == "refine_tilts")
+        options.poses.out_of_plane = value.cast<bool>();
+      else if (key == "estimate_azimuths")
+        options.estimate_azimuths = value.cast<bool>();
+      else
+        ThrowSettingError(key,
+                          "not a setting of the coarse geometry (valid: neighbours, window, "
+                          "downsample, max_neighbour_angle, refine_poses, refine_tilts, "
+                          "estimate_azimuths)");
+    } catch (const py::cast_error&) {
+      ThrowSettingError(key, "'" + std::string(py::str(value)) + "' is not of its type");
+    }
   }
   options.Check();
   return options;
@@ -471,8 +475,8 @@ PYBIND11_MODULE(_semfield, m) {
       },
       py::arg("files"), py::arg("output"), py::arg("overrides"), py::arg("config"),
       py::arg("callback"), py::arg("overwrite"), py::arg("report"), py::arg("detector"),
-      py::arg("azimuths"), py::arg("projection"), py::arg("views_csv"),
-      py::arg("specimen_class"), py::arg("name"), py::arg("tilt"), py::arg("coarse"));
+      py::arg("azimuths"), py::arg("projection"), py::arg("views_csv"), py::arg("specimen_class"),
+      py::arg("name"), py::arg("tilt"), py::arg("coarse"));
 
   m.def("reconstruct", &ReconstructForPython, py::arg("dataset"), py::arg("output"),
         py::arg("overrides"), py::arg("config"), py::arg("callback"), py::arg("resume"),

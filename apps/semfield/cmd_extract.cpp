@@ -27,9 +27,9 @@ int RunExtract(const ExtractArgs& args) {
   std::optional<SceneBox> region;
   if (!args.roi_um.empty())  // µm, or scene units where the dataset gives no scale
     region = RegionFromMicrometres(args.roi_um, dataset.manifest.um_per_unit.value_or(1.0));
-  const std::filesystem::path output =
-      args.output.empty() ? result.extraction(options.extract.resolution)
-                          : std::filesystem::path(args.output);
+  const std::filesystem::path output = args.output.empty()
+                                           ? result.extraction(options.extract.resolution)
+                                           : std::filesystem::path(args.output);
   ReconstructionSummary summary;
   const TriangleMesh mesh = ExtractFromCheckpoint(result, options, region, &summary);
   WriteMeshes(mesh, dataset.manifest.um_per_unit, output);

@@ -15,10 +15,11 @@ struct HeightMapArgs {
 
 int RunHeightMap(const HeightMapArgs& args) {
   const ResultFolder result = ResultFolder::Open(args.result);
-  if (!result.dataset().manifest.um_per_unit)
+  const HeightMapSummary summary = WriteHeightMaps(result, args.options);
+  if (!summary.in_um)
     spdlog::warn("{} gives no um_per_unit: the height map is in scene units, not µm",
                  result.dataset().root.string());
-  spdlog::info("{}", WriteHeightMaps(result, args.options).BriefReport());
+  spdlog::info("{}", summary.BriefReport());
   return 0;
 }
 

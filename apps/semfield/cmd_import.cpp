@@ -71,7 +71,8 @@ int RunImport(const ImportCommandArgs& args) {
   options.overwrite = args.overwrite;
   if (!args.metashape_depth.empty()) options.metashape_depth = args.metashape_depth;
   if (!args.coarse_mesh.empty())
-    options.coarse_depth = CoarseDepthFromMesh(args.coarse_mesh, MicrometresPerUnit(args.mesh_unit));
+    options.coarse_depth =
+        CoarseDepthFromMesh(args.coarse_mesh, MicrometresPerUnit(args.mesh_unit));
   LogImport(ImportAcquisition(args.folder, options, args.output), args.output);
   return 0;
 }

@@ -50,7 +50,8 @@ Command AddProfileCommand(CLI::App& app) {
   cmd->add_option("--to", args->to, "End of the line: X Y in µm")->expected(2)->required();
   cmd->add_option("--mesh", o.mesh, "Mesh in µm inside RESULT")->capture_default_str();
   cmd->add_option("--truth", args->truth, "A simulated dataset: its truth's profile beside it");
-  cmd->add_option("--samples", o.samples, "Points along the line (default: one every smoothing / 20)")
+  cmd->add_option("--samples", o.samples,
+                  "Points along the line (default: one every smoothing / 20)")
       ->check(CLI::Range(2, 10000000));
   cmd->add_option("--smoothing", o.steps.smoothing,
                   "Length over which the slope is fitted to find treads, µm")

@@ -23,11 +23,16 @@ int RunReconstruct(const ReconstructArgs& args) {
   ReconstructionOptions options = ReconstructionSettings(dataset, args.config, args.overrides);
   options.resume = args.resume;
   options.overwrite = args.overwrite;
-  ProgressLog log;
-  const ReconstructionSummary summary = Reconstruct(options, dataset, args.output, &log);
+  ReconstructionSummary summary;
+  int signal = 0;
+  {
+    ProgressLog log(true);
+    summary = Reconstruct(options, dataset, args.output, &log);
+    signal = log.signal();
+  }
   if (summary.termination == ReconstructionSummary::Termination::kStopped) {
     spdlog::warn("interrupted: {}; continue with --resume", summary.BriefReport());
-    return 128 + log.signal();
+    return 128 + signal;
   }
   spdlog::info("{}", summary.BriefReport());
   spdlog::info("report: {}", WriteReport(ResultFolder::Open(args.output)).page.string());

@@ -19,7 +19,7 @@ struct RunArgs {
 int RunAll(RunArgs& args) {
   args.options.import = ToImportOptions(args.import);
   args.options.config = args.config;
-  ProgressLog log;
+  ProgressLog log(false);  // signals are caught from the reconstruct stage on
   const RunSummary summary = Run(args.folder, args.output, args.options, &log);
   if (summary.continued) spdlog::info("continued the run in {}", args.output);
   if (summary.import) LogImport(*summary.import, summary.import_folder.string());

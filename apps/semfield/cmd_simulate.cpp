@@ -11,7 +11,7 @@ namespace {
 
 struct SimulateArgs {
   std::string specimen, mesh, output, projection = "orthographic", detector = "4Q", views,
-      specimen_class, tiff;
+                                      specimen_class, tiff;
   std::vector<double> azimuths;
   std::vector<int> size{1024, 768};
   int tiff_bits = 16;
@@ -30,11 +30,13 @@ int RunSimulate(SimulateArgs& args) {
   if (!args.views.empty()) s.views = ParseViewTilts(args.views);
   if (!args.specimen.empty()) o.specimen = ParseEnum<ProceduralSpecimen>(args.specimen);
   o.mesh = args.mesh;
-  if (!args.specimen_class.empty()) o.specimen_class = ParseEnum<SpecimenClass>(args.specimen_class);
-  if (!args.tiff.empty()) o.tiff = VendorTiffOptions{.vendor = ParseEnum<Vendor>(args.tiff),
-                                                     .bits = args.tiff_bits};
+  if (!args.specimen_class.empty())
+    o.specimen_class = ParseEnum<SpecimenClass>(args.specimen_class);
+  if (!args.tiff.empty())
+    o.tiff = VendorTiffOptions{.vendor = ParseEnum<Vendor>(args.tiff), .bits = args.tiff_bits};
   const SimulatedAcquisitionSummary summary = SimulateAcquisition(
-      o, args.output, [](int done, int total) { spdlog::info("view {}/{} rendered", done, total); });
+      o, args.output,
+      [](int done, int total) { spdlog::info("view {}/{} rendered", done, total); });
   spdlog::info("wrote {}: {}x{} px, {}", args.output, s.width, s.height, summary.BriefReport());
   return 0;
 }

@@ -12,7 +12,7 @@ namespace semfield::cli {
 
 struct ImportArgs {
   std::string views_csv, detector, projection = "orthographic", specimen_class, name, colmap,
-      metashape, tilt;
+                                   metashape, tilt;
   std::vector<double> azimuths;
   int crop_bottom = -1;
 };

@@ -10,20 +10,29 @@ namespace {
 
 std::atomic<int> g_signal{0};
 extern "C" void OnSignal(int signal) { g_signal = signal; }
+bool g_catching = false;
 void (*g_previous_int)(int) = SIG_DFL;
 void (*g_previous_term)(int) = SIG_DFL;
 
-}  // namespace
-
-ProgressLog::ProgressLog() {
-  g_signal = 0;
+void CatchSignals() {
+  if (g_catching) return;
+  g_catching = true;
   g_previous_int = std::signal(SIGINT, OnSignal);
   g_previous_term = std::signal(SIGTERM, OnSignal);
 }
 
+}  // namespace
+
+ProgressLog::ProgressLog(bool catch_signals) {
+  g_signal = 0;
+  if (catch_signals) CatchSignals();
+}
+
 ProgressLog::~ProgressLog() {
+  if (!g_catching) return;
   std::signal(SIGINT, g_previous_int);
   std::signal(SIGTERM, g_previous_term);
+  g_catching = false;
 }
 
 void ProgressLog::OnProgress(const ReconstructionProgress& p) {
@@ -38,6 +47,7 @@ void ProgressLog::OnProgress(const ReconstructionProgress& p) {
 bool ProgressLog::StopRequested() { return g_signal != 0; }
 
 void ProgressLog::OnStage(RunStage stage, std::optional<double> done_seconds) {
+  if (stage == RunStage::kReconstruct && !done_seconds) CatchSignals();
   const int number = static_cast<int>(stage) + 1;
   if (done_seconds)
     spdlog::info("stage {}/3 {}: done ({:.0f} s)", number, ToString(stage), *done_seconds);

@@ -5,11 +5,13 @@
 
 namespace semfield::cli {
 
-// Progress lines (step, losses, ETA) and each stage of a run; stops on SIGINT or SIGTERM,
-// which it catches from its construction to its destruction.
+// Progress lines (step, losses, ETA) and each stage of a run; asks to stop on SIGINT or
+// SIGTERM, which it catches while the reconstruction trains (from its construction when
+// `catch_signals`, else from the reconstruct stage of a run) until its destruction: before
+// that, and in the stages that cannot stop at a checkpoint, a signal ends the process.
 class ProgressLog : public RunObserver {
  public:
-  ProgressLog();
+  explicit ProgressLog(bool catch_signals);
   ~ProgressLog() override;
   ProgressLog(const ProgressLog&) = delete;
   ProgressLog& operator=(const ProgressLog&) = delete;

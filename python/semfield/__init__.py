@@ -58,6 +58,11 @@ __all__ = [
 PathLike = Union[str, "os.PathLike[str]"]
 
 
+def _folder(dataset: Union[PathLike, Dataset]) -> str:
+    """A dataset's folder, given the folder or a Dataset read from it."""
+    return os.fspath(dataset.root if isinstance(dataset, Dataset) else dataset)
+
+
 def read_dataset(path: PathLike) -> Dataset:
     """Reads and validates a dataset in the NFH-SEM layout (SPEC §2).
 
@@ -134,12 +139,11 @@ def coarse(
     multi-view stereo, the poses refined, the segment azimuths estimated (unless the
     dataset's are user-given or ``estimate_azimuths`` is False). Returns coarse.json's
     document (tracks, pose refinement, views, segment azimuths, seconds)."""
-    root = dataset.root if isinstance(dataset, Dataset) else dataset
     settings = {"neighbours": int(neighbours), "window": int(window),
                 "downsample": int(downsample), "max_neighbour_angle": float(max_neighbour_angle),
                 "refine_poses": bool(refine_poses), "refine_tilts": bool(refine_tilts),
                 "estimate_azimuths": bool(estimate_azimuths)}
-    return _semfield.coarse(os.fspath(root), os.fspath(output), settings, bool(overwrite))
+    return _semfield.coarse(_folder(dataset), os.fspath(output), settings, bool(overwrite))
 
 
 def baseline(
@@ -159,8 +163,7 @@ def baseline(
     scene units, 0 automatic, ``truncation`` in voxels) or "photometric" (single-view BSE
     photometric stereo of the 1-based ``view``, 0: the top view). Returns baseline.json's
     document; :func:`evaluate` and :func:`report` read the folder like a reconstruction's."""
-    root = dataset.root if isinstance(dataset, Dataset) else dataset
-    return _semfield.baseline(method, os.fspath(root), os.fspath(output), float(voxel_size),
+    return _semfield.baseline(method, _folder(dataset), os.fspath(output), float(voxel_size),
                               float(truncation), int(view), float(min_signal), float(max_slope),
                               bool(overwrite))
 
@@ -206,9 +209,8 @@ def reconstruct(
     samples, training_seconds, seconds, triangles, brief, and output, mesh, report as
     ``pathlib.Path`` (None where not written).
     """
-    root = dataset.root if isinstance(dataset, Dataset) else dataset
     return _semfield.reconstruct(
-        os.fspath(root), os.fspath(output), _overrides(settings, keywords),
+        _folder(dataset), os.fspath(output), _overrides(settings, keywords),
         os.fspath(config) if config is not None else "", callback, bool(resume),
         bool(overwrite), bool(report))
 

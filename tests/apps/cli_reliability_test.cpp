@@ -255,7 +255,8 @@ TEST_F(CliReliability, AResultWhoseDatasetChangedIsRefusedByEveryReader) {
     EXPECT_NE(r.output.find("dataset.json: was made from " + fs::absolute(data).string() +
                             ", which has changed since: view 001 differs"),
               std::string::npos)
-        << command << "\n" << r.output;
+        << command << "\n"
+        << r.output;
   }
   EXPECT_FALSE(fs::exists(out / "extract_32"));
   EXPECT_FALSE(fs::exists(dir_->path() / "maps"));

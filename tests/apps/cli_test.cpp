@@ -145,8 +145,7 @@ TEST(Cli, RunGoesFromVendorTiffsToAMeshAndResumes) {
   EXPECT_NE(first.output.find("stage 2/3 coarse"), std::string::npos) << first.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "reconstruction" / "mesh.ply"));
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "dataset" / "coarse" / "coarse.json"));
-  const nlohmann::json record =
-      nlohmann::json::parse(testing::Slurp(dir / "out" / "stages.json"));
+  const nlohmann::json record = nlohmann::json::parse(testing::Slurp(dir / "out" / "stages.json"));
   EXPECT_EQ(record["stages"].size(), 3u);
   const std::string scene = testing::Slurp(dir / "out" / "dataset" / "scene.yaml");
   EXPECT_NE(scene.find("detector: 3Q"), std::string::npos) << scene;

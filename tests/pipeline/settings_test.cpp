@@ -50,7 +50,8 @@ class CheckSources {
     const auto body_it = bodies_.find(type);
     ASSERT_NE(body_it, bodies_.end()) << "no definition of " << type << "::Check";
     std::string body = body_it->second;
-    static const std::regex whole(R"re(ThrowSettingError\(\s*"([a-z_]+\.[a-z0-9_.]*)"\s*,\s*"(\w+)")re");
+    static const std::regex whole(
+        R"re(ThrowSettingError\(\s*"([a-z_]+\.[a-z0-9_.]*)"\s*,\s*"(\w+)")re");
     static const std::regex single(R"re(ThrowSettingError\(\s*"([a-z_]+\.[a-z0-9_.]+)"\s*,)re");
     for (std::sregex_iterator it(body.begin(), body.end(), whole), end; it != end; ++it)
       keys.insert(std::string((*it)[1]) + std::string((*it)[2]));
@@ -65,13 +66,13 @@ class CheckSources {
         keys.insert(prefix + std::string((*it)[1]));
     }
     // Checks of members: x.Check("p."), x->Check(), x.Check(prefix), Type{...}.Check(prefix).
-    static const std::regex child(R"re((\w+)\s*(?:\.|->)\s*Check\(\s*("[a-z0-9_.]*"|prefix)?\s*\))re");
+    static const std::regex child(
+        R"re((\w+)\s*(?:\.|->)\s*Check\(\s*("[a-z0-9_.]*"|prefix)?\s*\))re");
     for (std::sregex_iterator it(body.begin(), body.end(), child), end; it != end; ++it) {
       const std::string argument = (*it)[2];
-      const std::string child_prefix =
-          argument == "prefix" ? prefix
-          : argument.empty()   ? std::string()
-                               : argument.substr(1, argument.size() - 2);
+      const std::string child_prefix = argument == "prefix" ? prefix
+                                       : argument.empty()   ? std::string()
+                                                          : argument.substr(1, argument.size() - 2);
       Keys(TypeOf((*it)[1], type, body), child_prefix, keys);
     }
     static const std::regex temporary(R"re(\b([A-Z]\w+)\{[^}]*\}\.Check\(\s*prefix\s*\))re");
@@ -187,7 +188,7 @@ TEST(SettingsTable, ThePresetSetsTheReferenceRowsAndLaterKeysWin) {
   for (const auto& [key, row] : table.rows())
     if (row.reference) {
       ++rows;
-      if (key != "solid.prior") EXPECT_EQ(row.get(), std::string(*row.reference)) << key;
+      if (key != "solid.prior") EXPECT_EQ(row.get(), *row.reference) << key;
     }
   EXPECT_EQ(rows, 14);
 }

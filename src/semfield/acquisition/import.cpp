@@ -575,10 +575,10 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
         named.push_back(f.group);
     if (named.size() != options.tilts_deg.size())
       ThrowSettingError("tilt", fmt::format("gives {} tilts, but the files without a tilt in "
-                                              "views.csv form {} views (by name without the "
-                                              "channel token, from {})",
-                                              options.tilts_deg.size(), named.size(),
-                                              named.empty() ? "none" : named.front()));
+                                            "views.csv form {} views (by name without the "
+                                            "channel token, from {})",
+                                            options.tilts_deg.size(), named.size(),
+                                            named.empty() ? "none" : named.front()));
     for (LoadedFile& f : files) {
       if (!f.tilt_from_option) continue;
       const auto v = std::find(named.begin(), named.end(), f.group) - named.begin();

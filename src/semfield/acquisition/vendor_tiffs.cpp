@@ -32,8 +32,10 @@ std::optional<std::pair<double, double>> TiltAndRotation(const Eigen::Matrix3d& 
 void VendorTiffOptions::Check() const {
   if (bits != 8 && bits != 16) ThrowSettingError("tiff_bits", "must be 8 or 16");
   if (data_bar_rows < -1 || data_bar_rows > 100000)
-    ThrowSettingError("data_bar_rows", "must be -1 (a twelfth of the height) or rows in [0, 100000]");
-  if (!(voltage_kv > 0 && voltage_kv <= 1000)) ThrowSettingError("voltage_kv", "must be in (0, 1000] kV");
+    ThrowSettingError("data_bar_rows",
+                      "must be -1 (a twelfth of the height) or rows in [0, 100000]");
+  if (!(voltage_kv > 0 && voltage_kv <= 1000))
+    ThrowSettingError("voltage_kv", "must be in (0, 1000] kV");
   if (!(pixel_size_um >= 0 && std::isfinite(pixel_size_um)))
     ThrowSettingError("pixel_size_um", "must be a finite size >= 0 (0: the manifest's)");
 }

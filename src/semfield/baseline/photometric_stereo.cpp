@@ -15,9 +15,7 @@
 #include "semfield/physics/detector.h"
 
 namespace semfield {
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 void PhotometricStereoOptions::Check(std::string_view prefix) const {
   if (view < 0) ThrowSettingError(prefix, "view", "must be a 1-based view index (0: top view)");

@@ -222,7 +222,8 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
       spdlog::warn(
           "coarse: the images do not determine the segment azimuths: the free fit {:.1f}° is "
           "{:.1f}° from the nearest layout a detector is built as ({}); the dataset keeps "
-          "{:.1f}° ({}): give the segment azimuths (segment_azimuths_deg in scene.yaml) if they are wrong",
+          "{:.1f}° ({}): give the segment azimuths (segment_azimuths_deg in scene.yaml) if they "
+          "are wrong",
           fmt::join(estimate.FreeAzimuthsDeg(), "°, "), estimate.layout_max_deviation_deg, layout,
           fmt::join(dataset.manifest.segment_azimuths_deg, "°, "),
           ToString(dataset.manifest.segment_azimuths_source));

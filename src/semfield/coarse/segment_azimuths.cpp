@@ -159,7 +159,8 @@ AzimuthEstimate FitSegmentAzimuths(const AzimuthSamples& samples) {
     if (fit.d < 1e-3)
       throw InputError(fmt::format(
           "segment azimuths: segment Q{} does not depend on the surface's tilt (fitted contrast "
-          "{:.2g}): is it connected? Give the segment azimuths (segment_azimuths_deg in scene.yaml)",
+          "{:.2g}): is it connected? Give the segment azimuths (segment_azimuths_deg in "
+          "scene.yaml)",
           q + 1, fit.d));
     out.segments.push_back(fit);
   }

@@ -90,8 +90,9 @@ OutputFolder::~OutputFolder() {
 
 void OutputFolder::StartFresh(const std::vector<std::string>& outputs, bool overwrite) {
   if (!overwrite && !previous_command_.empty() && previous_command_ != command_)
-    ThrowFileError(path_, "holds the outputs of `semfield " + previous_command_ +
-                              "`: write into another folder, or overwrite them (which removes them)");
+    ThrowFileError(path_,
+                   "holds the outputs of `semfield " + previous_command_ +
+                       "`: write into another folder, or overwrite them (which removes them)");
   for (const std::string& o : outputs) {
     if (!fs::exists(fs::symlink_status(path_ / o)) || recorded_.count(o)) continue;
     if (!overwrite)

@@ -11,13 +11,13 @@
 #include "semfield/core/error.h"
 #include "semfield/eval/bse_metrics.h"
 #include "semfield/eval/rigid_alignment.h"
+#include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/dataset_fingerprint.h"
-#include "semfield/pipeline/result_folder.h"
-#include "semfield/io/atomic_file.h"
 #include "semfield/io/mesh_io.h"
 #include "semfield/io/npz.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
+#include "semfield/pipeline/result_folder.h"
 
 namespace semfield {
 namespace {
@@ -88,8 +88,8 @@ Alignment AlignToTruth(const Dataset& source, const Dataset& truth, const Triang
 }  // namespace
 
 void EvaluationOptions::Check() const {
-  if (mesh.empty() || fs::path(mesh).is_absolute() || fs::path(mesh).filename() != mesh)
-    ThrowSettingError("mesh", "'" + mesh + "' must be a file name inside the result");
+  if (!ResultFolder::IsInside(mesh))
+    ThrowSettingError("mesh", "'" + mesh + "' must name a file inside the result");
   if (region_um) {
     if (!region_um->lo.allFinite() || !region_um->hi.allFinite() ||
         !(region_um->lo.array() < region_um->hi.array()).all())
@@ -118,14 +118,13 @@ nlohmann::json EvaluationSummary::ToJson() const {
     nlohmann::json cameras_json;
     cameras_json["angle_deg"] = c.AngleDeg();
     cameras_json["translation_um"] = {c.translation.x(), c.translation.y(), c.translation.z()};
-    alignment_json = {
-        {"from_cameras", cameras_json},
-        {"rotation", {T.rotation.row(0), T.rotation.row(1), T.rotation.row(2)}},
-        {"translation_um", {T.translation.x(), T.translation.y(), T.translation.z()}},
-        {"angle_deg", T.AngleDeg()},
-        {"point_to_plane_rms_um",
-         {{"before", alignment->rms_before_um}, {"after", alignment->rms_after_um}}},
-        {"iterations", alignment->iterations}};
+    alignment_json = {{"from_cameras", cameras_json},
+                      {"rotation", {T.rotation.row(0), T.rotation.row(1), T.rotation.row(2)}},
+                      {"translation_um", {T.translation.x(), T.translation.y(), T.translation.z()}},
+                      {"angle_deg", T.AngleDeg()},
+                      {"point_to_plane_rms_um",
+                       {{"before", alignment->rms_before_um}, {"after", alignment->rms_after_um}}},
+                      {"iterations", alignment->iterations}};
   }
   return {{"reconstruction", SurfaceJson(reconstruction)},
           {"alignment", alignment_json},
@@ -153,20 +152,32 @@ void WriteMetrics(const EvaluationSummary& summary, const fs::path& path) {
 EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& truth_root,
                                  const EvaluationOptions& args) {
   args.Check();
-  const ResultFolder result = ResultFolder::Open(result_path);
-  const Dataset dataset = ReadDataset(truth_root);
+  // The result is opened (refused if the dataset it names has changed) unless that dataset
+  // is gone, e.g. a result copied to another machine: then the truth's dataset must be the
+  // data dataset.json recorded. Read once when the truth is the result's own dataset.
+  const ResultFolder::DatasetRecord record = ResultFolder(result_path).ReadDatasetRecord();
+  std::optional<ResultFolder> opened;
+  if (fs::is_directory(record.dataset)) opened = ResultFolder::Open(result_path);
+  const bool truth_is_source = opened && fs::equivalent(record.dataset, truth_root);
+  std::optional<Dataset> truth_read;
+  if (!truth_is_source) truth_read = ReadDataset(truth_root);
+  const Dataset& dataset = truth_is_source ? opened->dataset() : *truth_read;
+  const ResultFolder result(result_path);
   const std::optional<TruthFolder> truth = TruthOf(truth_root, dataset.manifest);
   if (!truth)
     ThrowFileError(truth_root / "scene.yaml", "names no truth folder (not a simulated dataset)");
-  const std::vector<std::string> differences =
-      DatasetFingerprint::Of(result.dataset())
-          .Differences(DatasetFingerprint::Of(dataset), "the result's", "the truth's");
+  const std::vector<std::string> differences = record.fingerprint.Differences(
+      DatasetFingerprint::Of(dataset), "the result's", "the truth's");
   // Aligned, a result of another dataset of the same acquisition (imported from its files)
   // is scored against this one's truth.
   if (!differences.empty() && !args.align)
-    ThrowFileError(result_path, "was made from " + result.dataset().root.string() + ", not from " +
+    ThrowFileError(result_path, "was made from " + record.dataset.string() + ", not from " +
                                     truth_root.string() + ": " + differences.front() +
                                     " (score a result against the dataset it was made from)");
+  if (args.align && !opened)
+    ThrowFileError(result.dataset_record(),
+                   "names the dataset " + record.dataset.string() +
+                       ", which is gone: align needs the cameras of the dataset it was made from");
   const double um = dataset.manifest.um_per_unit.value_or(1.0);
   // What some view sees is what a reconstruction can recover: the truth counts only where a
   // view's ray reaches it, so that the substrate under the specimen and faces hidden in the
@@ -183,7 +194,7 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
   if (args.align) {
     RigidTransform from_cameras;
     const Alignment alignment =
-        AlignToTruth(result.dataset(), dataset, truth_mesh,
+        AlignToTruth(opened->dataset(), dataset, truth_mesh,
                      options.region ? *options.region : RegionOfInterest(truth_mesh),
                      reconstruction, from_cameras);
     RigidTransform T = alignment.transform;

@@ -30,8 +30,8 @@ struct EvaluationOptions {
 
 // What the evaluation found, in µm; ToJson() is metrics.json.
 struct EvaluationSummary {
-  SurfaceMetrics reconstruction;  // Chamfer, accuracy, completeness in µm
-  std::optional<double> e_bse;    // without a learned detector model: none
+  SurfaceMetrics reconstruction;   // Chamfer, accuracy, completeness in µm
+  std::optional<double> e_bse;     // without a learned detector model: none
   std::optional<double> s_shadow;  // without full-size view maps: none
   struct AlignmentReport {
     RigidTransform from_cameras;  // translation in µm
@@ -52,12 +52,13 @@ struct EvaluationSummary {
                                     // "definitions", "summary"
 };
 
-// InputError naming the file: a result ResultFolder::Open refuses, a truth dataset that is
-// not simulated, a result made from another dataset (unless aligned), missing or corrupt
-// files.
 // metrics.json (EvaluationSummary::ToJson), written atomically.
 void WriteMetrics(const EvaluationSummary& summary, const std::filesystem::path& path);
 
+// InputError naming the file: a result ResultFolder::Open refuses (one whose dataset is gone
+// is scored if the truth's dataset is the data its dataset.json recorded), a truth dataset
+// that is not simulated, a result made from another dataset (unless aligned), missing or
+// corrupt files.
 EvaluationSummary EvaluateResult(const std::filesystem::path& result,
                                  const std::filesystem::path& truth_dataset,
                                  const EvaluationOptions& options = {});

@@ -180,8 +180,7 @@ void ReconstructionOptions::Check() const {
 
 std::string ReconstructionSummary::BriefReport() const {
   if (termination == Termination::kStopped)
-    return fmt::format("stopped at step {} of {} ({})", end_step,
-                       total_steps,
+    return fmt::format("stopped at step {} of {} ({})", end_step, total_steps,
                        stopped_in == Phase::kTraining     ? "checkpoint saved"
                        : stopped_in == Phase::kExtraction ? "after the extraction"
                                                           : "during the view maps");
@@ -313,6 +312,7 @@ TriangleMesh ExtractFromCheckpoint(const ResultFolder& result, const Reconstruct
 std::unique_ptr<TrainedModel> TrainedModel::Load(const fs::path& output) {
   std::unique_ptr<TrainedModel> t(new TrainedModel(ResultFolder::Open(output)));
   t->options_ = t->result_.ReadSettings();
+  t->options_.Check();
   t->model_ = std::make_unique<Model>(t->dataset(), t->options_.training);
   // The newest checkpoint that loads; older ones when a newer one is damaged.
   const std::vector<fs::path> candidates = t->result_.CheckpointsNewestFirst();

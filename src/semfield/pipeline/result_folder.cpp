@@ -9,7 +9,6 @@
 
 #include "semfield/core/error.h"
 #include "semfield/io/atomic_file.h"
-#include "semfield/io/dataset_fingerprint.h"
 #include "semfield/pipeline/reconstruct.h"
 #include "semfield/pipeline/settings.h"
 
@@ -34,32 +33,36 @@ std::string ReadText(const fs::path& path) {
 
 ResultFolder::ResultFolder(fs::path path) : path_(std::move(path)) {}
 
-ResultFolder ResultFolder::Open(const fs::path& path) {
-  ResultFolder result(path);
-  const fs::path record = result.dataset_record();
-  if (!fs::is_directory(path)) ThrowFileError(path, "is not a folder (a result folder is needed)");
+ResultFolder::DatasetRecord ResultFolder::ReadDatasetRecord() const {
+  const fs::path record = dataset_record();
+  if (!fs::is_directory(path_))
+    ThrowFileError(path_, "is not a folder (a result folder is needed)");
   if (!fs::exists(record))
     ThrowFileError(record,
                    "not found: not a result folder (semfield reconstruct and semfield baseline "
                    "write one)");
-  std::string made_from;
-  DatasetFingerprint recorded;
   try {
     std::ifstream in(record);
     const nlohmann::json j = nlohmann::json::parse(in);
-    made_from = j.at("dataset").get<std::string>();
-    recorded = DatasetFingerprint::FromJson(j.at("fingerprint"));
+    return {j.at("dataset").get<std::string>(), DatasetFingerprint::FromJson(j.at("fingerprint"))};
   } catch (const std::exception& e) {  // nlohmann's errors and std::stoull's
     ThrowFileError(record, std::string("corrupt: ") + e.what());
   }
+}
+
+ResultFolder ResultFolder::Open(const fs::path& path) {
+  ResultFolder result(path);
+  const fs::path record = result.dataset_record();
+  const auto [dataset_path, recorded] = result.ReadDatasetRecord();
+  const std::string made_from = dataset_path.string();
   if (!fs::is_directory(made_from))
     ThrowFileError(record, "names the dataset " + made_from +
                                ", which is gone (the result needs the dataset it was made from)");
   try {
     result.dataset_ = ReadDataset(made_from);
   } catch (const InputError& e) {
-    ThrowFileError(record, "names the dataset " + made_from + ", which no longer reads: " +
-                               e.what());
+    ThrowFileError(record,
+                   "names the dataset " + made_from + ", which no longer reads: " + e.what());
   }
   const std::vector<std::string> differences = recorded.Differences(
       DatasetFingerprint::Of(*result.dataset_), "the result's", made_from + " now");
@@ -75,12 +78,18 @@ const Dataset& ResultFolder::dataset() const {
   return *dataset_;
 }
 
-fs::path ResultFolder::view_maps(int view) const {
-  return views() / (ViewFileStem(view) + ".npz");
-}
+fs::path ResultFolder::view_maps(int view) const { return views() / (ViewFileStem(view) + ".npz"); }
 
 fs::path ResultFolder::extraction(int resolution) const {
   return path_ / fmt::format("extract_{}", resolution);
+}
+
+bool ResultFolder::IsInside(const std::string& relative) {
+  const fs::path p(relative);
+  if (p.empty() || p.is_absolute()) return false;
+  for (const fs::path& part : p.lexically_normal())
+    if (part == "..") return false;
+  return true;
 }
 
 std::vector<std::string> ResultFolder::MeshFiles(bool in_um) {
@@ -92,9 +101,10 @@ std::vector<std::string> ResultFolder::MeshFiles(bool in_um) {
 std::vector<std::string> ResultFolder::ReconstructionOutputs() {
   // metrics.json: `semfield eval`'s score of this folder, stale after a new run; report:
   // WriteReport's, after a finished run.
-  std::vector<std::string> outputs = {"config.yaml", "loss_history.csv", kCheckpoint, kPartial,
-                                      kPrevious, "bse_parameters.json", "bse_curves.csv", "views",
-                                      "metrics.json", "dataset.json", "run.json", "report"};
+  std::vector<std::string> outputs = {
+      "config.yaml",  "loss_history.csv",    kCheckpoint,      kPartial,
+      kPrevious,      "bse_parameters.json", "bse_curves.csv", "views",
+      "metrics.json", "dataset.json",        "run.json",       "report"};
   for (const std::string& mesh : MeshFiles(true)) outputs.push_back(mesh);
   return outputs;
 }

@@ -11,6 +11,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "semfield/io/dataset.h"
+#include "semfield/io/dataset_fingerprint.h"
 
 namespace semfield {
 
@@ -31,6 +32,16 @@ class ResultFolder {
   // folder is a result), the dataset it names can be read, and it is still the data the
   // result was made from (its fingerprint). Then dataset() is that dataset.
   static ResultFolder Open(const std::filesystem::path& path);
+
+  // dataset.json as written: the dataset the result was made from and its fingerprint then.
+  // Open's first check, for a caller that must work without that dataset (eval scores a
+  // result against a truth whose fingerprint is the recorded one). InputError naming the
+  // file when it is missing or corrupt.
+  struct DatasetRecord {
+    std::filesystem::path dataset;
+    DatasetFingerprint fingerprint;
+  };
+  DatasetRecord ReadDatasetRecord() const;
 
   const std::filesystem::path& path() const { return path_; }
   // The dataset the result was made from; only for a folder from Open().
@@ -53,6 +64,10 @@ class ResultFolder {
   std::filesystem::path heightmaps() const { return path_ / "heightmaps"; }
   std::filesystem::path profiles() const { return path_ / "profiles"; }
   std::filesystem::path extraction(int resolution) const;  // extract_N
+
+  // Whether `relative` names a file inside a result folder ("mesh.ply",
+  // "extract_1024/mesh.ply"): not empty, not absolute, no "..".
+  static bool IsInside(const std::string& relative);
 
   // The meshes WriteMeshes writes: mesh.ply and mesh.obj in scene units, and mesh_um.ply,
   // .obj and .stl when µm per unit is known. Relative to a folder.

@@ -33,7 +33,7 @@ void Set(SettingsTable& table, const std::string& key, const std::string& value)
     if (value != "reference")
       ThrowSettingError(key, "'" + value + "' is not a preset (valid: reference)");
     for (const auto& [k, row] : table.rows())
-      if (row.reference) row.set(std::string(*row.reference));
+      if (row.reference) row.set(*row.reference);
     return;
   }
   table.Set(key, value);
@@ -99,8 +99,7 @@ std::string DumpConfig(const ReconstructionOptions& options) {
   ReconstructionOptions copy = options;
   const SettingsTable table = ReconstructionSettingsTable(copy);
   std::ostringstream out;
-  for (const auto& [key, row] : table.rows())
-    out << key << ": " << row.get() << "\n";
+  for (const auto& [key, row] : table.rows()) out << key << ": " << row.get() << "\n";
   return out.str();
 }
 

@@ -469,8 +469,7 @@ ReportSummary WriteReport(const fs::path& result_path, const Dataset& dataset,
     const ResultFolder other(other_path);
     const nlohmann::json m = ReadJsonOrNull(other.metrics());
     if (m.is_null()) {
-      page.notes.push_back(other_path.string() +
-                           " has no metrics.json (semfield eval writes it)");
+      page.notes.push_back(other_path.string() + " has no metrics.json (semfield eval writes it)");
       continue;
     }
     const nlohmann::json baseline = ReadJsonOrNull(other.baseline_record());

@@ -229,9 +229,9 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
     for (const FloatImage& s : truth.shadow) shadows.push_back(&s);
     (*archive)["shadow_map"] = Float32Array({segments, H, W}, shadows, false);
     if (writing.valid()) writing.get();  // rethrows a failed write
-    writing = std::async(
-        std::launch::async,
-        [archive, path = truth_files.view_maps(index)] { WriteNpz(path, *archive); });
+    writing = std::async(std::launch::async, [archive, path = truth_files.view_maps(index)] {
+      WriteNpz(path, *archive);
+    });
     dataset.views.push_back(View{index, cameras[v], std::move(depth.depth),
                                  std::move(depth.confidence), std::move(truth.segments),
                                  std::move(truth.se)});

@@ -226,8 +226,8 @@ class DisplacementField {
 }  // namespace
 
 TriangleMesh SimulateCoarseGeometry(const RayCaster& truth, const Eigen::AlignedBox3d& region,
-                                const Eigen::AlignedBox3d& specimen,
-                                const SimulatedCoarseOptions& options, std::uint64_t seed) {
+                                    const Eigen::AlignedBox3d& specimen,
+                                    const SimulatedCoarseOptions& options, std::uint64_t seed) {
   options.Check("coarse.");
   if (region.isEmpty()) throw std::logic_error("empty coarse-geometry region");
   Grid grid;

@@ -33,8 +33,8 @@ struct SimulatedCoarseOptions {
 // Builds the coarse surface of `truth` (closed parts; with its substrate, everything below
 // z = 0 is solid) inside `region` (scene units). `specimen` bounds where holes may go.
 TriangleMesh SimulateCoarseGeometry(const RayCaster& truth, const Eigen::AlignedBox3d& region,
-                                const Eigen::AlignedBox3d& specimen,
-                                const SimulatedCoarseOptions& options, std::uint64_t seed);
+                                    const Eigen::AlignedBox3d& specimen,
+                                    const SimulatedCoarseOptions& options, std::uint64_t seed);
 
 struct CoarseDepth {
   FloatImage depth;       // z-depth, NaN where the coarse surface is missing

@@ -82,8 +82,8 @@ class Model {
   const TrainingScene& scene() const { return scene_; }
   const SdfField& field() const { return *field_; }
   SdfField& field() { return *field_; }
-  // The field's f(x), training coordinates, with scratch buffers of its own, or the caller's
-  // (which must outlive the function).
+  // The field's f(x), training coordinates, with scratch buffers of its own (shared by the
+  // function's copies: one call at a time), or the caller's (which must outlive it).
   SdfFunction Sdf() const;
   SdfFunction Sdf(FieldScratch& scratch) const;
   double s() const;                                  // NeuS's s = exp(10·v)

@@ -39,13 +39,13 @@ void SettingsTable::Flag(const std::string& key, bool& field, bool in_checkpoint
        .in_checkpoint = in_checkpoint});
 }
 
-SettingsTable& SettingsTable::Reference(std::string_view value) {
-  rows_.at(last_).reference = value;
+SettingsTable& SettingsTable::Reference(std::string value) {
+  rows_.at(last_).reference = std::move(value);
   return *this;
 }
 
-SettingsTable& SettingsTable::BeforeRecorded(std::string_view value) {
-  rows_.at(last_).before_recorded = value;
+SettingsTable& SettingsTable::BeforeRecorded(std::string value) {
+  rows_.at(last_).before_recorded = std::move(value);
   return *this;
 }
 

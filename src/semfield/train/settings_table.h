@@ -30,10 +30,10 @@ struct SettingRow {
   bool in_checkpoint = false;
   // For a row added after checkpoints began to record settings: the value that behaves as
   // the code before it (a checkpoint that lacks the row was written under it).
-  std::optional<std::string_view> before_recorded;
+  std::optional<std::string> before_recorded;
   // What `preset=reference` sets: the public reference implementation's choice, where it
   // differs from ours (docs/reconstruction.md).
-  std::optional<std::string_view> reference;
+  std::optional<std::string> reference;
 };
 
 // Rows in key order; their set and get refer to the bound options.
@@ -52,8 +52,8 @@ class SettingsTable {
   template <NamedEnum E>
   void Choice(const std::string& key, E& field, bool in_checkpoint = true);
   // The last row added gets these attributes.
-  SettingsTable& Reference(std::string_view value);
-  SettingsTable& BeforeRecorded(std::string_view value);
+  SettingsTable& Reference(std::string value);
+  SettingsTable& BeforeRecorded(std::string value);
 
  private:
   std::map<std::string, SettingRow> rows_;

@@ -64,7 +64,9 @@ CheckpointState ReadCheckpointState(const std::filesystem::path& folder,
              json.at("occupancy_cells").get<std::size_t>(),
              DatasetFingerprint::FromJson(json.at("dataset")),
              json.at("settings").get<std::map<std::string, std::string>>()};
-  } catch (const nlohmann::json::exception& e) {
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {  // nlohmann's errors and the fingerprint's std::stoull
     ThrowFileError(state_path, std::string("corrupt: ") + e.what());
   }
   if (state.step < 0) ThrowFileError(state_path, "corrupt: negative step");

@@ -102,7 +102,7 @@ class Trainer {
   LossWeights weights_;
   AdamW adam_;
   RayBudget budget_;
-  FieldBatch field_batch_;  // the pass of the current step; its buffers serve every step
+  FieldBatch field_batch_;          // the pass of the current step; its buffers serve every step
   FieldScratch occupancy_scratch_;  // the occupancy refresh's field calls
   DatasetFingerprint dataset_fingerprint_;
 };

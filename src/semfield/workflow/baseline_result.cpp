@@ -69,10 +69,11 @@ nlohmann::json BaselineSummary::ToJson() const {
   j["seconds"]["writing"] = seconds_writing;
   j["seconds"]["total"] = seconds;
   j["dataset"] = dataset.string();
-  j["mesh"] = {{"vertices", vertices},
-               {"triangles", triangles},
-               {"units", "scene units (mesh.ply, mesh.obj); µm (mesh_um.ply, .obj, .stl)"},
-               {"um_per_unit", um_per_unit ? nlohmann::json(*um_per_unit) : nlohmann::json(nullptr)}};
+  j["mesh"] = {
+      {"vertices", vertices},
+      {"triangles", triangles},
+      {"units", "scene units (mesh.ply, mesh.obj); µm (mesh_um.ply, .obj, .stl)"},
+      {"um_per_unit", um_per_unit ? nlohmann::json(*um_per_unit) : nlohmann::json(nullptr)}};
   return j;
 }
 
@@ -81,13 +82,13 @@ std::string BaselineSummary::BriefReport() const {
     return fmt::format(
         "TSDF of {} views: voxel {:.4g} scene units, band ±{:.4g}; {} blocks of 8³ fused; {} "
         "triangles; {:.2f} s; wrote {}",
-        views, tsdf->voxel_size, tsdf->truncation_distance, tsdf->active_blocks, triangles,
-        seconds, output.string());
+        views, tsdf->voxel_size, tsdf->truncation_distance, tsdf->active_blocks, triangles, seconds,
+        output.string());
   return fmt::format(
       "photometric stereo on view {} ({} segments, gain {:.3f}): {} of {} pixels meshed, {} "
       "triangles; {:.2f} s; wrote {}",
-      photometric->view, segments, photometric->gain, photometric->mesh_pixels,
-      photometric->pixels, triangles, seconds, output.string());
+      photometric->view, segments, photometric->gain, photometric->mesh_pixels, photometric->pixels,
+      triangles, seconds, output.string());
 }
 
 BaselineSummary RunBaseline(const fs::path& dataset_path, const fs::path& output,

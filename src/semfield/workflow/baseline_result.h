@@ -41,7 +41,7 @@ struct BaselineSummary {
   int views = 0, segments = 0;
   std::size_t vertices = 0, triangles = 0;
   std::optional<double> um_per_unit;
-  std::optional<TsdfStats> tsdf;                 // what the fusion used and found
+  std::optional<TsdfStats> tsdf;                       // what the fusion used and found
   std::optional<PhotometricStereoResult> photometric;  // its numbers (the mesh moved out)
   double seconds_reading = 0, seconds_writing = 0, seconds = 0;
 

@@ -16,8 +16,8 @@ namespace fs = std::filesystem;
 
 void HeightMapOptions::Check() const {
   if (view < 0) ThrowSettingError("view", "must be a view number (1…) or 0 for the top view");
-  if (mesh.empty() || fs::path(mesh).filename() != mesh)
-    ThrowSettingError("mesh", "'" + mesh + "' must be a file name inside the result");
+  if (!ResultFolder::IsInside(mesh))
+    ThrowSettingError("mesh", "'" + mesh + "' must name a file inside the result");
 }
 
 std::string HeightMapSummary::BriefReport() const {

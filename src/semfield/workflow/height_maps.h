@@ -10,9 +10,9 @@
 namespace semfield {
 
 struct HeightMapOptions {
-  int view = 0;                   // 1-based; 0: the view looking most nearly straight down
+  int view = 0;                            // 1-based; 0: the view looking most nearly straight down
   std::string mesh = ResultFolder::kMesh;  // inside the result, scene units
-  std::filesystem::path output;   // folder; empty: the result's heightmaps/
+  std::filesystem::path output;            // folder; empty: the result's heightmaps/
 
   void Check() const;  // InputError naming the setting
 };

@@ -20,7 +20,8 @@ namespace fs = std::filesystem;
 // Lines beyond a metre are no specimen's, and the ray caster's arithmetic fails on them.
 constexpr double kLargestCoordinateUm = 1e6;
 
-TriangleMesh TruthMeshUm(const fs::path& dataset) {
+// The truth mesh of a simulated dataset in µm, and its path.
+std::pair<TriangleMesh, fs::path> TruthMeshUm(const fs::path& dataset) {
   const std::optional<fs::path> manifest_path = FindManifest(dataset);
   if (!manifest_path) ThrowFileError(dataset, "has no scene.yaml (not a dataset)");
   const Manifest manifest = ReadManifest(*manifest_path);
@@ -28,7 +29,7 @@ TriangleMesh TruthMeshUm(const fs::path& dataset) {
   if (!truth) ThrowFileError(*manifest_path, "names no truth folder (not a simulated dataset)");
   TriangleMesh mesh = ReadMesh(truth->mesh());
   for (Eigen::Vector3d& v : mesh.vertices) v *= manifest.um_per_unit.value_or(1.0);
-  return mesh;
+  return {std::move(mesh), truth->mesh()};
 }
 
 std::string StepsCsv(const std::vector<Step>& steps, const std::string& source) {
@@ -44,8 +45,8 @@ std::string StepsCsv(const std::vector<Step>& steps, const std::string& source) 
 void ProfileOptions::Check() const {
   if (name.empty() || fs::path(name).filename() != name)
     ThrowSettingError("name", "'" + name + "' must be a plain file name");
-  if (mesh.empty() || fs::path(mesh).filename() != mesh)
-    ThrowSettingError("mesh", "'" + mesh + "' must be a file name inside the result");
+  if (!ResultFolder::IsInside(mesh))
+    ThrowSettingError("mesh", "'" + mesh + "' must name a file inside the result");
   for (const auto& [key, point] : {std::pair{"from", from}, std::pair{"to", to}})
     if (!point.allFinite() || point.cwiseAbs().maxCoeff() > kLargestCoordinateUm)
       ThrowSettingError(key, fmt::format("({}, {}) µm: a point needs finite coordinates within "
@@ -87,8 +88,8 @@ ProfileSummary WriteProfile(const fs::path& folder_path, const ProfileOptions& o
                                              from.x(), from.y(), to.x(), to.y()));
   summary.steps = FindSteps(profile, options.steps);
   if (!options.truth.empty()) {
-    summary.truth = SampleHeightProfile(TruthMeshUm(options.truth), from, to, samples,
-                                        (options.truth / "truth").string());
+    const auto [truth_mesh, truth_path] = TruthMeshUm(options.truth);
+    summary.truth = SampleHeightProfile(truth_mesh, from, to, samples, truth_path.string());
     summary.truth_steps = FindSteps(*summary.truth, options.steps);
     double sum = 0;
     for (std::size_t i = 0; i < profile.z.size(); ++i) {

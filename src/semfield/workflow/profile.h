@@ -17,9 +17,9 @@ namespace semfield {
 struct ProfileOptions {
   Eigen::Vector2d from = Eigen::Vector2d::Zero(), to = Eigen::Vector2d::Zero();  // x, y in µm
   std::string mesh = ResultFolder::kMeshUm;  // inside the result, µm
-  std::filesystem::path truth;       // a simulated dataset, or empty
-  std::string name = "profile";      // profiles/NAME.csv, NAME_steps.csv, NAME.png
-  int samples = 0;                   // points along the line; 0: one every smoothing / 20
+  std::filesystem::path truth;               // a simulated dataset, or empty
+  std::string name = "profile";              // profiles/NAME.csv, NAME_steps.csv, NAME.png
+  int samples = 0;                           // points along the line; 0: one every smoothing / 20
   StepOptions steps;
 
   void Check() const;  // InputError naming the setting

@@ -22,6 +22,7 @@ namespace fs = std::filesystem;
 
 constexpr char kRecordFile[] = "stages.json";
 constexpr char kRecordFormat[] = "semfield-run-stages/1";
+constexpr char kEarlierRecordFile[] = "run.json";  // semfield-run/1, before stages.json
 constexpr char kImportFolder[] = "import";
 constexpr char kDatasetFolder[] = "dataset";
 constexpr char kResultFolder[] = "reconstruction";
@@ -69,7 +70,7 @@ nlohmann::json RunInputs(const fs::path& files_folder, const RunOptions& options
         {"overrides", options.overrides}}}};
 }
 
-// The first way `now` differs from what `recorded` ran with, in words.
+// The first way `now` differs from what `recorded` ran with, in words (both objects).
 std::string FirstDifference(const nlohmann::json& recorded, const nlohmann::json& now) {
   const nlohmann::json& a = recorded.value("files", nlohmann::json::object());
   const nlohmann::json& b = now.at("files");
@@ -82,7 +83,7 @@ std::string FirstDifference(const nlohmann::json& recorded, const nlohmann::json
   for (const auto& [group, settings] : now.items()) {
     if (group == "files") continue;
     if (!recorded.contains(group)) return "the run's record lacks " + group;
-    if (!settings.is_object()) {
+    if (!settings.is_object() || !recorded.at(group).is_object()) {
       if (recorded.at(group) != settings) return group + " differs";
       continue;
     }
@@ -121,9 +122,12 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
       std::ifstream in(record_path);
       record = nlohmann::json::parse(in);
       if (record.at("format") != kRecordFormat) throw std::runtime_error("another format");
+      if (!record.at("inputs").is_object()) throw std::runtime_error("no inputs");
+      for (const auto& [stage, done] : record.at("stages").items())
+        done.at("seconds").get<double>();
     } catch (const std::exception& e) {
-      ThrowFileError(record_path, std::string("not readable: ") + e.what() +
-                                      " (start afresh with overwrite)");
+      ThrowFileError(record_path,
+                     std::string("not readable: ") + e.what() + " (start afresh with overwrite)");
     }
     if (record.value("inputs", nlohmann::json()) != inputs)
       ThrowFileError(record_path,
@@ -133,6 +137,12 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
                          "overwrite");
     summary.continued = true;
   } else {
+    // A run of an earlier version recorded its stages in run.json: starting afresh over it
+    // would remove its checkpoints without a word.
+    if (!options.overwrite && fs::exists(output / kEarlierRecordFile))
+      ThrowFileError(output / kEarlierRecordFile,
+                     "is the record of a run by an earlier version of semfield, which this one "
+                     "cannot continue: start afresh with overwrite (which removes its outputs)");
     folder.StartFresh({kRecordFile, kImportFolder, kDatasetFolder, kResultFolder},
                       options.overwrite);
     record = {{"format", kRecordFormat}, {"inputs", inputs}, {"stages", nlohmann::json::object()}};
@@ -153,9 +163,8 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
       import.overwrite = false;
       summary.import = ImportAcquisition(files_folder, import, summary.import_folder);
     } else if (stage == RunStage::kCoarse) {
-      summary.coarse =
-          CoarseDataset(summary.import_folder, summary.dataset,
-                        {.coarse = options.coarse, .overwrite = true});
+      summary.coarse = CoarseDataset(summary.import_folder, summary.dataset,
+                                     {.coarse = options.coarse, .overwrite = true});
     } else {
       const Dataset dataset = ReadDataset(summary.dataset);
       ReconstructionOptions reconstruction =

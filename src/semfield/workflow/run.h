@@ -45,9 +45,9 @@ class RunObserver : public ReconstructionObserver {
 };
 
 struct RunSummary {
-  bool continued = false;  // an earlier call's stages were found done
-  std::optional<ImportSummary> import;            // when this call imported
-  std::optional<CoarseDatasetSummary> coarse;     // when this call made the coarse dataset
+  bool continued = false;                               // an earlier call's stages were found done
+  std::optional<ImportSummary> import;                  // when this call imported
+  std::optional<CoarseDatasetSummary> coarse;           // when this call made the coarse dataset
   std::optional<ReconstructionSummary> reconstruction;  // when this call reconstructed
   bool finished = false;  // every stage done (false: the reconstruction was stopped)
   std::filesystem::path import_folder, dataset, result;  // OUT/import, dataset, reconstruction

@@ -49,7 +49,8 @@ double MicrometresPerUnit(const std::string& unit) {
 
 void SimulatedAcquisitionOptions::Check() const {
   if (specimen.has_value() == !mesh.empty())
-    throw InputError("give exactly one specimen: a procedural one (specimen) or a mesh file (mesh)");
+    throw InputError(
+        "give exactly one specimen: a procedural one (specimen) or a mesh file (mesh)");
   if (!mesh.empty()) {
     MicrometresPerUnit(mesh_unit);
     if (!(mesh_scale > 0 && std::isfinite(mesh_scale)))

@@ -1,0 +1,1 @@
+semfield_add_test(workflow_test SOURCES workflow_test.cpp)
