@@ -373,6 +373,11 @@ TEST_F(CliReconstruct, ProfileReadsTheTerracesLayersAndNamesBadInput) {
   EXPECT_NE(name.output.find("setting 'name'"), std::string::npos) << name.output;
   EXPECT_EQ(RunSemfield("profile " + result.string() + " --from 0 0 --to 1 1 --smoothing 0").status,
             2);
+  // A line beyond any specimen is refused by name (it aborted in the ray caster before).
+  const testing::CliResult far =
+      RunSemfield("profile " + result.string() + " --from 0 0 --to 1e20 0");
+  EXPECT_EQ(far.status, 2) << far.output;
+  EXPECT_NE(far.output.find("setting 'to'"), std::string::npos) << far.output;
 }
 
 TEST_F(CliReconstruct, BadSettingsAndDatasetsAreClearErrors) {
