@@ -28,6 +28,7 @@
 #include "semfield/report/report.h"
 #include "semfield/workflow/baseline_result.h"
 #include "semfield/workflow/coarse_dataset.h"
+#include "semfield/workflow/extraction.h"
 #include "semfield/workflow/run.h"
 #include "semfield/workflow/simulated_acquisition.h"
 
@@ -477,6 +478,36 @@ PYBIND11_MODULE(_semfield, m) {
       py::arg("callback"), py::arg("overwrite"), py::arg("report"), py::arg("detector"),
       py::arg("azimuths"), py::arg("projection"), py::arg("views_csv"), py::arg("specimen_class"),
       py::arg("name"), py::arg("tilt"), py::arg("coarse"));
+
+  m.def(
+      "extract",
+      [](const fs::path& result, int resolution, std::optional<std::vector<double>> region,
+         const fs::path& output) {
+        ExtractAgainOptions options;
+        options.resolution = resolution;
+        if (region) {
+          if (region->size() != 6)
+            ThrowSettingError("region", "needs (xmin, ymin, zmin, xmax, ymax, zmax) in µm");
+          options.region = SceneBox{{(*region)[0], (*region)[1], (*region)[2]},
+                                    {(*region)[3], (*region)[4], (*region)[5]}};
+        }
+        options.output = output;
+        ExtractAgainSummary summary;
+        {
+          py::gil_scoped_release release;
+          summary = ExtractAgain(result, options);
+        }
+        py::dict d;
+        d["output"] = summary.output;
+        d["mesh"] = ResultFolder(summary.output).mesh();
+        d["resolution"] = summary.resolution;
+        d["step"] = summary.step;
+        d["triangles"] = summary.triangles;
+        d["components_kept"] = summary.components_kept;
+        d["components"] = summary.components;
+        return d;
+      },
+      py::arg("result"), py::arg("resolution"), py::arg("region"), py::arg("output"));
 
   m.def("reconstruct", &ReconstructForPython, py::arg("dataset"), py::arg("output"),
         py::arg("overrides"), py::arg("config"), py::arg("callback"), py::arg("resume"),

@@ -1,41 +1,23 @@
 // `semfield extract RESULT [--resolution N] [--roi …]`: a reconstruction's surface again from
-// its checkpoint, at another resolution or in a region, without training.
-#include <fmt/format.h>
+// its checkpoint, at another resolution or in a region, without training (ExtractAgain).
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
-#include "semfield/pipeline/reconstruct.h"
-#include "semfield/pipeline/reconstruction_outputs.h"
+#include "semfield/workflow/extraction.h"
 
 namespace semfield::cli {
 namespace {
 
 struct ExtractArgs {
   std::string result, output;
-  int resolution = 0;          // 0: the run's extract.resolution
   std::vector<double> roi_um;  // xmin ymin zmin xmax ymax zmax, or empty: the whole scene box
+  ExtractAgainOptions options;
 };
 
-int RunExtract(const ExtractArgs& args) {
-  const ResultFolder result = ResultFolder::Open(args.result);
-  std::vector<std::string> overrides;
-  if (args.resolution > 0)
-    overrides.push_back(fmt::format("extract.resolution={}", args.resolution));
-  // The settings the run recorded, so that the field is rebuilt as it was trained.
-  const ReconstructionOptions options = result.ReadSettings(overrides);
-  const Dataset& dataset = result.dataset();
-  std::optional<SceneBox> region;
-  if (!args.roi_um.empty())  // µm, or scene units where the dataset gives no scale
-    region = RegionFromMicrometres(args.roi_um, dataset.manifest.um_per_unit.value_or(1.0));
-  const std::filesystem::path output = args.output.empty()
-                                           ? result.extraction(options.extract.resolution)
-                                           : std::filesystem::path(args.output);
-  ReconstructionSummary summary;
-  const TriangleMesh mesh = ExtractFromCheckpoint(result, options, region, &summary);
-  WriteMeshes(mesh, dataset.manifest.um_per_unit, output);
-  spdlog::info("mesh: {} triangles ({} of {} components kept) at {}³ → {}", mesh.triangles.size(),
-               summary.components_kept, summary.components, options.extract.resolution,
-               output.string());
+int RunExtract(ExtractArgs& args) {
+  if (!args.roi_um.empty()) args.options.region = RegionFromMicrometres(args.roi_um, 1.0);
+  args.options.output = args.output;
+  spdlog::info("{}", ExtractAgain(args.result, args.options).BriefReport());
   return 0;
 }
 
@@ -46,7 +28,7 @@ Command AddExtractCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "extract", "Extract a reconstruction's surface again from its checkpoint (no training)");
   cmd->add_option("result", args->result, "Output folder of semfield reconstruct")->required();
-  cmd->add_option("--resolution", args->resolution,
+  cmd->add_option("--resolution", args->options.resolution,
                   "Fine grid samples along the longest axis (default: the run's "
                   "extract.resolution)")
       ->check(CLI::Range(8, 4096));

@@ -47,6 +47,7 @@ __all__ = [
     "coarse",
     "default_settings",
     "evaluate",
+    "extract",
     "import_tiffs",
     "read_dataset",
     "reconstruct",
@@ -255,6 +256,18 @@ def run(
         bool(report), detector or "", [float(a) for a in azimuths], projection,
         os.fspath(views_csv) if views_csv is not None else "", specimen_class or "", name,
         tilt or "", dict(coarse or {}))
+
+
+def extract(result: PathLike, resolution: int = 0, region: Optional[Sequence[float]] = None,
+            output: Optional[PathLike] = None) -> dict:
+    """A reconstruction's surface again from its checkpoint, as ``semfield extract`` does:
+    at ``resolution`` samples along the box's longest axis (the run's own if 0), inside
+    ``region`` = (xmin, ymin, zmin, xmax, ymax, zmax) in µm if given, into ``output``
+    (default ``result/extract_N``): mesh.ply and mesh.obj in scene units, mesh_um.* in µm.
+    Returns output, mesh, resolution, step, triangles, components_kept, components."""
+    return _semfield.extract(os.fspath(result), int(resolution),
+                             None if region is None else [float(r) for r in region],
+                             os.fspath(output) if output is not None else "")
 
 
 def default_settings(specimen: str = "other") -> str:

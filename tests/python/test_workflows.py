@@ -114,6 +114,15 @@ def test_a_result_whose_dataset_changed_is_refused(tiny, tmp_path):
     shutil.copytree(tiny, data)
     assert semfield.reconstruct(data, tmp_path / "out", SMALL, report=False)["finished"]
     semfield.Model.load(tmp_path / "out")
+    # The surface again from the checkpoint, as the CLI's extract writes it.
+    again = semfield.extract(tmp_path / "out", resolution=32)
+    assert again["output"] == tmp_path / "out" / "extract_32" and again["step"] == 40
+    assert 0 < again["triangles"] and again["mesh"].exists()
+    subprocess.run([cli(), "extract", str(tmp_path / "out"), "--resolution", "32", "-o",
+                    str(tmp_path / "cli_extract")], check=True, capture_output=True)
+    assert (tmp_path / "cli_extract" / "mesh.ply").read_bytes() == again["mesh"].read_bytes()
+    with pytest.raises(semfield.InputError, match="resolution"):
+        semfield.extract(tmp_path / "out", resolution=3)
     shutil.copyfile(data / "Q1" / "002.png", data / "Q1" / "001.png")
     message = "was made from .*, which has changed since: view 001 differs"
     with pytest.raises(semfield.InputError, match=message):
@@ -122,3 +131,5 @@ def test_a_result_whose_dataset_changed_is_refused(tiny, tmp_path):
         semfield.report(tmp_path / "out")
     with pytest.raises(semfield.InputError, match=message):
         semfield.evaluate(tmp_path / "out", data)
+    with pytest.raises(semfield.InputError, match=message):
+        semfield.extract(tmp_path / "out")
