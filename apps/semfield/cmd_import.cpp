@@ -27,10 +27,7 @@ ImportOptions ToImportOptions(const ImportArgs& args) {
 }
 
 void LogImport(const ImportSummary& summary, const std::string& output) {
-  spdlog::info("read {} files: {} views of {}x{} px at {:.5g} µm/px, {}-BSE{}",
-               summary.files.size(), summary.views, summary.width, summary.height,
-               summary.pixel_size_um, ToString(summary.detector),
-               summary.se_images ? " and SE" : "");
+  spdlog::info("read {}", summary.BriefReport());
   for (const std::string& assumption : summary.assumptions) spdlog::warn("assumed: {}", assumption);
   spdlog::info("wrote {} ({}; see import_report.json)", output,
                summary.coarse_depth ? "cameras and coarse depth: ready for reconstruct"

@@ -22,7 +22,12 @@ int RunAll(RunArgs& args) {
   ProgressLog log(false);  // signals are caught from the reconstruct stage on
   const RunSummary summary = Run(args.folder, args.output, args.options, &log);
   if (summary.continued) spdlog::info("continued the run in {}", args.output);
-  if (summary.import) LogImport(*summary.import, summary.import_folder.string());
+  if (summary.import) {
+    spdlog::info("imported {} into {}", summary.import->BriefReport(),
+                 summary.import_folder.string());
+    for (const std::string& assumption : summary.import->assumptions)
+      spdlog::warn("assumed: {}", assumption);
+  }
   if (!summary.finished) {
     spdlog::warn("run stopped in the reconstruction ({}): run the same command again to resume",
                  summary.reconstruction->BriefReport());

@@ -488,6 +488,12 @@ void ImportOptions::Check() const {
     throw InputError("metashape_depth and coarse_mesh exclude each other (one coarse depth)");
 }
 
+std::string ImportSummary::BriefReport() const {
+  return fmt::format("{} files: {} views of {}x{} px at {:.5g} µm/px, {}-BSE{}", files.size(),
+                     views, width, height, pixel_size_um, ToString(detector),
+                     se_images ? " and SE" : "");
+}
+
 nlohmann::json ImportSummary::ToJson() const {
   nlohmann::json report;
   report["format"] = "semfield-import/1";

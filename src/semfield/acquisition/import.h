@@ -88,6 +88,8 @@ struct ImportSummary {
   Projection projection = Projection::kOrthographic;
 
   nlohmann::json ToJson() const;  // import_report.json
+  // "185 files: 37 views of 128x96 px at 0.82858 µm/px, 4Q-BSE and SE"
+  std::string BriefReport() const;
 };
 
 // Reads every .tif/.tiff in `folder`, writes the dataset into `output` (with
