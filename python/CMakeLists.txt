@@ -4,7 +4,7 @@
 find_package(pybind11 CONFIG REQUIRED)
 set(package_dir "${PROJECT_BINARY_DIR}/python/semfield")
 pybind11_add_module(_semfield bindings.cpp)
-target_link_libraries(_semfield PRIVATE semfield nlohmann_json::nlohmann_json)
+target_link_libraries(_semfield PRIVATE semfield nlohmann_json::nlohmann_json fmt::fmt)
 set_target_properties(_semfield PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${package_dir}")
 set(package_files semfield/__init__.py semfield/_semfield.pyi semfield/py.typed)
 foreach(file IN LISTS package_files)

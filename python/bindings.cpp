@@ -13,8 +13,10 @@
 #include <chrono>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "semfield/acquisition/import.h"
@@ -231,6 +233,17 @@ py::dict RunForPython(const fs::path& files, const fs::path& output, RunOptions 
           ? py::object(SummaryDict(*summary.reconstruction, summary.result, summary.report))
           : py::none();
   return d;
+}
+
+// A region argument (xmin, ymin, zmin, xmax, ymax, zmax) as a box; `unit` says its unit in
+// the message of a wrong length.
+std::optional<SceneBox> RegionOf(const std::optional<std::vector<double>>& region,
+                                 std::string_view unit) {
+  if (!region) return std::nullopt;
+  if (region->size() != 6)
+    ThrowSettingError("region", fmt::format("needs (xmin, ymin, zmin, xmax, ymax, zmax){}", unit));
+  const std::vector<double>& r = *region;
+  return SceneBox{{r[0], r[1], r[2]}, {r[3], r[4], r[5]}};
 }
 
 // The coarse stage's settings by the names of semfield.coarse's keywords.
@@ -485,12 +498,7 @@ PYBIND11_MODULE(_semfield, m) {
          const fs::path& output) {
         ExtractAgainOptions options;
         options.resolution = resolution;
-        if (region) {
-          if (region->size() != 6)
-            ThrowSettingError("region", "needs (xmin, ymin, zmin, xmax, ymax, zmax) in µm");
-          options.region = SceneBox{{(*region)[0], (*region)[1], (*region)[2]},
-                                    {(*region)[3], (*region)[4], (*region)[5]}};
-        }
+        options.region = RegionOf(region, " in µm");
         options.output = output;
         ExtractAgainSummary summary;
         {
@@ -601,13 +609,7 @@ PYBIND11_MODULE(_semfield, m) {
       .def(
           "extract_mesh",
           [](const TrainedModel& t, int resolution, std::optional<std::vector<double>> region) {
-            std::optional<SceneBox> box;
-            if (region) {
-              if (region->size() != 6)
-                ThrowSettingError("region", "needs (xmin, ymin, zmin, xmax, ymax, zmax)");
-              box = SceneBox{{(*region)[0], (*region)[1], (*region)[2]},
-                             {(*region)[3], (*region)[4], (*region)[5]}};
-            }
+            const std::optional<SceneBox> box = RegionOf(region, "");
             TriangleMesh mesh;
             {
               py::gil_scoped_release release;

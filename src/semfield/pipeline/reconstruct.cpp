@@ -1,6 +1,7 @@
 #include "semfield/pipeline/reconstruct.h"
 
 #include <algorithm>
+#include <functional>
 #include <future>
 #include <optional>
 
@@ -140,27 +141,53 @@ void PrepareOutputFolder(const ReconstructionOptions& options, const ResultFolde
   folder.StartFresh(outputs, options.overwrite);
 }
 
-// The newest checkpoint that loads; older ones when a newer one is damaged, saying so.
-fs::path ResumeNewest(const Dataset& dataset, const ReconstructionOptions& options,
-                      const ResultFolder& output, std::unique_ptr<Model>& model,
-                      std::unique_ptr<Trainer>& trainer) {
-  const std::vector<fs::path> candidates = output.CheckpointsNewestFirst();
+// The newest of the result's complete checkpoints that `load` takes; older ones when a newer
+// one is damaged, saying so. A failed load spoils what it loaded into: `reset` rebuilds it
+// before the next try. `verb` ("resume", "load") names the purpose in the messages.
+fs::path LoadNewestCheckpoint(const ResultFolder& result,
+                              const std::function<void(const fs::path&)>& load,
+                              const std::function<void()>& reset, std::string_view verb) {
+  const std::vector<fs::path> candidates = result.CheckpointsNewestFirst();
   if (candidates.empty())
-    ThrowFileError(output.path(), "holds no complete checkpoint to resume from");
+    ThrowFileError(result.path(), fmt::format("holds no complete checkpoint to {}", verb));
   std::string failures;
   for (const fs::path& candidate : candidates) {
     try {
-      trainer->LoadCheckpoint(candidate);
+      load(candidate);
       if (!failures.empty())
-        spdlog::warn("resuming from the older checkpoint {}: {}", candidate.string(), failures);
+        spdlog::warn("using the older checkpoint {}: {}", candidate.string(), failures);
       return candidate;
     } catch (const InputError& e) {
       failures += std::string(failures.empty() ? "" : "; ") + e.what();
-      model = std::make_unique<Model>(dataset, options.training);  // a failed load spoils them
-      trainer = std::make_unique<Trainer>(*model, options.training);
+      reset();
     }
   }
-  throw InputError("cannot resume: " + failures);
+  throw InputError(fmt::format("cannot {}: {}", verb, failures));
+}
+
+fs::path ResumeNewest(const Dataset& dataset, const ReconstructionOptions& options,
+                      const ResultFolder& output, std::unique_ptr<Model>& model,
+                      std::unique_ptr<Trainer>& trainer) {
+  return LoadNewestCheckpoint(
+      output, [&](const fs::path& checkpoint) { trainer->LoadCheckpoint(checkpoint); },
+      [&] {
+        model = std::make_unique<Model>(dataset, options.training);
+        trainer = std::make_unique<Trainer>(*model, options.training);
+      },
+      "resume");
+}
+
+// The model of the result's newest checkpoint that loads, without the optimiser's state;
+// `step` receives the checkpoint's step.
+std::unique_ptr<Model> LoadNewestModel(const ResultFolder& result, const TrainingOptions& training,
+                                       int& step) {
+  auto model = std::make_unique<Model>(result.dataset(), training);
+  const fs::path checkpoint = LoadNewestCheckpoint(
+      result,
+      [&](const fs::path& checkpoint) { step = LoadTrainedModel(checkpoint, training, *model); },
+      [&] { model = std::make_unique<Model>(result.dataset(), training); }, "load");
+  spdlog::info("the field of {} at step {}", checkpoint.string(), step);
+  return model;
 }
 
 }  // namespace
@@ -293,16 +320,13 @@ TriangleMesh ExtractFromCheckpoint(const ResultFolder& result, const Reconstruct
   options.Check();
   EstimateExtractionMemory(options.extract, "extract.")
       .CheckFits(AvailableMemoryBytes(), "this extraction");
-  const Dataset& dataset = result.dataset();
-  auto model = std::make_unique<Model>(dataset, options.training);
-  auto trainer = std::make_unique<Trainer>(*model, options.training);
-  const fs::path checkpoint = ResumeNewest(dataset, options, result, model, trainer);
-  spdlog::info("the field of {} at step {}", checkpoint.string(), trainer->step());
+  int step = 0;
+  const std::unique_ptr<Model> model = LoadNewestModel(result, options.training, step);
   const TrainingScene& scene = model->scene();
   SceneBox box = TrainingRegion(scene, region);
   ReconstructionSummary local;
   ReconstructionSummary& s = summary ? *summary : local;
-  s.start_step = s.end_step = trainer->step();
+  s.start_step = s.end_step = step;
   s.total_steps = options.training.steps;
   TriangleMesh mesh = ExtractMesh(options, *model, s, &box);
   TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
@@ -313,21 +337,8 @@ std::unique_ptr<TrainedModel> TrainedModel::Load(const fs::path& output) {
   std::unique_ptr<TrainedModel> t(new TrainedModel(ResultFolder::Open(output)));
   t->options_ = t->result_.ReadSettings();
   t->options_.Check();
-  t->model_ = std::make_unique<Model>(t->dataset(), t->options_.training);
-  // The newest checkpoint that loads; older ones when a newer one is damaged.
-  const std::vector<fs::path> candidates = t->result_.CheckpointsNewestFirst();
-  if (candidates.empty()) ThrowFileError(output, "holds no complete checkpoint of a trained model");
-  std::string failures;
-  for (const fs::path& candidate : candidates) {
-    try {
-      t->step_ = LoadTrainedModel(candidate, t->options_.training, *t->model_);
-      return t;
-    } catch (const InputError& e) {
-      failures += std::string(failures.empty() ? "" : "; ") + e.what();
-      t->model_ = std::make_unique<Model>(t->dataset(), t->options_.training);
-    }
-  }
-  throw InputError("cannot load the trained model: " + failures);
+  t->model_ = LoadNewestModel(t->result_, t->options_.training, t->step_);
+  return t;
 }
 
 TrainedModel::~TrainedModel() = default;

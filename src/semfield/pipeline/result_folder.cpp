@@ -21,14 +21,6 @@ constexpr char kCheckpoint[] = "checkpoint";
 constexpr char kPartial[] = "checkpoint.partial";
 constexpr char kPrevious[] = "checkpoint.previous";
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) ThrowFileError(path, "cannot open");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 }  // namespace
 
 ResultFolder::ResultFolder(fs::path path) : path_(std::move(path)) {}
@@ -195,12 +187,18 @@ bool ResultFolder::HasCheckpoint() const {
   return false;
 }
 
-std::string ReadTextFile(const fs::path& path) { return ReadText(path); }
+std::string ReadTextFile(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) ThrowFileError(path, "cannot open");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
 
 nlohmann::json ReadJsonOrNull(const fs::path& path) {
   if (!fs::exists(path)) return nullptr;
   try {
-    return nlohmann::json::parse(ReadText(path));
+    return nlohmann::json::parse(ReadTextFile(path));
   } catch (const nlohmann::json::exception& e) {
     ThrowFileError(path, std::string("malformed: ") + e.what());
   }

@@ -14,15 +14,14 @@ namespace {
 // The reconstruction's rows around the training's: checkpoints, progress, extraction,
 // outputs. None is part of the training state.
 void AddReconstructionSettings(SettingsTable& r, ReconstructionOptions& c) {
-  constexpr bool kNotInCheckpoint = false;
+  const SettingAttributes kNotInCheckpoint{.in_checkpoint = false};
   r.Number("train.checkpoint_every", c.checkpoint_every, kNotInCheckpoint);
   r.Number("train.log_every", c.log_every, kNotInCheckpoint);
   r.Number("extract.resolution", c.extract.resolution, kNotInCheckpoint);
   r.Number("extract.coarse_resolution", c.extract.coarse_resolution, kNotInCheckpoint);
   r.Number("extract.margin", c.extract.margin, kNotInCheckpoint);
   r.Number("extract.band", c.extract.band, kNotInCheckpoint);
-  r.Flag("extract.drop_unseen", c.drop_unseen, kNotInCheckpoint);
-  r.Reference("false");
+  r.Flag("extract.drop_unseen", c.drop_unseen, {.in_checkpoint = false, .reference = "false"});
   r.Number("output.view_map_stride", c.view_map_stride, kNotInCheckpoint);
 }
 

@@ -22,12 +22,10 @@
 
 namespace semfield {
 
-struct SettingRow {
-  std::string key;
-  std::function<void(const std::string&)> set;  // parses (InputError naming the key)
-  std::function<std::string()> get;             // the value as set would read it back
+// What a row is besides its value.
+struct SettingAttributes {
   // A checkpoint records the value and a resume must match it.
-  bool in_checkpoint = false;
+  bool in_checkpoint = true;
   // For a row added after checkpoints began to record settings: the value that behaves as
   // the code before it (a checkpoint that lacks the row was written under it).
   std::optional<std::string> before_recorded;
@@ -36,10 +34,17 @@ struct SettingRow {
   std::optional<std::string> reference;
 };
 
+struct SettingRow : SettingAttributes {
+  std::string key;
+  std::function<void(const std::string&)> set;  // parses (InputError naming the key)
+  std::function<std::string()> get;             // the value as set would read it back
+};
+
 // Rows in key order; their set and get refer to the bound options.
 class SettingsTable {
  public:
-  void Add(SettingRow row);
+  void Add(std::string key, std::function<void(const std::string&)> set,
+           std::function<std::string()> get, SettingAttributes attributes);
   // InputError naming the key, listing the valid keys when it is unknown.
   void Set(const std::string& key, const std::string& value);
   const SettingRow* Find(const std::string& key) const;
@@ -47,17 +52,13 @@ class SettingsTable {
 
   // Text parsers for the rows' values, as typed; ranges are the options' Check().
   template <typename T>
-  void Number(const std::string& key, T& field, bool in_checkpoint = true);
-  void Flag(const std::string& key, bool& field, bool in_checkpoint = true);
+  void Number(const std::string& key, T& field, SettingAttributes attributes = {});
+  void Flag(const std::string& key, bool& field, SettingAttributes attributes = {});
   template <NamedEnum E>
-  void Choice(const std::string& key, E& field, bool in_checkpoint = true);
-  // The last row added gets these attributes.
-  SettingsTable& Reference(std::string value);
-  SettingsTable& BeforeRecorded(std::string value);
+  void Choice(const std::string& key, E& field, SettingAttributes attributes = {});
 
  private:
   std::map<std::string, SettingRow> rows_;
-  std::string last_;
 };
 
 // The rows of `options` and its resolved loss `weights`, keyed as TrainingOptions::Check
@@ -65,34 +66,32 @@ class SettingsTable {
 void AddTrainingSettings(SettingsTable& table, TrainingOptions& options, LossWeights& weights);
 
 template <typename T>
-void SettingsTable::Number(const std::string& key, T& field, bool in_checkpoint) {
-  Add({.key = key,
-       .set =
-           [&field, key](const std::string& text) {
-             T value{};
-             const char* end = text.data() + text.size();
-             const auto [ptr, ec] = std::from_chars(text.data(), end, value);
-             if (ec != std::errc() || ptr != end)
-               ThrowSettingError(key, "'" + text + "' is not a valid number");
-             field = value;
-           },
-       .get = [&field] { return fmt::format("{}", field); },
-       .in_checkpoint = in_checkpoint});
+void SettingsTable::Number(const std::string& key, T& field, SettingAttributes attributes) {
+  Add(
+      key,
+      [&field, key](const std::string& text) {
+        T value{};
+        const char* end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+        if (ec != std::errc() || ptr != end)
+          ThrowSettingError(key, "'" + text + "' is not a valid number");
+        field = value;
+      },
+      [&field] { return fmt::format("{}", field); }, std::move(attributes));
 }
 
 template <NamedEnum E>
-void SettingsTable::Choice(const std::string& key, E& field, bool in_checkpoint) {
-  Add({.key = key,
-       .set =
-           [&field, key](const std::string& text) {
-             try {
-               field = ParseEnum<E>(text);
-             } catch (const InputError& e) {
-               ThrowSettingError(key, e.what());
-             }
-           },
-       .get = [&field] { return std::string(ToString(field)); },
-       .in_checkpoint = in_checkpoint});
+void SettingsTable::Choice(const std::string& key, E& field, SettingAttributes attributes) {
+  Add(
+      key,
+      [&field, key](const std::string& text) {
+        try {
+          field = ParseEnum<E>(text);
+        } catch (const InputError& e) {
+          ThrowSettingError(key, e.what());
+        }
+      },
+      [&field] { return std::string(ToString(field)); }, std::move(attributes));
 }
 
 }  // namespace semfield
