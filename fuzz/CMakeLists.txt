@@ -3,9 +3,14 @@
 # the corpus in corpus/<name>/ once, with any compiler; ctest runs them as Fuzz.<name>. With
 # clang and SEMFIELD_FUZZ=ON each is also a libFuzzer binary <name>_fuzzer:
 # scripts/fuzz.sh builds them and fuzzes each for a bounded time (docs/reliability.md).
-set(SEMFIELD_FUZZ_TARGETS npz png manifest config mesh parameters checkpoint tiff cameras)
+set(SEMFIELD_FUZZ_TARGETS npz png manifest config mesh parameters checkpoint tiff cameras views_csv
+    photometric)
 set(checkpoint_extra_sources ${PROJECT_SOURCE_DIR}/tests/io/sample_dataset.cpp)
 set(checkpoint_extra_includes ${PROJECT_SOURCE_DIR}/tests/io)
+foreach(name views_csv photometric)
+  set(${name}_extra_sources ${checkpoint_extra_sources})
+  set(${name}_extra_includes ${checkpoint_extra_includes})
+endforeach()
 
 function(semfield_add_fuzz_target name kind)
   set(target ${name}_${kind})

@@ -495,11 +495,12 @@ PYBIND11_MODULE(_semfield, m) {
   m.def(
       "extract",
       [](const fs::path& result, int resolution, std::optional<std::vector<double>> region,
-         const fs::path& output) {
+         const fs::path& output, bool overwrite) {
         ExtractAgainOptions options;
         options.resolution = resolution;
         options.region = RegionOf(region, " in µm");
         options.output = output;
+        options.overwrite = overwrite;
         ExtractAgainSummary summary;
         {
           py::gil_scoped_release release;
@@ -515,7 +516,8 @@ PYBIND11_MODULE(_semfield, m) {
         d["components"] = summary.components;
         return d;
       },
-      py::arg("result"), py::arg("resolution"), py::arg("region"), py::arg("output"));
+      py::arg("result"), py::arg("resolution"), py::arg("region"), py::arg("output"),
+      py::arg("overwrite"));
 
   m.def("reconstruct", &ReconstructForPython, py::arg("dataset"), py::arg("output"),
         py::arg("overrides"), py::arg("config"), py::arg("callback"), py::arg("resume"),

@@ -39,6 +39,8 @@ Command AddExtractCommand(CLI::App& app) {
   cmd->add_option(
       "-o,--output", args->output,
       "Folder for mesh.ply, mesh.obj, mesh_um.{ply,obj,stl} (default RESULT/extract_N)");
+  cmd->add_flag("--overwrite", args->options.overwrite,
+                "Replace meshes in the output folder that no semfield extract wrote");
   return {cmd, [args] { return RunExtract(*args); }};
 }
 

@@ -16,7 +16,7 @@ ImportOptions ToImportOptions(const ImportArgs& args) {
   if (!args.detector.empty()) options.detector = ParseEnum<DetectorType>(args.detector);
   options.projection = ParseEnum<Projection>(args.projection);
   options.segment_azimuths_deg = args.azimuths;
-  if (args.crop_bottom >= 0) options.crop_bottom = args.crop_bottom;
+  options.crop_bottom = args.crop_bottom;
   if (!args.views_csv.empty()) options.views_csv = args.views_csv;
   if (!args.specimen_class.empty())
     options.specimen = ParseEnum<SpecimenClass>(args.specimen_class);

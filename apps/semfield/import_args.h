@@ -14,7 +14,7 @@ struct ImportArgs {
   std::string views_csv, detector, projection = "orthographic", specimen_class, name, colmap,
                                    metashape, tilt;
   std::vector<double> azimuths;
-  int crop_bottom = -1;
+  std::optional<int> crop_bottom;  // unset: from the metadata
 };
 
 // The options of the files' reading (views.csv, detector, azimuths, projection, data bar,

@@ -59,6 +59,44 @@ __all__ = [
 PathLike = Union[str, "os.PathLike[str]"]
 
 
+def _integer(value: Any, name: str) -> int:
+    # int(1.5) would silently be 1: an argument that counts must be a whole number.
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"{name}: expected an integer, got {value!r}")
+    return int(value)
+
+
+def _points(points: Any, name: str = "points") -> np.ndarray:
+    # reshape(-1, 3) would silently regroup a (3, 4) or (2, 4, 3) array into other points.
+    try:
+        array = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise InputError(f"{name}: not an array of numbers ({error})") from None
+    if array.shape == (3,):
+        array = array.reshape(1, 3)
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise InputError(f"{name}: expected (N, 3) points or one (3,) point, got shape "
+                         f"{array.shape}")
+    if not np.isfinite(array).all():
+        raise InputError(f"{name}: holds a NaN or an infinite coordinate")
+    return array
+
+
+def _region(region: Optional[Sequence[float]]) -> Optional[list[float]]:
+    if region is None:
+        return None
+    try:
+        values = np.asarray(region, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise InputError(f"region: not six numbers ({error})") from None
+    if values.shape != (6,):
+        raise InputError("region: needs (xmin, ymin, zmin, xmax, ymax, zmax), got shape "
+                         f"{values.shape}")
+    if not np.isfinite(values).all():
+        raise InputError("region: holds a NaN or an infinite bound")
+    return values.tolist()
+
+
 def _folder(dataset: Union[PathLike, Dataset]) -> str:
     """A dataset's folder, given the folder or a Dataset read from it."""
     return os.fspath(dataset.root if isinstance(dataset, Dataset) else dataset)
@@ -96,8 +134,8 @@ def simulate(
     ``single_axis_stage=True``) also writes the acquisition as that microscope's files
     into ``output/tiff``, for :func:`import_tiffs`."""
     views, pixel = _semfield.simulate(
-        os.fspath(output), specimen, int(size[0]), int(size[1]), float(tilt_range[0]),
-        float(tilt_range[1]), float(tilt_step), int(shadow_rays), bool(se), int(seed),
+        os.fspath(output), specimen, _integer(size[0], "size"), _integer(size[1], "size"), float(tilt_range[0]),
+        float(tilt_range[1]), float(tilt_step), _integer(shadow_rays, "shadow_rays"), bool(se), _integer(seed, "seed"),
         bool(overwrite), bool(single_axis_stage), tiff or "")
     return {"views": views, "pixel_size_um": pixel, "path": os.fspath(output)}
 
@@ -140,8 +178,10 @@ def coarse(
     multi-view stereo, the poses refined, the segment azimuths estimated (unless the
     dataset's are user-given or ``estimate_azimuths`` is False). Returns coarse.json's
     document (tracks, pose refinement, views, segment azimuths, seconds)."""
-    settings = {"neighbours": int(neighbours), "window": int(window),
-                "downsample": int(downsample), "max_neighbour_angle": float(max_neighbour_angle),
+    settings = {"neighbours": _integer(neighbours, "neighbours"),
+                "window": _integer(window, "window"),
+                "downsample": _integer(downsample, "downsample"),
+                "max_neighbour_angle": float(max_neighbour_angle),
                 "refine_poses": bool(refine_poses), "refine_tilts": bool(refine_tilts),
                 "estimate_azimuths": bool(estimate_azimuths)}
     return _semfield.coarse(_folder(dataset), os.fspath(output), settings, bool(overwrite))
@@ -165,7 +205,7 @@ def baseline(
     photometric stereo of the 1-based ``view``, 0: the top view). Returns baseline.json's
     document; :func:`evaluate` and :func:`report` read the folder like a reconstruction's."""
     return _semfield.baseline(method, _folder(dataset), os.fspath(output), float(voxel_size),
-                              float(truncation), int(view), float(min_signal), float(max_slope),
+                              float(truncation), _integer(view, "view"), float(min_signal), float(max_slope),
                               bool(overwrite))
 
 
@@ -259,15 +299,17 @@ def run(
 
 
 def extract(result: PathLike, resolution: int = 0, region: Optional[Sequence[float]] = None,
-            output: Optional[PathLike] = None) -> dict:
+            output: Optional[PathLike] = None, overwrite: bool = False) -> dict:
     """A reconstruction's surface again from its checkpoint, as ``semfield extract`` does:
     at ``resolution`` samples along the box's longest axis (the run's own if 0), inside
     ``region`` = (xmin, ymin, zmin, xmax, ymax, zmax) in µm if given, into ``output``
     (default ``result/extract_N``): mesh.ply and mesh.obj in scene units, mesh_um.* in µm.
+    ``output`` may not be the result, its dataset or a folder inside them; ``overwrite``
+    replaces meshes there that no extract wrote.
     Returns output, mesh, resolution, step, triangles, components_kept, components."""
-    return _semfield.extract(os.fspath(result), int(resolution),
-                             None if region is None else [float(r) for r in region],
-                             os.fspath(output) if output is not None else "")
+    return _semfield.extract(os.fspath(result), _integer(resolution, "resolution"),
+                             _region(region), os.fspath(output) if output is not None else "",
+                             bool(overwrite))
 
 
 def default_settings(specimen: str = "other") -> str:
@@ -288,7 +330,7 @@ def evaluate(
     ``semfield eval`` does (without writing metrics.json): Chamfer, accuracy, completeness
     (µm), F-score at ``fscore_threshold`` µm, normal errors, E_BSE, S_shadow, and a
     one-line summary; ``mesh`` names a mesh inside the result (None: its mesh.ply)."""
-    return _semfield.evaluate(os.fspath(result), os.fspath(truth), mesh or "", int(samples),
+    return _semfield.evaluate(os.fspath(result), os.fspath(truth), mesh or "", _integer(samples, "samples"),
                               float(fscore_threshold), bool(align))
 
 
@@ -296,7 +338,7 @@ def report(result: PathLike, views: Iterable[int] = (),
            compare: Iterable[PathLike] = ()) -> str:
     """Draws ``result``'s figures and HTML report again (``semfield report``); returns the
     page's path."""
-    return os.fspath(_semfield.report(os.fspath(result), [int(v) for v in views],
+    return os.fspath(_semfield.report(os.fspath(result), [_integer(v, "views") for v in views],
                                       [os.fspath(c) for c in compare]))
 
 
@@ -332,22 +374,21 @@ class Model:
 
     def sdf(self, points: Any) -> np.ndarray:
         """The signed distance at (N, 3) points: (N,), negative inside the specimen."""
-        return self._trained.sdf(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        return self._trained.sdf(_points(points))
 
     def sdf_and_gradient(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
         """The signed distance (N,) and its gradient (N, 3) at (N, 3) points."""
-        return self._trained.sdf_and_gradient(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        return self._trained.sdf_and_gradient(_points(points))
 
     def render_view(self, view: int, stride: int = 1) -> dict:
         """View ``view``'s (1-based, as the files number them) maps at every ``stride``-th
         pixel: depth (z-depth, NaN where no surface), opacity, normal (H, W, 3),
         bse_predicted, psi (ψ̂ = |F − b|) and mask (K, H, W), as views/NNN.npz holds them."""
-        return self._trained.render_view(int(view), int(stride))
+        return self._trained.render_view(_integer(view, "view"), _integer(stride, "stride"))
 
     def extract_mesh(self, resolution: int = 0,
                      region: Optional[Sequence[float]] = None) -> tuple[np.ndarray, np.ndarray]:
         """The zero level set at ``resolution`` samples along the box's longest axis (the
         run's own if 0), inside ``region`` = (xmin, ymin, zmin, xmax, ymax, zmax) if given:
         vertices (V, 3) float64 and triangles (T, 3) int32, scene units."""
-        return self._trained.extract_mesh(int(resolution),
-                                          None if region is None else [float(r) for r in region])
+        return self._trained.extract_mesh(_integer(resolution, "resolution"), _region(region))

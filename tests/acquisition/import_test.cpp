@@ -4,13 +4,16 @@
 #include <fstream>
 #include <sstream>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
 #include "sample_dataset.h"
 #include "semfield/acquisition/tiff_file.h"
 #include "semfield/acquisition/vendor_tiffs.h"
 #include "semfield/core/error.h"
+#include "semfield/core/text.h"
 #include "semfield/io/dataset.h"
 #include "support/temp_dir.h"
 
@@ -408,6 +411,129 @@ TEST_F(ImportProblems, InconsistentAcquisitionsAreRefusedNamingTheFiles) {
   // A view without one of its segments.
   fs::remove(dir_ / "tiff" / "005_Q3.tif");
   expect("has no Q3 image");
+}
+
+// A byte that is not UTF-8 in a vendor's field (Latin-1, as its software writes) is decoded:
+// the import report is valid UTF-8 JSON (it was an internal error, after the earlier dataset
+// in the folder had been removed).
+TEST_F(ImportProblems, LatinOneMetadataKeepsTheReportValid) {
+  Import();
+  const std::string earlier = testing::Slurp(dir_ / "dataset" / "import_report.json");
+  Edit("002_Q1.tif", [&](TiffImage& image) {
+    std::string& text = Text(image);
+    text.insert(text.find("\r\n", text.find("Signal A = ")), " D\xe9tecteur");
+  });
+  Import();
+  const std::string report = testing::Slurp(dir_ / "dataset" / "import_report.json");
+  ASSERT_TRUE(IsUtf8(report));
+  const nlohmann::json j = nlohmann::json::parse(report);
+  bool found = false;
+  for (const nlohmann::json& f : j["files"])
+    if (f["file"] == "002_Q1.tif") found = f["detector"] == "4QBSD D\xc3\xa9tecteur";
+  EXPECT_TRUE(found) << report.substr(0, 2000);
+  EXPECT_NE(report, earlier);
+}
+
+// views.csv's view column holds view numbers; the views it gives stay whole (a channel twice
+// in one is refused, not split by acquisition time or silently chosen).
+TEST_F(ImportProblems, ViewsCsvViewNumbersAreCheckedAndKept) {
+  for (const char* bad : {"x", "-3", "1.5"}) {
+    std::ofstream(dir_ / "tiff" / "views.csv") << "file,view\n001_Q1.tif," << bad << "\n";
+    const std::string error = ErrorOf([&] { Import(); });
+    EXPECT_TRUE(Has(error, "views.csv: line 2: view '" + std::string(bad) + "' is not")) << error;
+  }
+  std::ofstream table(dir_ / "tiff" / "views.csv");
+  // (With a byte-order mark, as Excel writes it.)
+  table << "\xEF\xBB\xBF"
+           "file,view,tilt_deg,rotation_deg\n";
+  for (const auto& entry : fs::directory_iterator(dir_ / "tiff"))
+    if (entry.path().extension() == ".tif") table << entry.path().filename().string() << ",1,0,0\n";
+  table.close();
+  const std::string error = ErrorOf([&] { Import(); });
+  EXPECT_TRUE(Has(error, "of view 1 of views.csv again")) << error;
+  EXPECT_TRUE(Has(error, "views.csv puts both in one view")) << error;
+}
+
+// A stage that reports −0° is at 0°: the files of one view stay one view.
+TEST_F(ImportProblems, MinusZeroIsZero) {
+  Edit("002_Q2.tif", [&](TiffImage& image) {
+    std::string& text = Text(image);
+    const auto at = text.find("Stage at R = ") + 13;
+    ASSERT_EQ(text[at], '0');
+    text.insert(at, "-");
+  });
+  EXPECT_EQ(Import().views, 5);
+  // The simulator writes none.
+  for (const auto& entry : fs::directory_iterator(dir_ / "tiff"))
+    if (entry.path().filename() != "002_Q2.tif" && entry.path().extension() == ".tif") {
+      TiffImage image = ReadTiff(entry.path());
+      EXPECT_FALSE(Has(Text(image), "= -0 ")) << entry.path();
+    }
+}
+
+// Values no microscope writes are refused naming the file and where they came from.
+TEST_F(ImportProblems, ImplausibleMetadataIsRefusedByName) {
+  auto set = [&](const std::string& label, const std::string& value) {
+    Edit("003_SE.tif", [&](TiffImage& image) {
+      std::string& text = Text(image);
+      const auto at = text.find(label) + label.size();
+      text.replace(at, text.find(' ', at) - at, value);
+    });
+  };
+  const std::string tilt = [&] {
+    std::string t;
+    Edit("003_SE.tif", [&](TiffImage& image) {
+      const std::string& text = Text(image);
+      const auto at = text.find("Stage at T = ") + 13;
+      t = text.substr(at, text.find(' ', at) - at);
+    });
+    return t;
+  }();
+  set("Stage at T = ", "1e308");
+  std::string error = ErrorOf([&] { Import(); });
+  EXPECT_TRUE(Has(error, "003_SE.tif: stage tilt 1e+308 (in the metadata) is not within ±90°"))
+      << error;
+  set("Stage at T = ", "370");
+  EXPECT_TRUE(Has(ErrorOf([&] { Import(); }), "stage tilt 370 (in the metadata)"));
+  set("Stage at T = ", tilt);
+  std::ofstream(dir_ / "tiff" / "views.csv") << "file,working_distance_mm\n003_SE.tif,-1\n";
+  error = ErrorOf([&] { Import(); });
+  EXPECT_TRUE(Has(error, "003_SE.tif: working distance -1 (views.csv's working_distance_mm)"))
+      << error;
+  fs::remove(dir_ / "tiff" / "views.csv");
+  ImportOptions options;
+  options.tilts_deg = {0, 1e308};
+  EXPECT_TRUE(Has(ErrorOf([&] { Import(options); }), "setting 'tilt'"));
+  // A stored size taller than the file: the data bar cannot be found.
+  Edit("003_SE.tif", [&](TiffImage& image) {
+    std::string& text = Text(image);
+    const auto at = text.find("Store resolution = ");
+    text.replace(at, text.find("\r\n", at) - at,
+                 fmt::format("Store resolution = {} * {}", image.width, image.height + 5));
+  });
+  error = ErrorOf([&] { Import(); });
+  EXPECT_TRUE(Has(error, "003_SE.tif: the metadata's image is")) << error;
+  fs::remove(dir_ / "tiff" / "003_SE.tif");
+  // Two segments On.
+  Edit("003_Q1.tif", [&](TiffImage& image) {
+    std::string& text = Text(image);
+    text.replace(text.find("Q2 = Off"), 8, "Q2 = On");
+  });
+  error = ErrorOf([&] { Import(); });
+  EXPECT_TRUE(Has(error, "003_Q1.tif: DP_4QBSD_Q1, DP_4QBSD_Q2 are all On")) << error;
+  EXPECT_TRUE(Has(error, "'file,channel'")) << error;
+}
+
+// A folder named views.csv, a negative crop: said, not ignored.
+TEST_F(ImportProblems, MistakesInTheSettingsAreSaid) {
+  fs::create_directories(dir_ / "tiff" / "views.csv");
+  EXPECT_TRUE(Has(ErrorOf([&] { Import(); }), "views.csv: is a folder"));
+  fs::remove(dir_ / "tiff" / "views.csv");
+  ImportOptions options;
+  options.crop_bottom = -3;
+  EXPECT_TRUE(Has(ErrorOf([&] { Import(options); }), "setting 'crop_bottom'"));
+  EXPECT_TRUE(Has(ErrorOf([&] { ImportAcquisition(dir_ / "tiff", {}, dir_ / "tiff"); }),
+                  "is the folder of files it reads"));
 }
 
 }  // namespace

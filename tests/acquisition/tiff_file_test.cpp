@@ -71,5 +71,41 @@ TEST(TiffFile, FloatImagesRoundTrip) {
   }
 }
 
+// A strip offset past the end of the file is said in bytes (libtiff's own message printed a
+// count of −1 bytes as 18446744069414591748).
+TEST(TiffFile, AStripPastTheEndOfTheFileIsSaidPlainly) {
+  testing::TempDir dir;
+  TiffImage image;
+  image.width = 7;
+  image.height = 5;
+  image.pixels.assign(35, 100);
+  WriteTiff(dir / "image.tif", image);
+  std::string bytes = testing::Slurp(dir / "image.tif");
+  ASSERT_EQ(bytes.substr(0, 2), "II");  // libtiff writes the machine's order
+  auto u16 = [&](std::size_t at) {
+    return static_cast<unsigned>(static_cast<unsigned char>(bytes[at])) |
+           static_cast<unsigned>(static_cast<unsigned char>(bytes[at + 1])) << 8;
+  };
+  const std::size_t ifd = u16(4) | u16(6) << 16;
+  bool patched = false;
+  for (unsigned e = 0; e < u16(ifd); ++e) {
+    const std::size_t entry = ifd + 2 + 12 * e;
+    if (u16(entry) != 273 || (u16(entry + 4) | u16(entry + 6) << 16) != 1) continue;  // one strip
+    bytes.replace(entry + 8, 4, std::string("\x00\xff\xff\xff", 4));
+    patched = true;
+  }
+  ASSERT_TRUE(patched);
+  std::ofstream(dir / "image.tif", std::ios::binary) << bytes;
+  try {
+    ReadTiff(dir / "image.tif");
+    FAIL() << "read";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("strip 0 lies at bytes 4294967040"), std::string::npos) << message;
+    EXPECT_NE(message.find("past the end of the file"), std::string::npos) << message;
+    EXPECT_EQ(message.find("18446744"), std::string::npos) << message;
+  }
+}
+
 }  // namespace
 }  // namespace semfield

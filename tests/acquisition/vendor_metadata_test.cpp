@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "semfield/core/text.h"
+
 #include "semfield/core/error.h"
 
 namespace semfield {
@@ -165,6 +167,55 @@ TEST(VendorMetadata, FormatThenParseIsTheSame) {
       }
     }
   }
+}
+
+// Vendor software writes Latin-1 (a Windows user's "Détecteur", ZEISS's °): every field comes
+// out as UTF-8, so that the import report, a JSON document, can hold it. A byte that is not
+// UTF-8 in the time or the detector name was an internal error after the output was taken.
+TEST(VendorMetadata, LatinOneTextComesOutAsUtf8) {
+  EXPECT_EQ(AsUtf8("D\xe9tecteur \xb5m"), "D\xc3\xa9tecteur \xc2\xb5m");
+  EXPECT_EQ(AsUtf8("D\xc3\xa9j\xc3\xa0"), "D\xc3\xa9j\xc3\xa0");  // UTF-8 stays as it is
+  EXPECT_FALSE(IsUtf8("\xc3"));                                   // cut short
+  EXPECT_FALSE(IsUtf8("\xc0\xaf"));                               // overlong
+  EXPECT_FALSE(IsUtf8("\xed\xa0\x80"));                           // a surrogate
+  int vendors = 0;
+  for (const Vendor vendor :
+       {Vendor::kZeiss, Vendor::kThermoFisher, Vendor::kTescan, Vendor::kHitachi, Vendor::kJeol}) {
+    AcquisitionMetadata m;
+    m.vendor = vendor;
+    m.pixel_size_um = 0.1;
+    m.tilt_deg = 10;
+    m.rotation_deg = 0;
+    m.working_distance_mm = 8;
+    m.voltage_kv = 5;
+    m.channel = Channel{true, 0};
+    m.image_width = 64;
+    m.image_height = 48;
+    m.acquired = "17.12.2026 11:00:00";
+    if (ParseMetadata(vendor, FormatMetadata(m), "x").acquired.empty()) continue;
+    m.acquired = "17.12.2026 11:00:00 \xe9t\xe9";
+    const AcquisitionMetadata back = ParseMetadata(vendor, FormatMetadata(m), "x");
+    SCOPED_TRACE(std::string(ToString(vendor)));
+    EXPECT_NE(back.acquired.find("\xc3\xa9t\xc3\xa9"), std::string::npos) << back.acquired;
+    for (const auto& [key, value] : back.fields) EXPECT_TRUE(IsUtf8(value)) << key;
+    EXPECT_NEAR(*back.tilt_deg, 10, 1e-9);
+    ++vendors;
+  }
+  EXPECT_GE(vendors, 4);
+}
+
+// Two segments On in a ZEISS file: which one the image is, is not guessed.
+TEST(VendorMetadata, TwoSegmentsOnIsAConflictNotAChannel) {
+  AcquisitionMetadata m;
+  m.pixel_size_um = 0.1;
+  m.image_width = 64;
+  m.image_height = 48;
+  m.channel = Channel{false, 1};
+  std::string text = FormatMetadata(m);
+  text.replace(text.find("Q3 = Off"), 8, "Q3 = On");
+  const AcquisitionMetadata back = ParseZeissMetadata(text, "x");
+  EXPECT_FALSE(back.channel);
+  EXPECT_EQ(back.channel_conflict, "DP_4QBSD_Q1, DP_4QBSD_Q3 are all On");
 }
 
 }  // namespace

@@ -153,6 +153,31 @@ TEST(Cli, RunGoesFromVendorTiffsToAMeshAndResumes) {
   const testing::CliResult again = RunSemfield(run);
   ASSERT_EQ(again.status, 0) << again.output;
   EXPECT_NE(again.output.find("stage 3/3 reconstruct: done"), std::string::npos) << again.output;
+  // A user's notes beside the files are no input; the run continues.
+  std::ofstream(dir / "sim" / "tiff" / "notes.txt") << "specimen from batch 7";
+  const testing::CliResult with_notes = RunSemfield(run);
+  ASSERT_EQ(with_notes.status, 0) << with_notes.output;
+  EXPECT_NE(with_notes.output.find("stage 3/3 reconstruct: done"), std::string::npos)
+      << with_notes.output;
+  // More training steps continue the reconstruction, as reconstruct --resume does.
+  std::string longer = run;
+  longer.replace(longer.find("train.steps=4"), 13, "train.steps=6");
+  const testing::CliResult more = RunSemfield(longer);
+  ASSERT_EQ(more.status, 0) << more.output;
+  EXPECT_NE(more.output.find("stage 2/3 coarse: done"), std::string::npos) << more.output;
+  EXPECT_EQ(nlohmann::json::parse(testing::Slurp(dir / "out/reconstruction/checkpoint/state.json"))
+                .at("step")
+                .get<int>(),
+            6);
+  // The folder of files itself as the output: refused (its own lock and manifest would be
+  // inputs of the next run).
+  std::string into_files = run;
+  into_files.replace(into_files.find(" -o ") + 4, (dir / "out").string().size(),
+                     (dir / "sim" / "tiff").string());
+  const testing::CliResult refused = RunSemfield(into_files);
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("is the folder of files it reads"), std::string::npos)
+      << refused.output;
   // Scored against the simulation after registration: the import's frame (the eucentric point
   // at the origin) is the simulator's moved by its rotation centre.
   const testing::CliResult fused = RunSemfield(

@@ -1,6 +1,7 @@
 #include "semfield/io/output_folder.h"
 
 #include <fstream>
+#include <iterator>
 
 #include <gtest/gtest.h>
 
@@ -24,6 +25,106 @@ std::string ErrorOf(const std::function<void()>& f) {
     return e.what();
   }
   return "";
+}
+
+std::string Read(const fs::path& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+void Write(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path) << text;
+}
+
+// A staged run replaces the earlier result only at Commit: one that fails (or is killed)
+// before leaves it as it was, and the next run removes the unfinished staging folder.
+TEST(OutputFolder, AStagedRunReplacesTheEarlierResultOnlyWhenComplete) {
+  testing::TempDir dir;
+  {
+    OutputFolder folder(dir / "out", "coarse");
+    const fs::path staging = folder.StartStaged({"scene.yaml", "camera"}, false);
+    Write(staging / "scene.yaml", "old");
+    Write(staging / "camera/001.npz", "old");
+    EXPECT_FALSE(fs::exists(dir / "out/scene.yaml"));  // not before the commit
+    folder.Commit();
+  }
+  EXPECT_EQ(Read(dir / "out/scene.yaml"), "old");
+  EXPECT_EQ(Read(dir / "out/camera/001.npz"), "old");
+  try {
+    OutputFolder folder(dir / "out", "coarse");
+    const fs::path staging = folder.StartStaged({"scene.yaml", "camera", "coarse"}, false);
+    Write(staging / "scene.yaml", "new");
+    throw InputError("the azimuths are undetermined");  // the run fails halfway
+  } catch (const InputError&) {
+  }
+  EXPECT_EQ(Read(dir / "out/scene.yaml"), "old");
+  EXPECT_EQ(Read(dir / "out/camera/001.npz"), "old");
+  {
+    OutputFolder folder(dir / "out", "coarse");  // the next run removes the staging folder
+    EXPECT_FALSE(fs::exists(dir / "out/.semfield.staging"));
+    const fs::path staging = folder.StartStaged({"scene.yaml", "coarse"}, false);
+    Write(staging / "scene.yaml", "new");
+    Write(staging / "coarse/mesh.ply", "new");
+    folder.Commit();
+  }
+  EXPECT_EQ(Read(dir / "out/scene.yaml"), "new");
+  EXPECT_EQ(Read(dir / "out/coarse/mesh.ply"), "new");
+  EXPECT_FALSE(fs::exists(dir / "out/camera"));  // the earlier run's, not the new one's
+  EXPECT_FALSE(fs::exists(dir / "out/.semfield.staging"));
+}
+
+// A run killed inside Commit, after its result was complete: the next run that takes the
+// folder finishes the replacement, whatever command it is, and records it as the killed one's.
+TEST(OutputFolder, AReplacementAKillInterruptedIsFinishedByTheNextRun) {
+  testing::TempDir dir;
+  {
+    OutputFolder folder(dir.path(), "import");
+    const fs::path staging = folder.StartStaged({"scene.yaml", "Q1", "import_report.json"}, false);
+    Write(staging / "scene.yaml", "old");
+    Write(staging / "Q1/001.png", "old");
+    Write(staging / "import_report.json", "old");
+    folder.Commit();
+  }
+  // As Commit leaves it when killed after moving scene.yaml: the new Q1 still staged.
+  Write(dir / ".semfield.staging/Q1/001.png", "new");
+  Write(dir / ".semfield.staging/.complete.json",
+        R"({"command": "import", "outputs": ["scene.yaml", "Q1"]})");
+  Write(dir / "scene.yaml", "new");
+  {
+    OutputFolder folder(dir.path(), "coarse");
+    EXPECT_EQ(folder.previous_command(), "import");
+  }
+  EXPECT_EQ(Read(dir / "scene.yaml"), "new");
+  EXPECT_EQ(Read(dir / "Q1/001.png"), "new");
+  EXPECT_FALSE(fs::exists(dir / "import_report.json"));
+  EXPECT_FALSE(fs::exists(dir / ".semfield.staging"));
+  EXPECT_NE(Read(dir / "outputs.json").find("\"import\""), std::string::npos);
+}
+
+// Inputs and outputs may not be one folder, nor an input inside what the run replaces, nor an
+// output inside what another command's next run replaces.
+TEST(OutputFolder, ACommandDoesNotWriteOverWhatItReads) {
+  testing::TempDir dir;
+  fs::create_directories(dir / "result/checkpoint");
+  fs::create_directories(dir / "dataset");
+  EXPECT_NE(ErrorOf([&] {
+              CheckInputOutside(dir / "dataset", dir / "dataset/", {}, "it");
+            }).find("is it: write into another folder"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              CheckInputOutside(dir / "result/checkpoint", dir / "result", {"checkpoint"}, "it");
+            }).find("would replace its checkpoint"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf([&] { CheckInputOutside(dir / "dataset", dir / "other", {}, "it"); }), "");
+  EXPECT_NE(ErrorOf([&] {
+              CheckOutputOutside(dir / "result/checkpoint/x", dir / "result", {"checkpoint"}, "R");
+            }).find("lies inside checkpoint of R"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf([&] {
+              CheckOutputOutside(dir / "result/extract_64", dir / "result", {"checkpoint"}, "R");
+            }),
+            "");
 }
 
 TEST(OutputFolder, OneRunAtATime) {

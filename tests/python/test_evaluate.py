@@ -33,3 +33,7 @@ def test_bad_truths_are_input_errors(finished, tiny, tmp_path):
     page = semfield.report(finished, views=[1])
     assert page.endswith("report/index.html")
     assert (finished / "report" / "view_001.png").exists()
+    with pytest.raises(semfield.InputError, match="fscore_threshold"):
+        semfield.evaluate(finished, tiny, fscore_threshold=float("inf"))
+    with pytest.raises(semfield.InputError, match="samples: expected an integer"):
+        semfield.evaluate(finished, tiny, samples=1000.5)

@@ -108,3 +108,29 @@ def test_threads_that_share_a_model_get_what_one_thread_gets(finished):
         rendered = list(pool.map(lambda v: fresh.render_view(v, stride=2), [1, 2, 3]))
     for view, maps in zip([1, 2, 3], rendered):
         np.testing.assert_array_equal(maps["normal"], model.render_view(view, stride=2)["normal"])
+
+
+def test_arguments_are_checked_as_the_cli_checks_them(finished):
+    model = semfield.Model.load(finished)
+    # reshape(-1, 3) regrouped these into other points without a word.
+    for shape in [(3, 4), (2, 4, 3), (4, 2), (0,)]:
+        with pytest.raises(semfield.InputError, match=r"points: expected \(N, 3\)"):
+            model.sdf(np.zeros(shape))
+    assert model.sdf(np.zeros(3)).shape == (1,)
+    with pytest.raises(semfield.InputError, match="NaN"):
+        model.sdf([[0.0, np.nan, 0.0]])
+    with pytest.raises(semfield.InputError, match="points: not an array of numbers"):
+        model.sdf_and_gradient([["a", "b", "c"]])
+    for resolution in (-5, 4, 5000):
+        with pytest.raises(semfield.InputError, match="resolution"):
+            model.extract_mesh(resolution)
+    with pytest.raises(semfield.InputError, match="resolution: expected an integer"):
+        model.extract_mesh(64.5)
+    with pytest.raises(semfield.InputError, match="region"):
+        model.extract_mesh(region=[0, 0, np.nan, 1, 1, 1])
+    with pytest.raises(semfield.InputError, match="region"):
+        model.extract_mesh(region=[1, 0, 0, 0, 1, 1])  # xmin > xmax
+    with pytest.raises(semfield.InputError, match="view: expected an integer"):
+        model.render_view(1.5)
+    with pytest.raises(semfield.InputError, match="region"):
+        semfield.extract(finished, region=[0, 0, 0, 1, 1])

@@ -43,12 +43,15 @@ struct TableRow {
 };
 
 std::map<std::string, TableRow> ReadViewsTable(const fs::path& path) {
+  if (fs::is_directory(path)) ThrowFileError(path, "is a folder, not a table of files");
   std::ifstream in(path);
   if (!in) ThrowFileError(path, "cannot open for reading");
   std::map<std::string, TableRow> rows;
   std::vector<std::string> columns;
   std::string text;
   for (int line = 1; std::getline(in, text); ++line) {
+    // Excel's "CSV UTF-8" begins with a byte-order mark.
+    if (line == 1 && text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);
     text = std::string(Trim(text));
     if (text.empty() || text[0] == '#') continue;
     std::vector<std::string> cells;
@@ -88,6 +91,38 @@ double TableNumber(const TableRow& row, const std::string& column, const fs::pat
   if (end == text.c_str() || *end != '\0' || !std::isfinite(v))
     ThrowFileError(table, fmt::format("line {}: {} '{}' is not a number", row.line, column, text));
   return v;
+}
+
+// A whole number of the table in [lo, hi] (a view's number, rows to crop).
+int TableCount(const TableRow& row, const std::string& column, const fs::path& table, int lo,
+               int hi) {
+  const double v = TableNumber(row, column, table);
+  if (v != std::floor(v) || v < lo || v > hi)
+    ThrowFileError(table, fmt::format("line {}: {} '{}' is not a whole number in [{}, {}]",
+                                      row.line, column, row.values.at(column), lo, hi));
+  return static_cast<int>(v);
+}
+
+// The ranges a microscope's values can have; anything else is a corrupt file or a typing
+// mistake, named with the file and where the value came from.
+void CheckPlausible(const fs::path& path, const AcquisitionMetadata& m,
+                    const std::vector<std::string>& from_table) {
+  auto check = [&](const std::optional<double>& value, const std::string& column, const char* what,
+                   bool plausible, const char* range) {
+    if (!value || plausible) return;
+    const bool table = std::find(from_table.begin(), from_table.end(), column) != from_table.end();
+    ThrowFileError(path, fmt::format("{} {} ({}) is {}", what, *value,
+                                     table ? "views.csv's " + column : "in the metadata", range));
+  };
+  check(m.tilt_deg, "tilt_deg", "stage tilt", std::abs(m.tilt_deg.value_or(0)) <= 90,
+        "not within ±90°");
+  check(m.rotation_deg, "rotation_deg", "stage rotation",
+        std::abs(m.rotation_deg.value_or(0)) <= 360, "not within ±360°");
+  const double pixel = m.pixel_size_um.value_or(1), wd = m.working_distance_mm.value_or(1);
+  check(m.pixel_size_um, "pixel_size_um", "pixel size", pixel > 0 && pixel <= 1e4,
+        "not in (0, 10000] µm");
+  check(m.working_distance_mm, "working_distance_mm", "working distance", wd > 0 && wd <= 1e3,
+        "not in (0, 1000] mm");
 }
 
 // A token SE or Q1..Q4 of the file name ("pollen_Q3_010.tif").
@@ -158,6 +193,7 @@ struct LoadedFile {
   std::optional<double> working_distance_um;
   std::string group;  // the view it belongs to
   bool tilt_from_option = false;
+  bool view_from_table = false;   // views.csv's view column put it in its view
   std::optional<double> seconds;  // acquisition time
 };
 
@@ -214,7 +250,11 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
     if (!m.channel)
       ThrowFileError(table_path, fmt::format("line {}: channel '{}' is not SE or Q1..Q4", row->line,
                                              row->values.at("channel")));
-  }
+  } else if (!m.channel_conflict.empty())
+    ThrowFileError(path, m.channel_conflict +
+                             " in the metadata: which signal this image is, is "
+                             "ambiguous; " +
+                             SuggestedLine(path, "channel", "Q1"));
   if (!m.channel) m.channel = ChannelFromName(path);
   if (!m.channel)
     ThrowFileError(path,
@@ -225,8 +265,7 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
   if (!m.pixel_size_um)
     ThrowFileError(
         path, "no pixel size in the metadata; " + SuggestedLine(path, "pixel_size_um", "0.05"));
-  if (!(*m.pixel_size_um > 0))
-    ThrowFileError(path, fmt::format("pixel size {} µm is not positive", *m.pixel_size_um));
+  CheckPlausible(path, m, f.info.from_table);
   if (!m.tilt_deg && options.tilts_deg.empty())
     ThrowFileError(path, "no stage tilt in the metadata; give the tilt series (tilt), or " +
                              SuggestedLine(path, "tilt_deg", "10"));
@@ -269,10 +308,15 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
   }
   int rows = image.height;
   if (options.crop_bottom || (row && row->values.count("crop_bottom"))) {
-    const double crop = row && row->values.count("crop_bottom")
-                            ? TableNumber(*row, "crop_bottom", table_path)
-                            : *options.crop_bottom;
-    rows = image.height - static_cast<int>(crop);
+    const int crop = row && row->values.count("crop_bottom")
+                         ? TableCount(*row, "crop_bottom", table_path, 0, 65535)
+                         : *options.crop_bottom;
+    rows = image.height - crop;
+  } else if (m.image_height && *m.image_height > image.height) {
+    ThrowFileError(path, fmt::format("the metadata's image is {} rows tall, the file only {}: "
+                                     "not the file the microscope wrote? Give the data bar's "
+                                     "rows with crop_bottom",
+                                     *m.image_height, image.height));
   } else if (m.image_height && *m.image_height < image.height) {
     rows = *m.image_height;
   } else if (m.data_bar_rows && *m.data_bar_rows > 0) {
@@ -286,12 +330,15 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
   image.pixels.resize(static_cast<std::size_t>(rows) * image.width);
 
   if (row && row->values.count("view")) {
-    f.group = "view " + row->values.at("view");
+    f.group = fmt::format("view {} of views.csv", TableCount(*row, "view", table_path, 1, 100000));
     f.info.from_table.push_back("view");
+    f.view_from_table = true;
   } else if (f.tilt_from_option) {
     f.group = "files " + NameWithoutChannel(path);
   } else {
-    f.group = fmt::format("tilt {:.3f}°, rotation {:.3f}°", f.tilt, f.rotation);
+    // To the 0.001° the stage reports; −0 and +0 are one position.
+    auto position = [](double deg) { return std::round(deg * 1e3) / 1e3 + 0.0; };
+    f.group = fmt::format("tilt {:.3f}°, rotation {:.3f}°", position(f.tilt), position(f.rotation));
   }
   f.seconds = AcquisitionSeconds(m.acquired);
   return f;
@@ -309,7 +356,7 @@ void SplitRepeatedPositions(std::vector<LoadedFile>& files) {
     bool timed = true;
     for (const LoadedFile* f : members) {
       most = std::max(most, ++count[f->info.channel.Name()]);
-      timed &= f->seconds.has_value();
+      timed &= f->seconds.has_value() && !f->view_from_table;  // the user's views stay whole
     }
     if (most == 1 || !timed) continue;
     std::stable_sort(members.begin(), members.end(), [](const LoadedFile* a, const LoadedFile* b) {
@@ -479,7 +526,8 @@ std::vector<double> ParseTiltSeries(const std::string& text) {
 void ImportOptions::Check() const {
   if (crop_bottom && *crop_bottom < 0) ThrowSettingError("crop_bottom", "must be >= 0 rows");
   for (const double tilt : tilts_deg)
-    if (!std::isfinite(tilt)) ThrowSettingError("tilt", "holds a tilt that is not a number");
+    if (!(std::abs(tilt) <= 90))
+      ThrowSettingError("tilt", fmt::format("holds {}°, not a stage tilt within ±90°", tilt));
   if (colmap_model && metashape_cameras)
     throw InputError("colmap and metashape exclude each other (one source of cameras)");
   if (metashape_depth && !metashape_cameras)
@@ -497,7 +545,7 @@ std::string ImportSummary::BriefReport() const {
 nlohmann::json ImportSummary::ToJson() const {
   nlohmann::json report;
   report["format"] = "semfield-import/1";
-  report["source"] = source.string();
+  report["source"] = AsUtf8(source.string());
   report["views"] = views;
   report["detector"] = std::string(ToString(detector));
   report["projection"] = std::string(ToString(projection));
@@ -505,10 +553,11 @@ nlohmann::json ImportSummary::ToJson() const {
   report["image_size"] = {width, height};
   report["bse_8bit_map"] = {{"lo", bse_lo}, {"hi", bse_hi}};
   report["se_8bit_map"] = {{"lo", se_lo}, {"hi", se_hi}};
-  report["assumptions"] = assumptions;
+  report["assumptions"] = nlohmann::json::array();
+  for (const std::string& a : assumptions) report["assumptions"].push_back(AsUtf8(a));
   for (const ImportedFile& f : files) {
     const AcquisitionMetadata& m = f.metadata;
-    nlohmann::json entry = {{"file", f.path.filename().string()},
+    nlohmann::json entry = {{"file", AsUtf8(f.path.filename().string())},
                             {"vendor", f.vendor},
                             {"view", f.view},
                             {"channel", f.channel.Name()},
@@ -519,18 +568,13 @@ nlohmann::json ImportSummary::ToJson() const {
                             {"transposed", f.transposed},
                             {"from_views_csv", f.from_table},
                             {"bits", f.bits},
-                            {"detector", m.detector},
-                            {"acquired", m.acquired}};
+                            {"detector", AsUtf8(m.detector)},
+                            {"acquired", AsUtf8(m.acquired)}};
     if (m.working_distance_mm) entry["working_distance_mm"] = *m.working_distance_mm;
     if (m.voltage_kv) entry["voltage_kv"] = *m.voltage_kv;
     if (m.magnification) entry["magnification"] = *m.magnification;
     nlohmann::json fields = nlohmann::json::object();
-    for (const auto& [key, value] : m.fields) {
-      // Latin-1 text (ZEISS units) is not valid UTF-8: keep ASCII, mark the rest.
-      std::string ascii;
-      for (unsigned char c : value) ascii += c < 0x80 ? static_cast<char>(c) : '?';
-      fields[key] = ascii;
-    }
+    for (const auto& [key, value] : m.fields) fields[AsUtf8(key)] = AsUtf8(value);
     entry["metadata"] = std::move(fields);
     report["files"].push_back(std::move(entry));
   }
@@ -553,6 +597,9 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
                                 const fs::path& output) {
   options.Check();
   if (!fs::is_directory(folder)) ThrowFileError(folder, "is not a folder of TIFF files");
+  std::vector<std::string> outputs = DatasetEntries();
+  outputs.push_back("import_report.json");
+  CheckInputOutside(folder, output, outputs, "the folder of files it reads");
   std::vector<fs::path> paths;
   for (const auto& entry : fs::directory_iterator(folder)) {
     const std::string ext = Lower(entry.path().extension().string());
@@ -671,8 +718,10 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
       const LoadedFile*& slot = c.se ? se : by_segment[c.segment];
       if (slot)
         ThrowFileError(f->info.path,
-                       fmt::format("{} of {} again (also {}): give views.csv a view column",
-                                   c.Name(), order[v], slot->info.path.filename().string()));
+                       fmt::format("{} of {} again (also {}): {}", c.Name(), order[v],
+                                   slot->info.path.filename().string(),
+                                   f->view_from_table ? "views.csv puts both in one view"
+                                                      : "give views.csv a view column"));
       slot = f;
     }
     if (options.projection == Projection::kPinhole && !lead.working_distance_um)
@@ -713,10 +762,8 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   }
   if (options.coarse_depth) options.coarse_depth(dataset);
   OutputFolder out(output, "import");
-  std::vector<std::string> outputs = DatasetEntries();
-  outputs.push_back("import_report.json");
-  out.StartFresh(outputs, options.overwrite);
-  WriteDataset(dataset, output);
+  const fs::path staging = out.StartStaged(outputs, options.overwrite);
+  WriteDataset(dataset, staging);
 
   summary.views = static_cast<int>(dataset.views.size());
   summary.coarse_depth = dataset.HasCoarseDepth();
@@ -733,7 +780,8 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
     info.pixel_size_um = f.pixel;
     info.bits = f.image.bits;
   }
-  WriteTextAtomically(output / "import_report.json", summary.ToJson().dump(2) + "\n");
+  WriteTextAtomically(staging / "import_report.json", summary.ToJson().dump(2) + "\n");
+  out.Commit();
   return summary;
 }
 

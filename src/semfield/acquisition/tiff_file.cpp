@@ -111,6 +111,19 @@ TiffImage ReadTiff(const std::filesystem::path& path) {
   if (samples != 1 && (samples > 4 || planar != PLANARCONFIG_CONTIG))
     Fail(path, std::to_string(samples) + " samples per pixel; expected grey");
 
+  // A strip past the end of the file is said in bytes here: libtiff's own message prints a
+  // negative count as unsigned.
+  std::error_code ec;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
+  for (tstrile_t s = 0; !ec && s < TIFFNumberOfStrips(tif); ++s) {
+    const std::uint64_t offset = TIFFGetStrileOffset(tif, s);
+    const std::uint64_t bytes = TIFFGetStrileByteCount(tif, s);
+    if (offset > file_bytes || bytes > file_bytes - offset)
+      Fail(path, "strip " + std::to_string(s) + " lies at bytes " + std::to_string(offset) + "–" +
+                     std::to_string(offset + bytes) + ", past the end of the file (" +
+                     std::to_string(file_bytes) + " bytes): truncated or corrupt");
+  }
+
   TiffImage image;
   image.width = static_cast<int>(width);
   image.height = static_cast<int>(height);

@@ -183,15 +183,18 @@ AcquisitionMetadata ParseZeissMetadata(std::string_view text, const std::string&
     if (IsSeDetector(*v)) {
       m.channel = Channel{true, 0};
     } else {
-      int on = 0, segment = 0;
+      std::vector<std::string> on;
+      int segment = 0;
       for (int q = 1; q <= 4; ++q) {
-        const std::string* flag = get(("DP_4QBSD_Q" + std::to_string(q)).c_str());
+        const std::string key = "DP_4QBSD_Q" + std::to_string(q);
+        const std::string* flag = get(key.c_str());
         if (flag && OnOff(*flag).value_or(false)) {
-          ++on;
+          on.push_back(key);
           segment = q;
         }
       }
-      if (on == 1) m.channel = Channel{false, segment};
+      if (on.size() == 1) m.channel = Channel{false, segment};
+      if (on.size() > 1) m.channel_conflict = fmt::format("{} are all On", fmt::join(on, ", "));
     }
   }
   const std::string* date = get("AP_DATE");
@@ -411,7 +414,10 @@ std::optional<Vendor> SidecarVendor(std::string_view text) {
   return std::nullopt;
 }
 
-AcquisitionMetadata ParseMetadata(Vendor vendor, std::string_view text, const std::string& what) {
+AcquisitionMetadata ParseMetadata(Vendor vendor, std::string_view raw, const std::string& what) {
+  // Every field read is kept as text (and written to JSON): decoded once, as the vendor wrote it.
+  const std::string decoded = AsUtf8(raw);
+  const std::string_view text = decoded;
   switch (vendor) {
     case Vendor::kZeiss:
       return ParseZeissMetadata(text, what);

@@ -45,6 +45,8 @@ struct AcquisitionMetadata {
   std::optional<bool> tilt_correction;  // the vendor's tilt-corrected (foreshortening) scan
   std::string detector;                 // the vendor's name of the signal ("SE2", "ABS")
   std::optional<Channel> channel;
+  // Set when the fields name more than one signal ("DP_4QBSD_Q1 and DP_4QBSD_Q3 are both On").
+  std::string channel_conflict;
   std::optional<int> image_width, image_height;  // the image without the data bar
   std::optional<int> data_bar_rows;              // rows below the image
   std::string acquired;                          // date and time as the vendor writes them
@@ -66,6 +68,8 @@ AcquisitionMetadata ParseHitachiMetadata(std::string_view text, const std::strin
 // JEOL (sidecar FILE.txt): $$SM_MICRON_MARKER over $$SM_MICRON_BAR pixels gives the pixel
 // size; $CM_FULL_SIZE, $CM_SIGNAL, $CM_ACCEL_VOLT, $$SM_WD. No stage tilt (views.csv).
 AcquisitionMetadata ParseJeolMetadata(std::string_view text, const std::string& what);
+// Any of the above, for text in UTF-8 or, where it is not valid UTF-8, Latin-1 (what vendor
+// software writes): the fields come out as UTF-8.
 AcquisitionMetadata ParseMetadata(Vendor vendor, std::string_view text, const std::string& what);
 // The vendor that writes its metadata next to the image (TESCAN .hdr, Hitachi and JEOL
 // .txt), recognised by the text; nullopt for anything else.

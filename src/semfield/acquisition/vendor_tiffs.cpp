@@ -23,8 +23,9 @@ constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 std::optional<std::pair<double, double>> TiltAndRotation(const Eigen::Matrix3d& R) {
   const Eigen::Matrix3d M = UntiltedRotation().transpose() * R;
   if (std::abs(M(0, 2)) > 1e-9) return std::nullopt;
-  return std::pair{std::atan2(-M(1, 2), M(2, 2)) * kDegPerRad,
-                   std::atan2(-M(0, 1), M(0, 0)) * kDegPerRad};
+  // + 0.0: atan2(−0, 1) is −0, which a microscope never writes.
+  return std::pair{std::atan2(-M(1, 2), M(2, 2)) * kDegPerRad + 0.0,
+                   std::atan2(-M(0, 1), M(0, 0)) * kDegPerRad + 0.0};
 }
 
 }  // namespace

@@ -139,6 +139,11 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
                       "view " + std::to_string(out.view) + " is depth-only (it has no BSE images)");
   const Camera& camera = view.camera;
   const int H = camera.height(), W = camera.width();
+  // A view without coarse depth (one view of a segmented detector, imported with its
+  // cameras only) has the stage's eucentric point, the world origin, as its only anchor.
+  out.anchored_to_coarse_depth = view.HasDepth();
+  const Eigen::Vector3d anchor_point =
+      out.anchored_to_coarse_depth ? DatasetSceneBox(dataset).Centre() : Eigen::Vector3d::Zero();
 
   Stopwatch start;
   std::vector<FloatImage> segments;
@@ -156,9 +161,9 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
     out.pixel_size_x = camera.PixelSizeX();
     out.pixel_size_y = camera.PixelSizeY();
   } else {
-    const double z = camera.Project(DatasetSceneBox(dataset).Centre()).z();
+    const double z = camera.Project(anchor_point).z();
     if (!(z > 0))
-      throw InputError("view " + std::to_string(out.view) + ": the scene box is behind the camera");
+      throw InputError("view " + std::to_string(out.view) + ": the scene is behind the camera");
     out.pixel_size_x = z * camera.PixelSizeX();
     out.pixel_size_y = z * camera.PixelSizeY();
   }
@@ -175,20 +180,28 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
   // the same view, as the neural reconstruction is: the median over pixels with signal and
   // depth of (coarse z-depth + h), h pointing toward the detector, i.e. along −z. The coarse
   // depth is part of the input, so this is a fair use of it, and the median keeps the coarse
-  // geometry's holes and outliers from biasing it.
+  // geometry's holes and outliers from biasing it. Without coarse depth the median height
+  // lies at the eucentric point's depth.
+  const double eucentric_depth = camera.Project(anchor_point).z();
   std::vector<double> anchors;
   auto usable = [&](int r, int c) {
-    return slopes.signal(r, c) && std::isfinite(view.depth(r, c));
+    return slopes.signal(r, c) &&
+           (!out.anchored_to_coarse_depth || std::isfinite(view.depth(r, c)));
   };
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) {
       out.pixels += 1;
       out.signal_pixels += slopes.signal(r, c);
-      if (usable(r, c)) anchors.push_back(view.depth(r, c) + height(r, c));
+      if (usable(r, c))
+        anchors.push_back((out.anchored_to_coarse_depth ? view.depth(r, c) : eucentric_depth) +
+                          height(r, c));
     }
   if (anchors.empty())
-    throw InputError("view " + std::to_string(out.view) +
-                     ": no pixel has both BSE signal and coarse depth to anchor the height to");
+    throw InputError(
+        "view " + std::to_string(out.view) +
+        (out.anchored_to_coarse_depth
+             ? ": no pixel has both BSE signal and coarse depth to anchor the height to"
+             : ": no pixel has BSE signal"));
   std::nth_element(anchors.begin(), anchors.begin() + anchors.size() / 2, anchors.end());
   out.reference_depth = anchors[anchors.size() / 2];
 

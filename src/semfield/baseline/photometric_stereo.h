@@ -82,7 +82,9 @@ struct PhotometricStereoResult {
   int view = 0;       // 1-based
   FloatImage height;  // toward the detector, scene units, relative to `reference_depth`; NaN
                       // where dropped
-  double reference_depth = 0;                 // z-depth of h = 0
+  double reference_depth = 0;  // z-depth of h = 0
+  // Anchored to the view's coarse depth; false: to the world origin (no coarse depth).
+  bool anchored_to_coarse_depth = true;
   double pixel_size_x = 0, pixel_size_y = 0;  // scene units (pinhole: at the box centre)
   double gain = 0;                            // k of the linearisation
   std::int64_t pixels = 0, signal_pixels = 0, mesh_pixels = 0;

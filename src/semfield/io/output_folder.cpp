@@ -4,6 +4,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -22,6 +23,9 @@ namespace fs = std::filesystem;
 constexpr char kLockFile[] = ".semfield.lock";
 constexpr char kManifestFile[] = "outputs.json";
 constexpr char kManifestFormat[] = "semfield-outputs/1";
+constexpr char kStagingFolder[] = ".semfield.staging";
+// Written into the staging folder when its result is complete: the outputs it replaces.
+constexpr char kCompleteFile[] = ".complete.json";
 
 // A recorded path must stay inside the folder: the manifest is a file anyone could edit.
 bool Inside(const std::string& relative) {
@@ -51,24 +55,81 @@ OutputFolder::OutputFolder(const fs::path& path, std::string command)
       ThrowFileError(path_, "another semfield run is writing into this folder");
     ThrowFileError(lock, std::string("cannot lock: ") + std::strerror(error));
   }
-  RemoveStaleTemporaries();
   const fs::path manifest = path_ / kManifestFile;
-  if (!fs::exists(manifest)) return;
   try {
-    std::ifstream in(manifest);
-    const nlohmann::json j = nlohmann::json::parse(in);
-    if (j.at("format") != kManifestFormat) ThrowFileError(manifest, "is not a semfield manifest");
-    previous_command_ = j.at("command").get<std::string>();
-    for (const std::string& p : j.at("outputs").get<std::vector<std::string>>())
-      if (Inside(p)) recorded_.insert(p);
-  } catch (const nlohmann::json::exception& e) {
-    ::close(lock_fd_);
-    ThrowFileError(manifest, std::string("corrupt: ") + e.what());
+    if (fs::exists(manifest)) {
+      try {
+        std::ifstream in(manifest);
+        const nlohmann::json j = nlohmann::json::parse(in);
+        if (j.at("format") != kManifestFormat)
+          ThrowFileError(manifest, "is not a semfield manifest");
+        previous_command_ = j.at("command").get<std::string>();
+        for (const std::string& p : j.at("outputs").get<std::vector<std::string>>())
+          if (Inside(p)) recorded_.insert(p);
+      } catch (const nlohmann::json::exception& e) {
+        ThrowFileError(manifest, std::string("corrupt: ") + e.what());
+      }
+    }
+    if (fs::exists(staging() / kCompleteFile)) {
+      FinishReplacement();
+    } else if (fs::exists(fs::symlink_status(staging()))) {
+      std::error_code ec;
+      fs::remove_all(staging(), ec);
+      if (ec)
+        ThrowFileError(staging(), "cannot remove an unfinished run's outputs: " + ec.message());
+    }
   } catch (...) {
     ::close(lock_fd_);
+    lock_fd_ = -1;
     throw;
   }
+  RemoveStaleTemporaries();
 }
+
+namespace {
+
+// The first part of `inner` relative to `outer`, or "" if it does not lie inside it.
+fs::path FirstPartInside(const fs::path& inner, const fs::path& outer) {
+  const fs::path relative = inner.lexically_relative(outer);
+  if (relative.empty() || *relative.begin() == ".." || *relative.begin() == ".") return {};
+  return *relative.begin();
+}
+
+bool IsOneOf(const fs::path& part, const std::vector<std::string>& outputs) {
+  for (const std::string& o : outputs)
+    if (part == *fs::path(o).begin()) return true;
+  return false;
+}
+
+}  // namespace
+
+void CheckOutputOutside(const fs::path& output, const fs::path& folder,
+                        const std::vector<std::string>& outputs, const std::string& what) {
+  std::error_code ec;
+  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec);
+  const fs::path in = fs::weakly_canonical(fs::absolute(folder), ec);
+  if (ec || folder.empty()) return;
+  const fs::path part = FirstPartInside(out, in);
+  if (!part.empty() && IsOneOf(part, outputs))
+    ThrowFileError(output, "lies inside " + part.string() + " of " + what + " (" + folder.string() +
+                               "), which its next run replaces: write into another folder");
+}
+
+void CheckInputOutside(const fs::path& input, const fs::path& output,
+                       const std::vector<std::string>& outputs, const std::string& what) {
+  if (input.empty()) return;  // a dataset in memory
+  std::error_code ec;
+  const fs::path in = fs::weakly_canonical(fs::absolute(input), ec);
+  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec);
+  if (ec) return;  // the OS's reason comes with the first use of either
+  if (in == out) ThrowFileError(output, "is " + what + ": write into another folder");
+  const fs::path part = FirstPartInside(in, out);
+  if (!part.empty() && IsOneOf(part, outputs))
+    ThrowFileError(output, "would replace its " + part.string() + ", which holds " + what + " (" +
+                               input.string() + "): write into another folder");
+}
+
+fs::path OutputFolder::staging() const { return path_ / kStagingFolder; }
 
 void OutputFolder::RemoveStaleTemporaries() const {
   // The names io/atomic_file.cpp and field/parameter_file.cpp write to before renaming.
@@ -89,22 +150,84 @@ OutputFolder::~OutputFolder() {
 }
 
 void OutputFolder::StartFresh(const std::vector<std::string>& outputs, bool overwrite) {
-  if (!overwrite && !previous_command_.empty() && previous_command_ != command_)
-    ThrowFileError(path_,
-                   "holds the outputs of `semfield " + previous_command_ +
-                       "`: write into another folder, or overwrite them (which removes them)");
-  for (const std::string& o : outputs) {
-    if (!fs::exists(fs::symlink_status(path_ / o)) || recorded_.count(o)) continue;
-    if (!overwrite)
-      ThrowFileError(path_ / o,
-                     "exists and no semfield run recorded it: write into another "
-                     "folder, or overwrite it (which removes it)");
+  for (const std::string& o : RefusedOrReplaced(outputs, overwrite)) {
     std::error_code ec;
     fs::remove_all(path_ / o, ec);
     if (ec) ThrowFileError(path_ / o, "cannot remove: " + ec.message());
   }
   RemoveRecordedOutputs();
   Record(outputs);
+}
+
+std::vector<std::string> OutputFolder::RefusedOrReplaced(const std::vector<std::string>& outputs,
+                                                         bool overwrite) const {
+  if (!overwrite && !previous_command_.empty() && previous_command_ != command_)
+    ThrowFileError(path_,
+                   "holds the outputs of `semfield " + previous_command_ +
+                       "`: write into another folder, or overwrite them (which removes them)");
+  std::vector<std::string> replaced;
+  for (const std::string& o : outputs) {
+    if (!Inside(o)) throw std::logic_error("OutputFolder: '" + o + "' is not inside");
+    if (!fs::exists(fs::symlink_status(path_ / o)) || recorded_.count(o)) continue;
+    if (!overwrite)
+      ThrowFileError(path_ / o,
+                     "exists and no semfield run recorded it: write into another "
+                     "folder, or overwrite it (which removes it)");
+    replaced.push_back(o);
+  }
+  return replaced;
+}
+
+fs::path OutputFolder::StartStaged(const std::vector<std::string>& outputs, bool overwrite) {
+  RefusedOrReplaced(outputs, overwrite);
+  std::error_code ec;
+  fs::remove_all(staging(), ec);
+  fs::create_directories(staging(), ec);
+  if (ec) ThrowFileError(staging(), "cannot create: " + ec.message());
+  staged_ = outputs;
+  return staging();
+}
+
+void OutputFolder::Commit() {
+  if (staged_.empty()) throw std::logic_error("OutputFolder::Commit without StartStaged");
+  WriteTextAtomically(staging() / kCompleteFile,
+                      nlohmann::json({{"command", command_}, {"outputs", staged_}}).dump(2) + "\n");
+  FinishReplacement();
+  staged_.clear();
+}
+
+void OutputFolder::FinishReplacement() {
+  const fs::path complete = staging() / kCompleteFile;
+  std::vector<std::string> outputs;
+  std::string command;
+  try {
+    std::ifstream in(complete);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    outputs = j.at("outputs").get<std::vector<std::string>>();
+    command = j.at("command").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    ThrowFileError(complete, std::string("corrupt: ") + e.what());
+  }
+  std::error_code ec;
+  // The earlier run's outputs that the new one does not replace go first; then each staged
+  // output replaces its namesake. Each step can be repeated after a kill: a moved output is
+  // no longer in the staging folder.
+  for (const std::string& p : recorded_)
+    if (std::find(outputs.begin(), outputs.end(), p) == outputs.end())
+      fs::remove_all(path_ / p, ec);
+  for (const std::string& o : outputs) {
+    if (!Inside(o)) ThrowFileError(complete, "lists '" + o + "', which is not inside the folder");
+    const fs::path from = staging() / o, to = path_ / o;
+    if (!fs::exists(fs::symlink_status(from))) continue;
+    fs::remove_all(to, ec);
+    if (!ec) fs::create_directories(to.parent_path(), ec);
+    if (!ec) fs::rename(from, to, ec);
+    if (ec) ThrowFileError(to, "cannot replace the earlier output: " + ec.message());
+  }
+  recorded_ = std::set<std::string>(outputs.begin(), outputs.end());
+  previous_command_ = command;
+  WriteManifest(command);
+  fs::remove_all(staging(), ec);
 }
 
 void OutputFolder::RemoveRecordedOutputs() {
@@ -126,10 +249,10 @@ void OutputFolder::Record(const std::vector<std::string>& paths) {
   if (added) WriteManifest();
 }
 
-void OutputFolder::WriteManifest() const {
+void OutputFolder::WriteManifest(const std::string& command) const {
   const nlohmann::json j = {
       {"format", kManifestFormat},
-      {"command", command_},
+      {"command", command.empty() ? command_ : command},
       {"outputs", std::vector<std::string>(recorded_.begin(), recorded_.end())}};
   WriteTextAtomically(path_ / kManifestFile, j.dump(2) + "\n");
 }

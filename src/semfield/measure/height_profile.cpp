@@ -129,19 +129,32 @@ std::vector<Step> FindSteps(const HeightProfile& profile, const StepOptions& opt
   // Walk the candidates: a riser steep enough and a level change large enough start a new
   // tread; otherwise the two are one tread, the flatter point standing for it. A gap ends a
   // run of treads.
+  // The riser between the run's last tread and the candidate is kept as the candidates
+  // advance: scanning from the tread again for each would be quadratic along a long tread.
   std::vector<std::vector<std::size_t>> runs;
+  std::size_t scanned = 0, steepest = 0;  // riser(last tread, scanned) is `steepest`
+  auto restart = [&](std::size_t tread) { scanned = steepest = tread; };
+  auto riser_to = [&](std::size_t c) {
+    while (scanned < c)
+      if (steepness(++scanned) > steepness(steepest)) steepest = scanned;
+    return steepest;
+  };
   for (const std::size_t c : candidates) {
-    if (runs.empty() || !std::isfinite(steepness(riser(runs.back().back(), c)))) {
+    if (runs.empty() || !std::isfinite(steepness(riser_to(c)))) {
       runs.push_back({c});
+      restart(c);
       continue;
     }
     std::size_t& last = runs.back().back();
     const bool steep_between =
-        steepness(riser(last, c)) >= options.contrast * std::max(steepness(c), steepness(last));
-    if (steep_between && std::abs(level[c] - level[last]) >= options.min_height)
+        steepness(riser_to(c)) >= options.contrast * std::max(steepness(c), steepness(last));
+    if (steep_between && std::abs(level[c] - level[last]) >= options.min_height) {
       runs.back().push_back(c);
-    else if (steepness(c) < steepness(last))
+      restart(c);
+    } else if (steepness(c) < steepness(last)) {
       last = c;
+      restart(c);
+    }
   }
   std::vector<Step> steps;
   for (const std::vector<std::size_t>& treads : runs) {

@@ -240,6 +240,8 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
   memory.CheckFits(available, "this reconstruction");
   spdlog::info("memory: an estimated {} at most, {} available", GiB(memory.TotalBytes()),
                GiB(static_cast<double>(available)));
+  CheckInputOutside(dataset.root, output, ResultFolder::ReconstructionOutputs(),
+                    "the dataset it reads");
   const ResultFolder result(output);
   OutputFolder folder(output, "reconstruct");
   PrepareOutputFolder(options, result, folder);
@@ -388,6 +390,12 @@ ViewMaps TrainedModel::RenderView(int view, int stride) const {
 
 TriangleMesh TrainedModel::ExtractMesh(int resolution,
                                        const std::optional<SceneBox>& region) const {
+  if (resolution != 0 && (resolution < 8 || resolution > 4096))
+    ThrowSettingError("resolution",
+                      fmt::format("{} is not in [8, 4096] (0: the run's)", resolution));
+  if (region && (!region->lo.allFinite() || !region->hi.allFinite() ||
+                 !(region->lo.array() < region->hi.array()).all()))
+    ThrowSettingError("region", "needs finite (xmin, ymin, zmin) < (xmax, ymax, zmax)");
   ReconstructionOptions options = options_;
   if (resolution > 0) options.extract.resolution = resolution;
   options.Check();

@@ -57,6 +57,9 @@ nlohmann::json BaselineSummary::ToJson() const {
          {"gain", r.gain},
          {"pixel_size", {r.pixel_size_x, r.pixel_size_y}},
          {"reference_depth", r.reference_depth},
+         {"anchor", r.anchored_to_coarse_depth
+                        ? "the view's coarse depth"
+                        : "the eucentric point (the view has no coarse depth)"},
          {"pixels", r.pixels},
          {"signal_pixels", r.signal_pixels},
          {"mesh_pixels", r.mesh_pixels},
@@ -95,6 +98,7 @@ BaselineSummary RunBaseline(const fs::path& dataset_path, const fs::path& output
                             const BaselineOptions& options) {
   const Stopwatch clock;
   options.Check();
+  CheckInputOutside(dataset_path, output, ResultFolder::BaselineOutputs(), "the dataset it reads");
   const Dataset dataset = ReadDataset(dataset_path);
   BaselineSummary summary;
   summary.options = options;
@@ -121,14 +125,14 @@ BaselineSummary RunBaseline(const fs::path& dataset_path, const fs::path& output
   summary.triangles = mesh.triangles.size();
 
   const Stopwatch writing;
-  const ResultFolder result(output);
   OutputFolder folder(output, "baseline");
-  folder.StartFresh(ResultFolder::BaselineOutputs(), options.overwrite);
+  const ResultFolder result(folder.StartStaged(ResultFolder::BaselineOutputs(), options.overwrite));
   result.WriteDatasetRecord(dataset);
-  WriteMeshes(mesh, dataset.manifest.um_per_unit, output);
+  WriteMeshes(mesh, dataset.manifest.um_per_unit, result.path());
   summary.seconds_writing = writing.Seconds();
   summary.seconds = clock.Seconds();
   WriteTextAtomically(result.baseline_record(), summary.ToJson().dump(2) + "\n");
+  folder.Commit();
   return summary;
 }
 

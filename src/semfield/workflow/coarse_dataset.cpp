@@ -105,12 +105,11 @@ CoarseDatasetSummary CoarseDataset(const fs::path& input, const fs::path& output
   Dataset dataset = ReadDataset(input);
   if (dataset.manifest.truth)
     dataset.manifest.truth = fs::absolute(dataset.root / *dataset.manifest.truth).string();
-  if (fs::exists(output) && fs::equivalent(output, input))
-    ThrowFileError(output, "is the dataset it reads: write the coarse dataset into another folder");
-  OutputFolder out(output, "coarse");
   std::vector<std::string> outputs = DatasetEntries();
   outputs.push_back(kCoarseFolder);
-  out.StartFresh(outputs, options.overwrite);
+  CheckInputOutside(input, output, outputs, "the dataset it reads");
+  OutputFolder out(output, "coarse");
+  const fs::path staging = out.StartStaged(outputs, options.overwrite);
   CoarseDatasetSummary summary;
   summary.input = fs::absolute(input);
   summary.output = fs::absolute(output);
@@ -118,10 +117,11 @@ CoarseDatasetSummary CoarseDataset(const fs::path& input, const fs::path& output
   TriangleMesh mesh;
   summary.report = BuildCoarseGeometry(dataset, options.coarse, &mesh);
   summary.views = static_cast<int>(dataset.views.size());
-  WriteDataset(dataset, output);
-  WriteMesh(output / kCoarseFolder / "mesh.ply", mesh);
+  WriteDataset(dataset, staging);
+  WriteMesh(staging / kCoarseFolder / "mesh.ply", mesh);
   summary.seconds = clock.Seconds();
-  WriteTextAtomically(output / kCoarseFolder / "coarse.json", summary.ToJson().dump(2) + "\n");
+  WriteTextAtomically(staging / kCoarseFolder / "coarse.json", summary.ToJson().dump(2) + "\n");
+  out.Commit();
   return summary;
 }
 

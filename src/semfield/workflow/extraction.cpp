@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include "semfield/core/error.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/output_folder.h"
 #include "semfield/pipeline/reconstruct.h"
 #include "semfield/pipeline/reconstruction_outputs.h"
 #include "semfield/pipeline/result_folder.h"
@@ -41,9 +43,19 @@ ExtractAgainSummary ExtractAgain(const fs::path& result_path, const ExtractAgain
   ExtractAgainSummary summary;
   summary.resolution = settings.extract.resolution;
   summary.output = options.output.empty() ? result.extraction(summary.resolution) : options.output;
+  const std::vector<std::string> files =
+      ResultFolder::MeshFiles(dataset.manifest.um_per_unit.has_value());
+  CheckInputOutside(result.path(), summary.output, files, "the result it reads");
+  CheckInputOutside(dataset.root, summary.output, files, "the result's dataset");
+  CheckOutputOutside(summary.output, result.path(), ResultFolder::ReconstructionOutputs(),
+                     "the result it reads");
+  CheckOutputOutside(summary.output, dataset.root, DatasetEntries(), "the result's dataset");
   ReconstructionSummary extraction;
   const TriangleMesh mesh = ExtractFromCheckpoint(result, settings, region, &extraction);
-  WriteMeshes(mesh, dataset.manifest.um_per_unit, summary.output);
+  OutputFolder folder(summary.output, "extract");
+  const fs::path staging = folder.StartStaged(files, options.overwrite);
+  WriteMeshes(mesh, dataset.manifest.um_per_unit, staging);
+  folder.Commit();
   summary.step = extraction.end_step;
   summary.triangles = mesh.triangles.size();
   summary.components_kept = extraction.components_kept;

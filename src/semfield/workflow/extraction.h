@@ -16,7 +16,10 @@ struct ExtractAgainOptions {
   // Only inside this box: µm, or scene units where the dataset gives no um_per_unit; none:
   // the whole scene box.
   std::optional<SceneBox> region;
-  std::filesystem::path output;  // empty: the result's extract_N (N the resolution)
+  // Empty: the result's extract_N (N the resolution). Not the result itself, its dataset, or
+  // a folder inside either that their next run replaces.
+  std::filesystem::path output;
+  bool overwrite = false;  // meshes in `output` that no extract wrote (docs/reliability.md)
 
   void Check() const;  // InputError naming the setting
 };

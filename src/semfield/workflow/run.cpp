@@ -8,6 +8,7 @@
 
 #include "semfield/core/error.h"
 #include "semfield/core/stopwatch.h"
+#include "semfield/core/text.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/output_folder.h"
@@ -31,15 +32,32 @@ nlohmann::json OptionalPath(const std::optional<fs::path>& path) {
   return path ? nlohmann::json(fs::absolute(*path).string()) : nlohmann::json(nullptr);
 }
 
+nlohmann::json FileStamp(const fs::path& path) {
+  return {{"bytes", fs::file_size(path)},
+          {"modified", fs::last_write_time(path).time_since_epoch().count()}};
+}
+
+// The files of the folder that import reads: the TIFFs, their sidecars (.hdr, .txt) and
+// views.csv; a user's notes beside them are not inputs.
+bool IsImportInput(const fs::path& path) {
+  const std::string ext = Lower(path.extension().string());
+  if (ext == ".tif" || ext == ".tiff" || path.filename() == "views.csv") return true;
+  if (ext != ".hdr" && ext != ".txt") return false;
+  for (const char* image : {".tif", ".tiff", ".TIF", ".TIFF"})
+    if (fs::exists(fs::path(path).replace_extension(image))) return true;
+  return false;
+}
+
 // What the run depends on: the acquisition's files (name, size, time) and the settings of
 // every stage.
 nlohmann::json RunInputs(const fs::path& files_folder, const RunOptions& options) {
   nlohmann::json files = nlohmann::json::object();
   for (const auto& entry : fs::directory_iterator(files_folder))
-    if (entry.is_regular_file())
-      files[entry.path().filename().string()] = {
-          {"bytes", fs::file_size(entry.path())},
-          {"modified", fs::last_write_time(entry.path()).time_since_epoch().count()}};
+    if (entry.is_regular_file() && IsImportInput(entry.path()))
+      files[entry.path().filename().string()] = FileStamp(entry.path());
+  if (options.import.views_csv && fs::is_regular_file(*options.import.views_csv))
+    files["views_csv " + fs::absolute(*options.import.views_csv).string()] =
+        FileStamp(*options.import.views_csv);
   const ImportOptions& i = options.import;
   const StereoOptions& s = options.coarse.stereo;
   return {
@@ -67,6 +85,8 @@ nlohmann::json RunInputs(const fs::path& files_folder, const RunOptions& options
         {"estimate_azimuths", options.coarse.estimate_azimuths}}},
       {"reconstruct",
        {{"config", options.config.empty() ? "" : fs::absolute(options.config).string()},
+        {"config_file",
+         options.config.empty() ? nlohmann::json(nullptr) : FileStamp(options.config)},
         {"overrides", options.overrides}}}};
 }
 
@@ -109,6 +129,9 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
   options.Check();
   if (!fs::is_directory(files_folder))
     ThrowFileError(files_folder, "is not a folder of a microscope's files");
+  const std::vector<std::string> outputs = {kRecordFile, kImportFolder, kDatasetFolder,
+                                            kResultFolder};
+  CheckInputOutside(files_folder, output, outputs, "the folder of files it reads");
   OutputFolder folder(output, "run");
   const fs::path record_path = output / kRecordFile;
   const nlohmann::json inputs = RunInputs(files_folder, options);
@@ -129,10 +152,21 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
       ThrowFileError(record_path,
                      std::string("not readable: ") + e.what() + " (start afresh with overwrite)");
     }
-    if (record.value("inputs", nlohmann::json()) != inputs)
+    nlohmann::json recorded = record.at("inputs");
+    // The reconstruction's settings may change as `reconstruct --resume` allows (more steps,
+    // output settings): its stage is then run again, resuming, and its checkpoint refuses
+    // what it cannot continue.
+    if (recorded.value("reconstruct", nlohmann::json()) != inputs.at("reconstruct")) {
+      recorded["reconstruct"] = inputs.at("reconstruct");
+      if (recorded == inputs) {
+        record["stages"].erase(std::string(ToString(RunStage::kReconstruct)));
+        record["inputs"] = inputs;
+      }
+    }
+    if (record.at("inputs") != inputs)
       ThrowFileError(record_path,
                      "records a run of other files or settings (" +
-                         FirstDifference(record.value("inputs", nlohmann::json::object()), inputs) +
+                         FirstDifference(record.at("inputs"), inputs) +
                          "): run again with the same ones to continue it, or start afresh with "
                          "overwrite");
     summary.continued = true;
@@ -143,8 +177,7 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
       ThrowFileError(output / kEarlierRecordFile,
                      "is the record of a run by an earlier version of semfield, which this one "
                      "cannot continue: start afresh with overwrite (which removes its outputs)");
-    folder.StartFresh({kRecordFile, kImportFolder, kDatasetFolder, kResultFolder},
-                      options.overwrite);
+    folder.StartFresh(outputs, options.overwrite);
     record = {{"format", kRecordFormat}, {"inputs", inputs}, {"stages", nlohmann::json::object()}};
     WriteTextAtomically(record_path, record.dump(2) + "\n");
   }

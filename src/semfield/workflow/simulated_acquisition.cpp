@@ -103,16 +103,17 @@ SimulatedAcquisitionSummary SimulateAcquisition(const SimulatedAcquisitionOption
   std::vector<std::string> outputs = DatasetEntries();
   outputs.insert(outputs.end(), {"truth", "tiff"});
   OutputFolder folder(output, "simulate");
-  folder.StartFresh(outputs, options.overwrite);
+  const fs::path staging = folder.StartStaged(outputs, options.overwrite);
   const Stopwatch clock;
-  summary.simulation = Simulate(specimen, simulation, output, progress);
+  summary.simulation = Simulate(specimen, simulation, staging, progress);
   summary.seconds = clock.Seconds();
   if (options.tiff) {
     VendorTiffOptions tiff = *options.tiff;
     tiff.pixel_size_um = summary.simulation.pixel_size_um;
+    WriteVendorTiffs(ReadDataset(staging), tiff, staging / "tiff");
     summary.tiffs = output / "tiff";
-    WriteVendorTiffs(ReadDataset(output), tiff, *summary.tiffs);
   }
+  folder.Commit();
   return summary;
 }
 

@@ -1,0 +1,158 @@
+// The folder contract of the commands around the reconstruction (docs/reliability.md), as a
+// user meets it: import, coarse and baseline re-run over a good result and failing or killed,
+// extract aimed at the result itself, a single imported view.
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <random>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "run_semfield.h"
+#include "semfield/io/dataset.h"
+#include "support/temp_dir.h"
+
+namespace semfield {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::RunSemfield;
+using testing::Slurp;
+
+bool Has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// Thermo Fisher TIFFs of a tiny terrace (5 views, 64 × 48 px), their dataset and its coarse
+// geometry, shared by the tests.
+class CliWorkflow : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    const testing::CliResult sim = RunSemfield(
+        "simulate --specimen terrace --size 64 48 --single-axis-stage --tiff fei --tilt-min -10 "
+        "--tilt-max 10 --tilt-step 10 --shadow-rays 4 -o " +
+        Path("sim"));
+    ASSERT_EQ(sim.status, 0) << sim.output;
+    const testing::CliResult imported =
+        RunSemfield("import " + Path("sim/tiff") + " -o " + Path("ds"));
+    ASSERT_EQ(imported.status, 0) << imported.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static std::string Path(const std::string& name) { return (dir_->path() / name).string(); }
+  static testing::TempDir* dir_;
+};
+testing::TempDir* CliWorkflow::dir_ = nullptr;
+
+// The files of a coarse result, by name (what a re-run must leave whole or replace whole).
+std::map<std::string, std::string> CoarseResult(const fs::path& folder) {
+  std::map<std::string, std::string> files;
+  for (const char* name : {"scene.yaml", "camera/001.npz", "Q1/001.png", "coarse/coarse.json"})
+    files[name] = Slurp(folder / name);
+  return files;
+}
+
+// A coarse re-run that fails or is killed at any moment leaves the earlier result as it was,
+// or the new one whole; before, the earlier one was removed first and only outputs.json was
+// left. The same for import.
+TEST_F(CliWorkflow, AReRunThatFailsOrIsKilledLeavesTheEarlierResultWhole) {
+  const fs::path out = dir_->path() / "coarse";
+  ASSERT_EQ(RunSemfield("coarse " + Path("ds") + " -o " + out.string()).status, 0);
+  const auto earlier = CoarseResult(out);
+  ASSERT_FALSE(earlier.at("coarse/coarse.json").empty());
+  // A dataset of one view has no stereo: the re-run fails after taking the folder.
+  fs::create_directories(dir_->path() / "one");
+  for (const char* channel : {"SE", "Q1", "Q2", "Q3", "Q4"})
+    fs::copy_file(dir_->path() / "sim/tiff" / (std::string("003_") + channel + ".tif"),
+                  dir_->path() / "one" / (std::string("003_") + channel + ".tif"));
+  ASSERT_EQ(RunSemfield("import " + Path("one") + " -o " + Path("one_ds")).status, 0);
+  const testing::CliResult failed = RunSemfield("coarse " + Path("one_ds") + " -o " + out.string());
+  EXPECT_EQ(failed.status, 2) << failed.output;
+  EXPECT_EQ(CoarseResult(out), earlier);
+  // Killed at random moments: the earlier result or the new one, always whole.
+  std::mt19937 random(7);
+  for (const std::string command : {"coarse " + Path("ds"), "import " + Path("sim/tiff")}) {
+    const fs::path folder = dir_->path() / (command.substr(0, 6) + "_killed");
+    ASSERT_EQ(RunSemfield(command + " -o " + folder.string()).status, 0);
+    for (int kill = 0; kill < 6; ++kill) {
+      const pid_t pid =
+          testing::Spawn(command + " -o " + folder.string(), folder.string() + ".log");
+      ASSERT_GT(pid, 0);
+      std::this_thread::sleep_for(
+          std::chrono::milliseconds(std::uniform_int_distribution<int>(0, 700)(random)));
+      ::kill(pid, SIGKILL);
+      int status = 0;
+      waitpid(pid, &status, 0);
+      const Dataset dataset = ReadDataset(folder);  // whole, whichever run wrote it
+      EXPECT_EQ(dataset.views.size(), 5u);
+      EXPECT_EQ(dataset.HasCoarseDepth(), command.starts_with("coarse"));
+    }
+  }
+}
+
+// One view of a four-quadrant detector, from Thermo Fisher files, has cameras only: the
+// photometric baseline anchors the height at the eucentric point (it read the empty depth map
+// and crashed with SIGSEGV).
+TEST_F(CliWorkflow, APhotometricBaselineOfOneImportedViewNeedsNoCoarseDepth) {
+  fs::create_directories(dir_->path() / "single");
+  for (const char* channel : {"SE", "Q1", "Q2", "Q3", "Q4"})
+    fs::copy_file(dir_->path() / "sim/tiff" / (std::string("002_") + channel + ".tif"),
+                  dir_->path() / "single" / (std::string("002_") + channel + ".tif"));
+  ASSERT_EQ(RunSemfield("import " + Path("single") + " -o " + Path("single_ds")).status, 0);
+  const testing::CliResult r =
+      RunSemfield("baseline photometric " + Path("single_ds") + " -o " + Path("single_ps"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json record =
+      nlohmann::json::parse(Slurp(dir_->path() / "single_ps/baseline.json"));
+  EXPECT_TRUE(Has(record["anchor"].get<std::string>(), "eucentric point")) << record.dump(2);
+  EXPECT_GT(record["mesh"]["triangles"].get<int>(), 1000);
+  // Into the dataset it reads: refused.
+  const testing::CliResult into =
+      RunSemfield("baseline photometric " + Path("single_ds") + " -o " + Path("single_ds"));
+  EXPECT_EQ(into.status, 2) << into.output;
+  EXPECT_TRUE(Has(into.output, "is the dataset it reads")) << into.output;
+}
+
+// extract writes its own folder: never over the result's meshes (it replaced R/mesh.ply), its
+// checkpoint or its dataset; a mesh no extract wrote needs --overwrite.
+TEST_F(CliWorkflow, ExtractWritesNeitherIntoTheResultNorItsDataset) {
+  ASSERT_EQ(RunSemfield("coarse " + Path("ds") + " -o " + Path("extract_ds")).status, 0);
+  const std::string result = Path("extract_result");
+  const testing::CliResult rec = RunSemfield(
+      "reconstruct " + Path("extract_ds") + " -o " + result +
+      " train.steps=4 field.log2_table_size=12 render.target_samples=4096 occupancy.resolution=32"
+      " extract.resolution=64 output.view_map_stride=4");
+  ASSERT_EQ(rec.status, 0) << rec.output;
+  const std::string mesh = Slurp(fs::path(result) / "mesh.ply");
+  for (const std::string& into :
+       {result, result + "/checkpoint", result + "/views", Path("extract_ds")}) {
+    const testing::CliResult r =
+        RunSemfield("extract " + result + " --resolution 32 -o " + into + " --overwrite");
+    EXPECT_EQ(r.status, 2) << into << ": " << r.output;
+  }
+  EXPECT_EQ(Slurp(fs::path(result) / "mesh.ply"), mesh);
+  EXPECT_EQ(ReadDataset(Path("extract_ds")).views.size(), 5u);
+  for (int again = 0; again < 2; ++again) {  // its own folder, again and again
+    const testing::CliResult r = RunSemfield("extract " + result + " --resolution 32");
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  EXPECT_TRUE(fs::exists(fs::path(result) / "extract_32" / "mesh.ply"));
+  fs::create_directories(dir_->path() / "mine");
+  std::ofstream(dir_->path() / "mine" / "mesh.ply") << "the user's";
+  const testing::CliResult mine =
+      RunSemfield("extract " + result + " --resolution 32 -o " + Path("mine"));
+  EXPECT_EQ(mine.status, 2) << mine.output;
+  EXPECT_EQ(Slurp(dir_->path() / "mine" / "mesh.ply"), "the user's");
+  EXPECT_EQ(
+      RunSemfield("extract " + result + " --resolution 32 -o " + Path("mine") + " --overwrite")
+          .status,
+      0);
+}
+
+}  // namespace
+}  // namespace semfield
