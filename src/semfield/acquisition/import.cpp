@@ -350,7 +350,8 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
 void SplitRepeatedPositions(std::vector<LoadedFile>& files) {
   std::map<std::string, std::vector<LoadedFile*>> groups;
   for (LoadedFile& f : files) groups[f.group].push_back(&f);
-  for (auto& [name, members] : groups) {
+  for (auto& [name, group] : groups) {
+    std::vector<LoadedFile*>& members = group;  // clang 14 cannot capture a structured binding
     std::map<std::string, int> count;
     int most = 1;
     bool timed = true;
