@@ -1,5 +1,6 @@
 #include "semfield/acquisition/import.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -497,9 +498,15 @@ TEST_F(ImportProblems, ImplausibleMetadataIsRefusedByName) {
   EXPECT_TRUE(Has(ErrorOf([&] { Import(); }), "stage tilt 370 (in the metadata)"));
   set("Stage at T = ", tilt);
   std::ofstream(dir_ / "tiff" / "views.csv") << "file,working_distance_mm\n003_SE.tif,-1\n";
-  error = ErrorOf([&] { Import(); });
+  ImportOptions pinhole;
+  pinhole.projection = Projection::kPinhole;
+  error = ErrorOf([&] { Import(pinhole); });
   EXPECT_TRUE(Has(error, "003_SE.tif: working distance -1 (views.csv's working_distance_mm)"))
       << error;
+  // An orthographic camera does not use it: dropped, and said.
+  const ImportSummary orthographic = Import();
+  EXPECT_TRUE(std::any_of(orthographic.assumptions.begin(), orthographic.assumptions.end(),
+                          [](const std::string& a) { return Has(a, "working distance -1 mm"); }));
   fs::remove(dir_ / "tiff" / "views.csv");
   ImportOptions options;
   options.tilts_deg = {0, 1e308};

@@ -218,5 +218,20 @@ TEST(VendorMetadata, TwoSegmentsOnIsAConflictNotAChannel) {
   EXPECT_EQ(back.channel_conflict, "DP_4QBSD_Q1, DP_4QBSD_Q3 are all On");
 }
 
+// A size beyond any image (a corrupt field) is refused, not cast (undefined behaviour, found
+// by the tiff fuzz target).
+TEST(VendorMetadata, SizesBeyondAnyImageAreRefused) {
+  for (const char* field : {"ResolutionY=1e300", "ResolutionX=-4", "ResolutionY=12.5"}) {
+    const std::string text = std::string("[Scan]\r\nPixelWidth=1e-7\r\n[Image]\r\n") + field + "\r\n";
+    try {
+      ParseThermoFisherMetadata(text, "x.tif");
+      ADD_FAILURE() << field;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("not a whole number of pixels"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace semfield

@@ -265,6 +265,15 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
   if (!m.pixel_size_um)
     ThrowFileError(
         path, "no pixel size in the metadata; " + SuggestedLine(path, "pixel_size_um", "0.05"));
+  // Only a pinhole camera uses the working distance: a nonsense one in a file imported
+  // orthographically is dropped, not fatal.
+  const double wd = m.working_distance_mm.value_or(1);
+  if (options.projection != Projection::kPinhole && !(wd > 0 && wd <= 1e3)) {
+    assumptions.push_back(fmt::format("{}: working distance {} mm ignored (not plausible, and an "
+                                      "orthographic camera does not use it)",
+                                      path.filename().string(), wd));
+    m.working_distance_mm.reset();
+  }
   CheckPlausible(path, m, f.info.from_table);
   if (!m.tilt_deg && options.tilts_deg.empty())
     ThrowFileError(path, "no stage tilt in the metadata; give the tilt series (tilt), or " +

@@ -231,6 +231,16 @@ double IniNumber(const std::map<std::string, std::string>& f, const std::string&
   return ReadQuantity(f.at(key), key, what).value;
 }
 
+// A number of pixels or rows: whole and in [0, 65536] (a TIFF's largest side).
+int IniCount(const std::map<std::string, std::string>& f, const std::string& key,
+             const std::string& what) {
+  const double v = IniNumber(f, key, what);
+  if (!(v >= 0 && v <= 65536) || v != std::floor(v))
+    throw InputError(what + ": field " + key + " = '" + f.at(key) +
+                     "' is not a whole number of pixels in [0, 65536]");
+  return static_cast<int>(v);
+}
+
 }  // namespace
 
 AcquisitionMetadata ParseThermoFisherMetadata(std::string_view text, const std::string& what) {
@@ -252,10 +262,10 @@ AcquisitionMetadata ParseThermoFisherMetadata(std::string_view text, const std::
   if (has("Beam.HV")) m.voltage_kv = number("Beam.HV") / 1e3;
   if (has("Beam.ScanRotation")) m.scan_rotation_deg = number("Beam.ScanRotation") * kDegPerRad;
   if (has("EBeam.TiltCorrectionIsOn")) m.tilt_correction = OnOff(f.at("EBeam.TiltCorrectionIsOn"));
-  if (has("Image.ResolutionX")) m.image_width = static_cast<int>(number("Image.ResolutionX"));
-  if (has("Image.ResolutionY")) m.image_height = static_cast<int>(number("Image.ResolutionY"));
+  if (has("Image.ResolutionX")) m.image_width = IniCount(f, "Image.ResolutionX", what);
+  if (has("Image.ResolutionY")) m.image_height = IniCount(f, "Image.ResolutionY", what);
   if (has("PrivateFei.DatabarHeight"))
-    m.data_bar_rows = static_cast<int>(number("PrivateFei.DatabarHeight"));
+    m.data_bar_rows = IniCount(f, "PrivateFei.DatabarHeight", what);
   if (has("Detectors.Name")) {
     m.detector = f.at("Detectors.Name");
     if (IsSeDetector(m.detector)) {
@@ -302,7 +312,7 @@ AcquisitionMetadata ParseTescanMetadata(std::string_view text, const std::string
   auto has = [&](const char* key) { return f.count(key) > 0; };
   auto number = [&](const char* key) { return IniNumber(f, key, what); };
   if (has("MAIN.PixelSizeX")) m.pixel_size_um = number("MAIN.PixelSizeX") * 1e6;
-  if (has("MAIN.ImageStripSize")) m.data_bar_rows = static_cast<int>(number("MAIN.ImageStripSize"));
+  if (has("MAIN.ImageStripSize")) m.data_bar_rows = IniCount(f, "MAIN.ImageStripSize", what);
   if (has("SEM.StageTilt")) m.tilt_deg = number("SEM.StageTilt");
   if (has("SEM.StageRotation")) m.rotation_deg = number("SEM.StageRotation");
   if (has("SEM.WD")) m.working_distance_mm = number("SEM.WD") * 1e3;

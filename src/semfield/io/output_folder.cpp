@@ -36,6 +36,19 @@ bool Inside(const std::string& relative) {
   return true;
 }
 
+// The first part of `inner` relative to `outer`, or "" if it does not lie inside it.
+fs::path FirstPartInside(const fs::path& inner, const fs::path& outer) {
+  const fs::path relative = inner.lexically_relative(outer);
+  if (relative.empty() || *relative.begin() == ".." || *relative.begin() == ".") return {};
+  return *relative.begin();
+}
+
+bool IsOneOf(const fs::path& part, const std::vector<std::string>& outputs) {
+  for (const std::string& o : outputs)
+    if (part == *fs::path(o).begin()) return true;
+  return false;
+}
+
 }  // namespace
 
 OutputFolder::OutputFolder(const fs::path& path, std::string command)
@@ -86,49 +99,6 @@ OutputFolder::OutputFolder(const fs::path& path, std::string command)
   RemoveStaleTemporaries();
 }
 
-namespace {
-
-// The first part of `inner` relative to `outer`, or "" if it does not lie inside it.
-fs::path FirstPartInside(const fs::path& inner, const fs::path& outer) {
-  const fs::path relative = inner.lexically_relative(outer);
-  if (relative.empty() || *relative.begin() == ".." || *relative.begin() == ".") return {};
-  return *relative.begin();
-}
-
-bool IsOneOf(const fs::path& part, const std::vector<std::string>& outputs) {
-  for (const std::string& o : outputs)
-    if (part == *fs::path(o).begin()) return true;
-  return false;
-}
-
-}  // namespace
-
-void CheckOutputOutside(const fs::path& output, const fs::path& folder,
-                        const std::vector<std::string>& outputs, const std::string& what) {
-  std::error_code ec;
-  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec);
-  const fs::path in = fs::weakly_canonical(fs::absolute(folder), ec);
-  if (ec || folder.empty()) return;
-  const fs::path part = FirstPartInside(out, in);
-  if (!part.empty() && IsOneOf(part, outputs))
-    ThrowFileError(output, "lies inside " + part.string() + " of " + what + " (" + folder.string() +
-                               "), which its next run replaces: write into another folder");
-}
-
-void CheckInputOutside(const fs::path& input, const fs::path& output,
-                       const std::vector<std::string>& outputs, const std::string& what) {
-  if (input.empty()) return;  // a dataset in memory
-  std::error_code ec;
-  const fs::path in = fs::weakly_canonical(fs::absolute(input), ec);
-  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec);
-  if (ec) return;  // the OS's reason comes with the first use of either
-  if (in == out) ThrowFileError(output, "is " + what + ": write into another folder");
-  const fs::path part = FirstPartInside(in, out);
-  if (!part.empty() && IsOneOf(part, outputs))
-    ThrowFileError(output, "would replace its " + part.string() + ", which holds " + what + " (" +
-                               input.string() + "): write into another folder");
-}
-
 fs::path OutputFolder::staging() const { return path_ / kStagingFolder; }
 
 void OutputFolder::RemoveStaleTemporaries() const {
@@ -150,7 +120,7 @@ OutputFolder::~OutputFolder() {
 }
 
 void OutputFolder::StartFresh(const std::vector<std::string>& outputs, bool overwrite) {
-  for (const std::string& o : RefusedOrReplaced(outputs, overwrite)) {
+  for (const std::string& o : UnrecordedOutputs(outputs, overwrite)) {
     std::error_code ec;
     fs::remove_all(path_ / o, ec);
     if (ec) ThrowFileError(path_ / o, "cannot remove: " + ec.message());
@@ -159,7 +129,7 @@ void OutputFolder::StartFresh(const std::vector<std::string>& outputs, bool over
   Record(outputs);
 }
 
-std::vector<std::string> OutputFolder::RefusedOrReplaced(const std::vector<std::string>& outputs,
+std::vector<std::string> OutputFolder::UnrecordedOutputs(const std::vector<std::string>& outputs,
                                                          bool overwrite) const {
   if (!overwrite && !previous_command_.empty() && previous_command_ != command_)
     ThrowFileError(path_,
@@ -179,7 +149,7 @@ std::vector<std::string> OutputFolder::RefusedOrReplaced(const std::vector<std::
 }
 
 fs::path OutputFolder::StartStaged(const std::vector<std::string>& outputs, bool overwrite) {
-  RefusedOrReplaced(outputs, overwrite);
+  UnrecordedOutputs(outputs, overwrite);
   std::error_code ec;
   fs::remove_all(staging(), ec);
   fs::create_directories(staging(), ec);
@@ -255,6 +225,33 @@ void OutputFolder::WriteManifest(const std::string& command) const {
       {"command", command.empty() ? command_ : command},
       {"outputs", std::vector<std::string>(recorded_.begin(), recorded_.end())}};
   WriteTextAtomically(path_ / kManifestFile, j.dump(2) + "\n");
+}
+
+void CheckOutputOutside(const fs::path& output, const fs::path& folder,
+                        const std::vector<std::string>& outputs, const std::string& what) {
+  if (folder.empty()) return;  // a dataset in memory
+  std::error_code ec;
+  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec);
+  const fs::path in = fs::weakly_canonical(fs::absolute(folder), ec);
+  if (ec) return;  // the OS's reason comes with the first use of either
+  const fs::path part = FirstPartInside(out, in);
+  if (!part.empty() && IsOneOf(part, outputs))
+    ThrowFileError(output, "lies inside " + part.string() + " of " + what + " (" + folder.string() +
+                               "), which its next run replaces: write into another folder");
+}
+
+void CheckInputOutside(const fs::path& input, const fs::path& output,
+                       const std::vector<std::string>& outputs, const std::string& what) {
+  if (input.empty()) return;  // a dataset in memory
+  std::error_code ec;
+  const fs::path in = fs::weakly_canonical(fs::absolute(input), ec);
+  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec);
+  if (ec) return;  // the OS's reason comes with the first use of either
+  if (in == out) ThrowFileError(output, "is " + what + ": write into another folder");
+  const fs::path part = FirstPartInside(in, out);
+  if (!part.empty() && IsOneOf(part, outputs))
+    ThrowFileError(output, "would replace its " + part.string() + ", which holds " + what + " (" +
+                               input.string() + "): write into another folder");
 }
 
 }  // namespace semfield

@@ -57,7 +57,7 @@ class OutputFolder {
   // The outputs of a fresh run that are unrecorded files of the folder, which `overwrite`
   // allows it to replace; InputError for another command's folder or, unless `overwrite`,
   // for such a file.
-  std::vector<std::string> RefusedOrReplaced(const std::vector<std::string>& outputs,
+  std::vector<std::string> UnrecordedOutputs(const std::vector<std::string>& outputs,
                                              bool overwrite) const;
   void FinishReplacement();  // the second half of Commit, from the staging folder's record
   std::filesystem::path staging() const;
