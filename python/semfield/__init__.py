@@ -74,6 +74,8 @@ def _points(points: Any, name: str = "points") -> np.ndarray:
         raise InputError(f"{name}: not an array of numbers ({error})") from None
     if array.shape == (3,):
         array = array.reshape(1, 3)
+    elif array.size == 0:
+        array = array.reshape(0, 3)
     if array.ndim != 2 or array.shape[1] != 3:
         raise InputError(f"{name}: expected (N, 3) points or one (3,) point, got shape "
                          f"{array.shape}")

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "semfield/core/error.h"
+#include "semfield/io/dataset.h"
 #include "support/temp_dir.h"
 
 namespace semfield {
@@ -63,7 +64,11 @@ TEST(OutputFolder, AStagedRunReplacesTheEarlierResultOnlyWhenComplete) {
   {
     OutputFolder folder(dir / "out", "coarse");  // the next run removes the staging folder
     EXPECT_FALSE(fs::exists(dir / "out/.semfield.staging"));
-    const fs::path staging = folder.StartStaged({"scene.yaml", "coarse"}, false);
+    // It may write camera/ and SE/ but writes neither (a dataset without SE images), and
+    // replaces the user's SE/.
+    Touch(dir / "out/SE/001.png");
+    const fs::path staging =
+        folder.StartStaged({"scene.yaml", "camera", "SE", "coarse"}, /*overwrite=*/true);
     Write(staging / "scene.yaml", "new");
     Write(staging / "coarse/mesh.ply", "new");
     folder.Commit();
@@ -71,6 +76,7 @@ TEST(OutputFolder, AStagedRunReplacesTheEarlierResultOnlyWhenComplete) {
   EXPECT_EQ(Read(dir / "out/scene.yaml"), "new");
   EXPECT_EQ(Read(dir / "out/coarse/mesh.ply"), "new");
   EXPECT_FALSE(fs::exists(dir / "out/camera"));  // the earlier run's, not the new one's
+  EXPECT_FALSE(fs::exists(dir / "out/SE"));
   EXPECT_FALSE(fs::exists(dir / "out/.semfield.staging"));
 }
 
@@ -89,8 +95,12 @@ TEST(OutputFolder, AReplacementAKillInterruptedIsFinishedByTheNextRun) {
   // As Commit leaves it when killed after moving scene.yaml: the new Q1 still staged.
   Write(dir / ".semfield.staging/Q1/001.png", "new");
   Write(dir / ".semfield.staging/.complete.json",
-        R"({"command": "import", "outputs": ["scene.yaml", "Q1"]})");
+        R"({"command": "import", "outputs": ["scene.yaml", "Q1"],
+            "removed": ["scene.yaml", "Q1", "import_report.json"]})");
   Write(dir / "scene.yaml", "new");
+  // Until then, readers refuse the half-replaced folder.
+  EXPECT_TRUE(HasUnfinishedReplacement(dir.path()));
+  EXPECT_NE(ErrorOf([&] { ReadDataset(dir.path()); }).find("stopped halfway"), std::string::npos);
   {
     OutputFolder folder(dir.path(), "coarse");
     EXPECT_EQ(folder.previous_command(), "import");

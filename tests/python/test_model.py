@@ -113,10 +113,11 @@ def test_threads_that_share_a_model_get_what_one_thread_gets(finished):
 def test_arguments_are_checked_as_the_cli_checks_them(finished):
     model = semfield.Model.load(finished)
     # reshape(-1, 3) regrouped these into other points without a word.
-    for shape in [(3, 4), (2, 4, 3), (4, 2), (0,)]:
+    for shape in [(3, 4), (2, 4, 3), (4, 2)]:
         with pytest.raises(semfield.InputError, match=r"points: expected \(N, 3\)"):
             model.sdf(np.zeros(shape))
     assert model.sdf(np.zeros(3)).shape == (1,)
+    assert model.sdf([]).shape == (0,)
     with pytest.raises(semfield.InputError, match="NaN"):
         model.sdf([[0.0, np.nan, 0.0]])
     with pytest.raises(semfield.InputError, match="points: not an array of numbers"):

@@ -269,11 +269,17 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
   // orthographically is dropped, not fatal.
   const double wd = m.working_distance_mm.value_or(1);
   if (options.projection != Projection::kPinhole && !(wd > 0 && wd <= 1e3)) {
-    assumptions.push_back(fmt::format("{}: working distance {} mm ignored (not plausible, and an "
-                                      "orthographic camera does not use it)",
-                                      path.filename().string(), wd));
+    assumptions.push_back(
+        fmt::format("{}: working distance {} mm ignored (not plausible, and an "
+                    "orthographic camera does not use it)",
+                    path.filename().string(), wd));
     m.working_distance_mm.reset();
   }
+  // --tilt overrides the metadata (not views.csv), by view, once all files are read.
+  f.tilt_from_option = !options.tilts_deg.empty() &&
+                       std::find(f.info.from_table.begin(), f.info.from_table.end(), "tilt_deg") ==
+                           f.info.from_table.end();
+  if (f.tilt_from_option) m.tilt_deg.reset();  // unused: not checked
   CheckPlausible(path, m, f.info.from_table);
   if (!m.tilt_deg && options.tilts_deg.empty())
     ThrowFileError(path, "no stage tilt in the metadata; give the tilt series (tilt), or " +
@@ -290,10 +296,6 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
     ThrowFileError(path, fmt::format("scan rotation {}°: not supported (it turns the image against "
                                      "the BSE segments); acquire with scan rotation 0",
                                      *m.scan_rotation_deg));
-  // --tilt overrides the metadata (not views.csv), by view, once all files are read.
-  f.tilt_from_option = !options.tilts_deg.empty() &&
-                       std::find(f.info.from_table.begin(), f.info.from_table.end(), "tilt_deg") ==
-                           f.info.from_table.end();
   f.tilt = m.tilt_deg.value_or(0);
   f.rotation = *m.rotation_deg;
   f.pixel = *m.pixel_size_um;

@@ -13,6 +13,7 @@
 #include "semfield/core/parallel.h"
 #include "semfield/io/image_file.h"
 #include "semfield/io/npz.h"
+#include "semfield/io/output_folder.h"
 
 namespace semfield {
 
@@ -129,6 +130,11 @@ std::string ViewFileStem(int index) {
 
 Dataset ReadDataset(const fs::path& root) {
   if (!fs::is_directory(root)) ThrowFileError(root, "dataset folder does not exist");
+  if (HasUnfinishedReplacement(root))
+    ThrowFileError(
+        root,
+        "was being given new results by a run that was stopped halfway (partly old, partly new): "
+        "run that command into it again, which first finishes the replacement");
   Dataset dataset;
   dataset.root = root;
   if (const auto manifest = FindManifest(root)) dataset.manifest = ReadManifest(*manifest);

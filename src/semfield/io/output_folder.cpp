@@ -149,7 +149,7 @@ std::vector<std::string> OutputFolder::UnrecordedOutputs(const std::vector<std::
 }
 
 fs::path OutputFolder::StartStaged(const std::vector<std::string>& outputs, bool overwrite) {
-  UnrecordedOutputs(outputs, overwrite);
+  replaced_ = UnrecordedOutputs(outputs, overwrite);
   std::error_code ec;
   fs::remove_all(staging(), ec);
   fs::create_directories(staging(), ec);
@@ -160,40 +160,56 @@ fs::path OutputFolder::StartStaged(const std::vector<std::string>& outputs, bool
 
 void OutputFolder::Commit() {
   if (staged_.empty()) throw std::logic_error("OutputFolder::Commit without StartStaged");
-  WriteTextAtomically(staging() / kCompleteFile,
-                      nlohmann::json({{"command", command_}, {"outputs", staged_}}).dump(2) + "\n");
+  // What the run wrote, of what it may write (a dataset without SE images has no SE/), and
+  // what goes: everything the manifest lists and the user's files `overwrite` let it replace.
+  std::vector<std::string> written, removed(replaced_);
+  for (const std::string& o : staged_)
+    if (fs::exists(fs::symlink_status(staging() / o))) written.push_back(o);
+  removed.insert(removed.end(), recorded_.begin(), recorded_.end());
+  const nlohmann::json record = {{"command", command_}, {"outputs", written}, {"removed", removed}};
+  WriteTextAtomically(staging() / kCompleteFile, record.dump(2) + "\n");
   FinishReplacement();
   staged_.clear();
+  replaced_.clear();
 }
 
 void OutputFolder::FinishReplacement() {
   const fs::path complete = staging() / kCompleteFile;
-  std::vector<std::string> outputs;
+  std::vector<std::string> outputs, removed;
   std::string command;
   try {
     std::ifstream in(complete);
     const nlohmann::json j = nlohmann::json::parse(in);
     outputs = j.at("outputs").get<std::vector<std::string>>();
+    removed = j.at("removed").get<std::vector<std::string>>();
     command = j.at("command").get<std::string>();
   } catch (const nlohmann::json::exception& e) {
-    ThrowFileError(complete, std::string("corrupt: ") + e.what());
+    ThrowFileError(complete, std::string("corrupt: ") + e.what() +
+                                 " (remove the folder .semfield.staging, and check the results "
+                                 "beside it: a replacement of them was interrupted)");
   }
-  std::error_code ec;
-  // The earlier run's outputs that the new one does not replace go first; then each staged
-  // output replaces its namesake. Each step can be repeated after a kill: a moved output is
-  // no longer in the staging folder.
-  for (const std::string& p : recorded_)
-    if (std::find(outputs.begin(), outputs.end(), p) == outputs.end())
-      fs::remove_all(path_ / p, ec);
+  for (const std::vector<std::string>* list : {&outputs, &removed})
+    for (const std::string& p : *list)
+      if (!Inside(p)) ThrowFileError(complete, "lists '" + p + "', which is not inside the folder");
+  // The earlier outputs the new run does not replace go first; then each written output
+  // replaces its namesake. Each step can be repeated after a kill: a moved output is no
+  // longer in the staging folder, a removed one no longer there.
+  for (const std::string& p : removed) {
+    if (std::find(outputs.begin(), outputs.end(), p) != outputs.end()) continue;
+    std::error_code ec;
+    fs::remove_all(path_ / p, ec);
+    if (ec) ThrowFileError(path_ / p, "cannot remove the earlier run's output: " + ec.message());
+  }
   for (const std::string& o : outputs) {
-    if (!Inside(o)) ThrowFileError(complete, "lists '" + o + "', which is not inside the folder");
     const fs::path from = staging() / o, to = path_ / o;
     if (!fs::exists(fs::symlink_status(from))) continue;
+    std::error_code ec;
     fs::remove_all(to, ec);
     if (!ec) fs::create_directories(to.parent_path(), ec);
     if (!ec) fs::rename(from, to, ec);
     if (ec) ThrowFileError(to, "cannot replace the earlier output: " + ec.message());
   }
+  std::error_code ec;
   recorded_ = std::set<std::string>(outputs.begin(), outputs.end());
   previous_command_ = command;
   WriteManifest(command);
@@ -227,13 +243,18 @@ void OutputFolder::WriteManifest(const std::string& command) const {
   WriteTextAtomically(path_ / kManifestFile, j.dump(2) + "\n");
 }
 
+bool HasUnfinishedReplacement(const fs::path& folder) {
+  std::error_code ec;
+  return fs::exists(folder / kStagingFolder / kCompleteFile, ec);
+}
+
 void CheckOutputOutside(const fs::path& output, const fs::path& folder,
                         const std::vector<std::string>& outputs, const std::string& what) {
   if (folder.empty()) return;  // a dataset in memory
-  std::error_code ec;
-  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec);
-  const fs::path in = fs::weakly_canonical(fs::absolute(folder), ec);
-  if (ec) return;  // the OS's reason comes with the first use of either
+  std::error_code ec_out, ec_in;
+  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec_out);
+  const fs::path in = fs::weakly_canonical(fs::absolute(folder), ec_in);
+  if (ec_out || ec_in) return;  // the OS's reason comes with the first use of either
   const fs::path part = FirstPartInside(out, in);
   if (!part.empty() && IsOneOf(part, outputs))
     ThrowFileError(output, "lies inside " + part.string() + " of " + what + " (" + folder.string() +
@@ -243,10 +264,10 @@ void CheckOutputOutside(const fs::path& output, const fs::path& folder,
 void CheckInputOutside(const fs::path& input, const fs::path& output,
                        const std::vector<std::string>& outputs, const std::string& what) {
   if (input.empty()) return;  // a dataset in memory
-  std::error_code ec;
-  const fs::path in = fs::weakly_canonical(fs::absolute(input), ec);
-  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec);
-  if (ec) return;  // the OS's reason comes with the first use of either
+  std::error_code ec_in, ec_out;
+  const fs::path in = fs::weakly_canonical(fs::absolute(input), ec_in);
+  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec_out);
+  if (ec_in || ec_out) return;  // the OS's reason comes with the first use of either
   if (in == out) ThrowFileError(output, "is " + what + ": write into another folder");
   const fs::path part = FirstPartInside(in, out);
   if (!part.empty() && IsOneOf(part, outputs))

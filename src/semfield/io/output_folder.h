@@ -65,9 +65,15 @@ class OutputFolder {
   std::filesystem::path path_;
   std::string command_, previous_command_;
   std::set<std::string> recorded_;
-  std::vector<std::string> staged_;
+  std::vector<std::string> staged_;    // what StartStaged's run may write
+  std::vector<std::string> replaced_;  // the user's files among them, which `overwrite` allows
   int lock_fd_ = -1;
 };
+
+// Whether a run was stopped while it replaced the results in `folder` by new ones: they are
+// then partly old and partly new until the next command that takes the folder finishes it.
+// Readers (ReadDataset, ResultFolder::Open) refuse such a folder.
+bool HasUnfinishedReplacement(const std::filesystem::path& folder);
 
 // InputError naming `output` if a command would write over what it reads: `input` is the
 // output folder itself, or lies inside one of `outputs` (names relative to the output folder,

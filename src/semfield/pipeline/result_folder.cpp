@@ -9,6 +9,7 @@
 
 #include "semfield/core/error.h"
 #include "semfield/io/atomic_file.h"
+#include "semfield/io/output_folder.h"
 #include "semfield/pipeline/reconstruct.h"
 #include "semfield/pipeline/settings.h"
 
@@ -43,6 +44,11 @@ ResultFolder::DatasetRecord ResultFolder::ReadDatasetRecord() const {
 }
 
 ResultFolder ResultFolder::Open(const fs::path& path) {
+  if (HasUnfinishedReplacement(path))
+    ThrowFileError(
+        path,
+        "was being given new results by a run that was stopped halfway (partly old, partly new): "
+        "run that command into it again, which first finishes the replacement");
   ResultFolder result(path);
   const fs::path record = result.dataset_record();
   const auto [dataset_path, recorded] = result.ReadDatasetRecord();

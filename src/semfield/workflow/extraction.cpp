@@ -53,7 +53,9 @@ ExtractAgainSummary ExtractAgain(const fs::path& result_path, const ExtractAgain
   ReconstructionSummary extraction;
   const TriangleMesh mesh = ExtractFromCheckpoint(result, settings, region, &extraction);
   OutputFolder folder(summary.output, "extract");
-  const fs::path staging = folder.StartStaged(files, options.overwrite);
+  // The default folder is extract's by its name (an earlier version wrote it without a
+  // manifest).
+  const fs::path staging = folder.StartStaged(files, options.overwrite || options.output.empty());
   WriteMeshes(mesh, dataset.manifest.um_per_unit, staging);
   folder.Commit();
   summary.step = extraction.end_step;

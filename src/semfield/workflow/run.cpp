@@ -152,15 +152,24 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
       ThrowFileError(record_path,
                      std::string("not readable: ") + e.what() + " (start afresh with overwrite)");
     }
+    // An earlier version recorded every file of the folder: only import's inputs count.
+    nlohmann::json& files = record["inputs"]["files"];
+    if (files.is_object())
+      for (auto it = files.begin(); it != files.end();)
+        it = !it.key().starts_with("views_csv ") && !IsImportInput(files_folder / it.key())
+                 ? files.erase(it)
+                 : std::next(it);
     nlohmann::json recorded = record.at("inputs");
     // The reconstruction's settings may change as `reconstruct --resume` allows (more steps,
     // output settings): its stage is then run again, resuming, and its checkpoint refuses
-    // what it cannot continue.
+    // what it cannot continue. The record says so at once, so that a stop inside that stage
+    // is not taken for its end by the next run.
     if (recorded.value("reconstruct", nlohmann::json()) != inputs.at("reconstruct")) {
       recorded["reconstruct"] = inputs.at("reconstruct");
       if (recorded == inputs) {
         record["stages"].erase(std::string(ToString(RunStage::kReconstruct)));
         record["inputs"] = inputs;
+        WriteTextAtomically(record_path, record.dump(2) + "\n");
       }
     }
     if (record.at("inputs") != inputs)
