@@ -11,7 +11,7 @@ namespace {
 
 struct SimulateArgs {
   std::string specimen, mesh, output, projection = "orthographic", detector = "4Q", views,
-                                      specimen_class, tiff;
+                                      specimen_class, tiff, exported;
   std::vector<double> azimuths;
   std::vector<int> size{1024, 768};
   int tiff_bits = 16;
@@ -34,6 +34,7 @@ int RunSimulate(SimulateArgs& args) {
     o.specimen_class = ParseEnum<SpecimenClass>(args.specimen_class);
   if (!args.tiff.empty())
     o.tiff = VendorTiffOptions{.vendor = ParseEnum<Vendor>(args.tiff), .bits = args.tiff_bits};
+  if (!args.exported.empty()) o.export_format = ParseEnum<ImageFormat>(args.exported);
   const SimulatedAcquisitionSummary summary = SimulateAcquisition(
       o, args.output,
       [](int done, int total) { spdlog::info("view {}/{} rendered", done, total); });
@@ -74,6 +75,10 @@ Command AddSimulateCommand(CLI::App& app) {
                   "Also write the acquisition as a microscope's TIFFs into OUT/tiff: zeiss, fei, "
                   "tescan, hitachi or jeol (needs --single-axis-stage)");
   option("--tiff-bits", args->tiff_bits, "Bits per sample of those TIFFs: 8 or 16");
+  cmd->add_option("--export", args->exported,
+                  "Also write it as exports without metadata into OUT/export: png, jpeg or bmp "
+                  "(8-bit, with the views.csv that gives tilts and pixel size; needs "
+                  "--single-axis-stage)");
   option("--tilt-step", o.stage.tilt_step_deg, "Stage tilt step, degrees");
   cmd->add_option("--views", args->views,
                   "Explicit views instead of the tilt plan: x:-10,y:5,none:0");

@@ -11,11 +11,13 @@
 #include <nlohmann/json.hpp>
 
 #include "sample_dataset.h"
+#include "semfield/acquisition/image_files.h"
 #include "semfield/acquisition/tiff_file.h"
 #include "semfield/acquisition/vendor_tiffs.h"
 #include "semfield/core/error.h"
 #include "semfield/core/text.h"
 #include "semfield/io/dataset.h"
+#include "semfield/io/image_file.h"
 #include "support/temp_dir.h"
 
 namespace semfield {
@@ -541,6 +543,61 @@ TEST_F(ImportProblems, MistakesInTheSettingsAreSaid) {
   EXPECT_TRUE(Has(ErrorOf([&] { Import(options); }), "setting 'crop_bottom'"));
   EXPECT_TRUE(Has(ErrorOf([&] { ImportAcquisition(dir_ / "tiff", {}, dir_ / "tiff"); }),
                   "is the folder of files it reads"));
+}
+
+// PNG, JPEG and BMP exports carry no metadata: views.csv gives the tilts and the pixel size,
+// the file names the channels; the cameras are the simulator's, the images its own (JPEG: up
+// to its compression).
+TEST(Import, ExportsWithoutMetadataTakeViewsCsv) {
+  const Dataset truth = Acquisition(Projection::kOrthographic, DetectorType::k4Q);
+  for (const ImageFormat format : {ImageFormat::kPng, ImageFormat::kJpeg, ImageFormat::kBmp}) {
+    SCOPED_TRACE(std::string(ToString(format)));
+    testing::TempDir dir;
+    VendorTiffOptions exported;
+    exported.pixel_size_um = truth.views[0].camera.PixelSizeX();
+    exported.export_format = format;
+    WriteVendorTiffs(truth, exported, dir / "files");
+    const ImportSummary summary = ImportAcquisition(dir / "files", {}, dir / "dataset");
+    EXPECT_EQ(summary.views, static_cast<int>(truth.views.size()));
+    const Dataset imported = ReadDataset(dir / "dataset");
+    ExpectSameCameras(truth, imported);
+    double worst = 0;
+    for (std::size_t v = 0; v < truth.views.size(); ++v)
+      for (std::size_t q = 0; q < truth.views[v].segments.size(); ++q)
+        worst = std::max(worst, (truth.views[v].segments[q].cast<double>() -
+                                 imported.views[v].segments[q].cast<double>())
+                                    .cwiseAbs()
+                                    .mean());
+    EXPECT_LE(worst, format == ImageFormat::kJpeg ? 3.0 : 0.0);
+    // Without the table there is nothing to say the pixel size.
+    fs::remove(dir / "files" / "views.csv");
+    const std::string error = ErrorOf([&] { ImportAcquisition(dir / "files", {}, dir / "other"); });
+    EXPECT_TRUE(Has(error, "no pixel size in the metadata; add it to views.csv")) << error;
+  }
+}
+
+// A file is read by what its first bytes say: a JPEG named .tif (a lossy re-save), a colour
+// image, something else named .png are refused by name.
+TEST(Import, AnImageIsWhatItsBytesSay) {
+  testing::TempDir dir;
+  TiffImage grey;
+  grey.width = 6;
+  grey.height = 4;
+  grey.pixels.assign(24, 90);
+  WriteExportedImage(dir / "a.jpg", ImageFormat::kJpeg, grey);
+  fs::copy_file(dir / "a.jpg", dir / "a_Q1.tif");
+  EXPECT_TRUE(Has(ErrorOf([&] { ReadImageFile(dir / "a_Q1.tif"); }), "is a jpeg image named .tif"));
+  EXPECT_EQ(ReadImageFile(dir / "a.jpg").pixels, grey.pixels);
+  std::vector<std::uint8_t> rgb(6 * 4 * 3, 90);
+  rgb[3 * 5] = 200;  // pixel (5, 0) red
+  WriteRgbImage(dir / "c.png", 6, 4, rgb);
+  EXPECT_TRUE(Has(ErrorOf([&] { ReadImageFile(dir / "c.png"); }), "pixel 5,0 is not grey"));
+  std::ofstream(dir / "d.png") << "not an image";
+  EXPECT_TRUE(Has(ErrorOf([&] { ReadImageFile(dir / "d.png"); }), "is not a TIFF, PNG, JPEG"));
+  fs::create_directories(dir / "empty");
+  std::ofstream(dir / "empty" / "notes.txt") << "x";
+  EXPECT_TRUE(
+      Has(ErrorOf([&] { ImportAcquisition(dir / "empty", {}, dir / "out"); }), "holds no images"));
 }
 
 }  // namespace

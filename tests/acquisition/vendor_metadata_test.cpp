@@ -222,7 +222,8 @@ TEST(VendorMetadata, TwoSegmentsOnIsAConflictNotAChannel) {
 // by the tiff fuzz target).
 TEST(VendorMetadata, SizesBeyondAnyImageAreRefused) {
   for (const char* field : {"ResolutionY=1e300", "ResolutionX=-4", "ResolutionY=12.5"}) {
-    const std::string text = std::string("[Scan]\r\nPixelWidth=1e-7\r\n[Image]\r\n") + field + "\r\n";
+    const std::string text =
+        std::string("[Scan]\r\nPixelWidth=1e-7\r\n[Image]\r\n") + field + "\r\n";
     try {
       ParseThermoFisherMetadata(text, "x.tif");
       ADD_FAILURE() << field;

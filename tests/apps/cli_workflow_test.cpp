@@ -154,5 +154,22 @@ TEST_F(CliWorkflow, ExtractWritesNeitherIntoTheResultNorItsDataset) {
       0);
 }
 
+// PNG exports without metadata (the simulator's --export, with the views.csv a user writes)
+// go from files to a mesh in one command.
+TEST_F(CliWorkflow, ExportsWithoutMetadataGoFromFilesToAMesh) {
+  const testing::CliResult sim = RunSemfield(
+      "simulate --specimen terrace --size 64 48 --single-axis-stage --export png --tilt-min -10 "
+      "--tilt-max 10 --tilt-step 10 --shadow-rays 4 -o " +
+      Path("exported"));
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  EXPECT_TRUE(fs::exists(dir_->path() / "exported/export/views.csv"));
+  const testing::CliResult run = RunSemfield(
+      "run " + Path("exported/export") + " -o " + Path("exported_run") +
+      " --downsample 1 train.steps=4 field.log2_table_size=12 render.target_samples=4096"
+      " occupancy.resolution=32 extract.resolution=64 output.view_map_stride=4");
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_TRUE(fs::exists(dir_->path() / "exported_run/reconstruction/mesh_um.ply"));
+}
+
 }  // namespace
 }  // namespace semfield

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "semfield/acquisition/calibrated_cameras.h"
+#include "semfield/acquisition/image_files.h"
 #include "semfield/acquisition/tiff_file.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stage.h"
@@ -202,7 +203,7 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
                     std::vector<std::string>& assumptions) {
   LoadedFile f;
   f.info.path = path;
-  f.image = ReadTiff(path);
+  f.image = ReadImageFile(path);
   // The vendor by its tag; TESCAN may also write a sidecar .hdr.
   std::optional<Vendor> vendor;
   std::string text;
@@ -614,13 +615,13 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   CheckInputOutside(folder, output, outputs, "the folder of files it reads");
   std::vector<fs::path> paths;
   for (const auto& entry : fs::directory_iterator(folder)) {
-    const std::string ext = Lower(entry.path().extension().string());
-    if (entry.is_regular_file() && (ext == ".tif" || ext == ".tiff")) paths.push_back(entry.path());
+    if (entry.is_regular_file() && FormatOfName(entry.path())) paths.push_back(entry.path());
   }
   std::sort(paths.begin(), paths.end(), [](const fs::path& a, const fs::path& b) {
     return NaturalLess(a.filename().string(), b.filename().string());
   });
-  if (paths.empty()) ThrowFileError(folder, "holds no .tif or .tiff files");
+  if (paths.empty())
+    ThrowFileError(folder, "holds no images (.tif, .tiff, .png, .jpg, .jpeg or .bmp files)");
   const fs::path table_path = options.views_csv.value_or(folder / "views.csv");
   std::map<std::string, TableRow> table;
   if (options.views_csv || fs::exists(table_path)) table = ReadViewsTable(table_path);

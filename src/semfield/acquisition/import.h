@@ -1,7 +1,8 @@
 #pragma once
 // `semfield import` (docs/import.md): a folder of the TIFFs a microscope wrote at known
 // stage tilts → a dataset in the SPEC §2 layout with nominal cameras from the files' own
-// metadata, and no coarse depth yet (camera/NNN.npz holds the cameras only).
+// metadata, and no coarse depth yet (camera/NNN.npz holds the cameras only). PNG, JPEG and BMP
+// exports (image_files.h), which carry no metadata, take theirs from views.csv.
 //
 // Files are grouped into views (same stage tilt and rotation, split by acquisition time when
 // one position was imaged more than once; or the view column of views.csv) and channels (SE, BSE
@@ -92,7 +93,7 @@ struct ImportSummary {
   std::string BriefReport() const;
 };
 
-// Reads every .tif/.tiff in `folder`, writes the dataset into `output` (with
+// Reads every image of `folder` (.tif, .tiff, .png, .jpg, .jpeg, .bmp), writes the dataset into `output` (with
 // import_report.json). InputError naming the file and the field for anything missing or
 // inconsistent: no pixel size or tilt (with the views.csv line that would supply it), an
 // unknown channel, a tilt-corrected image, a scan rotation, mixed pixel or image sizes, two

@@ -49,7 +49,9 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
   if (!(pixel > 0)) throw InputError("vendor TIFFs: the pixel size is unknown");
   std::filesystem::create_directories(folder);
   int view_number = 0;
-  std::string table = "file,tilt_deg,rotation_deg\n";
+  const std::optional<ImageFormat>& exported = options.export_format;
+  std::string table =
+      exported ? "file,tilt_deg,rotation_deg,pixel_size_um\n" : "file,tilt_deg,rotation_deg\n";
   for (const View& view : dataset.views) {
     const auto pose = TiltAndRotation(view.camera.R());
     if (!pose)
@@ -58,7 +60,9 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
           "cannot reproduce: simulate it on a single-axis stage",
           view.index));
     const int width = view.camera.width(), height = view.camera.height();
-    const int bar = options.data_bar_rows >= 0 ? options.data_bar_rows : std::max(1, height / 12);
+    const int bar = exported                     ? 0
+                    : options.data_bar_rows >= 0 ? options.data_bar_rows
+                                                 : std::max(1, height / 12);
     AcquisitionMetadata m;
     m.vendor = options.vendor;
     m.pixel_size_um = pixel;
@@ -98,6 +102,18 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
           tiff.pixels[static_cast<std::size_t>(r) * width + c] =
               ((r + c / 3) % 5 == 0) ? static_cast<std::uint16_t>(255 * scale) : 0;
       const std::string stem = fmt::format("{}_{}", ViewFileStem(view.index), channel.Name());
+      if (exported) {
+        tiff.bits = 8;
+        if (scale != 1)
+          for (std::uint16_t& v : tiff.pixels) v = static_cast<std::uint16_t>(v / scale);
+        const std::string name =
+            stem +
+            (*exported == ImageFormat::kJpeg ? ".jpg" : "." + std::string(ToString(*exported)));
+        WriteExportedImage(folder / name, *exported, tiff);
+        table +=
+            fmt::format("{},{:.17g},{:.17g},{:.17g}\n", name, *m.tilt_deg, *m.rotation_deg, pixel);
+        return;
+      }
       switch (options.vendor) {
         case Vendor::kZeiss:
           tiff.texts[kZeissTag] = FormatMetadata(m);
@@ -122,7 +138,7 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
       write(view.segments[q], Channel{false, static_cast<int>(q) + 1});
     ++view_number;
   }
-  if (options.vendor == Vendor::kJeol) WriteTextAtomically(folder / "views.csv", table);
+  if (exported || options.vendor == Vendor::kJeol) WriteTextAtomically(folder / "views.csv", table);
 }
 
 }  // namespace semfield

@@ -14,6 +14,13 @@ inline std::string Lower(std::string_view s) {
   return out;
 }
 
+// ASCII upper case; other bytes are kept.
+inline std::string Upper(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return out;
+}
+
 // Without the leading and trailing white space (space, tab, CR, LF, VT, FF).
 inline std::string_view Trim(std::string_view s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);

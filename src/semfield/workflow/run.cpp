@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "semfield/acquisition/image_files.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stopwatch.h"
 #include "semfield/core/text.h"
@@ -37,14 +38,15 @@ nlohmann::json FileStamp(const fs::path& path) {
           {"modified", fs::last_write_time(path).time_since_epoch().count()}};
 }
 
-// The files of the folder that import reads: the TIFFs, their sidecars (.hdr, .txt) and
+// The files of the folder that import reads: the images, their sidecars (.hdr, .txt) and
 // views.csv; a user's notes beside them are not inputs.
 bool IsImportInput(const fs::path& path) {
+  if (FormatOfName(path) || path.filename() == "views.csv") return true;
   const std::string ext = Lower(path.extension().string());
-  if (ext == ".tif" || ext == ".tiff" || path.filename() == "views.csv") return true;
   if (ext != ".hdr" && ext != ".txt") return false;
-  for (const char* image : {".tif", ".tiff", ".TIF", ".TIFF"})
-    if (fs::exists(fs::path(path).replace_extension(image))) return true;
+  for (const char* image : {".tif", ".tiff", ".png", ".jpg", ".jpeg", ".bmp"})
+    for (const std::string& e : {std::string(image), Upper(image)})
+      if (fs::exists(fs::path(path).replace_extension(e))) return true;
   return false;
 }
 

@@ -57,13 +57,13 @@ void SimulatedAcquisitionOptions::Check() const {
       ThrowSettingError("mesh_scale", "must be a positive number");
   }
   simulation.Check();
-  if (tiff) {
-    tiff->Check();
-    if (!simulation.views.empty() || !simulation.stage.single_axis)
-      ThrowSettingError("tiff",
-                        "vendor TIFFs need the stage plan of a single-axis stage "
+  if (tiff) tiff->Check();
+  for (const auto& [asked, setting] :
+       {std::pair{tiff.has_value(), "tiff"}, std::pair{export_format.has_value(), "export"}})
+    if (asked && (!simulation.views.empty() || !simulation.stage.single_axis))
+      ThrowSettingError(setting,
+                        "a microscope's files need the stage plan of a single-axis stage "
                         "(single_axis_stage, and no explicit views)");
-  }
 }
 
 std::string SimulatedAcquisitionSummary::BriefReport() const {
@@ -73,7 +73,8 @@ std::string SimulatedAcquisitionSummary::BriefReport() const {
       "{:.1f}, views {:.1f}, writing {:.1f}){}",
       s.views, s.pixel_size_um, s.coarse_triangles, seconds, s.seconds_scene, s.seconds_coarse,
       s.seconds_views, s.seconds_writing,
-      tiffs ? "; the acquisition as TIFFs in " + tiffs->string() : std::string());
+      (tiffs ? "; the acquisition as TIFFs in " + tiffs->string() : std::string()) +
+          (exports ? "; as exports in " + exports->string() : std::string()));
 }
 
 SimulatedAcquisitionSummary SimulateAcquisition(const SimulatedAcquisitionOptions& options,
@@ -101,7 +102,7 @@ SimulatedAcquisitionSummary SimulateAcquisition(const SimulatedAcquisitionOption
   spdlog::info("specimen '{}': {} triangles", simulation.name, specimen.triangles.size());
 
   std::vector<std::string> outputs = DatasetEntries();
-  outputs.insert(outputs.end(), {"truth", "tiff"});
+  outputs.insert(outputs.end(), {"truth", "tiff", "export"});
   OutputFolder folder(output, "simulate");
   const fs::path staging = folder.StartStaged(outputs, options.overwrite);
   const Stopwatch clock;
@@ -112,6 +113,13 @@ SimulatedAcquisitionSummary SimulateAcquisition(const SimulatedAcquisitionOption
     tiff.pixel_size_um = summary.simulation.pixel_size_um;
     WriteVendorTiffs(ReadDataset(staging), tiff, staging / "tiff");
     summary.tiffs = output / "tiff";
+  }
+  if (options.export_format) {
+    VendorTiffOptions exported;
+    exported.pixel_size_um = summary.simulation.pixel_size_um;
+    exported.export_format = options.export_format;
+    WriteVendorTiffs(ReadDataset(staging), exported, staging / "export");
+    summary.exports = output / "export";
   }
   folder.Commit();
   return summary;

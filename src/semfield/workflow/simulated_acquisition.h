@@ -27,6 +27,9 @@ struct SimulatedAcquisitionOptions {
   // Also write the acquisition as this vendor's TIFFs into OUT/tiff (needs the stage plan of
   // a single-axis stage: simulation.stage.single_axis, no explicit views).
   std::optional<VendorTiffOptions> tiff;
+  // Also write it as 8-bit exports of this format without metadata, and their views.csv, into
+  // OUT/export (the same stage plan).
+  std::optional<ImageFormat> export_format;
   bool overwrite = false;  // the output folder contract of docs/reliability.md
 
   void Check() const;  // InputError naming the setting
@@ -36,7 +39,8 @@ struct SimulatedAcquisitionSummary {
   std::string name;  // the specimen's
   std::size_t specimen_triangles = 0;
   SimulationSummary simulation;
-  std::optional<std::filesystem::path> tiffs;  // OUT/tiff, when written
+  std::optional<std::filesystem::path> tiffs;    // OUT/tiff, when written
+  std::optional<std::filesystem::path> exports;  // OUT/export, when written
   double seconds = 0;
 
   std::string BriefReport() const;
