@@ -91,7 +91,8 @@ TEST(Cli, ImportThenInfoOnSimulatedVendorTiffs) {
   const testing::CliResult bare =
       RunSemfield("import " + (dir / "bare").string() + " -o " + (dir / "bare_out").string());
   EXPECT_EQ(bare.status, 2) << bare.output;
-  EXPECT_NE(bare.output.find("x.tif: not a readable TIFF file"), std::string::npos) << bare.output;
+  EXPECT_NE(bare.output.find("x.tif: is not a TIFF, PNG, JPEG or BMP image"), std::string::npos)
+      << bare.output;
 }
 
 // TIFFs plus a coarse mesh in the dataset's frame (the simulator's coarse geometry, moved so
