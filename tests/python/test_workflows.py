@@ -67,6 +67,22 @@ def test_a_stop_from_the_callback_leaves_a_checkpoint_that_the_next_run_resumes(
     assert resumed["finished"] and resumed["reconstruction"]["start_step"] == 10
 
 
+def test_more_steps_continue_a_finished_run_and_a_stop_there_is_not_its_end(tiffs, tmp_path):
+    done = semfield.run(tiffs / "tiff", tmp_path / "run", RUN, coarse={"downsample": 1})
+    assert done["finished"]
+    more = dict(RUN, **{"train.steps": 40, "train.log_every": 5})
+    stopped = semfield.run(tiffs / "tiff", tmp_path / "run", more, coarse={"downsample": 1},
+                           callback=lambda p: p.get("step", 0) >= 10)
+    assert not stopped["finished"] and stopped["continued"]
+    assert stopped["reconstruction"]["start_step"] == 4
+    # The record knows the reconstruct stage is unfinished: the first settings do not find
+    # it done (their 4 steps are behind the checkpoint, which refuses them), the new ones end it.
+    with pytest.raises(semfield.InputError, match="train.steps"):
+        semfield.run(tiffs / "tiff", tmp_path / "run", RUN, coarse={"downsample": 1})
+    finished = semfield.run(tiffs / "tiff", tmp_path / "run", more, coarse={"downsample": 1})
+    assert finished["finished"] and finished["reconstruction"]["steps"] == 40
+
+
 def test_coarse_writes_the_dataset_the_cli_writes(tiffs, tmp_path):
     imported = tmp_path / "imported"
     semfield.import_tiffs(tiffs / "tiff", imported)
