@@ -370,7 +370,8 @@ PYBIND11_MODULE(_semfield, m) {
       "simulate",
       [](const fs::path& output, const std::string& specimen, int width, int height,
          double tilt_min, double tilt_max, double tilt_step, int shadow_rays, bool se,
-         std::uint64_t seed, bool overwrite, bool single_axis_stage, const std::string& tiff) {
+         std::uint64_t seed, bool overwrite, bool single_axis_stage, const std::string& tiff,
+         const std::string& exported) {
         SimulatedAcquisitionOptions options;
         options.specimen = ParseEnum<ProceduralSpecimen>(specimen);
         SimulationOptions& s = options.simulation;
@@ -384,6 +385,7 @@ PYBIND11_MODULE(_semfield, m) {
         s.se_images = se;
         s.seed = seed;
         if (!tiff.empty()) options.tiff = VendorTiffOptions{.vendor = ParseEnum<Vendor>(tiff)};
+        if (!exported.empty()) options.export_format = ParseEnum<ImageFormat>(exported);
         options.overwrite = overwrite;
         py::gil_scoped_release release;
         const SimulatedAcquisitionSummary summary = SimulateAcquisition(options, output);
@@ -392,7 +394,7 @@ PYBIND11_MODULE(_semfield, m) {
       py::arg("output"), py::arg("specimen"), py::arg("width"), py::arg("height"),
       py::arg("tilt_min"), py::arg("tilt_max"), py::arg("tilt_step"), py::arg("shadow_rays"),
       py::arg("se"), py::arg("seed"), py::arg("overwrite"), py::arg("single_axis_stage"),
-      py::arg("tiff"));
+      py::arg("tiff"), py::arg("export"));
 
   m.def(
       "import_tiffs",

@@ -129,16 +129,20 @@ def simulate(
     overwrite: bool = False,
     single_axis_stage: bool = False,
     tiff: Optional[str] = None,
+    export: Optional[str] = None,
 ) -> dict:
     """Simulates a procedural specimen (terrace, woodpile, pollen, sic) with ground truth
     into ``output`` (SPEC §9), as ``semfield simulate`` does; returns the views written
     and the pixel size in µm. ``tiff`` ("zeiss", "fei", "tescan", "hitachi", "jeol", with
     ``single_axis_stage=True``) also writes the acquisition as that microscope's files
-    into ``output/tiff``, for :func:`import_tiffs`."""
+    into ``output/tiff``, for :func:`import_tiffs`; ``export`` ("png", "jpeg", "bmp", with
+    ``single_axis_stage=True``) writes it as exports without metadata, with the views.csv
+    that gives their tilts and pixel size, into ``output/export``."""
     views, pixel = _semfield.simulate(
-        os.fspath(output), specimen, _integer(size[0], "size"), _integer(size[1], "size"), float(tilt_range[0]),
-        float(tilt_range[1]), float(tilt_step), _integer(shadow_rays, "shadow_rays"), bool(se), _integer(seed, "seed"),
-        bool(overwrite), bool(single_axis_stage), tiff or "")
+        os.fspath(output), specimen, _integer(size[0], "size"), _integer(size[1], "size"),
+        float(tilt_range[0]), float(tilt_range[1]), float(tilt_step),
+        _integer(shadow_rays, "shadow_rays"), bool(se), _integer(seed, "seed"), bool(overwrite),
+        bool(single_axis_stage), tiff or "", export or "")
     return {"views": views, "pixel_size_um": pixel, "path": os.fspath(output)}
 
 

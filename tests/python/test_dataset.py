@@ -72,3 +72,17 @@ def test_a_microscopes_tiffs_are_imported(tmp_path):
     assert data.views[0].segments[0].shape == (30, 40)
     with pytest.raises(semfield.InputError):
         semfield.import_tiffs(tmp_path / "nothing", tmp_path / "x")
+
+
+def test_exports_without_metadata_are_imported_with_their_views_csv(tmp_path):
+    semfield.simulate(tmp_path / "sim", "pollen", size=(40, 30), tilt_range=(-10, 10),
+                      tilt_step=10, shadow_rays=2, se=False, single_axis_stage=True,
+                      export="jpeg")
+    assert (tmp_path / "sim" / "export" / "views.csv").exists()
+    summary = semfield.import_tiffs(tmp_path / "sim" / "export", tmp_path / "imported")
+    assert summary["views"] == len(semfield.read_dataset(tmp_path / "sim"))
+    assert {f["vendor"] for f in summary["files"]} == {"none"}
+    truth, data = semfield.read_dataset(tmp_path / "sim"), semfield.read_dataset(tmp_path / "imported")
+    assert np.allclose(truth.views[0].camera.R, data.views[0].camera.R, atol=1e-9)
+    with pytest.raises(semfield.InputError, match="export"):
+        semfield.simulate(tmp_path / "other", "pollen", size=(40, 30), export="jpeg")
