@@ -78,6 +78,11 @@ TEST(OutputFolder, AStagedRunReplacesTheEarlierResultOnlyWhenComplete) {
   EXPECT_FALSE(fs::exists(dir / "out/camera"));  // the earlier run's, not the new one's
   EXPECT_FALSE(fs::exists(dir / "out/SE"));
   EXPECT_FALSE(fs::exists(dir / "out/.semfield.staging"));
+  // What it may write is its own, written or not: a camera/ that appears later (another
+  // command's addition) is the next run's to replace, without overwrite.
+  Touch(dir / "out/camera/001.npz");
+  OutputFolder folder(dir / "out", "coarse");
+  EXPECT_NO_THROW(folder.StartStaged({"scene.yaml", "camera"}, false));
 }
 
 // A run killed inside Commit, after its result was complete: the next run that takes the
@@ -96,7 +101,8 @@ TEST(OutputFolder, AReplacementAKillInterruptedIsFinishedByTheNextRun) {
   Write(dir / ".semfield.staging/Q1/001.png", "new");
   Write(dir / ".semfield.staging/.complete.json",
         R"({"command": "import", "outputs": ["scene.yaml", "Q1"],
-            "removed": ["scene.yaml", "Q1", "import_report.json"]})");
+            "removed": ["scene.yaml", "Q1", "import_report.json"],
+            "recorded": ["scene.yaml", "Q1", "import_report.json"]})");
   Write(dir / "scene.yaml", "new");
   // Until then, readers refuse the half-replaced folder.
   EXPECT_TRUE(HasUnfinishedReplacement(dir.path()));

@@ -166,7 +166,10 @@ void OutputFolder::Commit() {
   for (const std::string& o : staged_)
     if (fs::exists(fs::symlink_status(staging() / o))) written.push_back(o);
   removed.insert(removed.end(), recorded_.begin(), recorded_.end());
-  const nlohmann::json record = {{"command", command_}, {"outputs", written}, {"removed", removed}};
+  // All it may write is recorded, as StartFresh records it: a file another command adds
+  // there later (eval's metrics.json in a baseline) is the next run's to replace.
+  const nlohmann::json record = {
+      {"command", command_}, {"outputs", written}, {"removed", removed}, {"recorded", staged_}};
   WriteTextAtomically(staging() / kCompleteFile, record.dump(2) + "\n");
   FinishReplacement();
   staged_.clear();
@@ -175,20 +178,21 @@ void OutputFolder::Commit() {
 
 void OutputFolder::FinishReplacement() {
   const fs::path complete = staging() / kCompleteFile;
-  std::vector<std::string> outputs, removed;
+  std::vector<std::string> outputs, removed, recorded;
   std::string command;
   try {
     std::ifstream in(complete);
     const nlohmann::json j = nlohmann::json::parse(in);
     outputs = j.at("outputs").get<std::vector<std::string>>();
     removed = j.at("removed").get<std::vector<std::string>>();
+    recorded = j.at("recorded").get<std::vector<std::string>>();
     command = j.at("command").get<std::string>();
   } catch (const nlohmann::json::exception& e) {
     ThrowFileError(complete, std::string("corrupt: ") + e.what() +
                                  " (remove the folder .semfield.staging, and check the results "
                                  "beside it: a replacement of them was interrupted)");
   }
-  for (const std::vector<std::string>* list : {&outputs, &removed})
+  for (const std::vector<std::string>* list : {&outputs, &removed, &recorded})
     for (const std::string& p : *list)
       if (!Inside(p)) ThrowFileError(complete, "lists '" + p + "', which is not inside the folder");
   // The earlier outputs the new run does not replace go first; then each written output
@@ -210,7 +214,7 @@ void OutputFolder::FinishReplacement() {
     if (ec) ThrowFileError(to, "cannot replace the earlier output: " + ec.message());
   }
   std::error_code ec;
-  recorded_ = std::set<std::string>(outputs.begin(), outputs.end());
+  recorded_ = std::set<std::string>(recorded.begin(), recorded.end());
   previous_command_ = command;
   WriteManifest(command);
   fs::remove_all(staging(), ec);
