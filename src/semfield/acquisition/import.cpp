@@ -27,6 +27,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The files beside an image that may hold its metadata (TESCAN, Hitachi, JEOL).
+constexpr const char* kSidecarExtensions[] = {".hdr", ".txt"};
+
 // views.csv: a header naming the columns, then one line per file. `file` is required; the
 // other columns supply or override the metadata.
 const std::vector<std::string> kTableColumns = {"file",
@@ -216,7 +219,7 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
     }
   }
   // Else a sidecar: TESCAN's .hdr, Hitachi's or JEOL's .txt, told apart by their text.
-  for (const char* extension : {".hdr", ".txt"}) {
+  for (const char* extension : kSidecarExtensions) {
     const fs::path sidecar = fs::path(path).replace_extension(extension);
     if (vendor || !fs::exists(sidecar)) continue;
     std::ifstream in(sidecar, std::ios::binary);
@@ -511,6 +514,18 @@ void UseDepthMaps(const fs::path& folder, const std::vector<MatchedCamera>& came
 }
 
 }  // namespace
+
+bool IsImportInput(const fs::path& path) {
+  if (FormatOfName(path) || path.filename() == "views.csv") return true;
+  const std::string ext = Lower(path.extension().string());
+  if (std::none_of(std::begin(kSidecarExtensions), std::end(kSidecarExtensions),
+                   [&](const char* sidecar) { return ext == sidecar; }))
+    return false;
+  for (const char* image : {".tif", ".tiff", ".png", ".jpg", ".jpeg", ".bmp"})
+    for (const std::string& e : {std::string(image), Upper(image)})
+      if (fs::exists(fs::path(path).replace_extension(e))) return true;
+  return false;
+}
 
 std::vector<double> ParseTiltSeries(const std::string& text) {
   std::vector<double> values;

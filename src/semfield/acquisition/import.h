@@ -93,13 +93,17 @@ struct ImportSummary {
   std::string BriefReport() const;
 };
 
-// Reads every image of `folder` (.tif, .tiff, .png, .jpg, .jpeg, .bmp), writes the dataset into `output` (with
-// import_report.json). InputError naming the file and the field for anything missing or
-// inconsistent: no pixel size or tilt (with the views.csv line that would supply it), an
-// unknown channel, a tilt-corrected image, a scan rotation, mixed pixel or image sizes, two
-// images of one channel in one view, a view without all the segments.
+// Reads every image of `folder` (.tif, .tiff, .png, .jpg, .jpeg, .bmp), writes the dataset into
+// `output` (with import_report.json). InputError naming the file and the field for anything missing
+// or inconsistent: no pixel size or tilt (with the views.csv line that would supply it), an unknown
+// channel, a tilt-corrected image, a scan rotation, mixed pixel or image sizes, two images of one
+// channel in one view, a view without all the segments.
 ImportSummary ImportAcquisition(const std::filesystem::path& folder, const ImportOptions& options,
                                 const std::filesystem::path& output);
+
+// Whether import reads this file of a folder: an image, its sidecar (.hdr, .txt beside an image
+// of its name) or views.csv; a user's notes beside them are not inputs.
+bool IsImportInput(const std::filesystem::path& path);
 
 // A tilt series as its user writes it: "-18:1:18" (first, step, last) or "-10,0,10", in
 // degrees; InputError naming the setting `tilt` for anything else.

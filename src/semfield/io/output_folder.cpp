@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <regex>
 
 #include <nlohmann/json.hpp>
@@ -41,6 +42,15 @@ fs::path FirstPartInside(const fs::path& inner, const fs::path& outer) {
   const fs::path relative = inner.lexically_relative(outer);
   if (relative.empty() || *relative.begin() == ".." || *relative.begin() == ".") return {};
   return *relative.begin();
+}
+
+// The path as the OS resolves it; nullopt where it cannot (the OS's reason then comes with
+// the first use of the path).
+std::optional<fs::path> Resolved(const fs::path& path) {
+  std::error_code ec;
+  fs::path resolved = fs::weakly_canonical(fs::absolute(path, ec), ec);
+  if (ec) return std::nullopt;
+  return resolved;
 }
 
 bool IsOneOf(const fs::path& part, const std::vector<std::string>& outputs) {
@@ -255,11 +265,9 @@ bool HasUnfinishedReplacement(const fs::path& folder) {
 void CheckOutputOutside(const fs::path& output, const fs::path& folder,
                         const std::vector<std::string>& outputs, const std::string& what) {
   if (folder.empty()) return;  // a dataset in memory
-  std::error_code ec_out, ec_in;
-  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec_out);
-  const fs::path in = fs::weakly_canonical(fs::absolute(folder), ec_in);
-  if (ec_out || ec_in) return;  // the OS's reason comes with the first use of either
-  const fs::path part = FirstPartInside(out, in);
+  const auto out = Resolved(output), in = Resolved(folder);
+  if (!out || !in) return;
+  const fs::path part = FirstPartInside(*out, *in);
   if (!part.empty() && IsOneOf(part, outputs))
     ThrowFileError(output, "lies inside " + part.string() + " of " + what + " (" + folder.string() +
                                "), which its next run replaces: write into another folder");
@@ -268,12 +276,10 @@ void CheckOutputOutside(const fs::path& output, const fs::path& folder,
 void CheckInputOutside(const fs::path& input, const fs::path& output,
                        const std::vector<std::string>& outputs, const std::string& what) {
   if (input.empty()) return;  // a dataset in memory
-  std::error_code ec_in, ec_out;
-  const fs::path in = fs::weakly_canonical(fs::absolute(input), ec_in);
-  const fs::path out = fs::weakly_canonical(fs::absolute(output), ec_out);
-  if (ec_in || ec_out) return;  // the OS's reason comes with the first use of either
-  if (in == out) ThrowFileError(output, "is " + what + ": write into another folder");
-  const fs::path part = FirstPartInside(in, out);
+  const auto in = Resolved(input), out = Resolved(output);
+  if (!in || !out) return;
+  if (*in == *out) ThrowFileError(output, "is " + what + ": write into another folder");
+  const fs::path part = FirstPartInside(*in, *out);
   if (!part.empty() && IsOneOf(part, outputs))
     ThrowFileError(output, "would replace its " + part.string() + ", which holds " + what + " (" +
                                input.string() + "): write into another folder");

@@ -6,10 +6,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "semfield/acquisition/image_files.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stopwatch.h"
-#include "semfield/core/text.h"
 #include "semfield/io/atomic_file.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/output_folder.h"
@@ -36,18 +34,6 @@ nlohmann::json OptionalPath(const std::optional<fs::path>& path) {
 nlohmann::json FileStamp(const fs::path& path) {
   return {{"bytes", fs::file_size(path)},
           {"modified", fs::last_write_time(path).time_since_epoch().count()}};
-}
-
-// The files of the folder that import reads: the images, their sidecars (.hdr, .txt) and
-// views.csv; a user's notes beside them are not inputs.
-bool IsImportInput(const fs::path& path) {
-  if (FormatOfName(path) || path.filename() == "views.csv") return true;
-  const std::string ext = Lower(path.extension().string());
-  if (ext != ".hdr" && ext != ".txt") return false;
-  for (const char* image : {".tif", ".tiff", ".png", ".jpg", ".jpeg", ".bmp"})
-    for (const std::string& e : {std::string(image), Upper(image)})
-      if (fs::exists(fs::path(path).replace_extension(e))) return true;
-  return false;
 }
 
 // What the run depends on: the acquisition's files (name, size, time) and the settings of
