@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
+#include "import_args.h"
 #include "semfield/workflow/baseline_result.h"
 
 namespace semfield::cli {
@@ -22,6 +23,36 @@ void AddCommon(CLI::App* cmd, BaselineArgs& args) {
 
 }  // namespace
 
+void AddPhotometricOptions(CLI::App* cmd, PhotometricStereoOptions& p,
+                           std::filesystem::path& calibration) {
+  cmd->add_option("--view", p.view, "1-based view (0: the top view)")->capture_default_str();
+  cmd->add_option("--min-signal", p.min_signal,
+                  "Mean segment intensity (0..1) below which a pixel is dropped")
+      ->capture_default_str();
+  cmd->add_option("--max-slope", p.max_slope, "Longest slope kept (tan of the largest tilt)")
+      ->capture_default_str();
+  cmd->add_option("--max-misfit", p.max_misfit,
+                  "RMS misfit (relative to the signal) above which a pixel's segments are taken "
+                  "as shadowed (4 segments and more)")
+      ->capture_default_str();
+  cmd->add_flag("!--keep-azimuths", p.estimate_azimuths,
+                "Keep the dataset's segment azimuths instead of estimating the layout from the "
+                "image (user-given azimuths are always kept)");
+  cmd->add_option("--calibration", calibration,
+                  "bse_parameters.json of an earlier reconstruction of the same detector (at the "
+                  "same brightness and contrast): its model instead of the image's own")
+      ->check(CLI::ExistingFile);
+  cmd->add_option_function<std::string>(
+         "--integration",
+         [&p](const std::string& v) { p.integrator = ParseEnum<SlopeIntegrator>(v); },
+         "poisson (masked least squares) or fourier (Frankot-Chellappa)")
+      ->default_str("poisson");
+  cmd->add_option_function<std::string>(
+         "--form", [&p](const std::string& v) { p.form = ParseEnum<FormRemoval>(v); },
+         "Form removed from the height: none, plane or quadratic")
+      ->default_str("none");
+}
+
 Command AddBaselineCommand(CLI::App& app) {
   auto args = std::make_shared<BaselineArgs>();
   CLI::App* cmd =
@@ -39,18 +70,9 @@ Command AddBaselineCommand(CLI::App& app) {
       ->capture_default_str();
 
   CLI::App* photometric = cmd->add_subcommand(
-      "photometric", "Single-view BSE photometric stereo with Frankot-Chellappa integration");
+      "photometric", "One view of a segmented BSE detector to a height field (photometric stereo)");
   AddCommon(photometric, *args);
-  PhotometricStereoOptions& p = args->options.photometric;
-  photometric->add_option("--view", p.view, "1-based view (0: the top view)")
-      ->capture_default_str();
-  photometric
-      ->add_option("--min-signal", p.min_signal,
-                   "Mean segment intensity (0..1) below which a pixel is dropped")
-      ->capture_default_str();
-  photometric
-      ->add_option("--max-slope", p.max_slope, "Longest slope kept (tan of the largest tilt)")
-      ->capture_default_str();
+  AddPhotometricOptions(photometric, args->options.photometric, args->options.calibration);
 
   return {cmd, [args, tsdf] {
             args->options.method =

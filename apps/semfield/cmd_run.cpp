@@ -34,6 +34,7 @@ int RunAll(RunArgs& args) {
     return 128 + log.signal();
   }
   if (summary.reconstruction) spdlog::info("{}", summary.reconstruction->BriefReport());
+  if (summary.photometric) spdlog::info("one view: {}", summary.photometric->BriefReport());
   if (summary.report) spdlog::info("report: {}", summary.report->string());
   spdlog::info("run done: the mesh is {}", ResultFolder(summary.result).mesh().string());
   return 0;
@@ -53,6 +54,9 @@ Command AddRunCommand(CLI::App& app) {
                 "Start afresh in a folder that holds another run (removes its outputs)");
   AddImportOptions(cmd, args->import);
   AddCoarseOptions(cmd, args->options.coarse);
+  CLI::App* photometric = cmd->add_option_group(
+      "One view", "A single view of a segmented detector: photometric stereo's settings");
+  AddPhotometricOptions(photometric, args->options.photometric, args->options.calibration);
   cmd->add_option("--config", args->config, "YAML file of reconstruction settings");
   cmd->add_option("overrides", args->options.overrides,
                   "Reconstruction settings as key=value, e.g. train.steps=500");

@@ -71,9 +71,10 @@ Command AddSimulateCommand(CLI::App& app) {
   option("--tilt-max", o.stage.tilt_max_deg, "Highest stage tilt, degrees");
   cmd->add_flag("--single-axis-stage", o.stage.single_axis,
                 "Second series on a stage with one tilt axis: rotated 90°, then tilted about x");
-  cmd->add_option("--tiff", args->tiff,
-                  "Also write the acquisition as a microscope's TIFFs into OUT/tiff: zeiss, fei, "
-                  "tescan, hitachi or jeol (needs --single-axis-stage)");
+  cmd->add_option(
+      "--tiff", args->tiff,
+      "Also write the acquisition as a microscope's TIFFs into OUT/tiff: zeiss, fei, "
+      "tescan, hitachi or jeol (needs --single-axis-stage, or --views about x or none)");
   option("--tiff-bits", args->tiff_bits, "Bits per sample of those TIFFs: 8 or 16");
   cmd->add_option("--export", args->exported,
                   "Also write it as exports without metadata into OUT/export: png, jpeg or bmp "

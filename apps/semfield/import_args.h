@@ -1,11 +1,12 @@
 #pragma once
-// The options `semfield import` and `semfield run` share, as parsed, and what they become.
+// The options `semfield import`, `run` and `baseline` share, as parsed, and what they become.
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "semfield/acquisition/import.h"
+#include "semfield/baseline/photometric_stereo.h"
 #include "semfield/coarse/coarse_geometry.h"
 
 namespace semfield::cli {
@@ -25,5 +26,10 @@ void LogImport(const ImportSummary& summary, const std::string& output);
 
 // The options of the coarse geometry (stereo, pose refinement).
 void AddCoarseOptions(CLI::App* cmd, CoarseOptions& options);
+
+// The options of single-view photometric stereo (`baseline photometric`, and `run` on one
+// view); `calibration`: a bse_parameters.json.
+void AddPhotometricOptions(CLI::App* cmd, PhotometricStereoOptions& options,
+                           std::filesystem::path& calibration);
 
 }  // namespace semfield::cli

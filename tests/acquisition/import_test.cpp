@@ -94,12 +94,10 @@ TEST(Import, VendorTiffsRoundTrip) {
         const Dataset imported = ReadDataset(dir / "dataset");
         EXPECT_FALSE(imported.HasCoarseDepth());
         ExpectSameCameras(truth, imported);
-        int lo = 255, hi = 0;
+        // BSE: [0, max] → [0, 255], the dark level kept.
+        int lo = 0, hi = 0;
         for (const View& view : truth.views)
-          for (const ByteImage& s : view.segments) {
-            lo = std::min<int>(lo, s.minCoeff());
-            hi = std::max<int>(hi, s.maxCoeff());
-          }
+          for (const ByteImage& s : view.segments) hi = std::max<int>(hi, s.maxCoeff());
         for (std::size_t v = 0; v < truth.views.size(); ++v)
           for (std::size_t q = 0; q < truth.views[v].segments.size(); ++q) {
             const ByteImage& a = truth.views[v].segments[q];

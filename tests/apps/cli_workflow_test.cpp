@@ -118,6 +118,45 @@ TEST_F(CliWorkflow, APhotometricBaselineOfOneImportedViewNeedsNoCoarseDepth) {
   EXPECT_TRUE(Has(into.output, "is the dataset it reads")) << into.output;
 }
 
+// One view of a three-segment detector as a microscope writes it (16-bit Thermo Fisher TIFFs
+// with a data bar, its layout turned from the SPEC §1 default): `run` goes from the files to a
+// height field, a report and a height map without coarse geometry, estimating the layout, and
+// eval scores it in the view against the simulator's truth.
+TEST_F(CliWorkflow, OneViewOfASegmentedDetectorGoesFromFilesToAHeightField) {
+  const testing::CliResult sim = RunSemfield(
+      "simulate --specimen indent --size 96 72 --views none:0 --detector 3Q --azimuths 100 220 "
+      "340 --shadow-rays 4 --tiff fei -o " +
+      Path("indent"));
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  const testing::CliResult run =
+      RunSemfield("run " + Path("indent/tiff") + " -o " + Path("indent_run"));
+  ASSERT_EQ(run.status, 0) << run.output;
+  const fs::path result = dir_->path() / "indent_run/reconstruction";
+  EXPECT_TRUE(fs::exists(result / "mesh_um.ply"));
+  EXPECT_TRUE(fs::exists(result / "report/index.html"));
+  EXPECT_FALSE(fs::exists(dir_->path() / "indent_run/dataset"));  // no coarse stage
+  const nlohmann::json record = nlohmann::json::parse(Slurp(result / "baseline.json"));
+  EXPECT_EQ(record["azimuths_from"], "estimated") << record.dump(2);
+  EXPECT_NEAR(std::remainder(record["azimuths_deg"][0].get<double>() - 100, 360), 0, 5);
+  const nlohmann::json stages =
+      nlohmann::json::parse(Slurp(dir_->path() / "indent_run/stages.json"));
+  EXPECT_EQ(stages["stages"]["coarse"]["skipped"], "a single view") << stages.dump(2);
+  // Again: everything is found done.
+  const testing::CliResult again =
+      RunSemfield("run " + Path("indent/tiff") + " -o " + Path("indent_run"));
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_TRUE(Has(again.output, "continued the run")) << again.output;
+  ASSERT_EQ(RunSemfield("heightmap " + result.string()).status, 0);
+  EXPECT_TRUE(fs::exists(result / "heightmaps/001.gsf"));
+  const testing::CliResult eval =
+      RunSemfield("eval " + result.string() + " --truth " + Path("indent") + " --align");
+  ASSERT_EQ(eval.status, 0) << eval.output;
+  const nlohmann::json metrics = nlohmann::json::parse(Slurp(result / "metrics.json"));
+  const nlohmann::json& view = metrics["view_surface"];
+  EXPECT_LT(view["normal_error_median_deg"].get<double>(), 3) << view.dump(2);
+  EXPECT_NEAR(view["relief_ratio"].get<double>(), 1, 0.15) << view.dump(2);
+}
+
 // extract writes its own folder: never over the result's meshes (it replaced R/mesh.ply), its
 // checkpoint or its dataset; a mesh no extract wrote needs --overwrite.
 TEST_F(CliWorkflow, ExtractWritesNeitherIntoTheResultNorItsDataset) {

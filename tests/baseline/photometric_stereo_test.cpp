@@ -4,10 +4,11 @@
 #include <cstdio>
 #include <numbers>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
 
-#include "semfield/baseline/frankot_chellappa.h"
 #include "semfield/core/error.h"
 #include "semfield/core/stage.h"
 #include "semfield/io/image_file.h"
@@ -83,29 +84,43 @@ SlopeErrors CompareSlopes(const SlopeField& slopes, const Relief& relief) {
   return e;
 }
 
-TEST(BseLinearisation, HasTheGainOfTheLambertianDetectorAndPointsTowardTheSegments) {
-  for (const auto& azimuths : {DefaultSegmentAzimuthsDeg(DetectorType::k4Q),
-                               DefaultSegmentAzimuthsDeg(DetectorType::k3Q)}) {
-    const BseParameters params = NominalBseParameters(azimuths);
-    const BseLinearisation lin = LineariseBseResponse(BseForwardModel(azimuths), params);
-    ASSERT_EQ(lin.SegmentCount(), static_cast<int>(azimuths.size()));
-    // Equal segments: k = d/(c + e) and A_i = −k·(cos φ_i, sin φ_i): a slope rising away
-    // from segment i tilts the surface toward it, which brightens it.
-    const double k = params.d[0] / (params.c[0] + params.e[0]);
-    EXPECT_NEAR(lin.gain, k, 1e-9);
-    for (std::size_t i = 0; i < azimuths.size(); ++i) {
-      const double phi = azimuths[i] * std::numbers::pi / 180;
-      EXPECT_NEAR(lin.flat[i], 1.0, 1e-12);
-      EXPECT_NEAR(lin.slope_gain[i].x(), -k * std::cos(phi), 1e-9);
-      EXPECT_NEAR(lin.slope_gain[i].y(), -k * std::sin(phi), 1e-9);
-    }
-    std::printf("%zu segments: k = %.4f (d %.4f, e %.4f, c %.4f)\n", azimuths.size(), k,
-                params.d[0], params.e[0], params.c[0]);
+std::vector<FloatImage> Prepared(const View& view) {
+  std::vector<FloatImage> segments;
+  for (const ByteImage& b : view.segments) segments.push_back(PrepareBseImage(b));
+  return segments;
+}
+
+Dataset OneViewDataset(const View& view, DetectorType type, const std::vector<double>& azimuths,
+                       AzimuthSource source = AzimuthSource::kGiven) {
+  Dataset dataset;
+  dataset.manifest.projection = Projection::kOrthographic;
+  dataset.manifest.detector = type;
+  dataset.manifest.segment_azimuths_deg = azimuths;
+  dataset.manifest.segment_azimuths_source = source;
+  dataset.views.push_back(view);
+  return dataset;
+}
+
+// The §6 model is linear in the normal: Φ's own response gives back the normal exactly (up to
+// 8-bit quantisation), whatever the gains and offsets, which it knows.
+TEST(SegmentResponse, OfKnownParametersRecoversTheSlopes4QAnd3Q) {
+  const Relief relief;
+  for (DetectorType type : {DetectorType::k4Q, DetectorType::k3Q}) {
+    const std::vector<double> azimuths = DefaultSegmentAzimuthsDeg(type);
+    DetectorGeometry detector;
+    detector.segment_azimuths_deg = azimuths;
+    BseParameters params = SimulatedBseParameters(detector, {});
+    params.p = {0, 0, 0, 0};  // g ≡ 1: the response is exact
+    const View view = RenderRelief(relief, azimuths, params);
+    const SlopeErrors e =
+        CompareSlopes(EstimateSlopes(Prepared(view), ResponseOf(params, azimuths), {}), relief);
+    std::printf("%s, Φ known: slope RMS error %.4f (largest true slope %.2f)\n",
+                type == DetectorType::k4Q ? "4Q" : "3Q", e.rms, e.max_true);
+    EXPECT_LT(e.rms, 0.01);
   }
-  // Two opposite segments cannot give both slope components.
+  // Two opposite segments cannot give a normal.
   const std::vector<double> opposite{0.0, 180.0};
-  EXPECT_THROW(LineariseBseResponse(BseForwardModel(opposite), NominalBseParameters(opposite)),
-               InputError);
+  EXPECT_THROW(ResponseOf(NominalBseParameters(opposite), opposite), InputError);
 }
 
 TEST(PhotometricStereo, RecoversSlopesAndHeightOfARenderedRelief4QAnd3Q) {
@@ -114,25 +129,17 @@ TEST(PhotometricStereo, RecoversSlopesAndHeightOfARenderedRelief4QAnd3Q) {
     const std::vector<double> azimuths = DefaultSegmentAzimuthsDeg(type);
     const BseParameters params = NominalBseParameters(azimuths);
     const View view = RenderRelief(relief, azimuths, params);
-
-    std::vector<FloatImage> segments;
-    for (const ByteImage& b : view.segments) segments.push_back(PrepareBseImage(b));
-    const BseLinearisation lin = LineariseBseResponse(BseForwardModel(azimuths), params);
-    const SlopeField slopes = EstimateSlopes(segments, lin, {});
-    EXPECT_EQ(slopes.signal.cast<int>().sum(), kWidth * kHeight);
-    const SlopeErrors e = CompareSlopes(slopes, relief);
-
-    Dataset dataset;
-    dataset.manifest.projection = Projection::kOrthographic;
-    dataset.manifest.detector = type;
-    dataset.manifest.segment_azimuths_deg = azimuths;
-    dataset.views.push_back(view);
-    const PhotometricStereoResult result = PhotometricStereo(dataset, {});
+    // The detector known (a calibration): the tilt of the relief stays a tilt.
+    PhotometricStereoOptions options;
+    options.calibration = DetectorCalibration{params, azimuths, "test"};
+    const PhotometricStereoResult result =
+        PhotometricStereo(OneViewDataset(view, type, azimuths), options);
     EXPECT_EQ(result.view, 1);
+    EXPECT_EQ(result.azimuth_source, "calibration");
     EXPECT_EQ(result.mesh_pixels, kWidth * kHeight);
     EXPECT_EQ(result.mesh.triangles.size(), 2u * (kWidth - 1) * (kHeight - 1));
     // Heights: the mesh's vertices against the relief, anchored by the exact depth.
-    double rms = 0, bias = 0, relief_range = 0;
+    double rms = 0, bias = 0;
     for (const Eigen::Vector3d& v : result.mesh.vertices) {
       const double d = v.z() - relief.Height(v.x(), v.y());
       rms += d * d;
@@ -140,7 +147,7 @@ TEST(PhotometricStereo, RecoversSlopesAndHeightOfARenderedRelief4QAnd3Q) {
     }
     rms = std::sqrt(rms / result.mesh.vertices.size());
     bias /= result.mesh.vertices.size();
-    relief_range = result.height.maxCoeff() - result.height.minCoeff();
+    const double relief_range = result.height.maxCoeff() - result.height.minCoeff();
     // The mesh faces the camera (world +z here).
     int facing = 0;
     for (const Eigen::Vector3i& t : result.mesh.triangles) {
@@ -148,41 +155,110 @@ TEST(PhotometricStereo, RecoversSlopesAndHeightOfARenderedRelief4QAnd3Q) {
       facing += (m[t[1]] - m[t[0]]).cross(m[t[2]] - m[t[0]]).z() > 0;
     }
     std::printf(
-        "%s: slope RMS error %.4f (largest true slope %.2f), gain %.4f; height RMS error %.4f, "
-        "mean %.4f scene units of a %.2f relief\n",
-        type == DetectorType::k4Q ? "4Q" : "3Q", e.rms, e.max_true, result.gain, rms, bias,
-        relief_range);
+        "%s: height RMS error %.4f, mean %.4f scene units of a %.2f relief; %lld equations, "
+        "misfit %.4f\n",
+        type == DetectorType::k4Q ? "4Q" : "3Q", rms, bias, relief_range,
+        static_cast<long long>(result.integration.equations), result.integration.rms_misfit);
     EXPECT_EQ(facing, static_cast<int>(result.mesh.triangles.size()));
-    // What is left, for 4Q and 3Q alike, is 8-bit quantisation and the linearisation's slight
-    // compression of the slopes; the heights inherit it, a small fraction of the relief, with
-    // next to no mean offset.
-    EXPECT_LT(e.rms, 0.01);
+    EXPECT_EQ(result.integration.regions, 1);
+    // What is left is 8-bit quantisation, with next to no mean offset.
     EXPECT_LT(rms, 0.03);
     EXPECT_LT(std::abs(bias), 0.01);
   }
 }
 
 // The simulator's Φ̄ has segment gains that differ by up to ±5 % (as real segments do) and a
-// tilt polynomial; photometric stereo does not know them, and the gain differences become a
-// nearly constant slope bias of the order of (relative gain difference)/k.
-TEST(PhotometricStereo, UnknownSegmentGainsBiasTheSlopesALittle) {
-  const Relief relief;
+// tilt polynomial. Equalised on a surface of zero mean slope, the gains leave a slope error
+// well below what they cause unequalised (of the order of the gain difference over
+// d/(c + e)).
+TEST(PhotometricStereo, UnknownSegmentGainsAreEqualisedOnAZeroMeanSlope) {
+  Relief relief;
+  relief.tilt_x = relief.tilt_y = 0;  // a level border: the bump well inside the field
+  relief.sigma = 3;
   for (DetectorType type : {DetectorType::k4Q, DetectorType::k3Q}) {
     const std::vector<double> azimuths = DefaultSegmentAzimuthsDeg(type);
     DetectorGeometry detector;
     detector.segment_azimuths_deg = azimuths;
     const View view = RenderRelief(relief, azimuths, SimulatedBseParameters(detector, {}));
-    std::vector<FloatImage> segments;
-    for (const ByteImage& b : view.segments) segments.push_back(PrepareBseImage(b));
-    const BseLinearisation lin =
-        LineariseBseResponse(BseForwardModel(azimuths), NominalBseParameters(azimuths));
-    const SlopeErrors e = CompareSlopes(EstimateSlopes(segments, lin, {}), relief);
-    std::printf("%s with the simulator's segment gains: slope RMS error %.4f\n",
-                type == DetectorType::k4Q ? "4Q" : "3Q", e.rms);
-    // A wider bound for 3Q: three segments average their gain errors less, and their k is
-    // smaller.
-    EXPECT_LT(e.rms, type == DetectorType::k4Q ? 0.06 : 0.12);
+    const std::vector<FloatImage> segments = Prepared(view);
+    const ByteImage all = ByteImage::Ones(kHeight, kWidth);
+    const ResponseCalibration calibration = SelfCalibrate(segments, all, azimuths);
+    SegmentResponse unequalised = calibration.response;
+    for (double& g : unequalised.gains) g = 1;
+    const SlopeErrors equalised =
+        CompareSlopes(EstimateSlopes(segments, calibration.response, {}), relief);
+    const SlopeErrors plain = CompareSlopes(EstimateSlopes(segments, unequalised, {}), relief);
+    std::printf(
+        "%s with the simulator's gains: slope RMS error %.4f equalised, %.4f not; gains %s\n",
+        type == DetectorType::k4Q ? "4Q" : "3Q", equalised.rms, plain.rms,
+        fmt::format("{:.3f}", fmt::join(calibration.response.gains, ", ")).c_str());
+    EXPECT_LT(equalised.rms, 0.02);
+    EXPECT_LT(equalised.rms, 0.5 * plain.rms);
+    // The gains found are the simulator's relative ones, within what its unequal dark offsets
+    // (0.09 … 0.11) add to a segment's flat reading.
+    const std::vector<double> truth{1.00, 0.95, 1.05, 0.97};
+    double mean = 0;
+    for (int i = 0; i < static_cast<int>(azimuths.size()); ++i) mean += truth[i] / azimuths.size();
+    for (int i = 0; i < static_cast<int>(azimuths.size()); ++i)
+      EXPECT_NEAR(calibration.response.gains[i], truth[i] / mean, 0.02) << "segment " << i + 1;
   }
+}
+
+// A layout turned by δ turns every slope by δ; only the true one leaves the field integrable.
+// Both handednesses, 4Q and 3Q, a pit as well as a bump; δ + 180° (the relief inverted) is
+// told apart by the nominal layout alone.
+TEST(PhotometricStereo, EstimatesTheSegmentLayoutFromOneView) {
+  for (const double amplitude : {3.0, -3.0}) {
+    Relief relief;
+    relief.amplitude = amplitude;
+    for (DetectorType type : {DetectorType::k4Q, DetectorType::k3Q}) {
+      const int K = SegmentCount(type);
+      for (const int handedness : {1, -1}) {
+        // The true layout: 17° from the nominal one, which is the SPEC §1 default's offset
+        // with either handedness.
+        const std::vector<double> nominal = DefaultSegmentAzimuthsDeg(type);
+        LayoutEstimate truth;
+        truth.offset_deg = nominal[0] + 17;
+        truth.handedness = handedness;
+        const std::vector<double> azimuths = truth.AzimuthsDeg(K);
+        const View view = RenderRelief(relief, azimuths, NominalBseParameters(azimuths));
+        const PhotometricStereoResult result =
+            PhotometricStereo(OneViewDataset(view, type, nominal, AzimuthSource::kDefault), {});
+        SCOPED_TRACE(fmt::format("{} {}, amplitude {}", ToString(type),
+                                 handedness > 0 ? "counter-clockwise" : "clockwise", amplitude));
+        ASSERT_TRUE(result.layout.has_value());
+        std::printf("%s %s, amplitude %+.0f: offset %.2f° (true %.2f°), curl ratio %.3f vs %.3f\n",
+                    std::string(ToString(type)).c_str(), handedness > 0 ? "ccw" : "cw", amplitude,
+                    result.layout->offset_deg, truth.offset_deg, result.layout->curl_ratio,
+                    result.layout->other_handedness_curl_ratio);
+        EXPECT_TRUE(result.layout->determined);
+        EXPECT_EQ(result.azimuth_source, "estimated");
+        EXPECT_EQ(result.layout->handedness, handedness);
+        for (int i = 0; i < K; ++i) {
+          const double error = std::remainder(result.azimuths_deg[i] - azimuths[i], 360.0);
+          EXPECT_LT(std::abs(error), 1.0) << "segment " << i + 1;
+        }
+        // A bump stays a bump, a pit a pit: the centre lies on the relief's side.
+        const double centre = result.height(kHeight / 2 + 6, kWidth / 2 + 8);
+        EXPECT_GT(centre * amplitude, 0);
+      }
+    }
+  }
+}
+
+// A shadowed segment (four segments: one equation to spare) makes the pixel's values fit no
+// normal; the pixel is left out and the integration bridges it.
+TEST(PhotometricStereo, PixelsWithAShadowedSegmentAreLeftOut) {
+  const Relief relief;
+  const std::vector<double> azimuths = DefaultSegmentAzimuthsDeg(DetectorType::k4Q);
+  View view = RenderRelief(relief, azimuths, NominalBseParameters(azimuths));
+  view.segments[2].block(20, 30, 8, 8) /= 3;  // Q3 in shadow there
+  const PhotometricStereoResult result =
+      PhotometricStereo(OneViewDataset(view, DetectorType::k4Q, azimuths), {});
+  EXPECT_GE(result.shadowed_pixels, 6 * 6);
+  EXPECT_LE(result.shadowed_pixels, 10 * 10);
+  EXPECT_FALSE(std::isnan(result.height(24, 34)));  // bridged
+  EXPECT_EQ(result.integration.regions, 1);
 }
 
 TEST(PhotometricStereo, DropsPixelsWithoutSignalOrDepthAndChecksTheView) {

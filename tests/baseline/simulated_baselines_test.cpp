@@ -8,8 +8,11 @@
 #include "semfield/baseline/photometric_stereo.h"
 #include "semfield/baseline/tsdf_fusion.h"
 #include "semfield/eval/surface_metrics.h"
+#include "semfield/eval/view_metrics.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/mesh_io.h"
+#include "semfield/pipeline/reconstruction_outputs.h"
+#include "semfield/sim/specimens.h"
 #include "support/small_terrace.h"
 #include "support/temp_dir.h"
 
@@ -91,15 +94,63 @@ TEST_F(SimulatedTerrace, PhotometricStereoOfTheTopViewGivesAFacingHeightField) {
   ASSERT_FALSE(result.mesh.Empty());
   const SurfaceMetrics m = CompareSurfaces(result.mesh, *truth_, metric_options_);
   std::printf(
-      "photometric stereo: view %d, gain %.3f, %zu triangles; Chamfer %.3f µm (accuracy %.3f, "
+      "photometric stereo: view %d, %zu triangles; Chamfer %.3f µm (accuracy %.3f, "
       "completeness %.3f), normal error %.1f°, upward %.2f\n",
-      result.view, result.gain, result.mesh.triangles.size(), m.chamfer, m.accuracy, m.completeness,
+      result.view, result.mesh.triangles.size(), m.chamfer, m.accuracy, m.completeness,
       m.normal_error_mean_deg, UpwardArea(result.mesh));
   // Normals better than the coarse mesh's, a Chamfer distance a little worse (the BSE images
   // carry the normals; the integrated heights drift with the slope errors).
   EXPECT_LT(m.chamfer, 1.5 * coarse_.chamfer);
   EXPECT_LT(m.normal_error_mean_deg, 25);
   EXPECT_GT(UpwardArea(result.mesh), 0.9);  // the untilted camera looks down
+}
+
+// One view of a Vickers imprint in a pad, every face within the model's range, simulated
+// (shadow rays, noise, the simulator's unequal segment gains) with its layout turned 10° from
+// the nominal one: from the images alone, the azimuths within 5°, the slopes within 2° and
+// the relief within 10 % (issue 37's bar), for 4Q and 3Q.
+TEST(SimulatedIndent, OneViewGivesSlopesReliefAndAzimuths) {
+  for (const DetectorType type : {DetectorType::k4Q, DetectorType::k3Q}) {
+    SCOPED_TRACE(std::string(ToString(type)));
+    testing::TempDir dir;
+    SimulationOptions options;
+    options.width = 160;
+    options.height = 120;
+    options.views = {{TiltAxis::kNone, 0}};
+    options.shadow_rays_per_segment = 16;
+    options.se_images = false;
+    options.detector_type = type;
+    const std::vector<double> nominal = DefaultSegmentAzimuthsDeg(type);
+    options.detector.segment_azimuths_deg = nominal;
+    for (double& a : options.detector.segment_azimuths_deg) a += 10;
+    Simulate(MakeSpecimen(ProceduralSpecimen::kIndent, {}), options, dir.path());
+    Dataset dataset = ReadDataset(dir.path());
+    // As imported: the detector's defaults, not known to be right.
+    dataset.manifest.segment_azimuths_deg = nominal;
+    dataset.manifest.segment_azimuths_source = AzimuthSource::kDefault;
+    const PhotometricStereoResult result = PhotometricStereo(dataset, {});
+    const TruthViewSurface truth = ReadTruthViewSurface(dir.path() / "truth" / "001.npz");
+    const ViewSurfaceMetrics m =
+        CompareInView(result.mesh, dataset.views[0].camera, truth.z_depth, truth.normal);
+    double azimuth_error = 0;
+    for (std::size_t i = 0; i < nominal.size(); ++i)
+      azimuth_error =
+          std::max(azimuth_error,
+                   std::abs(std::remainder(
+                       result.azimuths_deg[i] - options.detector.segment_azimuths_deg[i], 360.0)));
+    std::printf(
+        "%s indent, one view: azimuths within %.2f°; normal error %.2f° (median %.2f°, 90%% "
+        "%.2f°) over %lld px; relief %.3f of %.3f µm; height RMS %.3f µm\n",
+        std::string(ToString(type)).c_str(), azimuth_error, m.normal_error_mean_deg,
+        m.normal_error_median_deg, m.normal_error_p90_deg, static_cast<long long>(m.pixels),
+        m.relief_estimate, m.relief_truth, m.height_rms);
+    EXPECT_EQ(result.azimuth_source, "estimated");
+    EXPECT_LT(azimuth_error, 5);
+    EXPECT_LT(m.normal_error_median_deg, 2);
+    EXPECT_LT(m.normal_error_mean_deg, 2);
+    EXPECT_NEAR(m.relief_ratio, 1, 0.1);
+    EXPECT_GT(m.pixels, options.width * options.height / 2);
+  }
 }
 
 }  // namespace

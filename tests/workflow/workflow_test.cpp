@@ -38,7 +38,7 @@ TEST(SimulatedAcquisition, ViewListsAndUnitsAreParsedOrNamed) {
             std::string::npos);
 }
 
-TEST(SimulatedAcquisition, OneSpecimenAndVendorTiffsOnlyOfASingleAxisPlan) {
+TEST(SimulatedAcquisition, OneSpecimenAndVendorTiffsOnlyOfASingleAxisStage) {
   SimulatedAcquisitionOptions options;
   EXPECT_NE(ErrorOf([&] { options.Check(); }).find("exactly one specimen"), std::string::npos);
   options.specimen = ProceduralSpecimen::kTerrace;
@@ -50,6 +50,14 @@ TEST(SimulatedAcquisition, OneSpecimenAndVendorTiffsOnlyOfASingleAxisPlan) {
   EXPECT_NE(ErrorOf([&] { options.Check(); }).find("single_axis_stage"), std::string::npos);
   options.simulation.stage.single_axis = true;
   options.Check();
+  // Explicit views: about x or untilted (a stereo pair, one view), never about y.
+  options.simulation.stage.single_axis = false;
+  options.simulation.views = ParseViewTilts("x:-5,none:0,x:5");
+  options.Check();
+  options.simulation.views = ParseViewTilts("x:-5,y:5");
+  EXPECT_NE(ErrorOf([&] { options.Check(); }).find("explicit views about x"), std::string::npos);
+  options.simulation.views.clear();
+  options.simulation.stage.single_axis = true;
   options.tiff->bits = 12;
   EXPECT_NE(ErrorOf([&] { options.Check(); }).find("setting 'tiff_bits'"), std::string::npos);
 }

@@ -396,8 +396,11 @@ void SplitRepeatedPositions(std::vector<LoadedFile>& files) {
   }
 }
 
-// The linear map of a set of images to 8 bits: [lo, hi] of their values.
-std::pair<double, double> Range(const std::vector<const TiffImage*>& images) {
+// The linear map of a set of images to 8 bits: [lo, hi] of their values, or [0, hi] when
+// `keep_zero` (the BSE segments: their offsets, like their gains, are the detector's physics
+// that the reconstruction and photometric stereo rely on, and a stretch from the darkest pixel
+// would move them).
+std::pair<double, double> Range(const std::vector<const TiffImage*>& images, bool keep_zero) {
   if (images.empty()) return {0, 255};
   std::uint16_t lo = 65535, hi = 0;
   bool sixteen = false;
@@ -409,6 +412,7 @@ std::pair<double, double> Range(const std::vector<const TiffImage*>& images) {
     }
   }
   if (!sixteen) return {0, 255};  // 8-bit images stay as they are
+  if (keep_zero) lo = 0;
   return {lo, std::max<double>(hi, lo + 1)};
 }
 
@@ -705,7 +709,7 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   std::vector<const TiffImage*> bse_images, se_images;
   for (const LoadedFile& f : files)
     (f.info.channel.se ? se_images : bse_images).push_back(&f.image);
-  const auto bse_range = Range(bse_images), se_range = Range(se_images);
+  const auto bse_range = Range(bse_images, true), se_range = Range(se_images, false);
   summary.bse_lo = bse_range.first;
   summary.bse_hi = bse_range.second;
   summary.se_lo = se_range.first;
@@ -716,6 +720,8 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   dataset.manifest.projection = options.projection;
   dataset.manifest.um_per_unit = 1.0;
   if (options.projection == Projection::kOrthographic) dataset.manifest.pixel_size_um = first.pixel;
+  if (first.working_distance_um)
+    dataset.manifest.working_distance_mm = *first.working_distance_um / 1e3;
   dataset.manifest.detector = detector;
   dataset.manifest.segment_azimuths_deg = options.segment_azimuths_deg.empty()
                                               ? DefaultSegmentAzimuthsDeg(detector)

@@ -70,7 +70,7 @@ void WriteVendorTiffs(const Dataset& dataset, const VendorTiffOptions& options,
     m.rotation_deg = pose->second;
     m.working_distance_mm = view.camera.projection() == Projection::kPinhole
                                 ? view.camera.K()(0, 0) * pixel / 1e3
-                                : 8.5;
+                                : dataset.manifest.working_distance_mm.value_or(8.5);
     m.voltage_kv = options.voltage_kv;
     m.magnification = 127e3 / (width * pixel);  // against a 127 mm wide print, as vendors do
     m.scan_rotation_deg = 0;

@@ -3,19 +3,148 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <string>
+#include <tuple>
+#include <vector>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Dense>
 
 #include "semfield/baseline/frankot_chellappa.h"
 #include "semfield/core/error.h"
-#include "semfield/core/stage.h"
 #include "semfield/core/stopwatch.h"
 #include "semfield/io/image_file.h"
 #include "semfield/physics/detector.h"
 
 namespace semfield {
-namespace {}  // namespace
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180;
+
+double WrapDeg(double a) {
+  a = std::fmod(a, 360.0);
+  if (a <= -180) a += 360;
+  if (a > 180) a -= 360;
+  return a;
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+// The mean of the values between the `trim` and 1 − `trim` quantiles.
+double TrimmedMean(std::vector<double> values, double trim) {
+  std::sort(values.begin(), values.end());
+  const auto skip = static_cast<std::size_t>(trim * static_cast<double>(values.size()));
+  double sum = 0;
+  for (std::size_t i = skip; i + skip < values.size(); ++i) sum += values[i];
+  return sum / static_cast<double>(values.size() - 2 * skip);
+}
+
+// The columns of (RᵀR)⁻¹Rᵀ for the K × 3 rows R: v = Σ_i column_i·b_i is the least-squares
+// solution of R·v = b. InputError when the rows do not determine a normal.
+using Pseudoinverse = std::vector<Eigen::Vector3d>;
+Pseudoinverse Solver(const std::vector<Eigen::Vector3d>& rows) {
+  Eigen::Matrix3d RtR = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& row : rows) RtR += row * row.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  const Eigen::Vector3d eig = eigen.computeDirect(RtR, Eigen::EigenvaluesOnly).eigenvalues();
+  if (rows.size() < 3 || !(eig[0] > 1e-6 * eig[2]))
+    ThrowSettingError("segment_azimuths_deg",
+                      "the segments do not determine a normal (photometric stereo needs at "
+                      "least three segments at three or more independent azimuths)");
+  const Eigen::Matrix3d inverse = RtR.inverse();
+  Pseudoinverse out;
+  for (const Eigen::Vector3d& row : rows) out.push_back(inverse * row);
+  return out;
+}
+
+constexpr int kMostSegments = 8;
+
+// Where the default detector is placed: at the files' working distance, unless it cannot sit
+// there (not beyond its own plane, or a pinhole calibration's distance of many centimetres).
+double DetectorWorkingDistance(std::optional<double> working_distance_mm) {
+  const DetectorGeometry detector;
+  return working_distance_mm && *working_distance_mm > detector.below_pole_piece_mm + 0.5 &&
+                 *working_distance_mm <= 60
+             ? *working_distance_mm
+             : detector.working_distance_mm;
+}
+
+// The segment values of pixel (r, c), divided by the gains, less the offsets.
+void Values(std::span<const FloatImage> segments, const SegmentResponse& response, Eigen::Index r,
+            Eigen::Index c, double* b) {
+  for (int i = 0; i < response.SegmentCount(); ++i)
+    b[i] = segments[i](r, c) / response.gains[i] - response.offsets[i];
+}
+
+double MeanSignal(std::span<const FloatImage> segments, Eigen::Index r, Eigen::Index c) {
+  double mean = 0;
+  for (const FloatImage& s : segments) mean += s(r, c);
+  return mean / static_cast<double>(segments.size());
+}
+
+ByteImage SignalMask(std::span<const FloatImage> segments, double min_signal) {
+  const Eigen::Index H = segments[0].rows(), W = segments[0].cols();
+  ByteImage mask = ByteImage::Zero(H, W);
+  for (Eigen::Index r = 0; r < H; ++r)
+    for (Eigen::Index c = 0; c < W; ++c) {
+      const double mean = MeanSignal(segments, r, c);
+      mask(r, c) = mean >= min_signal && mean > 0;
+    }
+  return mask;
+}
+
+// Σ over interior pixels of (div s)², (div s)(curl s), (curl s)² of a slope field in the
+// image's (x right, y up) frame, central differences.
+Eigen::Matrix2d DivergenceCurlMoments(const SlopeField& s, double pixel_x, double pixel_y) {
+  const Eigen::Index H = s.kind.rows(), W = s.kind.cols();
+  Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
+  for (Eigen::Index r = 1; r + 1 < H; ++r)
+    for (Eigen::Index c = 1; c + 1 < W; ++c) {
+      if (s.kind(r, c) != kSlope || s.kind(r, c - 1) != kSlope || s.kind(r, c + 1) != kSlope ||
+          s.kind(r - 1, c) != kSlope || s.kind(r + 1, c) != kSlope)
+        continue;
+      const double dsx_dx = (s.slope_x(r, c + 1) - s.slope_x(r, c - 1)) / (2 * pixel_x);
+      const double dsy_dx = (s.slope_y(r, c + 1) - s.slope_y(r, c - 1)) / (2 * pixel_x);
+      // y up: the row below is lower.
+      const double dsx_dy = (s.slope_x(r - 1, c) - s.slope_x(r + 1, c)) / (2 * pixel_y);
+      const double dsy_dy = (s.slope_y(r - 1, c) - s.slope_y(r + 1, c)) / (2 * pixel_y);
+      const double div = dsx_dx + dsy_dy, curl = dsy_dx - dsx_dy;
+      M(0, 0) += div * div;
+      M(0, 1) += div * curl;
+      M(1, 1) += curl * curl;
+    }
+  M(1, 0) = M(0, 1);
+  return M;
+}
+
+// The nearest layout a detector is built as, to these azimuths: Q1's azimuth and the
+// handedness whose evenly spaced layout deviates least.
+std::pair<double, int> NominalLayout(const std::vector<double>& azimuths_deg) {
+  const int K = static_cast<int>(azimuths_deg.size());
+  double best_deviation = std::numeric_limits<double>::infinity(), best_offset = 0;
+  int best_handedness = 1;
+  for (int handedness : {1, -1}) {
+    double sx = 0, sy = 0;
+    for (int i = 0; i < K; ++i) {
+      const double o = (azimuths_deg[i] - handedness * i * 360.0 / K) * kDegree;
+      sx += std::cos(o), sy += std::sin(o);
+    }
+    const double offset = std::atan2(sy, sx) / kDegree;
+    double deviation = 0;
+    for (int i = 0; i < K; ++i)
+      deviation = std::max(
+          deviation, std::abs(WrapDeg(azimuths_deg[i] - offset - handedness * i * 360.0 / K)));
+    if (deviation < best_deviation)
+      best_deviation = deviation, best_offset = offset, best_handedness = handedness;
+  }
+  return {WrapDeg(best_offset), best_handedness};
+}
+
+}  // namespace
 
 void PhotometricStereoOptions::Check(std::string_view prefix) const {
   if (view < 0) ThrowSettingError(prefix, "view", "must be a 1-based view index (0: top view)");
@@ -23,11 +152,23 @@ void PhotometricStereoOptions::Check(std::string_view prefix) const {
     ThrowSettingError(prefix, "min_signal", "must be in [0, 1) (intensity)");
   if (!std::isfinite(max_slope) || max_slope <= 0)
     ThrowSettingError(prefix, "max_slope", "must be positive");
+  if (!(max_misfit > 0))  // infinity: no pixel is taken as shadowed
+    ThrowSettingError(prefix, "max_misfit", "must be positive (relative to the mean signal)");
+  poisson.Check(std::string(prefix) + "poisson.");
+  if (calibration) {
+    calibration->parameters.Check();
+    if (static_cast<int>(calibration->azimuths_deg.size()) !=
+        calibration->parameters.SegmentCount())
+      ThrowSettingError(prefix, "calibration",
+                        calibration->source + ": its azimuths and parameters differ in number");
+  }
 }
 
-BseParameters NominalBseParameters(const std::vector<double>& segment_azimuths_deg) {
+BseParameters NominalBseParameters(const std::vector<double>& segment_azimuths_deg,
+                                   std::optional<double> working_distance_mm) {
   DetectorGeometry detector;
   detector.segment_azimuths_deg = segment_azimuths_deg;
+  detector.working_distance_mm = DetectorWorkingDistance(working_distance_mm);
   SimulatedBseOptions bse;
   double dark = 0;
   for (double c : bse.dark_offsets) dark += c;
@@ -36,74 +177,178 @@ BseParameters NominalBseParameters(const std::vector<double>& segment_azimuths_d
   return SimulatedBseParameters(detector, bse);
 }
 
-BseLinearisation LineariseBseResponse(const BseForwardModel& model, const BseParameters& params) {
+SegmentResponse ResponseOf(const BseParameters& params, const std::vector<double>& azimuths_deg) {
   params.Check();
-  const int K = model.SegmentCount();
-  if (params.SegmentCount() != K)
-    throw InputError("BSE linearisation: " + std::to_string(params.SegmentCount()) +
-                     " parameter sets for " + std::to_string(K) + " segments");
-  // The untilted camera: its §6 frame is the world frame, so a world normal is m itself.
-  const Eigen::Matrix3d R = UntiltedRotation();
-  const Eigen::Vector3d flat(0, 0, 1);
-  std::vector<double> F(K);
-  std::vector<Eigen::Vector2d> dF_ds(K);
-  double mean = 0;
-  Eigen::Vector2d dmean_ds = Eigen::Vector2d::Zero();
+  const int K = params.SegmentCount();
+  if (static_cast<int>(azimuths_deg.size()) != K)
+    throw InputError("BSE response: " + std::to_string(K) + " parameter sets for " +
+                     std::to_string(azimuths_deg.size()) + " segment azimuths");
+  SegmentResponse out;
   for (int i = 0; i < K; ++i) {
-    Eigen::Vector3d dF_dn;
-    F[i] = model.Evaluate(params, i, flat, R, &dF_dn);
-    // n ∝ (−s_x, −s_y, 1): ∂n/∂s_x = (−1, 0, 0), ∂n/∂s_y = (0, −1, 0) at s = 0.
-    dF_ds[i] = -dF_dn.head<2>();
-    mean += F[i] / K;
-    dmean_ds += dF_ds[i] / K;
+    const double phi = azimuths_deg[i] * kDegree;
+    out.rows.emplace_back(params.d[i] * std::cos(phi), params.d[i] * std::sin(phi), params.e[i]);
+    out.offsets.push_back(params.c[i]);
+    out.gains.push_back(1.0);
   }
-  if (!(mean > 0)) throw InputError("BSE linearisation: the flat surface gives no signal");
-  BseLinearisation out;
-  Eigen::Matrix<double, Eigen::Dynamic, 2> A(K, 2);
-  for (int i = 0; i < K; ++i) {
-    out.flat.push_back(F[i] / mean);
-    out.slope_gain.push_back((dF_ds[i] * mean - F[i] * dmean_ds) / (mean * mean));
-    A.row(i) = out.slope_gain.back().transpose();
-    out.gain += out.slope_gain.back().norm() / K;
-  }
-  const Eigen::Matrix2d AtA = A.transpose() * A;
-  const Eigen::Vector2d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(AtA).eigenvalues();
-  if (!(eig[0] > 1e-6 * eig[1]))
-    ThrowSettingError("segment_azimuths_deg",
-                      "the segments do not constrain both slope components (photometric stereo "
-                      "needs at least three segments at two or more independent azimuths)");
-  out.solve = AtA.inverse() * A.transpose();
+  Solver(out.rows);  // throws for a layout that does not determine a normal
   return out;
 }
 
-SlopeField EstimateSlopes(std::span<const FloatImage> segments, const BseLinearisation& model,
+ResponseCalibration SelfCalibrate(std::span<const FloatImage> segments, const ByteImage& mask,
+                                  const std::vector<double>& azimuths_deg,
+                                  std::optional<double> working_distance_mm) {
+  const int K = static_cast<int>(segments.size());
+  const BseParameters nominal = NominalBseParameters(azimuths_deg, working_distance_mm);
+  ResponseCalibration out;
+  out.working_distance_mm = DetectorWorkingDistance(working_distance_mm);
+  out.ratio = nominal.d[0] / nominal.e[0];
+  const double nominal_offset_ratio = nominal.c[0] / nominal.e[0];  // c/e
+  const Eigen::Index H = mask.rows(), W = mask.cols();
+  // A pixel in four of every image's 2 × 2 blocks is plenty for a handful of unknowns.
+  const int stride = H * W > 200000 ? 2 : 1;
+
+  // Gains: equal segments read alike on average over a surface whose mean slope is zero (its
+  // border level: a specimen on a level substrate, or seen whole). The mean, trimmed of a
+  // tenth at either end against shadows, rather than the median, which assumes that the
+  // median normal faces the beam (not so on a dome filling the field).
+  std::vector<double> gains(K, 1.0);
+  for (int round = 0; round < 3; ++round) {
+    std::vector<std::vector<double>> ratios(K);
+    for (Eigen::Index r = 0; r < H; r += stride)
+      for (Eigen::Index c = 0; c < W; c += stride) {
+        if (!mask(r, c)) continue;
+        double mean = 0;
+        for (int i = 0; i < K; ++i) mean += segments[i](r, c) / gains[i] / K;
+        for (int i = 0; i < K; ++i) ratios[i].push_back(segments[i](r, c) / gains[i] / mean);
+      }
+    if (ratios[0].empty()) break;
+    double mean_gain = 0;
+    for (int i = 0; i < K; ++i) mean_gain += (gains[i] *= TrimmedMean(ratios[i], 0.1)) / K;
+    for (double& g : gains) g /= mean_gain;
+  }
+
+  // The offset: the nominal detector's c/e, scaled to the image by its median pixel, which
+  // faces the beam (its mean signal is e + c there; the segments' in-plane terms cancel).
+  std::vector<double> means;
+  for (Eigen::Index r = 0; r < H; r += stride)
+    for (Eigen::Index c = 0; c < W; c += stride) {
+      if (!mask(r, c)) continue;
+      double mean = 0;
+      for (int i = 0; i < K; ++i) mean += segments[i](r, c) / gains[i] / K;
+      means.push_back(mean);
+    }
+  out.samples = static_cast<std::int64_t>(means.size());
+  const double e = means.empty() ? nominal.e[0] : Median(means) / (1 + nominal_offset_ratio);
+  out.offset = e * nominal_offset_ratio;
+  for (int i = 0; i < K; ++i) {
+    const double phi = azimuths_deg[i] * kDegree;
+    out.response.rows.emplace_back(out.ratio * std::cos(phi), out.ratio * std::sin(phi), 1.0);
+    out.response.offsets.push_back(out.offset);
+    out.response.gains.push_back(gains[i]);
+  }
+  return out;
+}
+
+SlopeField EstimateSlopes(std::span<const FloatImage> segments, const SegmentResponse& response,
                           const PhotometricStereoOptions& options) {
   options.Check("photometric.");
   const int K = static_cast<int>(segments.size());
-  if (K != model.SegmentCount() || K == 0)
+  if (K != response.SegmentCount() || K == 0)
     throw std::logic_error("EstimateSlopes: " + std::to_string(K) + " images for a model of " +
-                           std::to_string(model.SegmentCount()) + " segments");
+                           std::to_string(response.SegmentCount()) + " segments");
   const Eigen::Index H = segments[0].rows(), W = segments[0].cols();
   for (const FloatImage& s : segments)
     if (s.rows() != H || s.cols() != W)
       throw std::logic_error("EstimateSlopes: segment images differ in size");
+  if (K > kMostSegments)
+    throw InputError("photometric stereo: " + std::to_string(K) + " segments, at most " +
+                     std::to_string(kMostSegments));
+  const Pseudoinverse solve = Solver(response.rows);
   SlopeField out{FloatImage::Zero(H, W), FloatImage::Zero(H, W), ByteImage::Zero(H, W)};
-#pragma omp parallel for schedule(static)
-  for (Eigen::Index row = 0; row < H; ++row) {
-    Eigen::VectorXd residual(K);
-    for (Eigen::Index col = 0; col < W; ++col) {
-      double mean = 0;
-      for (int i = 0; i < K; ++i) mean += segments[i](row, col) / K;
+  std::int64_t shadowed = 0;
+#pragma omp parallel for schedule(static) reduction(+ : shadowed)
+  for (Eigen::Index r = 0; r < H; ++r) {
+    double b[kMostSegments];
+    for (Eigen::Index c = 0; c < W; ++c) {
+      const double mean = MeanSignal(segments, r, c);
       if (!(mean >= options.min_signal) || mean <= 0) continue;
-      for (int i = 0; i < K; ++i) residual[i] = segments[i](row, col) / mean - model.flat[i];
-      Eigen::Vector2d s = model.solve * residual;
+      Values(segments, response, r, c, b);
+      Eigen::Vector3d v = Eigen::Vector3d::Zero();
+      for (int i = 0; i < K; ++i) v += solve[i] * b[i];
+      double misfit = 0;
+      for (int i = 0; i < K; ++i) misfit += std::pow(b[i] - response.rows[i].dot(v), 2);
+      // Four segments and more: values no normal explains (a shadowed segment) are left out.
+      if (K > 3 && std::sqrt(misfit / K) > options.max_misfit * mean) {
+        out.kind(r, c) = kFill;
+        ++shadowed;
+        continue;
+      }
+      if (!(v.z() > 0)) {
+        out.kind(r, c) = kFill;
+        ++shadowed;
+        continue;
+      }
+      Eigen::Vector2d s = -v.head<2>() / v.z();
       const double length = s.norm();
       if (length > options.max_slope) s *= options.max_slope / length;
-      out.slope_x(row, col) = static_cast<float>(s.x());
-      out.slope_y(row, col) = static_cast<float>(s.y());
-      out.signal(row, col) = 1;
+      out.slope_x(r, c) = static_cast<float>(s.x());
+      out.slope_y(r, c) = static_cast<float>(s.y());
+      out.kind(r, c) = kSlope;
     }
   }
+  out.shadowed = shadowed;
+  return out;
+}
+
+std::vector<double> LayoutEstimate::AzimuthsDeg(int segments) const {
+  std::vector<double> out;
+  for (int i = 0; i < segments; ++i)
+    out.push_back(WrapDeg(offset_deg + handedness * i * 360.0 / segments));
+  return out;
+}
+
+LayoutEstimate EstimateLayout(std::span<const FloatImage> segments, const ByteImage& mask,
+                              const std::vector<double>& nominal_azimuths_deg, double pixel_x,
+                              double pixel_y, std::optional<double> working_distance_mm) {
+  const int K = static_cast<int>(segments.size());
+  LayoutEstimate out;
+  std::tie(out.nominal_offset_deg, out.nominal_handedness) = NominalLayout(nominal_azimuths_deg);
+  // The misfit test does not depend on the trial layout (every regular layout's rows span
+  // the same space), so shadowed pixels are left out of every trial alike.
+  const PhotometricStereoOptions options;
+  double best_ratio = 2, other_ratio = 2, best_delta = 0;
+  int best_handedness = 1;
+  for (int handedness : {1, -1}) {
+    LayoutEstimate trial;
+    trial.handedness = handedness;
+    const std::vector<double> azimuths = trial.AzimuthsDeg(K);
+    const SegmentResponse response =
+        SelfCalibrate(segments, mask, azimuths, working_distance_mm).response;
+    const SlopeField slopes = EstimateSlopes(segments, response, options);
+    const Eigen::Matrix2d M = DivergenceCurlMoments(slopes, pixel_x, pixel_y);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(M);
+    const double ratio =
+        eigen.eigenvalues()[1] > 0 ? eigen.eigenvalues()[0] / eigen.eigenvalues()[1] : 1.0;
+    // u = (sin δ, cos δ) minimises Σ(sin δ·D + cos δ·C)².
+    const Eigen::Vector2d u = eigen.eigenvectors().col(0);
+    const double delta = std::atan2(u[0], u[1]) / kDegree;
+    if (ratio < best_ratio) {
+      other_ratio = best_ratio;
+      best_ratio = ratio, best_delta = delta, best_handedness = handedness;
+    } else {
+      other_ratio = ratio;
+    }
+  }
+  out.handedness = best_handedness;
+  out.curl_ratio = best_ratio;
+  out.other_handedness_curl_ratio = other_ratio;
+  // δ and δ + 180° leave the same curl: the nominal layout decides.
+  const double a = WrapDeg(best_delta), b = WrapDeg(best_delta + 180);
+  out.offset_deg =
+      std::abs(WrapDeg(a - out.nominal_offset_deg)) <= std::abs(WrapDeg(b - out.nominal_offset_deg))
+          ? a
+          : b;
+  out.determined = best_ratio <= 0.5 && best_ratio < 0.8 * other_ratio;
   return out;
 }
 
@@ -136,7 +381,13 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
   const View& view = dataset.views[out.view - 1];
   if (!view.HasBse())
     ThrowSettingError("photometric.view",
-                      "view " + std::to_string(out.view) + " is depth-only (it has no BSE images)");
+                      "view " + std::to_string(out.view) + " has no BSE segment images");
+  if (options.calibration &&
+      options.calibration->parameters.SegmentCount() != static_cast<int>(view.segments.size()))
+    ThrowSettingError("photometric.calibration",
+                      options.calibration->source + " is a model of " +
+                          std::to_string(options.calibration->parameters.SegmentCount()) +
+                          " segments; the view has " + std::to_string(view.segments.size()));
   const Camera& camera = view.camera;
   const int H = camera.height(), W = camera.width();
   // A view without coarse depth (one view of a segmented detector, imported with its
@@ -144,16 +395,6 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
   out.anchored_to_coarse_depth = view.HasDepth();
   const Eigen::Vector3d anchor_point =
       out.anchored_to_coarse_depth ? DatasetSceneBox(dataset).Centre() : Eigen::Vector3d::Zero();
-
-  Stopwatch start;
-  std::vector<FloatImage> segments;
-  for (const ByteImage& image : view.segments) segments.push_back(PrepareBseImage(image));
-  const BseForwardModel model(dataset.manifest.segment_azimuths_deg);
-  const BseLinearisation linear =
-      LineariseBseResponse(model, NominalBseParameters(dataset.manifest.segment_azimuths_deg));
-  out.gain = linear.gain;
-  const SlopeField slopes = EstimateSlopes(segments, linear, options);
-  out.seconds_slopes = start.Seconds();
 
   // Pixel size: an orthographic camera's own; a pinhole camera's at the scene box centre
   // (the view is then treated as orthographic at that scale).
@@ -168,16 +409,58 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
     out.pixel_size_y = z * camera.PixelSizeY();
   }
 
+  Stopwatch start;
+  std::vector<FloatImage> segments;
+  for (const ByteImage& image : view.segments) segments.push_back(PrepareBseImage(image));
+  const ByteImage mask = SignalMask(segments, options.min_signal);
+  const int K = static_cast<int>(segments.size());
+  SegmentResponse response;
+  if (options.calibration) {
+    out.azimuths_deg = options.calibration->azimuths_deg;
+    out.azimuth_source = "calibration";
+    out.calibration_source = options.calibration->source;
+    response = ResponseOf(options.calibration->parameters, out.azimuths_deg);
+  } else {
+    out.azimuths_deg = dataset.manifest.segment_azimuths_deg;
+    out.azimuth_source = "dataset";
+    if (options.estimate_azimuths &&
+        dataset.manifest.segment_azimuths_source != AzimuthSource::kGiven) {
+      out.layout = EstimateLayout(segments, mask, out.azimuths_deg, out.pixel_size_x,
+                                  out.pixel_size_y, dataset.manifest.working_distance_mm);
+      if (out.layout->determined) {
+        out.azimuths_deg = out.layout->AzimuthsDeg(K);
+        out.azimuth_source = "estimated";
+      }
+    }
+    out.self_calibration =
+        SelfCalibrate(segments, mask, out.azimuths_deg, dataset.manifest.working_distance_mm);
+    response = out.self_calibration->response;
+  }
+  const SlopeField slopes = EstimateSlopes(segments, response, options);
+  out.shadowed_pixels = slopes.shadowed;
+  out.seconds_slopes = start.Seconds();
+
   start = Stopwatch();
   // Image rows run down, the §6 frame's y up: ∂h/∂row = −s_y·(pixel height).
   const FloatImage dh_dcol = slopes.slope_x * static_cast<float>(out.pixel_size_x);
   const FloatImage dh_drow = slopes.slope_y * static_cast<float>(-out.pixel_size_y);
-  const FloatImage height = FrankotChellappa(dh_dcol, dh_drow);
+  FloatImage height;
+  if (options.integrator == SlopeIntegrator::kPoisson) {
+    out.integration = IntegrateSlopes(dh_dcol, dh_drow, slopes.kind, options.poisson);
+    height = std::move(out.integration.height);
+    out.integration.height = {};
+  } else {
+    height = FrankotChellappa(dh_dcol, dh_drow);
+    for (int r = 0; r < H; ++r)
+      for (int c = 0; c < W; ++c)
+        if (slopes.kind(r, c) == kNoSurface) height(r, c) = std::numeric_limits<float>::quiet_NaN();
+  }
+  RemoveForm(height, options.form, out.pixel_size_x, out.pixel_size_y);
   out.seconds_integration = start.Seconds();
 
   start = Stopwatch();
   // The integration leaves the height's offset free. It is anchored to the coarse depth of
-  // the same view, as the neural reconstruction is: the median over pixels with signal and
+  // the same view, as the neural reconstruction is: the median over pixels with a height and
   // depth of (coarse z-depth + h), h pointing toward the detector, i.e. along −z. The coarse
   // depth is part of the input, so this is a fair use of it, and the median keeps the coarse
   // geometry's holes and outliers from biasing it. Without coarse depth the median height
@@ -185,13 +468,13 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
   const double eucentric_depth = camera.Project(anchor_point).z();
   std::vector<double> anchors;
   auto usable = [&](int r, int c) {
-    return slopes.signal(r, c) &&
+    return std::isfinite(height(r, c)) &&
            (!out.anchored_to_coarse_depth || std::isfinite(view.depth(r, c)));
   };
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) {
       out.pixels += 1;
-      out.signal_pixels += slopes.signal(r, c);
+      out.signal_pixels += slopes.kind(r, c) != kNoSurface;
       if (usable(r, c))
         anchors.push_back((out.anchored_to_coarse_depth ? view.depth(r, c) : eucentric_depth) +
                           height(r, c));
@@ -200,10 +483,9 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
     throw InputError(
         "view " + std::to_string(out.view) +
         (out.anchored_to_coarse_depth
-             ? ": no pixel has both BSE signal and coarse depth to anchor the height to"
-             : ": no pixel has BSE signal"));
-  std::nth_element(anchors.begin(), anchors.begin() + anchors.size() / 2, anchors.end());
-  out.reference_depth = anchors[anchors.size() / 2];
+             ? ": no pixel has both a BSE slope and coarse depth to anchor the height to"
+             : ": no pixel has a BSE slope"));
+  out.reference_depth = Median(anchors);
 
   // The height field as a mesh: one vertex per usable pixel centre, two triangles per quad of
   // usable pixels, wound counter-clockwise seen from the camera (the surface faces it).

@@ -25,6 +25,8 @@ void Manifest::Check() const {
   };
   if (!positive(pixel_size_um)) ThrowSettingError("pixel_size_um", "must be positive");
   if (!positive(um_per_unit)) ThrowSettingError("um_per_unit", "must be positive");
+  if (!positive(working_distance_mm))
+    ThrowSettingError("working_distance_mm", "must be positive (mm)");
   if (static_cast<int>(segment_azimuths_deg.size()) != SegmentCount(detector)) {
     ThrowSettingError("segment_azimuths_deg",
                       "has " + std::to_string(segment_azimuths_deg.size()) + " angles, detector " +
@@ -77,6 +79,7 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
                                               "projection",
                                               "pixel_size_um",
                                               "um_per_unit",
+                                              "working_distance_mm",
                                               "detector",
                                               "segment_azimuths_deg",
                                               "segment_azimuths_source",
@@ -110,6 +113,9 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
       key_error("pixel_size_um", [&] { m.pixel_size_um = root["pixel_size_um"].as<double>(); });
     if (root["um_per_unit"])
       key_error("um_per_unit", [&] { m.um_per_unit = root["um_per_unit"].as<double>(); });
+    if (root["working_distance_mm"])
+      key_error("working_distance_mm",
+                [&] { m.working_distance_mm = root["working_distance_mm"].as<double>(); });
     if (root["detector"]) {
       m.detector = ParseEnum<DetectorType>(root["detector"].as<std::string>());
       m.segment_azimuths_deg = DefaultSegmentAzimuthsDeg(m.detector);
@@ -177,6 +183,8 @@ void WriteManifest(const std::filesystem::path& path, const Manifest& m) {
   out << YAML::Key << "projection" << YAML::Value << std::string(ToString(m.projection));
   if (m.pixel_size_um) out << YAML::Key << "pixel_size_um" << YAML::Value << *m.pixel_size_um;
   if (m.um_per_unit) out << YAML::Key << "um_per_unit" << YAML::Value << *m.um_per_unit;
+  if (m.working_distance_mm)
+    out << YAML::Key << "working_distance_mm" << YAML::Value << *m.working_distance_mm;
   out << YAML::Key << "detector" << YAML::Value << std::string(ToString(m.detector));
   out << YAML::Key << "segment_azimuths_deg" << YAML::Value << YAML::Flow << m.segment_azimuths_deg;
   out << YAML::Key << "segment_azimuths_source" << YAML::Value

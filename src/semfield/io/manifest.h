@@ -59,6 +59,10 @@ struct Manifest {
   Projection projection = Projection::kPinhole;
   std::optional<double> pixel_size_um;  // µm per pixel (orthographic datasets)
   std::optional<double> um_per_unit;    // µm per scene unit; unknown for Metashape units
+  // The microscope's working distance (mm), from the files' metadata: it sets the polar range
+  // the BSE detector's segments span, and so the slope scale of single-view photometric
+  // stereo (baseline/photometric_stereo.h). Unknown: the default detector geometry's.
+  std::optional<double> working_distance_mm;
   DetectorType detector = DetectorType::k4Q;
   std::vector<double> segment_azimuths_deg = DefaultSegmentAzimuthsDeg(DetectorType::k4Q);
   // scene.yaml's segment_azimuths_source; without it, "given" when it lists the azimuths.

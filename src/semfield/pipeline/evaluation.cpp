@@ -107,6 +107,14 @@ std::string EvaluationSummary::BriefReport() const {
                   reconstruction.normal_error_median_deg, reconstruction.fscore);
   line += e_bse ? fmt::format(", E_BSE {:.4f}", *e_bse) : ", E_BSE n/a";
   line += s_shadow ? fmt::format(", S_shadow {:.2f}", *s_shadow) : ", S_shadow n/a";
+  if (view_surface) {
+    const ViewSurfaceMetrics& m = view_surface->metrics;
+    line += fmt::format(
+        "; in view {}: normal error {:.2f}° (median {:.2f}°), relief {:.3f} of {:.3f} µm "
+        "({:+.1f} %), height RMS {:.4f} µm",
+        view_surface->view, m.normal_error_mean_deg, m.normal_error_median_deg, m.relief_estimate,
+        m.relief_truth, 100 * (m.relief_ratio - 1), m.height_rms);
+  }
   return line;
 }
 
@@ -126,7 +134,27 @@ nlohmann::json EvaluationSummary::ToJson() const {
                        {{"before", alignment->rms_before_um}, {"after", alignment->rms_after_um}}},
                       {"iterations", alignment->iterations}};
   }
+  nlohmann::json view_json;
+  if (view_surface) {
+    const ViewSurfaceMetrics& m = view_surface->metrics;
+    view_json = {{"view", view_surface->view},
+                 {"pixels", m.pixels},
+                 {"max_incidence_deg", m.max_incidence_deg},
+                 {"normal_error_mean_deg", m.normal_error_mean_deg},
+                 {"normal_error_median_deg", m.normal_error_median_deg},
+                 {"normal_error_p90_deg", m.normal_error_p90_deg},
+                 {"height_rms_um", m.height_rms},
+                 {"relief_truth_um", m.relief_truth},
+                 {"relief_estimate_um", m.relief_estimate},
+                 {"relief_ratio", m.relief_ratio},
+                 {"definition",
+                  "per pixel of the view, the surface its ray meets first against the truth's, "
+                  "where the true normal is within max_incidence_deg of the view axis; relief: "
+                  "99th less 1st percentile of the heights; height RMS after their median "
+                  "offset"}};
+  }
   return {{"reconstruction", SurfaceJson(reconstruction)},
+          {"view_surface", view_json},
           {"alignment", alignment_json},
           {"definitions",
            {{"units", "µm"},
@@ -225,6 +253,20 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
     const BseForwardModel model(dataset.manifest.segment_azimuths_deg);
     summary.e_bse = BseModelError(model, ReadBseParameters(truth->bse_parameters()),
                                   ReadBseParameters(result.bse_parameters()));
+  }
+  // A photometric result claims the surface of its view: judged there as a height map.
+  const nlohmann::json baseline = ReadJsonOrNull(result.baseline_record());
+  if (baseline.is_object() && baseline.value("method", "") == "photometric" &&
+      baseline.contains("view") && baseline["view"].is_number_integer()) {
+    const int index = baseline["view"].get<int>();
+    if (index < 1 || index > static_cast<int>(dataset.views.size()))
+      ThrowFileError(result.baseline_record(),
+                     "names view " + std::to_string(index) + ", which the truth's dataset lacks");
+    const TruthViewSurface view_truth = ReadTruthViewSurface(truth->view_maps(index));
+    ViewSurfaceMetrics m = CompareInView(reconstruction, dataset.views[index - 1].camera,
+                                         view_truth.z_depth, view_truth.normal);
+    m.height_rms *= um, m.relief_truth *= um, m.relief_estimate *= um;
+    summary.view_surface = EvaluationSummary::ViewReport{index, m};
   }
   const auto first_bse_view = std::find_if(dataset.views.begin(), dataset.views.end(),
                                            [](const View& v) { return v.HasBse(); });

@@ -11,6 +11,7 @@
 #include "semfield/core/scene_box.h"
 #include "semfield/eval/rigid_alignment.h"
 #include "semfield/eval/surface_metrics.h"
+#include "semfield/eval/view_metrics.h"
 #include "semfield/pipeline/result_folder.h"
 
 namespace semfield {
@@ -40,6 +41,13 @@ struct EvaluationSummary {
     int iterations = 0;
   };
   std::optional<AlignmentReport> alignment;
+  // A single view's result (photometric stereo): its surface in that view against the
+  // truth's, heights and relief in µm.
+  struct ViewReport {
+    int view = 0;
+    ViewSurfaceMetrics metrics;
+  };
+  std::optional<ViewReport> view_surface;
   // What was measured how: the truth mesh, its samples, the threshold and region.
   std::filesystem::path truth_mesh;
   int truth_views = 0;

@@ -254,6 +254,20 @@ void WriteViewMaps(const ViewMaps& maps, const ResultFolder& result) {
   }
 }
 
+TruthViewSurface ReadTruthViewSurface(const fs::path& path) {
+  const NpzArchive archive = ReadNpz(path);
+  TruthViewSurface out;
+  out.z_depth =
+      ToFloatImage(RequireArray(archive, "depth_map", path), path.string() + ":depth_map");
+  const std::vector<FloatImage> normal = Unstack(archive, "normal_map", true, 3, path);
+  for (int k = 0; k < 3; ++k) {
+    if (normal[k].rows() != out.z_depth.rows() || normal[k].cols() != out.z_depth.cols())
+      ThrowFileError(path, "normal_map and depth_map differ in size");
+    out.normal[k] = normal[k];
+  }
+  return out;
+}
+
 ViewMaps ReadViewMaps(const fs::path& path, int index) {
   const NpzArchive archive = ReadNpz(path);
   ViewMaps maps;

@@ -2,6 +2,7 @@
 // The files a reconstruction writes into its output folder (SPEC §8; docs/reconstruction.md).
 // Each is written under a temporary name and renamed into place, except the loss history,
 // which grows by one row per step.
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -54,6 +55,13 @@ void WriteBseOutputs(const Model& model, const ResultFolder& result);
 // BseParameters::Check.
 BseParameters ReadBseParameters(const std::filesystem::path& path,
                                 std::vector<double>* azimuths_deg = nullptr);
+
+// A simulated view's truth (truth/NNN.npz, sim/simulate.h): its z-depth and world normals.
+struct TruthViewSurface {
+  FloatImage z_depth;
+  std::array<FloatImage, 3> normal;
+};
+TruthViewSurface ReadTruthViewSurface(const std::filesystem::path& path);
 
 // views/NNN.npz (the maps as arrays) and NNN_*.png (as pictures) of one view.
 void WriteViewMaps(const ViewMaps& maps, const ResultFolder& result);

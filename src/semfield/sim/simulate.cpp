@@ -198,6 +198,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
   dataset.manifest.name = options.name;
   dataset.manifest.projection = options.projection;
   if (options.projection == Projection::kOrthographic) dataset.manifest.pixel_size_um = pixel;
+  dataset.manifest.working_distance_mm = options.detector.working_distance_mm;
   dataset.manifest.um_per_unit = 1.0;
   dataset.manifest.detector = options.detector_type;
   dataset.manifest.segment_azimuths_deg = options.detector.segment_azimuths_deg;

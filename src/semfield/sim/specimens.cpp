@@ -274,6 +274,37 @@ TriangleMesh SiliconCarbide(const SpecimenOptions& o) {
   return mesh;
 }
 
+// The pad: a square frustum (20° sides) whose top holds a Vickers pyramid pit (faces 22° from
+// the surface, edges of the square along x and y). Closed, a few large planar faces.
+TriangleMesh Indent(const SpecimenOptions& o) {
+  const double outer = 40 * o.scale, top = 18 * o.scale, pit = 14 * o.scale;
+  const double height = (outer - top) * std::tan(20 * kPi / 180);
+  const double depth = pit * std::tan(22 * kPi / 180);
+  TriangleMesh mesh;
+  const double corner[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};  // counter-clockwise
+  auto ring = [&](double half, double z) {
+    const int base = static_cast<int>(mesh.vertices.size());
+    for (const auto& c : corner) mesh.vertices.emplace_back(c[0] * half, c[1] * half, z);
+    return base;
+  };
+  const int bottom = ring(outer, -kEmbedding), rim = ring(top, height), edge = ring(pit, height);
+  const int apex = static_cast<int>(mesh.vertices.size());
+  mesh.vertices.emplace_back(0, 0, height - depth);
+  auto quad = [&](int a, int b, int c, int d) {
+    mesh.triangles.emplace_back(a, b, c);
+    mesh.triangles.emplace_back(a, c, d);
+  };
+  quad(bottom, bottom + 3, bottom + 2, bottom + 1);  // seen from below
+  for (int k = 0; k < 4; ++k) {
+    const int n = (k + 1) % 4;
+    quad(bottom + k, bottom + n, rim + n, rim + k);  // sides
+    quad(rim + k, rim + n, edge + n, edge + k);      // the pad's top around the pit
+    mesh.triangles.emplace_back(edge + k, edge + n, apex);
+  }
+  OrientOutward(mesh);
+  return mesh;
+}
+
 }  // namespace
 
 SpecimenClass ClassOf(ProceduralSpecimen specimen) {
@@ -285,6 +316,8 @@ SpecimenClass ClassOf(ProceduralSpecimen specimen) {
       return SpecimenClass::kPollen;
     case ProceduralSpecimen::kSiC:
       return SpecimenClass::kSiC;
+    case ProceduralSpecimen::kIndent:
+      return SpecimenClass::kOther;
   }
   throw std::logic_error("unknown ProceduralSpecimen");
 }
@@ -309,6 +342,8 @@ TriangleMesh MakeSpecimen(ProceduralSpecimen specimen, const SpecimenOptions& op
       return Pollen(options);
     case ProceduralSpecimen::kSiC:
       return SiliconCarbide(options);
+    case ProceduralSpecimen::kIndent:
+      return Indent(options);
   }
   throw std::logic_error("unknown ProceduralSpecimen");
 }

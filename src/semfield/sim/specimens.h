@@ -19,6 +19,10 @@ enum class ProceduralSpecimen {
   kWoodpile,  // TPL woodpile lattice in a walled frame: overhangs, deep self-shadowing, ~48 µm
   kPollen,    // pollen grain: sphere (~40 µm) with dense spines and reticulate ridges
   kSiC,       // faceted SiC particle (~45 µm) with curved fracture steps on some facets
+  // A Vickers hardness imprint (a square pyramid pit, faces 22° from the surface) in a pad
+  // with 20° sides, ~80 µm: every face within the BSE model's range (θ < 60°), no shadows;
+  // what single-view photometric stereo must get right, a pit as well as a rise.
+  kIndent,
 };
 
 template <>
@@ -28,7 +32,8 @@ struct EnumNames<ProceduralSpecimen> {
       {ProceduralSpecimen::kTerrace, "terrace"},
       {ProceduralSpecimen::kWoodpile, "woodpile"},
       {ProceduralSpecimen::kPollen, "pollen"},
-      {ProceduralSpecimen::kSiC, "sic"}};
+      {ProceduralSpecimen::kSiC, "sic"},
+      {ProceduralSpecimen::kIndent, "indent"}};
 };
 SpecimenClass ClassOf(ProceduralSpecimen specimen);  // picks the loss defaults (SPEC §7)
 

@@ -1,6 +1,7 @@
 #include "semfield/workflow/baseline_result.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "semfield/core/error.h"
@@ -20,6 +21,8 @@ void BaselineOptions::Check() const {
     tsdf.Check("tsdf.");
   else
     photometric.Check("photometric.");
+  if (!calibration.empty() && !fs::is_regular_file(calibration))
+    ThrowFileError(calibration, "not found (the detector calibration, a bse_parameters.json)");
 }
 
 nlohmann::json BaselineSummary::ToJson() const {
@@ -45,16 +48,48 @@ nlohmann::json BaselineSummary::ToJson() const {
            {"meshing", stats.seconds_meshing}}}};
   } else if (photometric) {
     const PhotometricStereoResult& r = *photometric;
+    const PhotometricStereoOptions& o = options.photometric;
+    nlohmann::json calibration;
+    if (r.self_calibration) {
+      const ResponseCalibration& c = *r.self_calibration;
+      calibration = {{"source", "the image and the default detector (self-calibrated)"},
+                     {"gains", c.response.gains},
+                     {"offset", c.offset},
+                     {"ratio_d_over_e", c.ratio},
+                     {"working_distance_mm", c.working_distance_mm},
+                     {"samples", c.samples}};
+    } else {
+      calibration = {{"source", r.calibration_source}};
+    }
+    nlohmann::json layout = nullptr;
+    if (r.layout)
+      layout = {{"offset_deg", r.layout->offset_deg},
+                {"handedness", r.layout->handedness > 0 ? "counter-clockwise" : "clockwise"},
+                {"curl_ratio", r.layout->curl_ratio},
+                {"other_handedness_curl_ratio", r.layout->other_handedness_curl_ratio},
+                {"determined", r.layout->determined},
+                {"resolved_with_nominal_offset_deg", r.layout->nominal_offset_deg}};
     j = {{"method", "photometric"},
          {"description",
-          "single-view BSE photometric stereo integrated with Frankot-Chellappa (SPEC §11)"},
+          "single-view BSE photometric stereo through the SPEC §6 model, integrated by " +
+              std::string(o.integrator == SlopeIntegrator::kPoisson
+                              ? "masked least squares (Poisson)"
+                              : "Frankot-Chellappa") +
+              " (docs/baselines.md)"},
          {"settings",
-          {{"view", options.photometric.view},
-           {"min_signal", options.photometric.min_signal},
-           {"max_slope", options.photometric.max_slope}}},
+          {{"view", o.view},
+           {"min_signal", o.min_signal},
+           {"max_slope", o.max_slope},
+           {"max_misfit", o.max_misfit},
+           {"estimate_azimuths", o.estimate_azimuths},
+           {"integration", ToString(o.integrator)},
+           {"form", ToString(o.form)}}},
          {"view", r.view},
          {"segments", segments},
-         {"gain", r.gain},
+         {"azimuths_deg", r.azimuths_deg},
+         {"azimuths_from", r.azimuth_source},
+         {"layout", layout},
+         {"calibration", calibration},
          {"pixel_size", {r.pixel_size_x, r.pixel_size_y}},
          {"reference_depth", r.reference_depth},
          {"anchor", r.anchored_to_coarse_depth
@@ -62,7 +97,13 @@ nlohmann::json BaselineSummary::ToJson() const {
                         : "the eucentric point (the view has no coarse depth)"},
          {"pixels", r.pixels},
          {"signal_pixels", r.signal_pixels},
+         {"shadowed_pixels", r.shadowed_pixels},
          {"mesh_pixels", r.mesh_pixels},
+         {"integration",
+          {{"pixels", r.integration.pixels},
+           {"equations", r.integration.equations},
+           {"regions", r.integration.regions},
+           {"rms_misfit", r.integration.rms_misfit}}},
          {"seconds",
           {{"slopes", r.seconds_slopes},
            {"integration", r.seconds_integration},
@@ -88,10 +129,11 @@ std::string BaselineSummary::BriefReport() const {
         views, tsdf->voxel_size, tsdf->truncation_distance, tsdf->active_blocks, triangles, seconds,
         output.string());
   return fmt::format(
-      "photometric stereo on view {} ({} segments, gain {:.3f}): {} of {} pixels meshed, {} "
+      "photometric stereo on view {} ({} segments at {:.1f}°, {}): {} of {} pixels meshed, {} "
       "triangles; {:.2f} s; wrote {}",
-      photometric->view, segments, photometric->gain, photometric->mesh_pixels, photometric->pixels,
-      triangles, seconds, output.string());
+      photometric->view, segments, fmt::join(photometric->azimuths_deg, "°, "),
+      photometric->azimuth_source, photometric->mesh_pixels, photometric->pixels, triangles,
+      seconds, output.string());
 }
 
 BaselineSummary RunBaseline(const fs::path& dataset_path, const fs::path& output,
@@ -116,7 +158,14 @@ BaselineSummary RunBaseline(const fs::path& dataset_path, const fs::path& output
       ThrowFileError(dataset_path, "the fused coarse depth has no surface inside the scene box");
     summary.tsdf = stats;
   } else {
-    PhotometricStereoResult r = PhotometricStereo(dataset, options.photometric);
+    PhotometricStereoOptions photometric = options.photometric;
+    if (!options.calibration.empty()) {
+      DetectorCalibration calibration;
+      calibration.parameters = ReadBseParameters(options.calibration, &calibration.azimuths_deg);
+      calibration.source = fs::absolute(options.calibration).string();
+      photometric.calibration = std::move(calibration);
+    }
+    PhotometricStereoResult r = PhotometricStereo(dataset, photometric);
     mesh = std::move(r.mesh);
     r.mesh = {};
     summary.photometric = std::move(r);

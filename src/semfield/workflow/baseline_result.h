@@ -17,7 +17,7 @@ namespace semfield {
 
 enum class BaselineMethod {
   kTsdf,         // coarse geometry alone: the depth maps fused into a TSDF and meshed
-  kPhotometric,  // single-view BSE photometric stereo with Frankot–Chellappa integration
+  kPhotometric,  // single-view BSE photometric stereo (baseline/photometric_stereo.h)
 };
 template <>
 struct EnumNames<BaselineMethod> {
@@ -30,7 +30,10 @@ struct BaselineOptions {
   BaselineMethod method = BaselineMethod::kTsdf;
   TsdfOptions tsdf;                      // for kTsdf
   PhotometricStereoOptions photometric;  // for kPhotometric
-  bool overwrite = false;                // the output folder contract of docs/reliability.md
+  // For kPhotometric: the detector model of an earlier reconstruction of the same detector
+  // (its bse_parameters.json) instead of the image's own calibration; empty: none.
+  std::filesystem::path calibration;
+  bool overwrite = false;  // the output folder contract of docs/reliability.md
 
   void Check() const;  // InputError naming the setting (tsdf.voxel_size, photometric.view, ...)
 };

@@ -36,6 +36,21 @@ nlohmann::json FileStamp(const fs::path& path) {
           {"modified", fs::last_write_time(path).time_since_epoch().count()}};
 }
 
+// A single view's settings (photometric stereo).
+nlohmann::json PhotometricInputs(const RunOptions& options) {
+  const PhotometricStereoOptions& p = options.photometric;
+  return {{"view", p.view},
+          {"min_signal", p.min_signal},
+          {"max_slope", p.max_slope},
+          {"max_misfit", p.max_misfit},
+          {"estimate_azimuths", p.estimate_azimuths},
+          {"integration", ToString(p.integrator)},
+          {"form", ToString(p.form)},
+          {"calibration", options.calibration.empty()
+                              ? nlohmann::json(nullptr)
+                              : nlohmann::json(fs::absolute(options.calibration).string())}};
+}
+
 // What the run depends on: the acquisition's files (name, size, time) and the settings of
 // every stage.
 nlohmann::json RunInputs(const fs::path& files_folder, const RunOptions& options) {
@@ -71,6 +86,7 @@ nlohmann::json RunInputs(const fs::path& files_folder, const RunOptions& options
         {"refine_poses", options.coarse.refine_poses},
         {"refine_tilts", options.coarse.poses.out_of_plane},
         {"estimate_azimuths", options.coarse.estimate_azimuths}}},
+      {"photometric", PhotometricInputs(options)},
       {"reconstruct",
        {{"config", options.config.empty() ? "" : fs::absolute(options.config).string()},
         {"config_file",
@@ -103,11 +119,22 @@ std::string FirstDifference(const nlohmann::json& recorded, const nlohmann::json
   return "its record is of another version";
 }
 
+// The views `semfield import` wrote (camera/NNN.npz), without reading their images.
+int ImportedViews(const fs::path& import_folder) {
+  int views = 0;
+  for (const auto& entry : fs::directory_iterator(import_folder / "camera"))
+    views += entry.path().extension() == ".npz";
+  return views;
+}
+
 }  // namespace
 
 void RunOptions::Check() const {
   import.Check();
   coarse.Check();
+  photometric.Check("photometric.");
+  if (!calibration.empty() && !fs::is_regular_file(calibration))
+    ThrowFileError(calibration, "not found (the detector calibration, a bse_parameters.json)");
   if (!config.empty() && !fs::is_regular_file(config))
     ThrowFileError(config, "not found (the reconstruction's settings file)");
 }
@@ -147,6 +174,10 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
         it = !it.key().starts_with("views_csv ") && !IsImportInput(files_folder / it.key())
                  ? files.erase(it)
                  : std::next(it);
+    // A record from before single views were run has no photometric settings: it ran with
+    // what are the defaults now.
+    if (!record["inputs"].contains("photometric"))
+      record["inputs"]["photometric"] = PhotometricInputs(RunOptions{});
     nlohmann::json recorded = record.at("inputs");
     // The reconstruction's settings may change as `reconstruct --resume` allows (more steps,
     // output settings): its stage is then run again, resuming, and its checkpoint refuses
@@ -184,9 +215,26 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
       if (observer) observer->OnStage(stage, record["stages"][name]["seconds"].get<double>());
       continue;
     }
+    const bool single_view =
+        stage != RunStage::kImport && ImportedViews(summary.import_folder) == 1;
+    if (stage == RunStage::kCoarse && single_view) {
+      // One view has nothing to match: photometric stereo reads the imported view itself.
+      record["stages"][name] = {{"seconds", 0.0}, {"skipped", "a single view"}};
+      WriteTextAtomically(record_path, record.dump(2) + "\n");
+      continue;
+    }
     if (observer) observer->OnStage(stage, std::nullopt);
     const Stopwatch clock;
-    if (stage == RunStage::kImport) {
+    if (stage == RunStage::kReconstruct && single_view) {
+      BaselineOptions baseline;
+      baseline.method = BaselineMethod::kPhotometric;
+      baseline.photometric = options.photometric;
+      baseline.calibration = options.calibration;
+      baseline.overwrite = true;  // the run's own folder
+      summary.photometric = RunBaseline(summary.import_folder, summary.result, baseline);
+      if (options.report)
+        summary.report = WriteReport(summary.result, ReadDataset(summary.import_folder)).page;
+    } else if (stage == RunStage::kImport) {
       // A fresh import folder each time: an import has no partial state worth keeping.
       ImportOptions import = options.import;
       import.coarse_depth = nullptr;

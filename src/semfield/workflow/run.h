@@ -4,6 +4,11 @@
 // records which stages are done for which files and settings, so that the same call again
 // continues where the last one stopped (an interrupted reconstruction resumes from its
 // checkpoint).
+//
+// What the reconstruction stage is depends on the acquisition (docs/acquisitions.md): a tilt
+// series with BSE segments gets NFH-SEM's; a single view of a segmented detector gets
+// photometric stereo (baseline/photometric_stereo.h, no coarse stage: there is no second view
+// to match).
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -11,6 +16,7 @@
 
 #include "semfield/acquisition/import.h"
 #include "semfield/pipeline/reconstruct.h"
+#include "semfield/workflow/baseline_result.h"
 #include "semfield/workflow/coarse_dataset.h"
 
 namespace semfield {
@@ -20,6 +26,10 @@ struct RunOptions {
   CoarseOptions coarse;
   std::filesystem::path config;        // YAML file of reconstruction settings; empty: none
   std::vector<std::string> overrides;  // reconstruction settings, "key=value"
+  // A single view: photometric stereo's settings, and the detector calibration it may use (a
+  // bse_parameters.json; empty: the image's own).
+  PhotometricStereoOptions photometric;
+  std::filesystem::path calibration;
   // Start afresh in a folder that holds another run (its outputs are removed); otherwise a
   // run of other files or settings there is refused, naming what differs.
   bool overwrite = false;
@@ -49,6 +59,7 @@ struct RunSummary {
   std::optional<ImportSummary> import;                  // when this call imported
   std::optional<CoarseDatasetSummary> coarse;           // when this call made the coarse dataset
   std::optional<ReconstructionSummary> reconstruction;  // when this call reconstructed
+  std::optional<BaselineSummary> photometric;           // a single view, when this call ran it
   bool finished = false;  // every stage done (false: the reconstruction was stopped)
   std::filesystem::path import_folder, dataset, result;  // OUT/import, dataset, reconstruction
   std::optional<std::filesystem::path> report;           // the report's page, when written

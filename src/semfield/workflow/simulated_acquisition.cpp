@@ -1,5 +1,6 @@
 #include "semfield/workflow/simulated_acquisition.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -58,12 +59,19 @@ void SimulatedAcquisitionOptions::Check() const {
   }
   simulation.Check();
   if (tiff) tiff->Check();
+  // A microscope's files record a stage that tilts about one axis (x) and rotates: explicit
+  // views about x (or untilted), or the stage plan of a single-axis stage.
+  const bool single_axis =
+      simulation.views.empty()
+          ? simulation.stage.single_axis
+          : std::all_of(simulation.views.begin(), simulation.views.end(),
+                        [](const ViewTilt& v) { return v.axis != TiltAxis::kY; });
   for (const auto& [asked, setting] :
        {std::pair{tiff.has_value(), "tiff"}, std::pair{export_format.has_value(), "export"}})
-    if (asked && (!simulation.views.empty() || !simulation.stage.single_axis))
+    if (asked && !single_axis)
       ThrowSettingError(setting,
-                        "a microscope's files need the stage plan of a single-axis stage "
-                        "(single_axis_stage, and no explicit views)");
+                        "a microscope's files need a single-axis stage: single_axis_stage, or "
+                        "explicit views about x (x:-5,x:5) or untilted (none:0)");
 }
 
 std::string SimulatedAcquisitionSummary::BriefReport() const {
