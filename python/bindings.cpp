@@ -369,9 +369,9 @@ PYBIND11_MODULE(_semfield, m) {
   m.def(
       "simulate",
       [](const fs::path& output, const std::string& specimen, int width, int height,
-         double tilt_min, double tilt_max, double tilt_step, int shadow_rays, bool se,
-         std::uint64_t seed, bool overwrite, bool single_axis_stage, const std::string& tiff,
-         const std::string& exported) {
+         double tilt_min, double tilt_max, double tilt_step, int shadow_rays, bool se, bool bse,
+         const std::string& views, std::uint64_t seed, bool overwrite, bool single_axis_stage,
+         const std::string& tiff, const std::string& exported) {
         SimulatedAcquisitionOptions options;
         options.specimen = ParseEnum<ProceduralSpecimen>(specimen);
         SimulationOptions& s = options.simulation;
@@ -383,6 +383,8 @@ PYBIND11_MODULE(_semfield, m) {
         s.stage.tilt_step_deg = tilt_step;
         s.shadow_rays_per_segment = shadow_rays;
         s.se_images = se;
+        s.bse_images = bse;
+        if (!views.empty()) s.views = ParseViewTilts(views);
         s.seed = seed;
         if (!tiff.empty()) options.tiff = VendorTiffOptions{.vendor = ParseEnum<Vendor>(tiff)};
         if (!exported.empty()) options.export_format = ParseEnum<ImageFormat>(exported);
@@ -393,8 +395,8 @@ PYBIND11_MODULE(_semfield, m) {
       },
       py::arg("output"), py::arg("specimen"), py::arg("width"), py::arg("height"),
       py::arg("tilt_min"), py::arg("tilt_max"), py::arg("tilt_step"), py::arg("shadow_rays"),
-      py::arg("se"), py::arg("seed"), py::arg("overwrite"), py::arg("single_axis_stage"),
-      py::arg("tiff"), py::arg("export"));
+      py::arg("se"), py::arg("bse"), py::arg("views"), py::arg("seed"), py::arg("overwrite"),
+      py::arg("single_axis_stage"), py::arg("tiff"), py::arg("export"));
 
   m.def(
       "import_tiffs",

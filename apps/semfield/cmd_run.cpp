@@ -35,6 +35,7 @@ int RunAll(RunArgs& args) {
   }
   if (summary.reconstruction) spdlog::info("{}", summary.reconstruction->BriefReport());
   if (summary.photometric) spdlog::info("one view: {}", summary.photometric->BriefReport());
+  if (summary.se_stereo) spdlog::info("SE only: {}", summary.se_stereo->BriefReport());
   if (summary.report) spdlog::info("report: {}", summary.report->string());
   spdlog::info("run done: the mesh is {}", ResultFolder(summary.result).mesh().string());
   return 0;

@@ -98,6 +98,8 @@ Command AddSimulateCommand(CLI::App& app) {
   option("--bse-noise", o.bse_noise_sigma, "BSE noise σ, intensity units (0..1)");
   option("--bse-brightest", o.bse.brightest, "Brightest shadow-free BSE intensity");
   cmd->add_flag("!--no-se", o.se_images, "Do not write SE images");
+  cmd->add_flag("!--no-bse", o.bse_images,
+                "Do not write BSE segment images: an SE-only acquisition");
   option("--se-noise", o.se.noise_sigma, "SE noise σ, intensity units");
   option("--se-side", o.se.side_gain, "Weight of the side-detector term in SE images");
   option("--coarse-voxel", o.coarse.voxel_um, "Coarse geometry voxel, µm");

@@ -130,20 +130,23 @@ def simulate(
     single_axis_stage: bool = False,
     tiff: Optional[str] = None,
     export: Optional[str] = None,
+    bse: bool = True,
+    views: Optional[str] = None,
 ) -> dict:
-    """Simulates a procedural specimen (terrace, woodpile, pollen, sic) with ground truth
-    into ``output`` (SPEC §9), as ``semfield simulate`` does; returns the views written
-    and the pixel size in µm. ``tiff`` ("zeiss", "fei", "tescan", "hitachi", "jeol", with
-    ``single_axis_stage=True``) also writes the acquisition as that microscope's files
-    into ``output/tiff``, for :func:`import_tiffs`; ``export`` ("png", "jpeg", "bmp", with
-    ``single_axis_stage=True``) writes it as exports without metadata, with the views.csv
-    that gives their tilts and pixel size, into ``output/export``."""
-    views, pixel = _semfield.simulate(
+    """Simulates a procedural specimen (terrace, woodpile, pollen, sic, indent) with ground
+    truth into ``output`` (SPEC §9), as ``semfield simulate`` does; returns the views written
+    and the pixel size in µm. ``views`` ("x:-5,x:5", "none:0") replaces the tilt plan;
+    ``bse=False`` writes an SE-only acquisition. ``tiff`` ("zeiss", "fei", "tescan",
+    "hitachi", "jeol", with ``single_axis_stage=True`` or views about x) also writes the
+    acquisition as that microscope's files into ``output/tiff``, for :func:`import_tiffs`;
+    ``export`` ("png", "jpeg", "bmp", likewise) writes it as exports without metadata, with
+    the views.csv that gives their tilts and pixel size, into ``output/export``."""
+    views_written, pixel = _semfield.simulate(
         os.fspath(output), specimen, _integer(size[0], "size"), _integer(size[1], "size"),
         float(tilt_range[0]), float(tilt_range[1]), float(tilt_step),
-        _integer(shadow_rays, "shadow_rays"), bool(se), _integer(seed, "seed"), bool(overwrite),
-        bool(single_axis_stage), tiff or "", export or "")
-    return {"views": views, "pixel_size_um": pixel, "path": os.fspath(output)}
+        _integer(shadow_rays, "shadow_rays"), bool(se), bool(bse), views or "",
+        _integer(seed, "seed"), bool(overwrite), bool(single_axis_stage), tiff or "", export or "")
+    return {"views": views_written, "pixel_size_um": pixel, "path": os.fspath(output)}
 
 
 def import_tiffs(

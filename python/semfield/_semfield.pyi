@@ -78,8 +78,8 @@ class TrainedModel:
 
 def read_dataset(path: str) -> Dataset: ...
 def simulate(output: str, specimen: str, width: int, height: int, tilt_min: float,
-             tilt_max: float, tilt_step: float, shadow_rays: int, se: bool, seed: int,
-             overwrite: bool, single_axis_stage: bool, tiff: str,
+             tilt_max: float, tilt_step: float, shadow_rays: int, se: bool, bse: bool,
+             views: str, seed: int, overwrite: bool, single_axis_stage: bool, tiff: str,
              export: str) -> tuple[int, float]: ...
 def import_tiffs(folder: str, output: str, detector: str, azimuths: list[float],
                  projection: str, views_csv: str, specimen_class: str, name: str,

@@ -574,6 +574,34 @@ TEST(Import, ExportsWithoutMetadataTakeViewsCsv) {
   }
 }
 
+// A tilt series of SE images alone (ZEISS TIFFs without segments): imported as an SE-only
+// dataset, its working distance kept; a detector asked for is refused by name.
+TEST(Import, AnSeOnlyTiltSeriesIsADatasetWithoutSegments) {
+  testing::TempDir dir;
+  Dataset truth = Acquisition(Projection::kOrthographic, DetectorType::k4Q);
+  for (View& view : truth.views) view.segments.clear();
+  truth.manifest.working_distance_mm = 6.5;
+  VendorTiffOptions tiff;
+  tiff.pixel_size_um = truth.views[0].camera.PixelSizeX();
+  WriteVendorTiffs(truth, tiff, dir / "tiff");
+  const ImportSummary summary = ImportAcquisition(dir / "tiff", {}, dir / "dataset");
+  EXPECT_FALSE(summary.bse_images);
+  EXPECT_TRUE(Has(summary.BriefReport(), "SE only")) << summary.BriefReport();
+  for (const std::string& assumption : summary.assumptions)
+    EXPECT_FALSE(Has(assumption, "azimuths")) << assumption;
+  const Dataset imported = ReadDataset(dir / "dataset");
+  EXPECT_FALSE(imported.HasBse());
+  EXPECT_EQ(imported.views.size(), truth.views.size());
+  EXPECT_TRUE(imported.views[2].se.has_value());
+  EXPECT_EQ(imported.manifest.working_distance_mm, 6.5);
+  ExpectSameCameras(truth, imported);
+  ImportOptions options;
+  options.detector = DetectorType::k4Q;
+  const std::string error =
+      ErrorOf([&] { ImportAcquisition(dir / "tiff", options, dir / "other"); });
+  EXPECT_TRUE(Has(error, "setting 'detector'") && Has(error, "no file")) << error;
+}
+
 // A file is read by what its first bytes say: a JPEG named .tif (a lossy re-save), a colour
 // image, something else named .png are refused by name.
 TEST(Import, AnImageIsWhatItsBytesSay) {

@@ -157,6 +157,44 @@ TEST_F(CliWorkflow, OneViewOfASegmentedDetectorGoesFromFilesToAHeightField) {
   EXPECT_NEAR(view["relief_ratio"].get<double>(), 1, 0.15) << view.dump(2);
 }
 
+// A stereo pair of SE images alone (no BSE detector), as a microscope writes it: `run` goes
+// from the files through coarse geometry from two views to the fused surface and its report,
+// saying that NFH-SEM's refinement needs BSE segments; reconstruct refuses the dataset so.
+TEST_F(CliWorkflow, AnSeOnlyStereoPairGoesFromFilesToAFusedSurface) {
+  const testing::CliResult sim = RunSemfield(
+      "simulate --specimen terrace --size 128 96 --no-bse --views x:-10,x:10 --tiff zeiss -o " +
+      Path("pair"));
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  EXPECT_FALSE(fs::exists(dir_->path() / "pair/Q1"));
+  const testing::CliResult run =
+      RunSemfield("run " + Path("pair/tiff") + " -o " + Path("pair_run") + " --downsample 1");
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_TRUE(Has(run.output, "needs: the result is the SE images' stereo")) << run.output;
+  const fs::path result = dir_->path() / "pair_run/reconstruction";
+  EXPECT_TRUE(fs::exists(result / "mesh_um.ply"));
+  EXPECT_TRUE(fs::exists(result / "report/index.html"));
+  const testing::CliResult eval =
+      RunSemfield("eval " + result.string() + " --truth " + Path("pair") + " --align");
+  ASSERT_EQ(eval.status, 0) << eval.output;
+  // 20° apart, more than the series' 15° neighbours: the pair is matched all the same. Its
+  // surface is within about two pixels (0.94 µm) of the 15 µm high terrace.
+  const nlohmann::json metrics = nlohmann::json::parse(Slurp(result / "metrics.json"));
+  EXPECT_LT(metrics["reconstruction"]["chamfer"].get<double>(), 3.0) << metrics.dump(2);
+  EXPECT_GT(metrics["reconstruction"]["fscore"].get<double>(), 0.3) << metrics.dump(2);
+  const testing::CliResult reconstruct = RunSemfield("reconstruct " + Path("pair_run/dataset") +
+                                                     " -o " + Path("pair_nfh") + " train.steps=2");
+  EXPECT_EQ(reconstruct.status, 2) << reconstruct.output;
+  EXPECT_TRUE(Has(reconstruct.output, "has no BSE segment images")) << reconstruct.output;
+  // One view of SE alone: nothing to reconstruct from, said so.
+  fs::create_directories(dir_->path() / "one_se");
+  for (const auto& entry : fs::directory_iterator(dir_->path() / "pair/tiff"))
+    if (entry.path().filename().string().starts_with("001"))
+      fs::copy_file(entry.path(), dir_->path() / "one_se" / entry.path().filename());
+  const testing::CliResult one = RunSemfield("run " + Path("one_se") + " -o " + Path("one_run"));
+  EXPECT_EQ(one.status, 2) << one.output;
+  EXPECT_TRUE(Has(one.output, "one view of SE images alone: stereo needs two views")) << one.output;
+}
+
 // extract writes its own folder: never over the result's meshes (it replaced R/mesh.ply), its
 // checkpoint or its dataset; a mesh no extract wrote needs --overwrite.
 TEST_F(CliWorkflow, ExtractWritesNeitherIntoTheResultNorItsDataset) {

@@ -84,6 +84,23 @@ TEST(Dataset, ThreeSegmentsAndDepthOnlyViews) {
   EXPECT_EQ(read.views[0].segments.size(), 3u);
 }
 
+// An SE-only acquisition: no Q folders, SE images; a view without one is depth-only.
+TEST(Dataset, AnSeOnlyAcquisitionHasNoSegmentFolders) {
+  TempDir dir;
+  Dataset dataset = MakeSampleDataset();
+  for (View& view : dataset.views) view.segments.clear();
+  dataset.views[4].se.reset();
+  WriteDataset(dataset, dir.path());
+  EXPECT_FALSE(fs::exists(dir / "Q1"));
+  const Dataset read = ReadDataset(dir.path());
+  EXPECT_FALSE(read.HasBse());
+  EXPECT_TRUE(read.views[0].HasImages());
+  EXPECT_FALSE(read.views[4].HasImages());
+  EXPECT_EQ(*read.views[1].se, *dataset.views[1].se);
+  fs::remove_all(dir / "SE");
+  EXPECT_ERROR_MENTIONS(dir.path(), "no image folders", "SE");
+}
+
 class BadDataset : public ::testing::Test {
  protected:
   void SetUp() override { WriteDataset(MakeSampleDataset(), dir.path()); }

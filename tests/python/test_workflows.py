@@ -5,6 +5,7 @@ import shutil
 import subprocess
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -149,3 +150,28 @@ def test_a_result_whose_dataset_changed_is_refused(tiny, tmp_path):
         semfield.evaluate(tmp_path / "out", data)
     with pytest.raises(semfield.InputError, match=message):
         semfield.extract(tmp_path / "out")
+
+
+def test_one_view_of_a_segmented_detector_runs_to_a_height_field(tmp_path):
+    # One view of the indent pad from Thermo Fisher files, its 3Q layout turned 10° from the
+    # default: run estimates the layout and integrates the slopes, without a coarse stage.
+    semfield.simulate(tmp_path / "sim", "indent", size=(64, 48), shadow_rays=2,
+                      views="none:0", tiff="fei")
+    out = semfield.run(tmp_path / "sim" / "tiff", tmp_path / "run", report=False)
+    assert out["finished"] and out["reconstruction"] is None
+    record = json.loads((tmp_path / "run" / "reconstruction" / "baseline.json").read_text())
+    assert record["method"] == "photometric"
+    assert not (tmp_path / "run" / "dataset").exists()
+    metrics = semfield.evaluate(tmp_path / "run" / "reconstruction", tmp_path / "sim", align=True)
+    assert metrics["view_surface"]["relief_ratio"] == pytest.approx(1, abs=0.2)
+
+
+def test_an_se_only_series_runs_to_its_fused_stereo_surface(tmp_path):
+    semfield.simulate(tmp_path / "sim", "terrace", size=(64, 48), bse=False,
+                      views="x:-10,none:0,x:10", tiff="zeiss")
+    assert not (tmp_path / "sim" / "Q1").exists()
+    out = semfield.run(tmp_path / "sim" / "tiff", tmp_path / "run", report=False,
+                       coarse={"downsample": 1})
+    assert out["finished"] and Path(out["mesh"]).exists()
+    with pytest.raises(semfield.InputError, match="no BSE segment images"):
+        semfield.reconstruct(tmp_path / "run" / "dataset", tmp_path / "nfh", {"train.steps": 2})

@@ -569,9 +569,11 @@ void ImportOptions::Check() const {
 }
 
 std::string ImportSummary::BriefReport() const {
-  return fmt::format("{} files: {} views of {}x{} px at {:.5g} µm/px, {}-BSE{}", files.size(),
-                     views, width, height, pixel_size_um, ToString(detector),
-                     se_images ? " and SE" : "");
+  return fmt::format("{} files: {} views of {}x{} px at {:.5g} µm/px, {}", files.size(), views,
+                     width, height, pixel_size_um,
+                     !bse_images ? std::string("SE only")
+                     : se_images ? fmt::format("{}-BSE and SE", ToString(detector))
+                                 : fmt::format("{}-BSE", ToString(detector)));
 }
 
 nlohmann::json ImportSummary::ToJson() const {
@@ -579,7 +581,7 @@ nlohmann::json ImportSummary::ToJson() const {
   report["format"] = "semfield-import/1";
   report["source"] = AsUtf8(source.string());
   report["views"] = views;
-  report["detector"] = std::string(ToString(detector));
+  report["detector"] = bse_images ? nlohmann::json(std::string(ToString(detector))) : nullptr;
   report["projection"] = std::string(ToString(projection));
   report["pixel_size_um"] = pixel_size_um;
   report["image_size"] = {width, height};
@@ -696,8 +698,15 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   for (const LoadedFile& f : files) highest = std::max(highest, f.info.channel.segment);
   const DetectorType detector =
       options.detector.value_or(highest == 4 ? DetectorType::k4Q : DetectorType::k3Q);
-  const int segments = SegmentCount(detector);
-  if (highest == 0) ThrowFileError(folder, "no file is a BSE segment (all are SE images)");
+  // No segment at all: an SE-only acquisition (a tilt series of the secondary-electron
+  // detector), which coarse geometry and stereo work from.
+  const bool se_only = highest == 0;
+  if (se_only && options.detector)
+    ThrowSettingError("detector", fmt::format("is {}, but no file of {} is a BSE segment (all are "
+                                              "SE images)",
+                                              ToString(*options.detector), folder.string()));
+  const int segments = se_only ? 0 : SegmentCount(detector);
+  summary.bse_images = !se_only;
 
   // Views in the order of their first file.
   std::vector<std::string> order;
@@ -728,7 +737,7 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
                                               : options.segment_azimuths_deg;
   dataset.manifest.segment_azimuths_source =
       options.segment_azimuths_deg.empty() ? AzimuthSource::kDefault : AzimuthSource::kGiven;
-  if (options.segment_azimuths_deg.empty())
+  if (options.segment_azimuths_deg.empty() && !se_only)
     summary.assumptions.push_back(
         fmt::format("segment azimuths: the {} defaults of SPEC §1", ToString(detector)));
   dataset.manifest.specimen = options.specimen;

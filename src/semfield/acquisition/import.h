@@ -80,6 +80,7 @@ struct ImportSummary {
   double pixel_size_um = 0;
   int width = 0, height = 0;
   bool se_images = false;
+  bool bse_images = true;     // false: an SE-only acquisition (no file is a BSE segment)
   bool coarse_depth = false;  // the views have coarse depth (--metashape-depth, --coarse-mesh)
   std::vector<ImportedFile> files;
   std::vector<std::string> assumptions;  // what was not in the files and was assumed

@@ -60,7 +60,7 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
   options.Check();
   const int n = static_cast<int>(dataset.views.size());
   int with_images = 0;
-  for (const View& v : dataset.views) with_images += v.HasBse();
+  for (const View& v : dataset.views) with_images += v.HasImages();
   if (with_images < 2) throw InputError("coarse geometry needs at least two views with images");
   auto report_progress = [&](const char* stage, double fraction) {
     if (progress) progress(stage, fraction);
@@ -148,6 +148,12 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
   }
   spdlog::info("coarse: stereo depth for {:.0f}% of the pixels (at 1/{} resolution), {:.1f} s",
                100 * coverage, report.stereo_downsample, report.seconds_stereo);
+  if (!(coverage > 0))
+    throw InputError(fmt::format(
+        "coarse geometry: no view has stereo depth: no two views with images are between 0.5° "
+        "and {:.0f}° apart (stereo.max_neighbour_angle_deg, twice it for a view without a closer "
+        "one), or their images do not match",
+        2 * options.stereo.max_neighbour_angle_deg));
 
   // Fusion, then the fused surface back into every view.
   start = Stopwatch();
@@ -183,7 +189,7 @@ CoarseReport BuildCoarseGeometry(Dataset& dataset, const CoarseOptions& options,
                stats.voxel_size, report.seconds_fusion);
 
   // The segments' azimuths from the fused surface's normals.
-  if (options.estimate_azimuths &&
+  if (options.estimate_azimuths && dataset.HasBse() &&
       dataset.manifest.segment_azimuths_source != AzimuthSource::kGiven) {
     start = Stopwatch();
     report_progress("azimuths", 0);

@@ -214,12 +214,16 @@ int StereoOptions::DownsampleFor(int width) const {
 std::vector<int> StereoNeighbours(const Dataset& dataset, int reference, int count,
                                   double max_angle_deg) {
   std::vector<std::pair<double, int>> near;
+  std::pair<double, int> nearest{std::numeric_limits<double>::infinity(), -1};
   for (int v = 0; v < static_cast<int>(dataset.views.size()); ++v) {
-    if (v == reference || !dataset.views[v].HasBse()) continue;
+    if (v == reference || !dataset.views[v].HasImages()) continue;
     const double angle = AxisAngleDeg(dataset.views[reference].camera, dataset.views[v].camera);
     // (Nearly) the same direction gives no parallax.
-    if (angle > 0.5 && angle <= max_angle_deg) near.emplace_back(angle, v);
+    if (angle <= 0.5) continue;
+    if (angle <= max_angle_deg) near.emplace_back(angle, v);
+    nearest = std::min(nearest, std::pair{angle, v});
   }
+  if (near.empty() && nearest.first <= 2 * max_angle_deg) return {nearest.second};
   // Depth precision grows with the angle and the overlap shrinks: prefer views about two
   // thirds of the largest angle away.
   const double preferred = 2.0 / 3.0 * max_angle_deg;
@@ -264,7 +268,7 @@ std::vector<StereoDepth> SweepDepth(const Dataset& dataset, const std::vector<De
   std::vector<SweepInput> inputs(n);
   for (int v = 0; v < n; ++v) {
     inputs[v].camera = &dataset.views[v].camera;
-    if (!dataset.views[v].HasBse()) continue;
+    if (!dataset.views[v].HasImages()) continue;
     const cv::Mat full = MatchingImage(dataset.views[v]);
     if (options.downsample == 1) {
       inputs[v].image = full;

@@ -55,7 +55,8 @@ struct StereoDepth {
 
 // The neighbours of view `reference`: `count` views within `max_angle_deg` of its viewing
 // direction, those nearest to two thirds of that angle first (precision against overlap),
-// excluding views of (nearly) the same direction.
+// excluding views of (nearly) the same direction. A view with none that close (a stereo pair
+// taken further apart) gets the nearest one within twice the angle.
 std::vector<int> StereoNeighbours(const Dataset& dataset, int reference, int count,
                                   double max_angle_deg);
 

@@ -165,14 +165,18 @@ Dataset ReadDataset(const fs::path& root) {
   std::vector<bool> present(kMaxSegments + 1, false);
   for (int q = 1; q <= kMaxSegments; ++q)
     present[q] = fs::is_directory(root / ("Q" + std::to_string(q)));
-  if (!present[1] && !present[2] && !present[3] && !present[4])
-    ThrowFileError(root, "no BSE segment folders (expected Q1, Q2, Q3 and, for 4Q, Q4)");
+  const bool se = fs::is_directory(root / "SE");
+  const bool bse = present[1] || present[2] || present[3] || present[4];
+  if (!bse && !se)
+    ThrowFileError(root,
+                   "no image folders (Q1, Q2, Q3 and, for 4Q, Q4 for the BSE segments, or SE for "
+                   "an SE-only acquisition)");
   const bool has_manifest = FindManifest(root).has_value();
   if (!has_manifest && present[1] && present[2] && present[3] && !present[4]) {
     dataset.manifest.detector = DetectorType::k3Q;
     dataset.manifest.segment_azimuths_deg = DefaultSegmentAzimuthsDeg(DetectorType::k3Q);
   }
-  const int segments = dataset.SegmentCount();
+  const int segments = bse ? dataset.SegmentCount() : 0;
   for (int q = 1; q <= segments; ++q) {
     if (!present[q]) {
       ThrowFileError(root / ("Q" + std::to_string(q)),
@@ -191,7 +195,6 @@ Dataset ReadDataset(const fs::path& root) {
       if (!cameras.count(number))
         ThrowFileError(path, "has no camera file camera/" + ViewFileStem(number) + ".npz");
   }
-  const bool se = fs::is_directory(root / "SE");
   if (dataset.manifest.se_images && !se)
     ThrowFileError(root / "SE", "missing (the manifest lists SE images)");
   dataset.manifest.se_images = se;
@@ -218,9 +221,11 @@ Dataset ReadDataset(const fs::path& root) {
       view.se = std::move(image);
     }
   });
-  const auto with_bse = std::count_if(dataset.views.begin(), dataset.views.end(),
-                                      [](const View& view) { return view.HasBse(); });
-  if (with_bse == 0) ThrowFileError(root, "no view has BSE images (all views are depth-only)");
+  const auto with_images = std::count_if(dataset.views.begin(), dataset.views.end(),
+                                         [](const View& view) { return view.HasImages(); });
+  if (with_images == 0)
+    ThrowFileError(root, bse ? "no view has BSE images (all views are depth-only)"
+                             : "no view has an SE image (all views are depth-only)");
   return dataset;
 }
 
@@ -235,8 +240,9 @@ void WriteDataset(const Dataset& dataset, const fs::path& root) {
   }
   // Folders first, so that the parallel writers below never race to create one.
   fs::create_directories(root / "camera");
-  for (int q = 1; q <= dataset.SegmentCount(); ++q)
-    fs::create_directories(root / ("Q" + std::to_string(q)));
+  if (dataset.HasBse())  // an SE-only acquisition has no Q folders
+    for (int q = 1; q <= dataset.SegmentCount(); ++q)
+      fs::create_directories(root / ("Q" + std::to_string(q)));
   const bool se = std::any_of(dataset.views.begin(), dataset.views.end(),
                               [](const View& v) { return v.se.has_value(); });
   if (se) fs::create_directories(root / "SE");

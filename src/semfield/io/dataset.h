@@ -6,7 +6,9 @@
 //   Q1/001.png … Q4/NNN.png    8-bit grey BSE segment images (no Q4 for 3Q)
 //   SE/NNN.png                 optional secondary-electron images
 //   scene.yaml                 optional manifest (semfield's addition)
-// A view whose npz exists but whose Q1 image does not is a depth-only ("virtual") view.
+// A view whose npz exists but whose Q1 image does not is a depth-only ("virtual") view. A
+// dataset without any Q folder but with SE images is an SE-only acquisition (semfield's
+// addition: a tilt series of the secondary-electron detector alone, the one most labs take).
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -28,6 +30,7 @@ struct View {
   std::optional<ByteImage> se;
 
   bool HasBse() const { return !segments.empty(); }
+  bool HasImages() const { return HasBse() || se.has_value(); }
   // False for a view with cameras only (camera/NNN.npz without depth_map and conf_map, as
   // `semfield import` writes them before coarse geometry): depth and confidence are empty.
   bool HasDepth() const { return depth.size() > 0; }
@@ -39,6 +42,11 @@ struct Dataset {
   std::vector<View> views;  // views[i].index == i + 1
 
   int SegmentCount() const { return semfield::SegmentCount(manifest.detector); }
+  bool HasBse() const {  // some view has BSE segment images (false: an SE-only acquisition)
+    for (const View& v : views)
+      if (v.HasBse()) return true;
+    return false;
+  }
   bool HasCoarseDepth() const {  // some view has coarse depth
     for (const View& v : views)
       if (v.HasDepth()) return true;
@@ -49,9 +57,10 @@ struct Dataset {
 };
 
 // Reads and validates everything (SPEC §2: every file is untrusted). Any problem is an
-// InputError naming the file: missing folders, numbering gaps, truncated or corrupt npz,
-// arrays of the wrong dtype/shape, non-finite matrices, all-NaN depth, confidence outside
-// [0, 1], images whose size differs from the depth map's, missing segment images.
+// InputError naming the file: missing folders (no Q folder and no SE folder), numbering gaps,
+// truncated or corrupt npz, arrays of the wrong dtype/shape, non-finite matrices, all-NaN
+// depth, confidence outside [0, 1], images whose size differs from the depth map's, missing
+// segment images.
 Dataset ReadDataset(const std::filesystem::path& root);
 
 // Writes the layout above (and scene.yaml), each file atomically. Reading the result gives

@@ -235,6 +235,11 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
                                   const fs::path& output, ReconstructionObserver* observer) {
   const Stopwatch start;
   options.Check();
+  if (!dataset.HasBse())
+    ThrowFileError(dataset.root,
+                   "has no BSE segment images (an SE-only acquisition): NFH-SEM's photometric "
+                   "refinement needs them. Its surface is the SE images' stereo: `semfield run` "
+                   "makes it a result, as does `semfield baseline tsdf` on the coarse dataset");
   const MemoryEstimate memory = EstimateReconstructionMemory(options, dataset);
   const std::int64_t available = AvailableMemoryBytes();
   memory.CheckFits(available, "this reconstruction");

@@ -26,6 +26,9 @@ namespace fs = std::filesystem;
 
 void SimulationOptions::Check(std::string_view prefix) const {
   if (width < 1 || height < 1) ThrowSettingError(prefix, "size", "image size must be positive");
+  if (!bse_images && !se_images)
+    ThrowSettingError(prefix, "bse_images",
+                      "an acquisition without BSE segments needs its SE images (se_images)");
   if (!std::isfinite(pixel_size_um) || pixel_size_um < 0)
     ThrowSettingError(prefix, "pixel_size_um", "must be >= 0 (0: automatic)");
   if (!(fill_fraction > 0) || fill_fraction > 1)
@@ -190,6 +193,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
   render.shadow_early_out = options.shadow_early_out;
   render.bse_noise_sigma = options.bse_noise_sigma;
   render.se_image = options.se_images;
+  render.bse_images = options.bse_images;
   render.se = options.se;
   render.seed = options.seed;
   render.shadow_offset_um = 1e-5 * std::max(BoundingRadius(bounds), field) + 1e-4;
@@ -209,7 +213,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
 
   std::vector<std::atomic<std::uint8_t>> visible(specimen.triangles.size());
   const TruthFolder truth_files(output / *dataset.manifest.truth);
-  const int segments = options.detector.SegmentCount();
+  const int segments = options.bse_images ? options.detector.SegmentCount() : 0;
   // Each view's truth archive is compressed and written on a second thread while the next
   // view renders (one in flight), so the serial zlib work does not add to the wall time.
   std::future<void> writing;
@@ -228,7 +232,7 @@ SimulationSummary Simulate(const TriangleMesh& specimen, const SimulationOptions
         Float32Array({H, W, 3}, {&truth.normal_x, &truth.normal_y, &truth.normal_z}, true);
     std::vector<const FloatImage*> shadows;
     for (const FloatImage& s : truth.shadow) shadows.push_back(&s);
-    (*archive)["shadow_map"] = Float32Array({segments, H, W}, shadows, false);
+    if (segments > 0) (*archive)["shadow_map"] = Float32Array({segments, H, W}, shadows, false);
     if (writing.valid()) writing.get();  // rethrows a failed write
     writing = std::async(std::launch::async, [archive, path = truth_files.view_maps(index)] {
       WriteNpz(path, *archive);

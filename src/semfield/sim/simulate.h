@@ -9,7 +9,8 @@
 //   truth/bse_parameters.json  Φ̄, segment azimuths and the detector geometry
 //   truth/simulation.json    every setting used, the seed and the resulting pixel size
 //   truth/NNN.npz            depth_map (H×W z-depth), normal_map (H×W×3 world normals),
-//                            shadow_map (K×H×W ψ̄), NaN where a pixel sees nothing
+//                            shadow_map (K×H×W ψ̄; none for SE only), NaN where a pixel sees
+//                            nothing
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -55,6 +56,8 @@ struct SimulationOptions {
   bool shadow_early_out = false;          // see ViewRenderOptions::shadow_early_out
   double bse_noise_sigma = 0.9142 / 255;  // intensity units (SPEC §9)
   bool se_images = true;
+  // False: an SE-only acquisition (no Q folders; the truth has no shadow maps).
+  bool bse_images = true;
   SeOptions se;
   SimulatedCoarseOptions coarse;
   bool substrate = true;  // the specimen stands on the plane z = 0

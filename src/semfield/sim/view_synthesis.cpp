@@ -44,7 +44,7 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
                      std::vector<std::atomic<std::uint8_t>>* visible) {
   options.Check();
   const int width = camera.width(), height = camera.height();
-  const int segments = options.detector.SegmentCount();
+  const int segments = options.bse_images ? options.detector.SegmentCount() : 0;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const BseForwardModel model(options.detector.segment_azimuths_deg);
   const SegmentShadowSampler sampler(options.detector, camera.R(), options.shadow_rays_per_segment);
@@ -99,7 +99,7 @@ ViewTruth RenderView(const RayCaster& scene, const Camera& camera, int view_inde
   // stratum share a packet), rows of tiles handed out dynamically (their cost varies a lot).
   constexpr int kTile = 4;
   static_assert(kTile * kTile <= SegmentShadowSampler::kMaxGroup);
-  const int tile_rows = (height + kTile - 1) / kTile;
+  const int tile_rows = segments > 0 ? (height + kTile - 1) / kTile : 0;
 #pragma omp parallel for schedule(dynamic, 1)
   for (int tile_row = 0; tile_row < tile_rows; ++tile_row) {
     for (int col0 = 0; col0 < width; col0 += kTile) {

@@ -24,6 +24,9 @@ struct ViewRenderOptions {
   int shadow_rays_per_segment = 64;       // Monte Carlo rays per segment and pixel
   double bse_noise_sigma = 0.9142 / 255;  // additive Gaussian noise, intensity units (SPEC §9)
   bool se_image = true;
+  // False: no BSE segments (an SE-only acquisition): no shadow rays, the BSE maps and images
+  // are empty.
+  bool bse_images = true;
   SeOptions se;
   double shadow_offset_um = 1e-3;  // shadow rays start this far off the surface
   // Skip a segment's remaining rays when its 16 probe rays are all unhidden (see

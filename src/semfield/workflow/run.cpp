@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
 #include "semfield/core/error.h"
@@ -119,6 +120,9 @@ std::string FirstDifference(const nlohmann::json& recorded, const nlohmann::json
   return "its record is of another version";
 }
 
+// Whether `semfield import` wrote BSE segments (Q1), or an SE-only acquisition.
+bool ImportedBse(const fs::path& import_folder) { return fs::is_directory(import_folder / "Q1"); }
+
 // The views `semfield import` wrote (camera/NNN.npz), without reading their images.
 int ImportedViews(const fs::path& import_folder) {
   int views = 0;
@@ -217,6 +221,10 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
     }
     const bool single_view =
         stage != RunStage::kImport && ImportedViews(summary.import_folder) == 1;
+    if (single_view && !ImportedBse(summary.import_folder))
+      ThrowFileError(files_folder,
+                     "holds one view of SE images alone: stereo needs two views (tilted a few "
+                     "degrees apart), photometric stereo the segments of a BSE detector");
     if (stage == RunStage::kCoarse && single_view) {
       // One view has nothing to match: photometric stereo reads the imported view itself.
       record["stages"][name] = {{"seconds", 0.0}, {"skipped", "a single view"}};
@@ -234,6 +242,18 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
       summary.photometric = RunBaseline(summary.import_folder, summary.result, baseline);
       if (options.report)
         summary.report = WriteReport(summary.result, ReadDataset(summary.import_folder)).page;
+    } else if (stage == RunStage::kReconstruct && !ImportedBse(summary.import_folder)) {
+      // SE only: the surface is the SE images' stereo, fused (the photometric refinement of
+      // NFH-SEM needs BSE segments).
+      spdlog::warn(
+          "run: an SE-only acquisition has no BSE segments, which NFH-SEM's photometric "
+          "refinement needs: the result is the SE images' stereo, fused");
+      BaselineOptions baseline;
+      baseline.method = BaselineMethod::kTsdf;
+      baseline.overwrite = true;  // the run's own folder
+      summary.se_stereo = RunBaseline(summary.dataset, summary.result, baseline);
+      if (options.report)
+        summary.report = WriteReport(summary.result, ReadDataset(summary.dataset)).page;
     } else if (stage == RunStage::kImport) {
       // A fresh import folder each time: an import has no partial state worth keeping.
       ImportOptions import = options.import;
