@@ -1,4 +1,5 @@
 // `semfield info DATASET`: validate a dataset and print what it holds (SPEC §2, §3).
+#include <algorithm>
 #include <cstdio>
 
 #include <fmt/format.h>
@@ -15,8 +16,15 @@ int RunInfo(const std::string& path) {
   const DatasetReport report = InspectDataset(dataset);
   const Manifest& m = dataset.manifest;
   fmt::print("dataset      {}{}\n", path, m.name.empty() ? "" : "  (" + m.name + ")");
-  fmt::print("views        {} ({} with BSE, {} depth-only)\n", dataset.views.size(),
-             report.bse_views, dataset.views.size() - report.bse_views);
+  if (dataset.HasBse()) {
+    fmt::print("views        {} ({} with BSE, {} depth-only)\n", dataset.views.size(),
+               report.bse_views, dataset.views.size() - report.bse_views);
+  } else {
+    const auto se = std::count_if(dataset.views.begin(), dataset.views.end(),
+                                  [](const View& v) { return v.se.has_value(); });
+    fmt::print("views        {} ({} with an SE image; SE only: no BSE segments)\n",
+               dataset.views.size(), se);
+  }
   fmt::print("image size   {} x {} px\n", dataset.Width(), dataset.Height());
   fmt::print("projection   {}", ToString(m.projection));
   if (m.projection == Projection::kOrthographic)
@@ -26,22 +34,26 @@ int RunInfo(const std::string& path) {
   fmt::print("scale        {}\n", m.um_per_unit
                                       ? fmt::format("{:.6g} µm per scene unit", *m.um_per_unit)
                                       : std::string("unknown"));
-  fmt::print("detector     {}-BSE, segment azimuths", ToString(m.detector));
-  for (size_t q = 0; q < m.segment_azimuths_deg.size(); ++q) {
-    fmt::print(" Q{}={:.4g}°", q + 1, m.segment_azimuths_deg[q]);
-    if (q < m.segment_azimuths_sigma_deg.size())
-      fmt::print(" ± {:.2g}°", m.segment_azimuths_sigma_deg[q]);
-  }
-  switch (m.segment_azimuths_source) {
-    case AzimuthSource::kGiven:
-      fmt::print(" (given)\n");
-      break;
-    case AzimuthSource::kDefault:
-      fmt::print(" (SPEC §1 defaults, assumed: semfield coarse estimates them)\n");
-      break;
-    case AzimuthSource::kEstimated:
-      fmt::print(" (estimated from the images)\n");
-      break;
+  if (!dataset.HasBse()) {
+    fmt::print("detector     none (an SE-only acquisition)\n");
+  } else {
+    fmt::print("detector     {}-BSE, segment azimuths", ToString(m.detector));
+    for (size_t q = 0; q < m.segment_azimuths_deg.size(); ++q) {
+      fmt::print(" Q{}={:.4g}°", q + 1, m.segment_azimuths_deg[q]);
+      if (q < m.segment_azimuths_sigma_deg.size())
+        fmt::print(" ± {:.2g}°", m.segment_azimuths_sigma_deg[q]);
+    }
+    switch (m.segment_azimuths_source) {
+      case AzimuthSource::kGiven:
+        fmt::print(" (given)\n");
+        break;
+      case AzimuthSource::kDefault:
+        fmt::print(" (SPEC §1 defaults, assumed: semfield coarse estimates them)\n");
+        break;
+      case AzimuthSource::kEstimated:
+        fmt::print(" (estimated from the images)\n");
+        break;
+    }
   }
   if (const auto& g = m.detector_guess)
     fmt::print("detector guess c {:.3f}, d {:.3f}, e {:.3f} (Φ starts here)\n",
