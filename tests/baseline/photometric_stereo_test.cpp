@@ -261,7 +261,7 @@ TEST(PhotometricStereo, PixelsWithAShadowedSegmentAreLeftOut) {
   EXPECT_EQ(result.integration.regions, 1);
 }
 
-TEST(PhotometricStereo, DropsPixelsWithoutSignalOrDepthAndChecksTheView) {
+TEST(PhotometricStereo, DropsPixelsWithoutSignalMeshesThoseWithoutDepthAndChecksTheView) {
   const Relief relief;
   const std::vector<double> azimuths = DefaultSegmentAzimuthsDeg(DetectorType::k4Q);
   View view = RenderRelief(relief, azimuths, NominalBseParameters(azimuths));
@@ -277,9 +277,10 @@ TEST(PhotometricStereo, DropsPixelsWithoutSignalOrDepthAndChecksTheView) {
   EXPECT_EQ(result.view, 1);  // the only view with BSE
   // The blur brightens the dark square's rim: 9 × 9 pixels are left without signal.
   EXPECT_EQ(result.signal_pixels, kWidth * kHeight - 9 * 9);
-  EXPECT_EQ(result.mesh_pixels, kWidth * kHeight - 9 * 9 - 25);
+  // Pixels without coarse depth do not anchor the height, but have one: they are meshed.
+  EXPECT_EQ(result.mesh_pixels, kWidth * kHeight - 9 * 9);
   EXPECT_TRUE(std::isnan(result.height(0, 0)));
-  EXPECT_TRUE(std::isnan(result.height(32, 42)));
+  EXPECT_FALSE(std::isnan(result.height(32, 42)));
   EXPECT_FALSE(std::isnan(result.height(50, 50)));
 
   PhotometricStereoOptions options;

@@ -705,6 +705,9 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
     ThrowSettingError("detector", fmt::format("is {}, but no file of {} is a BSE segment (all are "
                                               "SE images)",
                                               ToString(*options.detector), folder.string()));
+  if (se_only && !options.segment_azimuths_deg.empty())
+    ThrowSettingError("azimuths", "are given, but no file of " + folder.string() +
+                                      " is a BSE segment (all are SE images)");
   const int segments = se_only ? 0 : SegmentCount(detector);
   summary.bse_images = !se_only;
 

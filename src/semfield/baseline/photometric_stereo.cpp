@@ -73,11 +73,11 @@ double DetectorWorkingDistance(std::optional<double> working_distance_mm) {
              : detector.working_distance_mm;
 }
 
-// The segment values of pixel (r, c), divided by the gains, less the offsets.
+// The segment values of pixel (r, c) above their offsets, divided by the gains.
 void Values(std::span<const FloatImage> segments, const SegmentResponse& response, Eigen::Index r,
             Eigen::Index c, double* b) {
   for (int i = 0; i < response.SegmentCount(); ++i)
-    b[i] = segments[i](r, c) / response.gains[i] - response.offsets[i];
+    b[i] = (segments[i](r, c) - response.offsets[i]) / response.gains[i];
 }
 
 double MeanSignal(std::span<const FloatImage> segments, Eigen::Index r, Eigen::Index c) {
@@ -207,10 +207,21 @@ ResponseCalibration SelfCalibrate(std::span<const FloatImage> segments, const By
   // A pixel in four of every image's 2 × 2 blocks is plenty for a handful of unknowns.
   const int stride = H * W > 200000 ? 2 : 1;
 
-  // Gains: equal segments read alike on average over a surface whose mean slope is zero (its
-  // border level: a specimen on a level substrate, or seen whole). The mean, trimmed of a
-  // tenth at either end against shadows, rather than the median, which assumes that the
-  // median normal faces the beam (not so on a dome filling the field).
+  // The offset first: the nominal detector's c/e, scaled to the image by its median pixel,
+  // which faces the beam (its mean signal is e + c there; the segments' in-plane terms cancel).
+  std::vector<double> means;
+  for (Eigen::Index r = 0; r < H; r += stride)
+    for (Eigen::Index c = 0; c < W; c += stride)
+      if (mask(r, c)) means.push_back(MeanSignal(segments, r, c));
+  out.samples = static_cast<std::int64_t>(means.size());
+  const double e = means.empty() ? nominal.e[0] : Median(means) / (1 + nominal_offset_ratio);
+  out.offset = e * nominal_offset_ratio;
+
+  // Then the gains, which scale the signal above the offset (b = gain·(…) + c, SPEC §9): equal
+  // segments read alike on average over a surface whose mean slope is zero (its border level:
+  // a specimen on a level substrate, or seen whole). The mean, trimmed of a tenth at either
+  // end against shadows, rather than the median, which assumes that the median normal faces
+  // the beam (not so on a dome filling the field).
   std::vector<double> gains(K, 1.0);
   for (int round = 0; round < 3; ++round) {
     std::vector<std::vector<double>> ratios(K);
@@ -218,28 +229,16 @@ ResponseCalibration SelfCalibrate(std::span<const FloatImage> segments, const By
       for (Eigen::Index c = 0; c < W; c += stride) {
         if (!mask(r, c)) continue;
         double mean = 0;
-        for (int i = 0; i < K; ++i) mean += segments[i](r, c) / gains[i] / K;
-        for (int i = 0; i < K; ++i) ratios[i].push_back(segments[i](r, c) / gains[i] / mean);
+        for (int i = 0; i < K; ++i) mean += (segments[i](r, c) - out.offset) / gains[i] / K;
+        if (!(mean > 0)) continue;
+        for (int i = 0; i < K; ++i)
+          ratios[i].push_back((segments[i](r, c) - out.offset) / gains[i] / mean);
       }
     if (ratios[0].empty()) break;
     double mean_gain = 0;
     for (int i = 0; i < K; ++i) mean_gain += (gains[i] *= TrimmedMean(ratios[i], 0.1)) / K;
     for (double& g : gains) g /= mean_gain;
   }
-
-  // The offset: the nominal detector's c/e, scaled to the image by its median pixel, which
-  // faces the beam (its mean signal is e + c there; the segments' in-plane terms cancel).
-  std::vector<double> means;
-  for (Eigen::Index r = 0; r < H; r += stride)
-    for (Eigen::Index c = 0; c < W; c += stride) {
-      if (!mask(r, c)) continue;
-      double mean = 0;
-      for (int i = 0; i < K; ++i) mean += segments[i](r, c) / gains[i] / K;
-      means.push_back(mean);
-    }
-  out.samples = static_cast<std::int64_t>(means.size());
-  const double e = means.empty() ? nominal.e[0] : Median(means) / (1 + nominal_offset_ratio);
-  out.offset = e * nominal_offset_ratio;
   for (int i = 0; i < K; ++i) {
     const double phi = azimuths_deg[i] * kDegree;
     out.response.rows.emplace_back(out.ratio * std::cos(phi), out.ratio * std::sin(phi), 1.0);
@@ -309,13 +308,13 @@ std::vector<double> LayoutEstimate::AzimuthsDeg(int segments) const {
 
 LayoutEstimate EstimateLayout(std::span<const FloatImage> segments, const ByteImage& mask,
                               const std::vector<double>& nominal_azimuths_deg, double pixel_x,
-                              double pixel_y, std::optional<double> working_distance_mm) {
+                              double pixel_y, std::optional<double> working_distance_mm,
+                              const PhotometricStereoOptions& options) {
   const int K = static_cast<int>(segments.size());
   LayoutEstimate out;
   std::tie(out.nominal_offset_deg, out.nominal_handedness) = NominalLayout(nominal_azimuths_deg);
   // The misfit test does not depend on the trial layout (every regular layout's rows span
   // the same space), so shadowed pixels are left out of every trial alike.
-  const PhotometricStereoOptions options;
   double best_ratio = 2, other_ratio = 2, best_delta = 0;
   int best_handedness = 1;
   for (int handedness : {1, -1}) {
@@ -426,7 +425,7 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
     if (options.estimate_azimuths &&
         dataset.manifest.segment_azimuths_source != AzimuthSource::kGiven) {
       out.layout = EstimateLayout(segments, mask, out.azimuths_deg, out.pixel_size_x,
-                                  out.pixel_size_y, dataset.manifest.working_distance_mm);
+                                  out.pixel_size_y, dataset.manifest.working_distance_mm, options);
       if (out.layout->determined) {
         out.azimuths_deg = out.layout->AzimuthsDeg(K);
         out.azimuth_source = "estimated";
@@ -465,19 +464,26 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
   // depth is part of the input, so this is a fair use of it, and the median keeps the coarse
   // geometry's holes and outliers from biasing it. Without coarse depth the median height
   // lies at the eucentric point's depth.
+  // Each region the integration kept apart (split by pixels without signal) has its own free
+  // offset: anchored by its own pixels where it has coarse depth, else by the view's median.
   const double eucentric_depth = camera.Project(anchor_point).z();
-  std::vector<double> anchors;
-  auto usable = [&](int r, int c) {
-    return std::isfinite(height(r, c)) &&
-           (!out.anchored_to_coarse_depth || std::isfinite(view.depth(r, c)));
+  const std::vector<int>& region = out.integration.region;  // empty: one region (Fourier)
+  const int regions = std::max<int>(1, static_cast<int>(out.integration.regions));
+  auto region_of = [&](int r, int c) {
+    return region.empty() ? 0 : region[static_cast<std::size_t>(r) * W + c];
   };
+  std::vector<double> anchors;
+  std::vector<std::vector<double>> region_anchors(regions);
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) {
       out.pixels += 1;
       out.signal_pixels += slopes.kind(r, c) != kNoSurface;
-      if (usable(r, c))
-        anchors.push_back((out.anchored_to_coarse_depth ? view.depth(r, c) : eucentric_depth) +
-                          height(r, c));
+      if (!std::isfinite(height(r, c))) continue;
+      if (out.anchored_to_coarse_depth && !std::isfinite(view.depth(r, c))) continue;
+      const double anchor =
+          (out.anchored_to_coarse_depth ? view.depth(r, c) : eucentric_depth) + height(r, c);
+      anchors.push_back(anchor);
+      if (out.anchored_to_coarse_depth) region_anchors[region_of(r, c)].push_back(anchor);
     }
   if (anchors.empty())
     throw InputError(
@@ -486,18 +492,22 @@ PhotometricStereoResult PhotometricStereo(const Dataset& dataset,
              ? ": no pixel has both a BSE slope and coarse depth to anchor the height to"
              : ": no pixel has a BSE slope"));
   out.reference_depth = Median(anchors);
+  std::vector<double> region_reference(regions, out.reference_depth);
+  for (int k = 0; k < regions; ++k)
+    if (!region_anchors[k].empty()) region_reference[k] = Median(region_anchors[k]);
 
-  // The height field as a mesh: one vertex per usable pixel centre, two triangles per quad of
-  // usable pixels, wound counter-clockwise seen from the camera (the surface faces it).
+  // The height field as a mesh: one vertex per pixel centre with a height, two triangles per
+  // quad of such pixels, wound counter-clockwise seen from the camera (the surface faces it).
   out.height = FloatImage::Constant(H, W, std::numeric_limits<float>::quiet_NaN());
   std::vector<int> vertex(static_cast<std::size_t>(H) * W, -1);
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) {
-      const double z = out.reference_depth - height(r, c);
-      if (!usable(r, c) || !(z > 0)) continue;
+      if (!std::isfinite(height(r, c))) continue;
+      const double z = region_reference[region_of(r, c)] - height(r, c);
+      if (!(z > 0)) continue;
       vertex[static_cast<std::size_t>(r) * W + c] = static_cast<int>(out.mesh.vertices.size());
       out.mesh.vertices.push_back(camera.BackProject(c + 0.5, r + 0.5, z));
-      out.height(r, c) = height(r, c);
+      out.height(r, c) = static_cast<float>(out.reference_depth - z);
       ++out.mesh_pixels;
     }
   auto at = [&](int r, int c) { return vertex[static_cast<std::size_t>(r) * W + c]; };

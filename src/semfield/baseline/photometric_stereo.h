@@ -16,7 +16,7 @@
 // (the manifest's working_distance_mm), the offset c is the default dark level
 // relative to e (c/e), scaled to the image by its median pixel, and the contrast setting (a
 // common scale) cancels in s. The segments' relative gains are equalised so that the image's
-// median normal faces the beam (a level substrate, or a particle seen whole). An earlier
+// mean slope is zero (a level substrate, or a particle seen whole). An earlier
 // multi-view reconstruction of the same detector gives Φ itself (`calibration`, its
 // bse_parameters.json), which replaces all of these.
 //
@@ -89,7 +89,7 @@ struct PhotometricStereoOptions {
   void Check(std::string_view prefix = {}) const;  // InputError naming the setting
 };
 
-// The per-pixel model b_i/gain_i − offset_i = row_i · v with v ∝ m (SPEC §6 frame).
+// The per-pixel model (b_i − offset_i)/gain_i = row_i · v with v ∝ m (SPEC §6 frame).
 struct SegmentResponse {
   std::vector<Eigen::Vector3d> rows;  // (d_i cos φ_i, d_i sin φ_i, e_i), up to one factor
   std::vector<double> offsets;        // c_i
@@ -116,7 +116,9 @@ struct ResponseCalibration {
   std::int64_t samples = 0;
 };
 
-// Gains and offset from the segment images' pixels where `mask` is set, at these azimuths.
+// Offset and gains from the segment images' pixels where `mask` is set, at these azimuths:
+// the offset the default c/e of the image's median signal, the gains so that the segments'
+// signals above it agree on average (a zero mean slope).
 ResponseCalibration SelfCalibrate(std::span<const FloatImage> segments, const ByteImage& mask,
                                   const std::vector<double>& azimuths_deg,
                                   std::optional<double> working_distance_mm = {});
@@ -147,10 +149,12 @@ struct LayoutEstimate {
   std::vector<double> AzimuthsDeg(int segments) const;
 };
 
-// `nominal`: the azimuths the detector is believed to have (resolves δ + 180°).
+// `nominal`: the azimuths the detector is believed to have (resolves δ + 180°); the slopes
+// as `options` (min_signal, max_slope, max_misfit) estimate them.
 LayoutEstimate EstimateLayout(std::span<const FloatImage> segments, const ByteImage& mask,
                               const std::vector<double>& nominal_azimuths_deg, double pixel_x,
-                              double pixel_y, std::optional<double> working_distance_mm = {});
+                              double pixel_y, std::optional<double> working_distance_mm = {},
+                              const PhotometricStereoOptions& options = {});
 
 // The view whose viewing direction is closest to the mean of all BSE views' directions: the
 // untilted view of a symmetric tilt series (view 10 of the SPEC §1 plan). The mean rather

@@ -97,7 +97,6 @@ IntegratedHeight IntegrateSlopes(const FloatImage& dh_dcol, const FloatImage& dh
   if (unknowns == 0) return out;
   int regions = 0;
   const std::vector<int> region = Regions(unknowns, equations, &regions);
-  out.regions = regions;
 
   // Normal equations of Σ w (h_b − h_a − t)², screened by a tiny ε·Σh² that fixes each region's
   // free offset without bending it (the offsets are set exactly afterwards).
@@ -150,12 +149,22 @@ IntegratedHeight IntegrateSlopes(const FloatImage& dh_dcol, const FloatImage& dh
 
   std::vector<double> region_sum(regions, 0);
   std::vector<int> region_size(regions, 0);
+  std::vector<bool> sloped_region(regions, false);
   for (int i = 0; i < unknowns; ++i) region_sum[region[i]] += h[i], ++region_size[region[i]];
+  for (const Equation& e : equations)
+    if (e.slope) sloped_region[region[e.a]] = true;
+  // Regions renumbered without those of fill pixels alone.
+  std::vector<int> label(regions, -1);
+  out.regions = 0;
+  for (int k = 0; k < regions; ++k)
+    if (sloped_region[k]) label[k] = static_cast<int>(out.regions++);
+  out.region.assign(static_cast<std::size_t>(H * W), -1);
   for (Eigen::Index r = 0; r < H; ++r)
     for (Eigen::Index c = 0; c < W; ++c) {
       const int i = index(r, c);
-      if (i < 0) continue;
+      if (i < 0 || !sloped_region[region[i]]) continue;
       out.height(r, c) = static_cast<float>(h[i] - region_sum[region[i]] / region_size[region[i]]);
+      out.region[static_cast<std::size_t>(r * W + c)] = label[region[i]];
       out.filled += kinds(r, c) == kFill;
     }
   return out;

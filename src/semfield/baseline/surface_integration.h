@@ -11,6 +11,7 @@
 // its own.
 #include <cstdint>
 #include <string_view>
+#include <vector>
 
 #include "semfield/core/image.h"
 
@@ -27,10 +28,13 @@ struct SlopeIntegrationOptions {
 
 struct IntegratedHeight {
   // At the pixel centres, in the slopes' height unit times pixels; NaN where there is no
-  // surface or the pixel has no neighbour to be integrated with. Each connected region has zero
+  // surface, the pixel has no neighbour to be integrated with, or its region has no slope
+  // (kFill pixels alone know no height). Each connected region has zero
   // mean (the slopes leave its offset free).
   FloatImage height;
   std::int64_t pixels = 0, equations = 0, regions = 0;
+  // Per pixel (row-major), the region 0 … regions − 1 its height belongs to; −1 for none.
+  std::vector<int> region;
   std::int64_t filled = 0;  // kFill pixels given a height
   double rms_misfit = 0;    // of the last solve's slope equations, height units
 };

@@ -49,7 +49,9 @@ nlohmann::json PhotometricInputs(const RunOptions& options) {
           {"form", ToString(p.form)},
           {"calibration", options.calibration.empty()
                               ? nlohmann::json(nullptr)
-                              : nlohmann::json(fs::absolute(options.calibration).string())}};
+                              : nlohmann::json(fs::absolute(options.calibration).string())},
+          {"calibration_file",
+           options.calibration.empty() ? nlohmann::json(nullptr) : FileStamp(options.calibration)}};
 }
 
 // What the run depends on: the acquisition's files (name, size, time) and the settings of
@@ -187,8 +189,11 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
     // output settings): its stage is then run again, resuming, and its checkpoint refuses
     // what it cannot continue. The record says so at once, so that a stop inside that stage
     // is not taken for its end by the next run.
-    if (recorded.value("reconstruct", nlohmann::json()) != inputs.at("reconstruct")) {
+    // A single view's photometric settings likewise: its stage is quick and has no state.
+    if (recorded.value("reconstruct", nlohmann::json()) != inputs.at("reconstruct") ||
+        recorded.value("photometric", nlohmann::json()) != inputs.at("photometric")) {
       recorded["reconstruct"] = inputs.at("reconstruct");
+      recorded["photometric"] = inputs.at("photometric");
       if (recorded == inputs) {
         record["stages"].erase(std::string(ToString(RunStage::kReconstruct)));
         record["inputs"] = inputs;
@@ -229,6 +234,7 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
       // One view has nothing to match: photometric stereo reads the imported view itself.
       record["stages"][name] = {{"seconds", 0.0}, {"skipped", "a single view"}};
       WriteTextAtomically(record_path, record.dump(2) + "\n");
+      if (observer) observer->OnStage(stage, 0.0);
       continue;
     }
     if (observer) observer->OnStage(stage, std::nullopt);
