@@ -451,6 +451,10 @@ ReportSummary WriteReport(const fs::path& result_path, const Dataset& dataset,
         fmt::format("F_i(θ) toward each segment and away from it{}, over the intensities of "
                     "{} views' pixels.",
                     truth ? ", the simulation's true Φ̄ in black and grey" : "", sampled.size()));
+  } else if (!dataset.HasBse()) {
+    page.notes.push_back(
+        "an SE-only acquisition: the surface is the SE images' stereo, fused (NFH-SEM's "
+        "photometric refinement needs BSE segments)");
   } else {
     page.notes.push_back("no bse_parameters.json: no detector model");
   }
