@@ -12,6 +12,7 @@
 
 #include "semfield/baseline/frankot_chellappa.h"
 #include "semfield/core/error.h"
+#include "semfield/core/statistics.h"
 #include "semfield/core/stopwatch.h"
 #include "semfield/io/image_file.h"
 #include "semfield/physics/detector.h"
@@ -26,12 +27,6 @@ double WrapDeg(double a) {
   if (a <= -180) a += 360;
   if (a > 180) a -= 360;
   return a;
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
 }
 
 // The mean of the values between the `trim` and 1 − `trim` quantiles.
@@ -119,6 +114,16 @@ Eigen::Matrix2d DivergenceCurlMoments(const SlopeField& s, double pixel_x, doubl
     }
   M(1, 0) = M(0, 1);
   return M;
+}
+
+// The rows (ρ cos φ_i, ρ sin φ_i, 1) of equal segments at these azimuths (e the common factor).
+std::vector<Eigen::Vector3d> EqualSegmentRows(double ratio,
+                                              const std::vector<double>& azimuths_deg) {
+  std::vector<Eigen::Vector3d> rows;
+  for (double azimuth : azimuths_deg)
+    rows.emplace_back(ratio * std::cos(azimuth * kDegree), ratio * std::sin(azimuth * kDegree),
+                      1.0);
+  return rows;
 }
 
 // The nearest layout a detector is built as, to these azimuths: Q1's azimuth and the
@@ -239,12 +244,9 @@ ResponseCalibration SelfCalibrate(std::span<const FloatImage> segments, const By
     for (int i = 0; i < K; ++i) mean_gain += (gains[i] *= TrimmedMean(ratios[i], 0.1)) / K;
     for (double& g : gains) g /= mean_gain;
   }
-  for (int i = 0; i < K; ++i) {
-    const double phi = azimuths_deg[i] * kDegree;
-    out.response.rows.emplace_back(out.ratio * std::cos(phi), out.ratio * std::sin(phi), 1.0);
-    out.response.offsets.push_back(out.offset);
-    out.response.gains.push_back(gains[i]);
-  }
+  out.response.rows = EqualSegmentRows(out.ratio, azimuths_deg);
+  out.response.offsets.assign(K, out.offset);
+  out.response.gains = gains;
   return out;
 }
 
@@ -317,12 +319,15 @@ LayoutEstimate EstimateLayout(std::span<const FloatImage> segments, const ByteIm
   // the same space), so shadowed pixels are left out of every trial alike.
   double best_ratio = 2, other_ratio = 2, best_delta = 0;
   int best_handedness = 1;
+  // The gains and the offset do not depend on the azimuths (equal segments): one calibration,
+  // its rows set for each trial layout.
+  const ResponseCalibration calibration =
+      SelfCalibrate(segments, mask, LayoutEstimate{}.AzimuthsDeg(K), working_distance_mm);
+  SegmentResponse response = calibration.response;
   for (int handedness : {1, -1}) {
     LayoutEstimate trial;
     trial.handedness = handedness;
-    const std::vector<double> azimuths = trial.AzimuthsDeg(K);
-    const SegmentResponse response =
-        SelfCalibrate(segments, mask, azimuths, working_distance_mm).response;
+    response.rows = EqualSegmentRows(calibration.ratio, trial.AzimuthsDeg(K));
     const SlopeField slopes = EstimateSlopes(segments, response, options);
     const Eigen::Matrix2d M = DivergenceCurlMoments(slopes, pixel_x, pixel_y);
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(M);

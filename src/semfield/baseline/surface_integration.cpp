@@ -10,6 +10,7 @@
 #include <Eigen/SparseCore>
 
 #include "semfield/core/error.h"
+#include "semfield/core/statistics.h"
 
 namespace semfield {
 namespace {
@@ -133,8 +134,7 @@ IntegratedHeight IntegrateSlopes(const FloatImage& dh_dcol, const FloatImage& dh
     for (std::size_t k = 0; k < misfit.size(); ++k)
       if (equations[k].slope) magnitude.push_back(std::abs(misfit[k]));
     if (magnitude.empty()) break;
-    std::nth_element(magnitude.begin(), magnitude.begin() + magnitude.size() / 2, magnitude.end());
-    const double threshold = options.huber_sigmas * 1.4826 * magnitude[magnitude.size() / 2];
+    const double threshold = options.huber_sigmas * 1.4826 * Median(std::move(magnitude));
     if (!(threshold > 0)) break;  // an integrable field: nothing to down-weight
     for (std::size_t k = 0; k < misfit.size(); ++k) {
       const double m = std::abs(misfit[k]);

@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 
 #include "semfield/core/error.h"
+#include "semfield/core/statistics.h"
 
 namespace semfield {
 namespace {
@@ -90,12 +91,6 @@ double Rms(const std::vector<double>& errors) {
   double sum = 0;
   for (double e : errors) sum += e * e;
   return errors.empty() ? 0 : std::sqrt(sum / errors.size());
-}
-
-double Median(std::vector<double> errors) {
-  if (errors.empty()) return 0;
-  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-  return errors[errors.size() / 2];
 }
 
 std::vector<int> UsedPerView(int view_count, const std::vector<Track>& tracks,

@@ -9,6 +9,7 @@
 #include <Eigen/LU>
 
 #include "semfield/core/error.h"
+#include "semfield/core/statistics.h"
 
 namespace semfield {
 namespace {
@@ -21,12 +22,6 @@ double Wrap(double deg) {  // to (−180, 180]
   if (deg <= -180) deg += 360;
   if (deg > 180) deg -= 360;
   return deg;
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 }  // namespace

@@ -6,19 +6,10 @@
 #include <stdexcept>
 #include <vector>
 
+#include "semfield/core/statistics.h"
 #include "semfield/geometry/ray_caster.h"
 
 namespace semfield {
-namespace {
-
-double Percentile(std::vector<double> values, double fraction) {
-  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(values.size() - 1));
-  std::nth_element(values.begin(), values.begin() + k, values.end());
-  return values[k];
-}
-
-}  // namespace
-
 ViewSurfaceMetrics CompareInView(const TriangleMesh& mesh, const Camera& camera,
                                  const FloatImage& true_depth,
                                  const std::array<FloatImage, 3>& true_normal,
