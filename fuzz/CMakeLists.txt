@@ -4,7 +4,7 @@
 # clang and SEMFIELD_FUZZ=ON each is also a libFuzzer binary <name>_fuzzer:
 # scripts/fuzz.sh builds them and fuzzes each for a bounded time (docs/reliability.md).
 set(SEMFIELD_FUZZ_TARGETS npz png manifest config mesh parameters checkpoint tiff cameras views_csv
-    photometric)
+    photometric export)
 set(checkpoint_extra_sources ${PROJECT_SOURCE_DIR}/tests/io/sample_dataset.cpp)
 set(checkpoint_extra_includes ${PROJECT_SOURCE_DIR}/tests/io)
 foreach(name views_csv photometric)

@@ -282,7 +282,8 @@ CoarseOptions CoarseOptionsFrom(const py::dict& settings) {
 
 ImportOptions ImportOptionsFor(const std::string& detector, const std::vector<double>& azimuths,
                                const std::string& projection, const std::string& views_csv,
-                               const std::string& specimen_class, const std::string& name) {
+                               const std::string& specimen_class, const std::string& name,
+                               bool pixel_units) {
   ImportOptions options;
   if (!detector.empty()) options.detector = ParseEnum<DetectorType>(detector);
   options.segment_azimuths_deg = azimuths;
@@ -290,6 +291,7 @@ ImportOptions ImportOptionsFor(const std::string& detector, const std::vector<do
   if (!views_csv.empty()) options.views_csv = views_csv;
   if (!specimen_class.empty()) options.specimen = ParseEnum<SpecimenClass>(specimen_class);
   options.name = name;
+  options.pixel_units = pixel_units;
   return options;
 }
 
@@ -403,9 +405,9 @@ PYBIND11_MODULE(_semfield, m) {
       [](const fs::path& folder, const fs::path& output, const std::string& detector,
          const std::vector<double>& azimuths, const std::string& projection,
          const std::string& views_csv, const std::string& specimen_class, const std::string& name,
-         bool overwrite) {
-        ImportOptions options =
-            ImportOptionsFor(detector, azimuths, projection, views_csv, specimen_class, name);
+         bool pixel_units, bool overwrite) {
+        ImportOptions options = ImportOptionsFor(detector, azimuths, projection, views_csv,
+                                                 specimen_class, name, pixel_units);
         options.overwrite = overwrite;
         ImportSummary summary;
         {
@@ -430,7 +432,7 @@ PYBIND11_MODULE(_semfield, m) {
       },
       py::arg("folder"), py::arg("output"), py::arg("detector"), py::arg("azimuths"),
       py::arg("projection"), py::arg("views_csv"), py::arg("specimen_class"), py::arg("name"),
-      py::arg("overwrite"));
+      py::arg("pixel_units"), py::arg("overwrite"));
 
   m.def(
       "coarse",
@@ -478,12 +480,12 @@ PYBIND11_MODULE(_semfield, m) {
          const std::string& config, py::object callback, bool overwrite, bool report,
          const std::string& detector, const std::vector<double>& azimuths,
          const std::string& projection, const std::string& views_csv,
-         const std::string& specimen_class, const std::string& name, const std::string& tilt,
-         const py::dict& coarse) {
+         const std::string& specimen_class, const std::string& name, bool pixel_units,
+         const std::string& tilt, const py::dict& coarse) {
         RunOptions options;
         options.coarse = CoarseOptionsFrom(coarse);
-        options.import =
-            ImportOptionsFor(detector, azimuths, projection, views_csv, specimen_class, name);
+        options.import = ImportOptionsFor(detector, azimuths, projection, views_csv, specimen_class,
+                                          name, pixel_units);
         if (!tilt.empty()) options.import.tilts_deg = ParseTiltSeries(tilt);
         options.overrides = overrides;
         options.config = config;
@@ -494,7 +496,7 @@ PYBIND11_MODULE(_semfield, m) {
       py::arg("files"), py::arg("output"), py::arg("overrides"), py::arg("config"),
       py::arg("callback"), py::arg("overwrite"), py::arg("report"), py::arg("detector"),
       py::arg("azimuths"), py::arg("projection"), py::arg("views_csv"), py::arg("specimen_class"),
-      py::arg("name"), py::arg("tilt"), py::arg("coarse"));
+      py::arg("name"), py::arg("pixel_units"), py::arg("tilt"), py::arg("coarse"));
 
   m.def(
       "extract",

@@ -10,7 +10,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(npz png manifest config mesh parameters checkpoint tiff cameras views_csv photometric)
+[ ${#targets[@]} -gt 0 ] || targets=(npz png manifest config mesh parameters checkpoint tiff cameras views_csv photometric export)
 
 "$root/scripts/install-deps.sh"
 need=()

@@ -53,6 +53,28 @@ void AddPhotometricOptions(CLI::App* cmd, PhotometricStereoOptions& p,
       ->default_str("none");
 }
 
+void AddSeShadingOptions(CLI::App* cmd, SeShadingOptions& o) {
+  cmd->add_option("--se-exponent", o.exponent,
+                  "Start of the secant law's exponent n (SE ∝ 1/cosⁿθ), learned from the mesh")
+      ->capture_default_str();
+  cmd->add_option("--se-max-incidence", o.max_incidence_deg,
+                  "Views seeing a vertex more obliquely than this (degrees) are not used")
+      ->capture_default_str();
+  cmd->add_option("--se-prior", o.prior_deg,
+                  "Spread of the fused mesh's normals (degrees): the prior where views say little")
+      ->capture_default_str();
+  cmd->add_option("--se-detail-wavelength", o.detail_wavelength,
+                  "Wavelength (mesh edges) above which the fused positions hold")
+      ->capture_default_str();
+  cmd->add_option("--se-blur", o.image_blur_px,
+                  "σ of the Gaussian the SE images are sampled through, pixels")
+      ->capture_default_str();
+  cmd->add_option("--se-log-noise", o.log_noise, "σ of log SE about the model")
+      ->capture_default_str();
+  cmd->add_option("--se-rounds", o.rounds, "Rounds of normal fit and vertex update")
+      ->capture_default_str();
+}
+
 Command AddBaselineCommand(CLI::App& app) {
   auto args = std::make_shared<BaselineArgs>();
   CLI::App* cmd =
@@ -69,14 +91,21 @@ Command AddBaselineCommand(CLI::App& app) {
                    "Truncation band half-width, voxels")
       ->capture_default_str();
 
+  CLI::App* se_shading = cmd->add_subcommand(
+      "se-shading",
+      "The TSDF's mesh refined by the SE images' shading across the views (SE-only series)");
+  AddCommon(se_shading, *args);
+  AddSeShadingOptions(se_shading, args->options.se_shading);
+
   CLI::App* photometric = cmd->add_subcommand(
       "photometric", "One view of a segmented BSE detector to a height field (photometric stereo)");
   AddCommon(photometric, *args);
   AddPhotometricOptions(photometric, args->options.photometric, args->options.calibration);
 
-  return {cmd, [args, tsdf] {
-            args->options.method =
-                tsdf->parsed() ? BaselineMethod::kTsdf : BaselineMethod::kPhotometric;
+  return {cmd, [args, tsdf, se_shading] {
+            args->options.method = tsdf->parsed()         ? BaselineMethod::kTsdf
+                                   : se_shading->parsed() ? BaselineMethod::kSeShading
+                                                          : BaselineMethod::kPhotometric;
             const BaselineSummary summary = RunBaseline(args->dataset, args->output, args->options);
             spdlog::info("{}", summary.BriefReport());
             return 0;

@@ -16,9 +16,9 @@ struct HeightMapArgs {
 int RunHeightMap(const HeightMapArgs& args) {
   const ResultFolder result = ResultFolder::Open(args.result);
   const HeightMapSummary summary = WriteHeightMaps(result, args.options);
-  if (!summary.in_um)
-    spdlog::warn("{} gives no um_per_unit: the height map is in scene units, not µm",
-                 result.dataset().root.string());
+  if (summary.unit != "µm")
+    spdlog::warn("{} gives no um_per_unit: the height map is in {}, not µm",
+                 result.dataset().root.string(), summary.unit);
   spdlog::info("{}", summary.BriefReport());
   return 0;
 }

@@ -17,6 +17,7 @@ ImportOptions ToImportOptions(const ImportArgs& args) {
   options.projection = ParseEnum<Projection>(args.projection);
   options.segment_azimuths_deg = args.azimuths;
   options.crop_bottom = args.crop_bottom;
+  options.pixel_units = args.pixel_units;
   if (!args.views_csv.empty()) options.views_csv = args.views_csv;
   if (!args.specimen_class.empty())
     options.specimen = ParseEnum<SpecimenClass>(args.specimen_class);
@@ -42,6 +43,9 @@ void AddImportOptions(CLI::App* cmd, ImportArgs& args) {
       ->capture_default_str();
   cmd->add_option("--crop-bottom", args.crop_bottom,
                   "Rows of data bar to crop (default: from the metadata)");
+  cmd->add_flag("--pixel-units", args.pixel_units,
+                "No pixel size needed: lengths in pixels of the images (px), whatever the "
+                "metadata says; no output is in µm");
   cmd->add_option("--specimen-class", args.specimen_class, "TPL, pollen, SiC or other");
   cmd->add_option("--name", args.name, "Dataset name (default: the folder's)");
   cmd->add_option("--colmap", args.colmap,

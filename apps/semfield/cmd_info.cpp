@@ -31,9 +31,11 @@ int RunInfo(const std::string& path) {
     fmt::print(", pixel {:.6g} scene units", dataset.views.front().camera.PixelSizeX());
   if (m.pixel_size_um) fmt::print(" = {:.6g} µm", *m.pixel_size_um);
   fmt::print("\n");
-  fmt::print("scale        {}\n", m.um_per_unit
-                                      ? fmt::format("{:.6g} µm per scene unit", *m.um_per_unit)
-                                      : std::string("unknown"));
+  fmt::print("scale        {}\n",
+             m.um_per_unit       ? fmt::format("{:.6g} µm per scene unit", *m.um_per_unit)
+             : m.scene_in_pixels ? std::string("a scene unit is a pixel (px); the pixel size is "
+                                               "unknown")
+                                 : std::string("unknown"));
   if (!dataset.HasBse()) {
     fmt::print("detector     none (an SE-only acquisition)\n");
   } else {

@@ -15,11 +15,11 @@ struct ProfileArgs {
   ProfileOptions options;
 };
 
-void LogSteps(const std::vector<Step>& steps, const std::string& what) {
+void LogSteps(const std::vector<Step>& steps, const std::string& what, const std::string& unit) {
   spdlog::info("{}: {} step{}", what, steps.size(), steps.size() == 1 ? "" : "s");
   for (const Step& s : steps)
-    spdlog::info("  at {:8.3f} µm: {:+.4f} µm tread to tread, {:+.4f} µm across the treads", s.s,
-                 s.level_height, s.height_across);
+    spdlog::info("  at {:8.3f} {}: {:+.4f} {} tread to tread, {:+.4f} {} across the treads", s.s,
+                 unit, s.level_height, unit, s.height_across, unit);
 }
 
 int RunProfile(ProfileArgs& args) {
@@ -27,8 +27,8 @@ int RunProfile(ProfileArgs& args) {
   args.options.to = {args.to.at(0), args.to.at(1)};
   args.options.truth = args.truth;
   const ProfileSummary summary = WriteProfile(args.result, args.options);
-  LogSteps(summary.steps, "reconstruction");
-  if (summary.truth) LogSteps(summary.truth_steps, "truth");
+  LogSteps(summary.steps, "reconstruction", summary.unit);
+  if (summary.truth) LogSteps(summary.truth_steps, "truth", summary.unit);
   if (summary.rms_from_truth_um)
     spdlog::info("rms height difference from the truth: {:.4f} µm over {} samples",
                  *summary.rms_from_truth_um, summary.compared_samples);

@@ -7,6 +7,7 @@
 
 #include "semfield/acquisition/import.h"
 #include "semfield/baseline/photometric_stereo.h"
+#include "semfield/baseline/se_shading.h"
 #include "semfield/coarse/coarse_geometry.h"
 
 namespace semfield::cli {
@@ -16,6 +17,7 @@ struct ImportArgs {
                                    metashape, tilt;
   std::vector<double> azimuths;
   std::optional<int> crop_bottom;  // unset: from the metadata
+  bool pixel_units = false;
 };
 
 // The options of the files' reading (views.csv, detector, azimuths, projection, data bar,
@@ -31,5 +33,8 @@ void AddCoarseOptions(CLI::App* cmd, CoarseOptions& options);
 // view); `calibration`: a bse_parameters.json.
 void AddPhotometricOptions(CLI::App* cmd, PhotometricStereoOptions& options,
                            std::filesystem::path& calibration);
+
+// The options of the SE shading refinement (`baseline se-shading`, and `run` on SE only).
+void AddSeShadingOptions(CLI::App* cmd, SeShadingOptions& options);
 
 }  // namespace semfield::cli

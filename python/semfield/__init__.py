@@ -159,14 +159,16 @@ def import_tiffs(
     specimen_class: Optional[str] = None,
     name: str = "",
     overwrite: bool = False,
+    pixel_units: bool = False,
 ) -> dict:
     """A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN, Hitachi, JEOL metadata;
     ``views.csv`` for what is missing) to a dataset with nominal cameras, as
-    ``semfield import`` does (docs/import.md); returns what was read and assumed."""
+    ``semfield import`` does (docs/import.md); returns what was read and assumed.
+    ``pixel_units``: no pixel size needed, lengths in pixels of the images (``--pixel-units``)."""
     return _semfield.import_tiffs(
         os.fspath(folder), os.fspath(output), detector or "", [float(a) for a in azimuths],
         projection, os.fspath(views_csv) if views_csv is not None else "", specimen_class or "",
-        name, bool(overwrite))
+        name, bool(pixel_units), bool(overwrite))
 
 
 def coarse(
@@ -210,8 +212,10 @@ def baseline(
 ) -> dict:
     """A non-neural baseline of SPEC §11 into a result folder, as ``semfield baseline``
     does (docs/baselines.md): ``method`` "tsdf" (the coarse depth fused; ``voxel_size`` in
-    scene units, 0 automatic, ``truncation`` in voxels) or "photometric" (single-view BSE
-    photometric stereo of the 1-based ``view``, 0: the top view). Returns baseline.json's
+    scene units, 0 automatic, ``truncation`` in voxels), "se-shading" (that fused surface
+    refined by the SE images' shading, the defaults of ``semfield baseline se-shading``) or
+    "photometric" (single-view BSE photometric stereo of the 1-based ``view``, 0: the top
+    view). Returns baseline.json's
     document; :func:`evaluate` and :func:`report` read the folder like a reconstruction's."""
     return _semfield.baseline(method, _folder(dataset), os.fspath(output), float(voxel_size),
                               float(truncation), _integer(view, "view"), float(min_signal), float(max_slope),
@@ -280,6 +284,7 @@ def run(
     views_csv: Optional[PathLike] = None,
     specimen_class: Optional[str] = None,
     name: str = "",
+    pixel_units: bool = False,
     tilt: Optional[str] = None,
     coarse: Optional[Mapping[str, Any]] = None,
     **keywords: Any,
@@ -304,7 +309,7 @@ def run(
         os.fspath(config) if config is not None else "", callback, bool(overwrite),
         bool(report), detector or "", [float(a) for a in azimuths], projection,
         os.fspath(views_csv) if views_csv is not None else "", specimen_class or "", name,
-        tilt or "", dict(coarse or {}))
+        bool(pixel_units), tilt or "", dict(coarse or {}))
 
 
 def extract(result: PathLike, resolution: int = 0, region: Optional[Sequence[float]] = None,

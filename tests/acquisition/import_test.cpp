@@ -626,5 +626,36 @@ TEST(Import, AnImageIsWhatItsBytesSay) {
       Has(ErrorOf([&] { ImportAcquisition(dir / "empty", {}, dir / "out"); }), "holds no images"));
 }
 
+// The size an export's header declares is checked before a decoder allocates it: a PNG or BMP
+// beyond 65536 pixels a side, a JPEG beyond the memory, are refused by name.
+TEST(Import, AnExportDeclaringAHugeImageIsRefusedBeforeDecoding) {
+  testing::TempDir dir;
+  TiffImage grey;
+  grey.width = 6;
+  grey.height = 4;
+  grey.pixels.assign(24, 90);
+  auto patched = [&](ImageFormat format, const std::string& name, auto&& patch) {
+    WriteExportedImage(dir / name, format, grey);
+    std::string bytes = testing::Slurp(dir / name);
+    patch(bytes);
+    std::ofstream(dir / name, std::ios::binary) << bytes;
+    return ErrorOf([&] { ReadImageFile(dir / name); });
+  };
+  const std::string png = patched(ImageFormat::kPng, "a.png", [](std::string& b) {
+    b[16] = 0, b[17] = 0x10, b[18] = 0, b[19] = 0;  // IHDR width 1048576
+  });
+  EXPECT_TRUE(Has(png, "a.png") && Has(png, "declares 1048576x4 pixels")) << png;
+  const std::string bmp = patched(ImageFormat::kBmp, "a.bmp", [](std::string& b) {
+    b[18] = static_cast<char>(0xa0), b[19] = static_cast<char>(0x86), b[20] = 1;  // 100000
+  });
+  EXPECT_TRUE(Has(bmp, "a.bmp") && Has(bmp, "declares 100000x4 pixels")) << bmp;
+  const std::string jpeg = patched(ImageFormat::kJpeg, "a.jpg", [](std::string& b) {
+    const std::size_t sof = b.find("\xff\xc0");
+    ASSERT_NE(sof, std::string::npos);
+    for (int k = 5; k < 9; ++k) b[sof + k] = static_cast<char>(0xff);  // 65535 × 65535
+  });
+  EXPECT_TRUE(Has(jpeg, "a.jpg")) << jpeg;  // too large for the memory, or not decodable
+}
+
 }  // namespace
 }  // namespace semfield

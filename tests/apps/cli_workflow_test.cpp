@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -173,6 +174,11 @@ TEST_F(CliWorkflow, AnSeOnlyStereoPairGoesFromFilesToAFusedSurface) {
   const fs::path result = dir_->path() / "pair_run/reconstruction";
   EXPECT_TRUE(fs::exists(result / "mesh_um.ply"));
   EXPECT_TRUE(fs::exists(result / "report/index.html"));
+  // No vertex of a pair is seen by the three views the SE shading needs: the fused surface.
+  const nlohmann::json record = nlohmann::json::parse(Slurp(result / "baseline.json"));
+  EXPECT_EQ(record["method"], "se-shading");
+  EXPECT_EQ(record["se_shading"]["fitted_vertices"], 0);
+  EXPECT_TRUE(Has(run.output, "no vertex is seen by 3 views")) << run.output;
   const testing::CliResult eval =
       RunSemfield("eval " + result.string() + " --truth " + Path("pair") + " --align");
   ASSERT_EQ(eval.status, 0) << eval.output;
@@ -246,6 +252,53 @@ TEST_F(CliWorkflow, ExportsWithoutMetadataGoFromFilesToAMesh) {
       " occupancy.resolution=32 extract.resolution=64 output.view_map_stride=4");
   ASSERT_EQ(run.status, 0) << run.output;
   EXPECT_TRUE(fs::exists(dir_->path() / "exported_run/reconstruction/mesh_um.ply"));
+}
+
+// SE exports whose views.csv gives tilts and no pixel size: refused by the file's name, with
+// the line to add and the way on without one; with --pixel-units every output is in pixels
+// and says so (scene.yaml, the height map's GSF, the profile, the report).
+TEST_F(CliWorkflow, ExportsWithoutAPixelSizeGoOnInPixels) {
+  const testing::CliResult sim = RunSemfield(
+      "simulate --specimen terrace --size 64 48 --single-axis-stage --no-bse --export png -o " +
+      Path("unscaled"));
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  // views.csv without its pixel_size_um column.
+  const fs::path csv = dir_->path() / "unscaled/export/views.csv";
+  std::string table;
+  std::istringstream lines(Slurp(csv));
+  for (std::string line; std::getline(lines, line);)
+    table += line.substr(0, line.rfind(',')) + "\n";
+  ASSERT_EQ(table.substr(0, table.find('\n')), "file,tilt_deg,rotation_deg");
+  std::ofstream(csv) << table;
+
+  const testing::CliResult refused =
+      RunSemfield("run " + Path("unscaled/export") + " -o " + Path("unscaled_run"));
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_TRUE(Has(refused.output, "001_SE.png: no pixel size")) << refused.output;
+  EXPECT_TRUE(Has(refused.output, "--pixel-units")) << refused.output;
+
+  const testing::CliResult run = RunSemfield("run " + Path("unscaled/export") + " -o " +
+                                             Path("unscaled_px") + " --pixel-units --downsample 1");
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_TRUE(Has(run.output, "lengths are in pixels")) << run.output;
+  const fs::path result = dir_->path() / "unscaled_px/reconstruction";
+  EXPECT_TRUE(Has(Slurp(dir_->path() / "unscaled_px/dataset/scene.yaml"), "scene_unit: px"));
+  EXPECT_FALSE(fs::exists(result / "mesh_um.ply"));
+  const nlohmann::json record = nlohmann::json::parse(Slurp(result / "baseline.json"));
+  EXPECT_TRUE(record["mesh"]["units"].get<std::string>().starts_with("px")) << record.dump(2);
+  EXPECT_TRUE(Has(Slurp(result / "report/index.html"), "lengths in pixels of the images (px)"));
+
+  const testing::CliResult heightmap = RunSemfield("heightmap " + result.string());
+  ASSERT_EQ(heightmap.status, 0) << heightmap.output;
+  EXPECT_TRUE(Has(heightmap.output, "in px, not µm")) << heightmap.output;
+  const std::string gsf = Slurp(result / "heightmaps/010.gsf");
+  EXPECT_TRUE(Has(gsf, "XYUnits = px\nZUnits = px\n")) << gsf.substr(0, 200);
+  EXPECT_TRUE(Has(gsf, "XReal = 64\n")) << gsf.substr(0, 200);  // 64 pixels of 1 px
+
+  const testing::CliResult profile =
+      RunSemfield("profile " + result.string() + " --from 5 24 --to 60 24");
+  ASSERT_EQ(profile.status, 0) << profile.output;
+  EXPECT_TRUE(Slurp(result / "profiles/profile.csv").starts_with("s_px,x_px,y_px,z_px\n"));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 
 #include "semfield/baseline/photometric_stereo.h"
+#include "semfield/baseline/se_shading.h"
 #include "semfield/baseline/tsdf_fusion.h"
 #include "semfield/eval/surface_metrics.h"
 #include "semfield/eval/view_metrics.h"
@@ -151,6 +152,39 @@ TEST(SimulatedIndent, OneViewGivesSlopesReliefAndAzimuths) {
     EXPECT_NEAR(m.relief_ratio, 1, 0.1);
     EXPECT_GT(m.pixels, options.width * options.height / 2);
   }
+}
+
+// An SE-only tilt series of the terrace (the paper's 37 views, 96×72 px): the shading
+// refinement takes the fused coarse surface's normal error down by a fifth at least, and
+// keeps it as close to the truth (SE images alone, no BSE detector).
+TEST(SimulatedSeSeries, ShadingRefinementLowersTheFusedSurfacesNormalError) {
+  testing::TempDir dir;
+  SimulationOptions options;
+  options.width = 96;
+  options.height = 72;
+  options.bse_images = false;
+  Simulate(MakeSpecimen(ProceduralSpecimen::kTerrace, {}), options, dir.path());
+  const Dataset dataset = ReadDataset(dir.path());
+  // Scored as `semfield eval` scores: the truth where some view sees it.
+  const TriangleMesh truth = ReadMesh(dir.path() / "truth" / "mesh.ply");
+  SurfaceMetricOptions metric_options;
+  metric_options.samples = 20000;
+  for (const View& view : dataset.views) metric_options.truth_views.push_back(view.camera);
+  const TriangleMesh fused = FuseDatasetDepth(dataset, {});
+  SeShadingStats stats;
+  const TriangleMesh refined = RefineWithSeShading(fused, dataset, {}, &stats);
+  const SurfaceMetrics before = CompareSurfaces(fused, truth, metric_options);
+  const SurfaceMetrics after = CompareSurfaces(refined, truth, metric_options);
+  std::printf(
+      "SE-only terrace: %zu of %zu vertices fitted (median %.0f views), exponent %.2f, residual "
+      "%.4f (mesh normals %.4f); normal error %.1f° → %.1f°, Chamfer %.3f → %.3f µm; %.2f s\n",
+      stats.fitted, stats.vertices, stats.median_views, stats.exponent,
+      stats.rms_log_residual_fitted, stats.rms_log_residual_mesh, before.normal_error_mean_deg,
+      after.normal_error_mean_deg, before.chamfer, after.chamfer, stats.seconds);
+  EXPECT_GT(stats.fitted, stats.vertices / 2);
+  EXPECT_LT(stats.rms_log_residual_fitted, stats.rms_log_residual_mesh);
+  EXPECT_LT(after.normal_error_mean_deg, 0.8 * before.normal_error_mean_deg);
+  EXPECT_LT(after.chamfer, 1.05 * before.chamfer);
 }
 
 }  // namespace

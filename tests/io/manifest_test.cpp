@@ -62,7 +62,29 @@ std::string Error(const std::string& text) {
   return "";
 }
 
+// A scene in pixels (import --pixel-units): kept through a round trip, named px by the
+// outputs, and refused next to a known scale.
+TEST(Manifest, ASceneInPixelsSaysSo) {
+  testing::TempDir dir;
+  Manifest m;
+  m.projection = Projection::kOrthographic;
+  m.scene_in_pixels = true;
+  WriteManifest(dir / "scene.yaml", m);
+  const Manifest r = ReadManifest(dir / "scene.yaml");
+  EXPECT_TRUE(r.scene_in_pixels);
+  EXPECT_FALSE(r.um_per_unit);
+  EXPECT_EQ(LengthUnit(r), "px");
+  m.scene_in_pixels = false;
+  EXPECT_EQ(LengthUnit(m), "scene units");
+  m.um_per_unit = 0.5;
+  EXPECT_EQ(LengthUnit(m), "µm");
+  m.scene_in_pixels = true;
+  EXPECT_THROW(m.Check(), InputError);
+}
+
 TEST(Manifest, BadValuesNameTheKey) {
+  EXPECT_NE(Error("scene_unit: mm\n").find("scene_unit"), std::string::npos);
+  EXPECT_NE(Error("scene_unit: px\num_per_unit: 1\n").find("scene_unit"), std::string::npos);
   EXPECT_NE(Error("projection: fisheye\n").find("fisheye"), std::string::npos);
   EXPECT_NE(Error("colour: red\n").find("'colour'"), std::string::npos);
   EXPECT_NE(Error("detector: 4Q\nsegment_azimuths_deg: [1, 2]\n").find("segment_azimuths_deg"),

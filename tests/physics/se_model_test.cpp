@@ -28,7 +28,10 @@ TEST(SeModel, TiltContrastFollowsInverseCosine) {
   options.side_gain = 0;
   for (double theta_deg : {0.0, 30.0, 60.0, 80.0}) {
     const double theta = theta_deg * std::numbers::pi / 180.0;
-    const Maps maps = Uniform(9, {std::sin(theta), 0, std::cos(theta)});
+    Maps maps = Uniform(9, {std::sin(theta), 0, std::cos(theta)});
+    // A plane: its z-depth grows along x as its slope says (a steep face, not a step).
+    for (int c = 0; c < 9; ++c)
+      maps.z.col(c).setConstant(static_cast<float>(10 + 0.1 * c * std::tan(theta)));
     const FloatImage signal = RenderSeSignal(options, maps.Inputs(0.1));
     const double clamped = std::min(theta_deg, options.max_tilt_deg) * std::numbers::pi / 180.0;
     EXPECT_NEAR(signal(4, 4), options.gain / std::cos(clamped), 1e-5) << theta_deg;

@@ -86,3 +86,14 @@ def test_exports_without_metadata_are_imported_with_their_views_csv(tmp_path):
     assert np.allclose(truth.views[0].camera.R, data.views[0].camera.R, atol=1e-9)
     with pytest.raises(semfield.InputError, match="export"):
         semfield.simulate(tmp_path / "other", "pollen", size=(40, 30), export="jpeg")
+    # Without the pixel size: refused, or measured in pixels.
+    table = tmp_path / "sim" / "export" / "views.csv"
+    table.write_text("".join(line.rsplit(",", 1)[0] + "\n"
+                             for line in table.read_text().splitlines()))
+    with pytest.raises(semfield.InputError, match="no pixel size"):
+        semfield.import_tiffs(tmp_path / "sim" / "export", tmp_path / "unscaled")
+    summary = semfield.import_tiffs(tmp_path / "sim" / "export", tmp_path / "unscaled",
+                                    pixel_units=True)
+    assert any("pixels" in a for a in summary["assumptions"])
+    assert "scene_unit: px" in (tmp_path / "unscaled" / "scene.yaml").read_text()
+    assert semfield.read_dataset(tmp_path / "unscaled").views[0].camera.K[0, 0] == 1

@@ -173,5 +173,8 @@ def test_an_se_only_series_runs_to_its_fused_stereo_surface(tmp_path):
     out = semfield.run(tmp_path / "sim" / "tiff", tmp_path / "run", report=False,
                        coarse={"downsample": 1})
     assert out["finished"] and Path(out["mesh"]).exists()
+    record = json.loads((tmp_path / "run" / "reconstruction" / "baseline.json").read_text())
+    assert record["method"] == "se-shading"
+    assert record["se_shading"]["fitted_vertices"] > 0  # three views see most of the terrace
     with pytest.raises(semfield.InputError, match="no BSE segment images"):
         semfield.reconstruct(tmp_path / "run" / "dataset", tmp_path / "nfh", {"train.steps": 2})

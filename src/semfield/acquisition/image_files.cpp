@@ -1,15 +1,20 @@
 #include "semfield/acquisition/image_files.h"
 
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <utility>
 #include <vector>
 
+#include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "semfield/core/error.h"
+#include "semfield/core/memory_budget.h"
 #include "semfield/core/text.h"
 #include "semfield/io/atomic_file.h"
+#include "semfield/io/image_file.h"
 
 namespace semfield {
 namespace {
@@ -27,6 +32,52 @@ std::optional<ImageFormat> FormatOfBytes(const std::vector<std::byte>& bytes) {
   if (starts("\x89PNG\r\n\x1a\n")) return ImageFormat::kPng;
   if (starts("\xff\xd8\xff")) return ImageFormat::kJpeg;
   if (starts("BM")) return ImageFormat::kBmp;
+  return std::nullopt;
+}
+
+std::uint32_t Big16(const std::vector<std::byte>& b, std::size_t at) {
+  return (std::to_integer<std::uint32_t>(b[at]) << 8) | std::to_integer<std::uint32_t>(b[at + 1]);
+}
+std::uint32_t Big32(const std::vector<std::byte>& b, std::size_t at) {
+  return (Big16(b, at) << 16) | Big16(b, at + 2);
+}
+std::int64_t Little32(const std::vector<std::byte>& b, std::size_t at) {
+  std::uint32_t v = 0;
+  for (int k = 3; k >= 0; --k) v = (v << 8) | std::to_integer<std::uint32_t>(b[at + k]);
+  return static_cast<std::int32_t>(v);
+}
+
+// The width and height a PNG, JPEG or BMP header declares, before anything is decoded (a
+// decoder allocates what the header says); nullopt where the header is truncated or has no
+// size (the decoder then refuses the file).
+std::optional<std::pair<std::int64_t, std::int64_t>> DeclaredSize(ImageFormat format,
+                                                                  const std::vector<std::byte>& b) {
+  if (format == ImageFormat::kPng) {
+    if (b.size() < 24) return std::nullopt;
+    return std::pair<std::int64_t, std::int64_t>{Big32(b, 16), Big32(b, 20)};
+  }
+  if (format == ImageFormat::kBmp) {
+    if (b.size() < 26) return std::nullopt;
+    return std::pair<std::int64_t, std::int64_t>{std::abs(Little32(b, 18)),
+                                                 std::abs(Little32(b, 22))};
+  }
+  // JPEG: the first start-of-frame segment (SOF0…SOF15 but DHT, JPG and DAC) holds the size.
+  std::size_t at = 2;
+  while (at + 4 <= b.size()) {
+    if (std::to_integer<int>(b[at]) != 0xff) return std::nullopt;
+    const int marker = std::to_integer<int>(b[at + 1]);
+    if (marker == 0xff) {  // fill byte
+      ++at;
+      continue;
+    }
+    const std::size_t length = Big16(b, at + 2);
+    if (marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc) {
+      if (at + 9 > b.size()) return std::nullopt;
+      return std::pair<std::int64_t, std::int64_t>{Big16(b, at + 7), Big16(b, at + 5)};
+    }
+    if (marker == 0xd9 || marker == 0xda || length < 2) return std::nullopt;  // no frame first
+    at += 2 + length;
+  }
   return std::nullopt;
 }
 
@@ -50,6 +101,17 @@ TiffImage ReadImageFile(const fs::path& path) {
     ThrowFileError(path, "is a " + std::string(ToString(*is)) + " image named " +
                              path.extension().string() + " (a re-saved copy? import the original)");
   if (*is == ImageFormat::kTiff) return ReadTiff(path);
+  if (const auto size = DeclaredSize(*is, bytes)) {
+    const auto [width, height] = *size;
+    if (width > kMostImageSide || height > kMostImageSide)
+      ThrowFileError(path, fmt::format("declares {}x{} pixels; at most {} per side", width, height,
+                                       kMostImageSide));
+    // The most a decode takes: 16-bit RGBA, and the grey copy made of it.
+    if (10.0 * static_cast<double>(width) * static_cast<double>(height) >
+        static_cast<double>(AvailableMemoryBytes()))
+      ThrowFileError(
+          path, fmt::format("of {}x{} pixels does not fit in the memory available", width, height));
+  }
   cv::Mat raw;
   try {
     raw = cv::imdecode(

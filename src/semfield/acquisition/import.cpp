@@ -266,9 +266,10 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
                    "the file name; " +
                        SuggestedLine(path, "channel", "Q1"));
   f.info.channel = *m.channel;
-  if (!m.pixel_size_um)
-    ThrowFileError(
-        path, "no pixel size in the metadata; " + SuggestedLine(path, "pixel_size_um", "0.05"));
+  if (!m.pixel_size_um && !options.pixel_units)
+    ThrowFileError(path, "no pixel size in the metadata; " +
+                             SuggestedLine(path, "pixel_size_um", "0.05") +
+                             " (or import with pixel_units, --pixel-units: lengths in pixels)");
   // Only a pinhole camera uses the working distance: a nonsense one in a file imported
   // orthographically is dropped, not fatal.
   const double wd = m.working_distance_mm.value_or(1);
@@ -302,7 +303,7 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
                                      *m.scan_rotation_deg));
   f.tilt = m.tilt_deg.value_or(0);
   f.rotation = *m.rotation_deg;
-  f.pixel = *m.pixel_size_um;
+  f.pixel = options.pixel_units ? 1.0 : *m.pixel_size_um;
   if (m.working_distance_mm) f.working_distance_um = *m.working_distance_mm * 1e3;
 
   // A file re-saved by another program may hold the image transposed against the size the
@@ -566,11 +567,16 @@ void ImportOptions::Check() const {
     throw InputError("metashape_depth needs the cameras it belongs to (metashape)");
   if (metashape_depth && coarse_depth)
     throw InputError("metashape_depth and coarse_mesh exclude each other (one coarse depth)");
+  if (pixel_units && (projection == Projection::kPinhole || colmap_model || metashape_cameras))
+    throw InputError(
+        "pixel_units is for orthographic cameras of the stage (a pinhole camera, COLMAP's or "
+        "Metashape's, has units of its own)");
 }
 
 std::string ImportSummary::BriefReport() const {
-  return fmt::format("{} files: {} views of {}x{} px at {:.5g} µm/px, {}", files.size(), views,
-                     width, height, pixel_size_um,
+  return fmt::format("{} files: {} views of {}x{} px {}, {}", files.size(), views, width, height,
+                     pixel_units ? std::string("in pixels (pixel size unknown)")
+                                 : fmt::format("at {:.5g} µm/px", pixel_size_um),
                      !bse_images ? std::string("SE only")
                      : se_images ? fmt::format("{}-BSE and SE", ToString(detector))
                                  : fmt::format("{}-BSE", ToString(detector)));
@@ -583,7 +589,8 @@ nlohmann::json ImportSummary::ToJson() const {
   report["views"] = views;
   report["detector"] = bse_images ? nlohmann::json(std::string(ToString(detector))) : nullptr;
   report["projection"] = std::string(ToString(projection));
-  report["pixel_size_um"] = pixel_size_um;
+  report["pixel_size_um"] = pixel_units ? nlohmann::json(nullptr) : nlohmann::json(pixel_size_um);
+  report["scene_unit"] = pixel_units ? "px" : "µm";
   report["image_size"] = {width, height};
   report["bse_8bit_map"] = {{"lo", bse_lo}, {"hi", bse_hi}};
   report["se_8bit_map"] = {{"lo", se_lo}, {"hi", se_hi}};
@@ -591,19 +598,20 @@ nlohmann::json ImportSummary::ToJson() const {
   for (const std::string& a : assumptions) report["assumptions"].push_back(AsUtf8(a));
   for (const ImportedFile& f : files) {
     const AcquisitionMetadata& m = f.metadata;
-    nlohmann::json entry = {{"file", AsUtf8(f.path.filename().string())},
-                            {"vendor", f.vendor},
-                            {"view", f.view},
-                            {"channel", f.channel.Name()},
-                            {"tilt_deg", f.tilt_deg},
-                            {"rotation_deg", f.rotation_deg},
-                            {"pixel_size_um", f.pixel_size_um},
-                            {"cropped_rows", f.cropped_rows},
-                            {"transposed", f.transposed},
-                            {"from_views_csv", f.from_table},
-                            {"bits", f.bits},
-                            {"detector", AsUtf8(m.detector)},
-                            {"acquired", AsUtf8(m.acquired)}};
+    nlohmann::json entry = {
+        {"file", AsUtf8(f.path.filename().string())},
+        {"vendor", f.vendor},
+        {"view", f.view},
+        {"channel", f.channel.Name()},
+        {"tilt_deg", f.tilt_deg},
+        {"rotation_deg", f.rotation_deg},
+        {"pixel_size_um", f.pixel_size_um > 0 ? nlohmann::json(f.pixel_size_um) : nullptr},
+        {"cropped_rows", f.cropped_rows},
+        {"transposed", f.transposed},
+        {"from_views_csv", f.from_table},
+        {"bits", f.bits},
+        {"detector", AsUtf8(m.detector)},
+        {"acquired", AsUtf8(m.acquired)}};
     if (m.working_distance_mm) entry["working_distance_mm"] = *m.working_distance_mm;
     if (m.voltage_kv) entry["voltage_kv"] = *m.voltage_kv;
     if (m.magnification) entry["magnification"] = *m.magnification;
@@ -730,8 +738,16 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   Dataset dataset;
   dataset.manifest.name = options.name.empty() ? folder.filename().string() : options.name;
   dataset.manifest.projection = options.projection;
-  dataset.manifest.um_per_unit = 1.0;
-  if (options.projection == Projection::kOrthographic) dataset.manifest.pixel_size_um = first.pixel;
+  if (options.pixel_units) {
+    dataset.manifest.scene_in_pixels = true;
+    summary.assumptions.push_back(
+        "pixel_units: lengths are in pixels of the images (px), the pixel size unknown; no "
+        "output is in µm");
+  } else {
+    dataset.manifest.um_per_unit = 1.0;
+    if (options.projection == Projection::kOrthographic)
+      dataset.manifest.pixel_size_um = first.pixel;
+  }
   if (first.working_distance_um)
     dataset.manifest.working_distance_mm = *first.working_distance_um / 1e3;
   dataset.manifest.detector = detector;
@@ -814,7 +830,8 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   summary.views = static_cast<int>(dataset.views.size());
   summary.coarse_depth = dataset.HasCoarseDepth();
   summary.detector = detector;
-  summary.pixel_size_um = first.pixel;
+  summary.pixel_size_um = options.pixel_units ? 0.0 : first.pixel;  // 0: unknown
+  summary.pixel_units = options.pixel_units;
   summary.width = first.image.width;
   summary.height = first.image.height;
   summary.source = fs::absolute(folder);
@@ -823,7 +840,7 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
     ImportedFile& info = summary.files.emplace_back(f.info);
     info.tilt_deg = f.tilt;
     info.rotation_deg = f.rotation;
-    info.pixel_size_um = f.pixel;
+    info.pixel_size_um = options.pixel_units ? 0.0 : f.pixel;  // 0: unknown
     info.bits = f.image.bits;
   }
   WriteTextAtomically(staging / "import_report.json", summary.ToJson().dump(2) + "\n");

@@ -40,6 +40,10 @@ struct ImportOptions {
   // FOLDER/views.csv when it exists.
   std::optional<std::filesystem::path> views_csv;
   SpecimenClass specimen = SpecimenClass::kOther;
+  // No pixel size needed: the scene is measured in the images' pixels (scene.yaml's
+  // scene_unit: px, um_per_unit unknown), whatever the metadata says; every output says px.
+  // Orthographic cameras only.
+  bool pixel_units = false;
   std::string name;        // unset: the folder's name
   bool overwrite = false;  // the output folder contract of docs/reliability.md
   // A COLMAP text model (cameras.txt, images.txt) whose images are files of this folder
@@ -70,7 +74,7 @@ struct ImportedFile {
   bool transposed = false;              // stored transposed relative to the vendor's size
   int cropped_rows = 0;
   // As imported (the metadata's, or views.csv's where it gives them).
-  double tilt_deg = 0, rotation_deg = 0, pixel_size_um = 0;
+  double tilt_deg = 0, rotation_deg = 0, pixel_size_um = 0;  // pixel size 0: unknown (pixel_units)
   int bits = 8;
 };
 
@@ -78,6 +82,7 @@ struct ImportSummary {
   int views = 0;
   DetectorType detector = DetectorType::k4Q;
   double pixel_size_um = 0;
+  bool pixel_units = false;  // the scene is in pixels (ImportOptions::pixel_units)
   int width = 0, height = 0;
   bool se_images = false;
   bool bse_images = true;     // false: an SE-only acquisition (no file is a BSE segment)

@@ -92,7 +92,11 @@ DatasetReport InspectDataset(const Dataset& dataset) {
   if (dataset.manifest.projection == Projection::kPinhole && !FindManifest(dataset.root))
     report.warnings.push_back(
         "no scene.yaml: assuming pinhole cameras, 4Q-BSE at the ZEISS angles, unknown scale");
-  if (!dataset.manifest.um_per_unit)
+  if (dataset.manifest.scene_in_pixels)
+    report.warnings.push_back(
+        "lengths in pixels of the images (scene_unit px): the pixel size is unknown, no result "
+        "is in µm");
+  else if (!dataset.manifest.um_per_unit)
     report.warnings.push_back(
         "scale unknown (no um_per_unit): results are reported in scene units only");
   report.scene_box_from_manifest = dataset.manifest.scene_box.has_value();

@@ -19,12 +19,20 @@ std::vector<double> DefaultSegmentAzimuthsDeg(DetectorType type) {
   return {90.0, 210.0, 330.0};
 }
 
+std::string LengthUnit(const Manifest& manifest) {
+  if (manifest.um_per_unit) return "µm";
+  return manifest.scene_in_pixels ? "px" : "scene units";
+}
+
 void Manifest::Check() const {
   auto positive = [](const std::optional<double>& v) {
     return !v || (*v > 0 && std::isfinite(*v));
   };
   if (!positive(pixel_size_um)) ThrowSettingError("pixel_size_um", "must be positive");
   if (!positive(um_per_unit)) ThrowSettingError("um_per_unit", "must be positive");
+  if (scene_in_pixels && (um_per_unit || pixel_size_um))
+    ThrowSettingError("scene_unit",
+                      "px (a scene in pixels) contradicts a known um_per_unit or pixel_size_um");
   if (!positive(working_distance_mm))
     ThrowSettingError("working_distance_mm", "must be positive (mm)");
   if (static_cast<int>(segment_azimuths_deg.size()) != SegmentCount(detector)) {
@@ -79,6 +87,7 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
                                               "projection",
                                               "pixel_size_um",
                                               "um_per_unit",
+                                              "scene_unit",
                                               "working_distance_mm",
                                               "detector",
                                               "segment_azimuths_deg",
@@ -113,6 +122,14 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
       key_error("pixel_size_um", [&] { m.pixel_size_um = root["pixel_size_um"].as<double>(); });
     if (root["um_per_unit"])
       key_error("um_per_unit", [&] { m.um_per_unit = root["um_per_unit"].as<double>(); });
+    if (root["scene_unit"]) {
+      std::string unit;
+      key_error("scene_unit", [&] { unit = root["scene_unit"].as<std::string>(); });
+      if (unit != "px")
+        ThrowSettingError("scene_unit",
+                          "'" + unit + "' is not a unit (px, or leave it out: um_per_unit says)");
+      m.scene_in_pixels = true;
+    }
     if (root["working_distance_mm"])
       key_error("working_distance_mm",
                 [&] { m.working_distance_mm = root["working_distance_mm"].as<double>(); });
@@ -183,6 +200,7 @@ void WriteManifest(const std::filesystem::path& path, const Manifest& m) {
   out << YAML::Key << "projection" << YAML::Value << std::string(ToString(m.projection));
   if (m.pixel_size_um) out << YAML::Key << "pixel_size_um" << YAML::Value << *m.pixel_size_um;
   if (m.um_per_unit) out << YAML::Key << "um_per_unit" << YAML::Value << *m.um_per_unit;
+  if (m.scene_in_pixels) out << YAML::Key << "scene_unit" << YAML::Value << "px";
   if (m.working_distance_mm)
     out << YAML::Key << "working_distance_mm" << YAML::Value << *m.working_distance_mm;
   out << YAML::Key << "detector" << YAML::Value << std::string(ToString(m.detector));

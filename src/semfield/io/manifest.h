@@ -59,6 +59,9 @@ struct Manifest {
   Projection projection = Projection::kPinhole;
   std::optional<double> pixel_size_um;  // µm per pixel (orthographic datasets)
   std::optional<double> um_per_unit;    // µm per scene unit; unknown for Metashape units
+  // No pixel size was known (`semfield import --pixel-units`): a scene unit is a pixel of the
+  // images, and um_per_unit is unknown. scene.yaml's `scene_unit: px`.
+  bool scene_in_pixels = false;
   // The microscope's working distance (mm), from the files' metadata: it sets the polar range
   // the BSE detector's segments span, and so the slope scale of single-view photometric
   // stereo (baseline/photometric_stereo.h). Unknown: the default detector geometry's.
@@ -76,6 +79,10 @@ struct Manifest {
 
   void Check() const;  // InputError naming the key
 };
+
+// The unit of a length in scene units as outputs name it: "µm" where um_per_unit is known
+// (outputs in µm are converted), "px" for a scene in pixels, else "scene units".
+std::string LengthUnit(const Manifest& manifest);
 
 // scene.yaml, else scene.json, in `dataset`; nullopt when neither exists.
 std::optional<std::filesystem::path> FindManifest(const std::filesystem::path& dataset);

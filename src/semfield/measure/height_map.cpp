@@ -44,24 +44,29 @@ HeightMap HeightMapOfView(const TriangleMesh& mesh, const Camera& camera, double
 }
 
 void WriteGsf(const std::filesystem::path& path, const HeightMap& map) {
+  // SI metres, or a unit Gwyddion shows as it is written (px) without a scale.
+  const bool metres = map.unit == "µm";
+  const double scale = metres ? 1e-6 : 1.0;
+  const std::string unit = metres ? "m" : map.unit == "px" ? "px" : "";
   std::string header = fmt::format(
       "Gwyddion Simple Field 1.0\nXRes = {}\nYRes = {}\nXReal = {:.9g}\nYReal = {:.9g}\n"
-      "XYUnits = m\nZUnits = m\nTitle = {}\n",
-      map.Width(), map.Height(), map.Width() * map.pixel_um * 1e-6,
-      map.Height() * map.pixel_um * 1e-6, map.title);
+      "XYUnits = {}\nZUnits = {}\nTitle = {}\n",
+      map.Width(), map.Height(), map.Width() * map.pixel_um * scale,
+      map.Height() * map.pixel_um * scale, unit, unit, map.title);
   header.append(4 - header.size() % 4, '\0');  // one to four NULs
   std::vector<std::byte> bytes(header.size() + 4 * map.height.size());
   std::memcpy(bytes.data(), header.data(), header.size());
   float* data = reinterpret_cast<float*>(bytes.data() + header.size());
   for (Eigen::Index i = 0; i < map.height.size(); ++i)
-    data[i] = map.height.data()[i] * 1e-6f;  // the host is little-endian (x86-64)
+    data[i] = map.height.data()[i] * static_cast<float>(scale);  // little-endian host (x86-64)
   WriteFileAtomically(path, bytes);
 }
 
 void WriteHeightTiff(const std::filesystem::path& path, const HeightMap& map) {
   WriteFloatTiff(path, map.height, map.pixel_um,
-                 fmt::format("{}: height above the substrate in um, pixel {:.9g} um", map.title,
-                             map.pixel_um));
+                 fmt::format("{}: height above the substrate in {}, pixel {:.9g} {}", map.title,
+                             map.unit == "µm" ? "um" : map.unit, map.pixel_um,
+                             map.unit == "µm" ? "um" : map.unit));
 }
 
 }  // namespace semfield

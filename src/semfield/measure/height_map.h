@@ -16,6 +16,9 @@ struct HeightMap {
   FloatImage height;    // µm; NaN where the pixel's ray meets no surface
   double pixel_um = 0;  // square pixels, µm
   std::string title;
+  // What "µm" above is: "µm", or the unit of a scene of unknown scale ("px": pixels of the
+  // images; "scene units") that the heights and the pixel are in instead.
+  std::string unit = "µm";
 
   int Width() const { return static_cast<int>(height.cols()); }
   int Height() const { return static_cast<int>(height.rows()); }

@@ -117,28 +117,39 @@ FloatImage RenderSeSignal(const SeOptions& options, const SeInputs& in) {
   const double pixel = in.pixel_size_um;
 
   // Edge indicator: convex curvature (divergence of the image-plane normal, x right, y up)
-  // on continuous surface, and the upper side of depth steps.
+  // on continuous surface, and the upper side of depth steps. A step is a jump of the z-depth
+  // beyond what the surface's own slope makes over the pixel (m_x/m_z per unit of x, −m_y/m_z
+  // per row): a steep but smooth face is not an edge.
+  const double max_slope = std::tan(89 * kDegree);  // a wall seen edge-on: finite
   FloatImage edges = FloatImage::Zero(rows, cols);
 #pragma omp parallel for schedule(static)
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) {
       if (!std::isfinite(nx(r, c))) continue;
+      const double mz = std::max(static_cast<double>(nz(r, c)), 1e-6);
+      const double slope_x = std::clamp(nx(r, c) / mz, -max_slope, max_slope) * pixel;
+      const double slope_row = -std::clamp(ny(r, c) / mz, -max_slope, max_slope) * pixel;
+      // z-depth of the neighbour (dr, dc) beyond the tangent plane's: > 0 lies farther away.
+      auto excess = [&](int dr, int dc) {
+        return z(r + dr, c + dc) - z(r, c) - (dc * slope_x + dr * slope_row);
+      };
+      auto continuous = [&](int dr, int dc) {
+        const int rr = r + dr, cc = c + dc;
+        return rr >= 0 && rr < rows && cc >= 0 && cc < cols && std::isfinite(nx(rr, cc)) &&
+               std::abs(excess(dr, dc)) < options.edge_step_um;
+      };
       double edge = 0;
       double divergence = 0;
-      auto continuous = [&](int rr, int cc) {
-        return rr >= 0 && rr < rows && cc >= 0 && cc < cols && std::isfinite(nx(rr, cc)) &&
-               std::abs(z(rr, cc) - z(r, c)) < options.edge_step_um;
-      };
       for (const auto& [dr, dc] : {std::pair{0, 1}, {0, -1}, {1, 0}, {-1, 0}}) {
         const int rr = r + dr, cc = c + dc;
         if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
-        if (!std::isfinite(nx(rr, cc)) || z(rr, cc) - z(r, c) > options.edge_step_um) {
+        if (!std::isfinite(nx(rr, cc)) || excess(dr, dc) > options.edge_step_um) {
           edge = 1;  // the neighbour is far below (or nothing): this pixel is on a rim
         }
       }
-      if (continuous(r, c + 1) && continuous(r, c - 1))
+      if (continuous(0, 1) && continuous(0, -1))
         divergence += (nx(r, c + 1) - nx(r, c - 1)) / (2 * pixel);
-      if (continuous(r + 1, c) && continuous(r - 1, c))
+      if (continuous(1, 0) && continuous(-1, 0))
         divergence -= (ny(r + 1, c) - ny(r - 1, c)) / (2 * pixel);  // rows grow downward
       edge = std::max(edge, std::clamp(divergence * options.edge_length_um, 0.0, 1.0));
       edges(r, c) = static_cast<float>(edge);

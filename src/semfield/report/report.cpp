@@ -90,7 +90,7 @@ RgbPicture Shaded(const RayCaster& caster, const Camera& camera) {
 
 // The top view and three oblique ones (50° from the stage normal, a third of a turn apart),
 // all at one pixel size so that one scale bar holds for each.
-RgbPicture Renderings(const TriangleMesh& mesh, double um, int width) {
+RgbPicture Renderings(const TriangleMesh& mesh, double bar_um, int width) {
   const int height = width * 3 / 4;
   const RayCaster caster(mesh, false);
   const Eigen::AlignedBox3d& bounds = caster.MeshBounds();
@@ -118,7 +118,7 @@ RgbPicture Renderings(const TriangleMesh& mesh, double um, int width) {
     grid.cells.push_back(
         Shaded(caster, FramingCamera(bounds, d.direction, d.up, width, height, pixel)));
   grid.cell_labels = labels;
-  grid.pixel_um = pixel * um;
+  grid.pixel_um = pixel * bar_um;
   grid.note = "orthographic; the scale bar holds in the image plane of each";
   return DrawPictureGrid(grid);
 }
@@ -157,7 +157,7 @@ int ViewMapStride(const ResultFolder& result, const Dataset& dataset, const View
 
 // One row per segment: observed (SPEC §2's blurred image), predicted, their difference,
 // ψ̂ and the L_BSE mask.
-RgbPicture ViewBseGrid(const View& view, const ViewMaps& maps, int stride, double um) {
+RgbPicture ViewBseGrid(const View& view, const ViewMaps& maps, int stride, double bar_um) {
   PictureGrid grid;
   grid.title = fmt::format("view {}: the BSE images and the model's fit", ViewFileStem(view.index));
   grid.columns = 5;
@@ -174,7 +174,7 @@ RgbPicture ViewBseGrid(const View& view, const ViewMaps& maps, int stride, doubl
     grid.cells.push_back(GreyPicture(maps.mask[q], 0, 1));
     grid.row_labels.push_back(fmt::format("Q{}", q + 1));
   }
-  grid.pixel_um = MapPixelUm(view.camera, stride, um);
+  grid.pixel_um = MapPixelUm(view.camera, stride, bar_um);
   grid.note =
       "grey 0..1 (F - b: -0.25..0.25, mid grey 0; psi: 0..0.25); reddish: no surface or theta >= "
       "60 "
@@ -308,6 +308,7 @@ nlohmann::json DatasetSummary(const Dataset& dataset) {
           {"segment_azimuths_deg", m.segment_azimuths_deg},
           {"pixel_size_um", m.pixel_size_um ? nlohmann::json(*m.pixel_size_um) : nullptr},
           {"um_per_unit", m.um_per_unit ? nlohmann::json(*m.um_per_unit) : nullptr},
+          {"length_unit", LengthUnit(m)},
           {"simulated", m.truth.has_value()}};
 }
 
@@ -347,7 +348,9 @@ ReportSummary WriteReport(const fs::path& result_path, const Dataset& dataset,
   const fs::path folder = result.report();
   fs::create_directories(folder);
   const double um = dataset.manifest.um_per_unit.value_or(1.0);
-  const std::string unit = dataset.manifest.um_per_unit ? "µm" : "scene units";
+  const std::string unit = LengthUnit(dataset.manifest);
+  // Scale bars (in µm) only where the scale is known: 0 draws none.
+  const double bar_um = dataset.manifest.um_per_unit.value_or(0.0);
   PageContent page;
   page.title = fmt::format("semfield reconstruction of {}", dataset.manifest.name.empty()
                                                                 ? dataset.root.filename().string()
@@ -364,7 +367,7 @@ ReportSummary WriteReport(const fs::path& result_path, const Dataset& dataset,
 
   const TriangleMesh mesh = ReadMesh(result.mesh());
   spdlog::info("report: rendering the mesh ({} triangles)", mesh.triangles.size());
-  add("renderings.png", Renderings(mesh, um, options.render_width), "The surface",
+  add("renderings.png", Renderings(mesh, bar_um, options.render_width), "The surface",
       "mesh.ply shaded, from the top and from three sides; µm scale bar.");
 
   const int top = StraightDownView(dataset);
@@ -374,7 +377,7 @@ ReportSummary WriteReport(const fs::path& result_path, const Dataset& dataset,
     add("heightmap.png",
         DrawColourMap(map.height,
                       fmt::format("height above the substrate, view {}", ViewFileStem(top)),
-                      "height (" + unit + ")", map.pixel_um),
+                      "height (" + unit + ")", bar_um > 0 ? map.pixel_um : 0.0),
         "Height map",
         "The surface's height over the substrate as the top view sees it (semfield heightmap "
         "writes it for Gwyddion and ImageJ).");
@@ -413,7 +416,7 @@ ReportSummary WriteReport(const fs::path& result_path, const Dataset& dataset,
     const View& view = dataset.views[v - 1];
     if (view.HasBse() &&
         static_cast<int>(view.segments.size()) == static_cast<int>(m->predicted.size()))
-      add("view_" + stem + ".png", ViewBseGrid(view, *m, stride, um), "View " + stem + ": BSE",
+      add("view_" + stem + ".png", ViewBseGrid(view, *m, stride, bar_um), "View " + stem + ": BSE",
           "Each segment's image, the learned model's prediction from the field's normals, the "
           "difference, ψ̂ and where the pair trains L_BSE (outside both shadow masks).");
     FloatImage depth = m->z_depth * static_cast<float>(um);
@@ -422,13 +425,13 @@ ReportSummary WriteReport(const fs::path& result_path, const Dataset& dataset,
     if (any)
       add("view_" + stem + "_depth.png",
           DrawColourMap(depth, "rendered depth along the view axis, view " + stem,
-                        "depth (" + unit + ")", MapPixelUm(view.camera, stride, um)),
+                        "depth (" + unit + ")", MapPixelUm(view.camera, stride, bar_um)),
           "View " + stem + ": depth", "The field's rendered z-depth from the view's image plane.");
     PictureGrid normals;
     normals.title = "rendered normals, view " + stem;
     normals.cells = {NormalPicture(m->normal)};
     normals.cell_width = std::max<int>(500, static_cast<int>(m->z_depth.cols()));
-    normals.pixel_um = MapPixelUm(view.camera, stride, um);
+    normals.pixel_um = MapPixelUm(view.camera, stride, bar_um);
     normals.note = "RGB = (n + 1)/2 of the world normal (x, y, z); z up";
     add("view_" + stem + "_normals.png", DrawPictureGrid(normals), "View " + stem + ": normals",
         "The field's normals, world frame.");

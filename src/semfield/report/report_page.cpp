@@ -181,9 +181,11 @@ void WriteReportPage(const fs::path& path, const PageContent& content) {
       Escape(d["path"].get<std::string>()), d["views"].get<std::size_t>(),
       d["size_px"][0].get<int>(), d["size_px"][1].get<int>(), d["projection"].get<std::string>(),
       d["detector"].get<std::string>(),
-      d["um_per_unit"].is_null()
-          ? ", units unknown (no um_per_unit)"
-          : fmt::format(", {:.4g} µm per scene unit", d["um_per_unit"].get<double>()));
+      !d["um_per_unit"].is_null()
+          ? fmt::format(", {:.4g} µm per scene unit", d["um_per_unit"].get<double>())
+      : d.value("length_unit", "") == "px"
+          ? ", lengths in pixels of the images (px): the pixel size is unknown"
+          : ", units unknown (no um_per_unit)");
 
   std::vector<float> positions;
   for (const Eigen::Vector3d& v : content.viewer_mesh.vertices)

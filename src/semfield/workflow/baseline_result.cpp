@@ -17,10 +17,12 @@ namespace semfield {
 namespace fs = std::filesystem;
 
 void BaselineOptions::Check() const {
-  if (method == BaselineMethod::kTsdf)
-    tsdf.Check("tsdf.");
-  else
+  if (method == BaselineMethod::kPhotometric) {
     photometric.Check("photometric.");
+  } else {
+    tsdf.Check("tsdf.");
+    if (method == BaselineMethod::kSeShading) se_shading.Check("se_shading.");
+  }
   if (!calibration.empty() && !fs::is_regular_file(calibration))
     ThrowFileError(calibration, "not found (the detector calibration, a bse_parameters.json)");
 }
@@ -46,6 +48,34 @@ nlohmann::json BaselineSummary::ToJson() const {
           {{"activation", stats.seconds_activation},
            {"fusion", stats.seconds_fusion},
            {"meshing", stats.seconds_meshing}}}};
+    if (se_shading) {
+      const SeShadingStats& r = *se_shading;
+      const SeShadingOptions& o = options.se_shading;
+      j["method"] = "se-shading";
+      j["description"] =
+          "coarse depth maps fused into a truncated signed distance volume, refined by the SE "
+          "images' shading across the views (docs/baselines.md)";
+      j["se_shading"] = {{"settings",
+                          {{"exponent", o.exponent},
+                           {"max_incidence_deg", o.max_incidence_deg},
+                           {"min_views", o.min_views},
+                           {"prior_deg", o.prior_deg},
+                           {"log_noise", o.log_noise},
+                           {"detail_wavelength", o.detail_wavelength},
+                           {"rounds", o.rounds},
+                           {"image_blur_px", o.image_blur_px}}},
+                         {"secant_exponent", r.exponent},
+                         {"directional", r.directional},
+                         {"view_brightness", r.view_brightness},
+                         {"vertices", r.vertices},
+                         {"fitted_vertices", r.fitted},
+                         {"median_views", r.median_views},
+                         {"rms_log_residual_mesh_normals", r.rms_log_residual_mesh},
+                         {"rms_log_residual_fitted_normals", r.rms_log_residual_fitted},
+                         {"median_normal_change_deg", r.median_normal_change_deg},
+                         {"rms_displacement", r.rms_displacement},
+                         {"seconds", r.seconds}};
+    }
   } else if (photometric) {
     const PhotometricStereoResult& r = *photometric;
     const PhotometricStereoOptions& o = options.photometric;
@@ -116,12 +146,21 @@ nlohmann::json BaselineSummary::ToJson() const {
   j["mesh"] = {
       {"vertices", vertices},
       {"triangles", triangles},
-      {"units", "scene units (mesh.ply, mesh.obj); µm (mesh_um.ply, .obj, .stl)"},
+      {"units", um_per_unit ? "scene units (mesh.ply, mesh.obj); µm (mesh_um.ply, .obj, .stl)"
+                : length_unit == "px"
+                    ? "px (mesh.ply, mesh.obj): pixels of the images, the pixel size unknown"
+                    : "scene units (mesh.ply, mesh.obj), µm per unit unknown"},
       {"um_per_unit", um_per_unit ? nlohmann::json(*um_per_unit) : nlohmann::json(nullptr)}};
   return j;
 }
 
 std::string BaselineSummary::BriefReport() const {
+  if (se_shading)
+    return fmt::format(
+        "TSDF of {} views refined by SE shading: {} of {} vertices fitted (median {} views), "
+        "secant exponent {:.2f}, rms displacement {:.3g} scene units; {:.2f} s; wrote {}",
+        views, se_shading->fitted, se_shading->vertices, se_shading->median_views,
+        se_shading->exponent, se_shading->rms_displacement, seconds, output.string());
   if (tsdf)
     return fmt::format(
         "TSDF of {} views: voxel {:.4g} scene units, band ±{:.4g}; {} blocks of 8³ fused; {} "
@@ -149,14 +188,20 @@ BaselineSummary RunBaseline(const fs::path& dataset_path, const fs::path& output
   summary.views = static_cast<int>(dataset.views.size());
   summary.segments = dataset.SegmentCount();
   summary.um_per_unit = dataset.manifest.um_per_unit;
+  summary.length_unit = LengthUnit(dataset.manifest);
   summary.seconds_reading = clock.Seconds();
   TriangleMesh mesh;
-  if (options.method == BaselineMethod::kTsdf) {
+  if (options.method != BaselineMethod::kPhotometric) {
     TsdfStats stats;
     mesh = FuseDatasetDepth(dataset, options.tsdf, &stats);
     if (mesh.Empty())
       ThrowFileError(dataset_path, "the fused coarse depth has no surface inside the scene box");
     summary.tsdf = stats;
+    if (options.method == BaselineMethod::kSeShading) {
+      SeShadingStats se;
+      mesh = RefineWithSeShading(mesh, dataset, options.se_shading, &se);
+      summary.se_shading = std::move(se);
+    }
   } else {
     PhotometricStereoOptions photometric = options.photometric;
     if (!options.calibration.empty()) {

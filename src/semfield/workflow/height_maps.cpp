@@ -22,8 +22,8 @@ void HeightMapOptions::Check() const {
 
 std::string HeightMapSummary::BriefReport() const {
   return fmt::format("view {}: {}x{} px of {:.4g} {}, {} without surface → {}/{}.{{gsf,tif,png}}",
-                     ViewFileStem(view), width, height, pixel_um, in_um ? "µm" : "scene units",
-                     missing, gsf.parent_path().string(), gsf.stem().string());
+                     ViewFileStem(view), width, height, pixel_um, unit, missing,
+                     gsf.parent_path().string(), gsf.stem().string());
 }
 
 HeightMapSummary WriteHeightMaps(const ResultFolder& result, const HeightMapOptions& options) {
@@ -36,11 +36,12 @@ HeightMapSummary WriteHeightMaps(const ResultFolder& result, const HeightMapOpti
   const Camera& camera = dataset.views[view - 1].camera;
   HeightMapSummary summary;
   summary.view = view;
-  summary.in_um = dataset.manifest.um_per_unit.has_value();
+  summary.unit = LengthUnit(dataset.manifest);
   const double um = dataset.manifest.um_per_unit.value_or(1.0);
   const std::string stem = ViewFileStem(view);
-  const HeightMap map = HeightMapOfView(ReadMesh(result.path() / options.mesh), camera, um,
-                                        fmt::format("height, view {}", stem));
+  HeightMap map = HeightMapOfView(ReadMesh(result.path() / options.mesh), camera, um,
+                                  fmt::format("height, view {}", stem));
+  map.unit = summary.unit;
   const fs::path folder = options.output.empty() ? result.heightmaps() : options.output;
   summary.gsf = folder / (stem + ".gsf");
   summary.tiff = folder / (stem + ".tif");
@@ -48,9 +49,9 @@ HeightMapSummary WriteHeightMaps(const ResultFolder& result, const HeightMapOpti
   WriteGsf(summary.gsf, map);
   WriteHeightTiff(summary.tiff, map);
   WriteColourMap(summary.picture, map.height,
-                 fmt::format("height map, view {} ({}x{} px of {:.4g} um)", stem, map.Width(),
-                             map.Height(), map.pixel_um),
-                 "height (µm)", map.pixel_um);
+                 fmt::format("height map, view {} ({}x{} px of {:.4g} {})", stem, map.Width(),
+                             map.Height(), map.pixel_um, map.unit == "µm" ? "um" : map.unit),
+                 "height (" + map.unit + ")", map.unit == "µm" ? map.pixel_um : 0.0);
   summary.width = map.Width();
   summary.height = map.Height();
   summary.pixel_um = map.pixel_um;

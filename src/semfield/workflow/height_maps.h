@@ -21,8 +21,8 @@ struct HeightMapSummary {
   int view = 0;  // 1-based
   int width = 0, height = 0;
   double pixel_um = 0;
-  int missing = 0;    // pixels without surface
-  bool in_um = true;  // false: the dataset gives no um_per_unit, the map is in scene units
+  int missing = 0;          // pixels without surface
+  std::string unit = "µm";  // of heights and pixel: LengthUnit of the dataset (µm, px, ...)
   std::filesystem::path gsf, tiff, picture;
 
   std::string BriefReport() const;

@@ -65,10 +65,14 @@ void ProfileOptions::Check() const {
 
 ProfileSummary WriteProfile(const fs::path& folder_path, const ProfileOptions& options) {
   options.Check();
-  const ResultFolder result = fs::exists(ResultFolder(folder_path).dataset_record())
-                                  ? ResultFolder::Open(folder_path)
-                                  : ResultFolder(folder_path);
-  const fs::path mesh_path = result.path() / options.mesh;
+  const bool opened = fs::exists(ResultFolder(folder_path).dataset_record());
+  const ResultFolder result = opened ? ResultFolder::Open(folder_path) : ResultFolder(folder_path);
+  // A scene in pixels has no mesh in µm: its profile runs on mesh.ply, in px.
+  const bool in_pixels = opened && result.dataset().manifest.scene_in_pixels;
+  const std::string unit = in_pixels ? "px" : "µm", suffix = in_pixels ? "px" : "um";
+  const fs::path mesh_path =
+      result.path() /
+      (in_pixels && options.mesh == ProfileOptions{}.mesh ? "mesh.ply" : options.mesh);
   if (!fs::exists(mesh_path))
     ThrowFileError(mesh_path,
                    "not found (mesh_um.ply is written when the dataset gives um_per_unit; "
@@ -81,6 +85,7 @@ ProfileSummary WriteProfile(const fs::path& folder_path, const ProfileOptions& o
           : static_cast<int>(std::clamp(std::ceil(length / (options.steps.smoothing / 20)) + 1,
                                         101.0, 200001.0));
   ProfileSummary summary;
+  summary.unit = unit;
   summary.profile = SampleHeightProfile(ReadMesh(mesh_path), from, to, samples, mesh_path.string());
   const HeightProfile& profile = summary.profile;
   if (std::none_of(profile.z.begin(), profile.z.end(), [](double z) { return std::isfinite(z); }))
@@ -107,23 +112,25 @@ ProfileSummary WriteProfile(const fs::path& folder_path, const ProfileOptions& o
   summary.csv = folder / (options.name + ".csv");
   summary.steps_csv = folder / (options.name + "_steps.csv");
   summary.picture = folder / (options.name + ".png");
-  std::string csv = truth ? "s_um,x_um,y_um,z_um,truth_z_um\n" : "s_um,x_um,y_um,z_um\n";
+  std::string csv = fmt::format(
+      fmt::runtime(truth ? "s_{0},x_{0},y_{0},z_{0},truth_z_{0}\n" : "s_{0},x_{0},y_{0},z_{0}\n"),
+      suffix);
   for (std::size_t i = 0; i < profile.s.size(); ++i) {
     const Eigen::Vector2d xy = from + profile.s[i] / length * (to - from);
     csv += fmt::format("{:.6f},{:.6f},{:.6f},{:.6f}", profile.s[i], xy.x(), xy.y(), profile.z[i]);
     csv += truth ? fmt::format(",{:.6f}\n", truth->z[i]) : "\n";
   }
   WriteTextAtomically(summary.csv, csv);
-  WriteTextAtomically(summary.steps_csv,
-                      "source,s_um,from_um,to_um,level_height_um,height_across_um\n" +
-                          StepsCsv(summary.steps, "reconstruction") +
-                          StepsCsv(summary.truth_steps, "truth"));
+  WriteTextAtomically(
+      summary.steps_csv,
+      fmt::format("source,s_{0},from_{0},to_{0},level_height_{0},height_across_{0}\n", suffix) +
+          StepsCsv(summary.steps, "reconstruction") + StepsCsv(summary.truth_steps, "truth"));
 
   LineChart chart;
-  chart.title = fmt::format("height profile ({:.2f}, {:.2f}) -> ({:.2f}, {:.2f}) um", from.x(),
-                            from.y(), to.x(), to.y());
-  chart.x_label = "distance along the line (µm)";
-  chart.y_label = "height above the substrate (µm)";
+  chart.title = fmt::format("height profile ({:.2f}, {:.2f}) -> ({:.2f}, {:.2f}) {}", from.x(),
+                            from.y(), to.x(), to.y(), suffix);
+  chart.x_label = "distance along the line (" + unit + ")";
+  chart.y_label = "height above the substrate (" + unit + ")";
   if (truth) chart.series.push_back({"truth", truth->s, truth->z, {150, 150, 150}, 2});
   chart.series.push_back({"reconstruction", profile.s, profile.z, {31, 119, 180}, 2});
   for (const Step& s : summary.steps)

@@ -16,10 +16,11 @@ namespace semfield {
 
 struct ProfileOptions {
   Eigen::Vector2d from = Eigen::Vector2d::Zero(), to = Eigen::Vector2d::Zero();  // x, y in µm
-  std::string mesh = ResultFolder::kMeshUm;  // inside the result, µm
-  std::filesystem::path truth;               // a simulated dataset, or empty
-  std::string name = "profile";              // profiles/NAME.csv, NAME_steps.csv, NAME.png
-  int samples = 0;                           // points along the line; 0: one every smoothing / 20
+  // Inside the result, µm; a scene in pixels (scene_unit px) takes mesh.ply for the default.
+  std::string mesh = ResultFolder::kMeshUm;
+  std::filesystem::path truth;   // a simulated dataset, or empty
+  std::string name = "profile";  // profiles/NAME.csv, NAME_steps.csv, NAME.png
+  int samples = 0;               // points along the line; 0: one every smoothing / 20
   StepOptions steps;
 
   void Check() const;  // InputError naming the setting
@@ -33,6 +34,7 @@ struct ProfileSummary {
   std::optional<double> rms_from_truth_um;  // where both have a height
   int compared_samples = 0;
   std::filesystem::path csv, steps_csv, picture;
+  std::string unit = "µm";  // of every length above: µm, or px for a scene in pixels
 };
 
 // The profile of the mesh in `folder`, written into its profiles/: a result folder (one with

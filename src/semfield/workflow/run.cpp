@@ -66,7 +66,7 @@ nlohmann::json RunInputs(const fs::path& files_folder, const RunOptions& options
         FileStamp(*options.import.views_csv);
   const ImportOptions& i = options.import;
   const StereoOptions& s = options.coarse.stereo;
-  return {
+  nlohmann::json inputs = {
       {"files_folder", fs::absolute(files_folder).string()},
       {"files", files},
       {"import",
@@ -95,6 +95,9 @@ nlohmann::json RunInputs(const fs::path& files_folder, const RunOptions& options
         {"config_file",
          options.config.empty() ? nlohmann::json(nullptr) : FileStamp(options.config)},
         {"overrides", options.overrides}}}};
+  // Recorded only when set, so that the records of runs from before it still match.
+  if (i.pixel_units) inputs["import"]["pixel_units"] = true;
+  return inputs;
 }
 
 // The first way `now` differs from what `recorded` ran with, in words (both objects).
@@ -249,13 +252,14 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
       if (options.report)
         summary.report = WriteReport(summary.result, ReadDataset(summary.import_folder)).page;
     } else if (stage == RunStage::kReconstruct && !ImportedBse(summary.import_folder)) {
-      // SE only: the surface is the SE images' stereo, fused (the photometric refinement of
-      // NFH-SEM needs BSE segments).
+      // SE only: the surface is the SE images' stereo, fused, then refined by their shading
+      // (the photometric refinement of NFH-SEM needs BSE segments).
       spdlog::warn(
           "run: an SE-only acquisition has no BSE segments, which NFH-SEM's photometric "
-          "refinement needs: the result is the SE images' stereo, fused");
+          "refinement needs: the result is the SE images' stereo, fused and refined by their "
+          "shading");
       BaselineOptions baseline;
-      baseline.method = BaselineMethod::kTsdf;
+      baseline.method = BaselineMethod::kSeShading;
       baseline.overwrite = true;  // the run's own folder
       summary.se_stereo = RunBaseline(summary.dataset, summary.result, baseline);
       if (options.report)

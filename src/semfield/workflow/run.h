@@ -8,8 +8,9 @@
 // What the reconstruction stage is depends on the acquisition (docs/acquisitions.md): a tilt
 // series with BSE segments gets NFH-SEM's; a single view of a segmented detector gets
 // photometric stereo (baseline/photometric_stereo.h, no coarse stage: there is no second view
-// to match); a tilt series of SE images alone gets the coarse stage's stereo, fused into the
-// result's mesh (the photometric refinement needs BSE segments).
+// to match); a tilt series of SE images alone gets the coarse stage's stereo, fused and
+// refined by the SE images' shading (baseline/se_shading.h; NFH-SEM's photometric refinement
+// needs BSE segments).
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -61,7 +62,7 @@ struct RunSummary {
   std::optional<CoarseDatasetSummary> coarse;           // when this call made the coarse dataset
   std::optional<ReconstructionSummary> reconstruction;  // when this call reconstructed
   std::optional<BaselineSummary> photometric;           // a single view, when this call ran it
-  std::optional<BaselineSummary> se_stereo;             // SE only, when this call fused it
+  std::optional<BaselineSummary> se_stereo;             // SE only, when this call made it
   bool finished = false;  // every stage done (false: the reconstruction was stopped)
   std::filesystem::path import_folder, dataset, result;  // OUT/import, dataset, reconstruction
   std::optional<std::filesystem::path> report;           // the report's page, when written
