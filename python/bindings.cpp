@@ -416,7 +416,8 @@ PYBIND11_MODULE(_semfield, m) {
         }
         py::dict d;
         d["views"] = summary.views;
-        d["pixel_size_um"] = summary.pixel_size_um;
+        d["pixel_size_um"] =
+            summary.pixel_units ? py::none() : py::cast(summary.pixel_size_um);  // px: unknown
         d["width"] = summary.width;
         d["height"] = summary.height;
         d["detector"] = std::string(ToString(summary.detector));

@@ -34,7 +34,8 @@ void AddCoarseOptions(CLI::App* cmd, CoarseOptions& options);
 void AddPhotometricOptions(CLI::App* cmd, PhotometricStereoOptions& options,
                            std::filesystem::path& calibration);
 
-// The options of the SE shading refinement (`baseline se-shading`, and `run` on SE only).
+// The options of the SE shading refinement (`baseline se-shading`; `run` on SE only uses its
+// defaults).
 void AddSeShadingOptions(CLI::App* cmd, SeShadingOptions& options);
 
 }  // namespace semfield::cli

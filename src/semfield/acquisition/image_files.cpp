@@ -58,6 +58,9 @@ std::optional<std::pair<std::int64_t, std::int64_t>> DeclaredSize(ImageFormat fo
   }
   if (format == ImageFormat::kBmp) {
     if (b.size() < 26) return std::nullopt;
+    if (Little32(b, 14) == 12)  // OS/2 BITMAPCOREHEADER: 16-bit width and height
+      return std::pair<std::int64_t, std::int64_t>{Little32(b, 18) & 0xffff,
+                                                   (Little32(b, 18) >> 16) & 0xffff};
     return std::pair<std::int64_t, std::int64_t>{std::abs(Little32(b, 18)),
                                                  std::abs(Little32(b, 22))};
   }

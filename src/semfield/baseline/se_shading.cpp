@@ -51,7 +51,7 @@ struct SeModel {
 
 // What the views see of each vertex: CSR over vertices of (view, log I).
 struct Samples {
-  std::vector<std::uint32_t> begin;  // vertices + 1
+  std::vector<std::size_t> begin;  // vertices + 1
   std::vector<std::uint16_t> view;
   std::vector<float> log_intensity;
   std::size_t Count(std::size_t v) const { return begin[v + 1] - begin[v]; }
@@ -118,7 +118,8 @@ Eigen::Vector3d TowardCamera(const Camera& camera, const Eigen::Vector3d& x) {
 // Bilinear sample at pixel coordinates (u, v) (pixel centres at +0.5); NaN outside.
 float Sample(const cv::Mat& image, double u, double v) {
   const double x = u - 0.5, y = v - 0.5;
-  if (!(x >= 0 && y >= 0 && x <= image.cols - 1 && y <= image.rows - 1))
+  if (image.cols < 2 || image.rows < 2 ||
+      !(x >= 0 && y >= 0 && x <= image.cols - 1 && y <= image.rows - 1))
     return std::numeric_limits<float>::quiet_NaN();
   const int x0 = std::min(static_cast<int>(x), image.cols - 2),
             y0 = std::min(static_cast<int>(y), image.rows - 2);
@@ -146,18 +147,21 @@ Samples CollectSamples(const TriangleMesh& mesh, const std::vector<Eigen::Vector
       if (normals[v].dot(d) < min_cos) continue;
       const Eigen::Vector3d uvz = camera.Project(x);
       const float intensity = Sample(images[k], uvz.x(), uvz.y());
-      if (!(intensity > 1.0f / 255)) continue;  // outside, or no signal to take a log of
+      // Outside, no signal to take a log of, or saturated (the law does not hold there).
+      if (!(intensity > 1.0f / 255 && intensity < 254.0f / 255)) continue;
+      // From just off the surface, so that a wall a little way in front counts.
+      const Eigen::Vector3d origin = x + offset * normals[v];
       const double reach = camera.projection() == Projection::kPinhole
-                               ? (camera.Centre() - x).norm()
+                               ? (camera.Centre() - origin).norm()
                                : std::numeric_limits<double>::infinity();
-      if (caster.Intersect({x, d}, offset, reach).Hit()) continue;  // another part is in front
+      if (caster.Intersect({origin, d}, 0.0, reach).Hit()) continue;  // another part in front
       per_vertex[v].emplace_back(static_cast<std::uint16_t>(k), std::log(intensity));
     }
   }
   Samples samples;
   samples.begin.assign(n + 1, 0);
   for (std::size_t v = 0; v < n; ++v)
-    samples.begin[v + 1] = samples.begin[v] + static_cast<std::uint32_t>(per_vertex[v].size());
+    samples.begin[v + 1] = samples.begin[v] + per_vertex[v].size();
   samples.view.reserve(samples.begin[n]);
   samples.log_intensity.reserve(samples.begin[n]);
   for (const auto& list : per_vertex)
@@ -183,7 +187,7 @@ SeModel Calibrate(const Samples& samples, const std::vector<Eigen::Vector3d>& no
   std::vector<Eigen::Matrix3d> rotations(views);
   for (int k = 0; k < views; ++k) rotations[k] = dataset.views[k].camera.R();
 
-  auto features = [&](std::size_t v, std::uint32_t s, Eigen::VectorXd& phi) {
+  auto features = [&](std::size_t v, std::size_t s, Eigen::VectorXd& phi) {
     const int k = samples.view[s];
     const Eigen::Vector3d m = BseCameraNormal(normals[v], rotations[k]);
     phi.setZero();
@@ -241,6 +245,11 @@ SeModel Calibrate(const Samples& samples, const std::vector<Eigen::Vector3d>& no
     theta = A.ldlt().solve(b);
   }
   if (count == 0) return model;
+  if (!theta.allFinite()) {
+    spdlog::warn("se shading: the SE law could not be calibrated; the secant law (n = {}) is used",
+                 options.exponent);
+    return model;
+  }
   model.exponent = theta[0];
   model.c = theta.segment<kDirectional>(1);
   for (int k = 1; k < views; ++k) model.log_brightness[k] = theta[kDirectional + k];
@@ -297,10 +306,14 @@ std::vector<Eigen::Vector3d> FitNormals(const Samples& samples,
       for (std::size_t s = 0; s < m; ++s) {
         const double r = z[s] - z_mean;  // the model's log f is what must grow by r
         const Eigen::Vector2d j = J[s] - J_mean;
-        w[s] = std::abs(r) > huber ? huber / std::abs(r) : 1.0;
         H += w[s] * j * j.transpose();
         g += w[s] * r * j;
         residual_ss += r * r;
+      }
+      // The next iteration's weights (the means above used this one's).
+      for (std::size_t s = 0; s < m; ++s) {
+        const double r = std::abs(z[s] - z_mean);
+        w[s] = r > huber ? huber / r : 1.0;
       }
       Eigen::Vector2d step = H.ldlt().solve(g);
       if (!step.allFinite()) break;
@@ -318,16 +331,22 @@ std::vector<Eigen::Vector3d> FitNormals(const Samples& samples,
 }
 
 // Positions from the fitted normals: each vertex moves by t along `direction`, minimising
-// Σ_i Σ_{j∈N(i)} (n_i·(x_j − x_i))² + μ² Σ t_i² (Nehab et al. 2005, along the normal).
+// Σ_i Σ_{j∈N(i)} (n_i·(x_j − x_i))² + μ² Σ_i (t_i − u_i·(x⁰_i − x_i))²
+// (Nehab et al. 2005, along the normal), x⁰ the fused mesh: its positions hold at long
+// wavelengths over all rounds. A vertex the views did not fit has its prior (smoothed) normal
+// as its target, the estimate where the images say nothing. Zero displacements if the solver
+// fails.
 std::vector<double> SolveDisplacements(const TriangleMesh& mesh, const Adjacency& adjacency,
                                        const std::vector<Eigen::Vector3d>& target,
-                                       const std::vector<Eigen::Vector3d>& direction, double mu) {
+                                       const std::vector<Eigen::Vector3d>& direction,
+                                       const std::vector<Eigen::Vector3d>& fused, double mu) {
   const Eigen::Index n = static_cast<Eigen::Index>(mesh.vertices.size());
   std::vector<Eigen::Triplet<double>> triplets;
   triplets.reserve(static_cast<std::size_t>(adjacency.neighbour.size()) * 3 + n);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
   for (Eigen::Index i = 0; i < n; ++i) {
     triplets.emplace_back(i, i, mu * mu);
+    rhs[i] += mu * mu * direction[i].dot(fused[i] - mesh.vertices[i]);
     for (std::uint32_t k = adjacency.begin[i]; k < adjacency.begin[i + 1]; ++k) {
       const Eigen::Index j = adjacency.neighbour[k];
       const double ai = -target[i].dot(direction[i]), aj = target[i].dot(direction[j]);
@@ -347,6 +366,10 @@ std::vector<double> SolveDisplacements(const TriangleMesh& mesh, const Adjacency
   solver.setMaxIterations(4000);
   solver.compute(A);
   const Eigen::VectorXd t = solver.solve(rhs);
+  if (solver.info() != Eigen::Success || !t.allFinite()) {
+    spdlog::warn("se shading: the position solve did not converge; the vertices stay");
+    return std::vector<double>(n, 0.0);
+  }
   return {t.data(), t.data() + n};
 }
 
@@ -386,6 +409,8 @@ TriangleMesh RefineWithSeShading(const TriangleMesh& fused, const Dataset& datas
     any = true;
   }
   if (!any) ThrowFileError(dataset.root, "has no SE images to refine the surface with");
+  if (dataset.views.size() > 65535)
+    ThrowFileError(dataset.root, "has more than 65535 views (the SE refinement's limit)");
 
   TriangleMesh mesh = fused;
   const Adjacency adjacency = BuildAdjacency(mesh);
@@ -407,16 +432,20 @@ TriangleMesh RefineWithSeShading(const TriangleMesh& fused, const Dataset& datas
   model.log_brightness.assign(dataset.views.size(), 0.0);
   for (int round = 0; round < options.rounds; ++round) {
     const std::vector<Eigen::Vector3d> prior = SmoothedNormals(mesh, adjacency, 3);
-    const Samples samples = CollectSamples(mesh, prior, dataset, images, 2 * edge, options);
+    const Samples samples = CollectSamples(mesh, prior, dataset, images, 0.5 * edge, options);
     if (round == 0) model = Calibrate(samples, prior, dataset, options, &s.rms_log_residual_mesh);
+    std::size_t fitted_count = 0;
+    double residual = 0;
     const std::vector<Eigen::Vector3d> normals =
-        FitNormals(samples, prior, dataset, model, options, &s.fitted, &s.rms_log_residual_fitted);
-    if (s.fitted == 0) {
+        FitNormals(samples, prior, dataset, model, options, &fitted_count, &residual);
+    if (fitted_count == 0) {
       // Too few views (a stereo pair): the images say nothing the fused mesh does not.
       spdlog::warn("se shading: no vertex is seen by {} views or more; the fused mesh is kept",
                    options.min_views);
       break;
     }
+    s.fitted = fitted_count;
+    s.rms_log_residual_fitted = residual;
     std::vector<double> views_seen;
     std::vector<double> change;
     for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
@@ -426,7 +455,7 @@ TriangleMesh RefineWithSeShading(const TriangleMesh& fused, const Dataset& datas
       }
     s.median_views = Median(views_seen);
     s.median_normal_change_deg = Median(change);
-    const std::vector<double> t = SolveDisplacements(mesh, adjacency, normals, prior, mu);
+    const std::vector<double> t = SolveDisplacements(mesh, adjacency, normals, prior, original, mu);
     for (std::size_t v = 0; v < mesh.vertices.size(); ++v) mesh.vertices[v] += t[v] * prior[v];
     spdlog::info(
         "se shading round {}: {} of {} vertices fitted (median {} views), secant exponent "

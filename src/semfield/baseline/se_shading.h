@@ -15,7 +15,10 @@
 // each vertex's normal is fitted, with the mesh normal as a prior where the views say
 // little. Positions follow as in Nehab et al. 2005 ("Efficiently combining positions and
 // normals"): each vertex moves along its normal so that its edges lie in the fitted tangent
-// planes, held to the fused position at long wavelengths.
+// planes, held to the fused position at long wavelengths; a vertex too few views see takes
+// its smoothed normal, the prior alone. (At small incidence n acts as the quadratic terms do, and
+// the linear terms as the views' brightness: only their sums are determined, which is all the fit
+// needs.)
 #include <string_view>
 #include <vector>
 
@@ -32,7 +35,7 @@ struct SeShadingOptions {
   double log_noise = 0.05;        // σ of log SE about the model (noise, texture, edges)
   // Wavelength, in mesh edges, above which the fused positions hold; shorter detail
   // follows the SE normals.
-  double detail_wavelength = 30;
+  double detail_wavelength = 60;
   int rounds = 4;  // fit normals and move the vertices this many times (calibrated in the first)
   double image_blur_px = 0.7;  // σ of the Gaussian the SE images are sampled through
 

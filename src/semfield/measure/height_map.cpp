@@ -63,7 +63,8 @@ void WriteGsf(const std::filesystem::path& path, const HeightMap& map) {
 }
 
 void WriteHeightTiff(const std::filesystem::path& path, const HeightMap& map) {
-  WriteFloatTiff(path, map.height, map.pixel_um,
+  // The TIFF's resolution is metric: none for a map of unknown scale.
+  WriteFloatTiff(path, map.height, map.unit == "µm" ? map.pixel_um : 0.0,
                  fmt::format("{}: height above the substrate in {}, pixel {:.9g} {}", map.title,
                              map.unit == "µm" ? "um" : map.unit, map.pixel_um,
                              map.unit == "µm" ? "um" : map.unit));

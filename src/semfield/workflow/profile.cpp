@@ -70,6 +70,10 @@ ProfileSummary WriteProfile(const fs::path& folder_path, const ProfileOptions& o
   // A scene in pixels has no mesh in µm: its profile runs on mesh.ply, in px.
   const bool in_pixels = opened && result.dataset().manifest.scene_in_pixels;
   const std::string unit = in_pixels ? "px" : "µm", suffix = in_pixels ? "px" : "um";
+  if (in_pixels && !options.truth.empty())
+    ThrowSettingError("truth",
+                      "the result is in pixels (its scene has no pixel size): it cannot "
+                      "be compared with a truth in µm");
   const fs::path mesh_path =
       result.path() /
       (in_pixels && options.mesh == ProfileOptions{}.mesh ? "mesh.ply" : options.mesh);
