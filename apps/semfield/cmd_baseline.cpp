@@ -21,6 +21,29 @@ void AddCommon(CLI::App* cmd, BaselineArgs& args) {
   cmd->add_flag("--overwrite", args.options.overwrite, "Replace another command's outputs there");
 }
 
+// The SE shading refinement's options (`run` on SE only uses their defaults).
+void AddSeShadingOptions(CLI::App* cmd, SeShadingOptions& o) {
+  cmd->add_option("--se-exponent", o.exponent,
+                  "Start of the secant law's exponent n (SE ∝ 1/cosⁿθ), learned from the mesh")
+      ->capture_default_str();
+  cmd->add_option("--se-max-incidence", o.max_incidence_deg,
+                  "Views seeing a vertex more obliquely than this (degrees) are not used")
+      ->capture_default_str();
+  cmd->add_option("--se-prior", o.prior_deg,
+                  "Spread of the fused mesh's normals (degrees): the prior where views say little")
+      ->capture_default_str();
+  cmd->add_option("--se-detail-wavelength", o.detail_wavelength,
+                  "Wavelength (mesh edges) above which the fused positions hold")
+      ->capture_default_str();
+  cmd->add_option("--se-blur", o.image_blur_px,
+                  "σ of the Gaussian the SE images are sampled through, pixels")
+      ->capture_default_str();
+  cmd->add_option("--se-log-noise", o.log_noise, "σ of log SE about the model")
+      ->capture_default_str();
+  cmd->add_option("--se-rounds", o.rounds, "Rounds of normal fit and vertex update")
+      ->capture_default_str();
+}
+
 }  // namespace
 
 void AddPhotometricOptions(CLI::App* cmd, PhotometricStereoOptions& p,
@@ -51,28 +74,6 @@ void AddPhotometricOptions(CLI::App* cmd, PhotometricStereoOptions& p,
          "--form", [&p](const std::string& v) { p.form = ParseEnum<FormRemoval>(v); },
          "Form removed from the height: none, plane or quadratic")
       ->default_str("none");
-}
-
-void AddSeShadingOptions(CLI::App* cmd, SeShadingOptions& o) {
-  cmd->add_option("--se-exponent", o.exponent,
-                  "Start of the secant law's exponent n (SE ∝ 1/cosⁿθ), learned from the mesh")
-      ->capture_default_str();
-  cmd->add_option("--se-max-incidence", o.max_incidence_deg,
-                  "Views seeing a vertex more obliquely than this (degrees) are not used")
-      ->capture_default_str();
-  cmd->add_option("--se-prior", o.prior_deg,
-                  "Spread of the fused mesh's normals (degrees): the prior where views say little")
-      ->capture_default_str();
-  cmd->add_option("--se-detail-wavelength", o.detail_wavelength,
-                  "Wavelength (mesh edges) above which the fused positions hold")
-      ->capture_default_str();
-  cmd->add_option("--se-blur", o.image_blur_px,
-                  "σ of the Gaussian the SE images are sampled through, pixels")
-      ->capture_default_str();
-  cmd->add_option("--se-log-noise", o.log_noise, "σ of log SE about the model")
-      ->capture_default_str();
-  cmd->add_option("--se-rounds", o.rounds, "Rounds of normal fit and vertex update")
-      ->capture_default_str();
 }
 
 Command AddBaselineCommand(CLI::App& app) {

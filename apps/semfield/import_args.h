@@ -7,7 +7,6 @@
 
 #include "semfield/acquisition/import.h"
 #include "semfield/baseline/photometric_stereo.h"
-#include "semfield/baseline/se_shading.h"
 #include "semfield/coarse/coarse_geometry.h"
 
 namespace semfield::cli {
@@ -33,9 +32,5 @@ void AddCoarseOptions(CLI::App* cmd, CoarseOptions& options);
 // view); `calibration`: a bse_parameters.json.
 void AddPhotometricOptions(CLI::App* cmd, PhotometricStereoOptions& options,
                            std::filesystem::path& calibration);
-
-// The options of the SE shading refinement (`baseline se-shading`; `run` on SE only uses its
-// defaults).
-void AddSeShadingOptions(CLI::App* cmd, SeShadingOptions& options);
 
 }  // namespace semfield::cli

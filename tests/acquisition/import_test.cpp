@@ -602,14 +602,19 @@ TEST(Import, AnSeOnlyTiltSeriesIsADatasetWithoutSegments) {
   EXPECT_TRUE(Has(error, "setting 'detector'") && Has(error, "no file")) << error;
 }
 
+TiffImage UniformGrey(int width, int height, std::uint16_t value) {
+  TiffImage image;
+  image.width = width;
+  image.height = height;
+  image.pixels.assign(static_cast<std::size_t>(width) * height, value);
+  return image;
+}
+
 // A file is read by what its first bytes say: a JPEG named .tif (a lossy re-save), a colour
 // image, something else named .png are refused by name.
 TEST(Import, AnImageIsWhatItsBytesSay) {
   testing::TempDir dir;
-  TiffImage grey;
-  grey.width = 6;
-  grey.height = 4;
-  grey.pixels.assign(24, 90);
+  const TiffImage grey = UniformGrey(6, 4, 90);
   WriteExportedImage(dir / "a.jpg", ImageFormat::kJpeg, grey);
   fs::copy_file(dir / "a.jpg", dir / "a_Q1.tif");
   EXPECT_TRUE(Has(ErrorOf([&] { ReadImageFile(dir / "a_Q1.tif"); }), "is a jpeg image named .tif"));
@@ -630,10 +635,7 @@ TEST(Import, AnImageIsWhatItsBytesSay) {
 // beyond 65536 pixels a side, a JPEG beyond the memory, are refused by name.
 TEST(Import, AnExportDeclaringAHugeImageIsRefusedBeforeDecoding) {
   testing::TempDir dir;
-  TiffImage grey;
-  grey.width = 6;
-  grey.height = 4;
-  grey.pixels.assign(24, 90);
+  const TiffImage grey = UniformGrey(6, 4, 90);
   auto patched = [&](ImageFormat format, const std::string& name, auto&& patch) {
     WriteExportedImage(dir / name, format, grey);
     std::string bytes = testing::Slurp(dir / name);

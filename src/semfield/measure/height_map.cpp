@@ -45,7 +45,7 @@ HeightMap HeightMapOfView(const TriangleMesh& mesh, const Camera& camera, double
 
 void WriteGsf(const std::filesystem::path& path, const HeightMap& map) {
   // SI metres, or a unit Gwyddion shows as it is written (px) without a scale.
-  const bool metres = map.unit == "µm";
+  const bool metres = map.InUm();
   const double scale = metres ? 1e-6 : 1.0;
   const std::string unit = metres ? "m" : map.unit == "px" ? "px" : "";
   std::string header = fmt::format(
@@ -64,10 +64,9 @@ void WriteGsf(const std::filesystem::path& path, const HeightMap& map) {
 
 void WriteHeightTiff(const std::filesystem::path& path, const HeightMap& map) {
   // The TIFF's resolution is metric: none for a map of unknown scale.
-  WriteFloatTiff(path, map.height, map.unit == "µm" ? map.pixel_um : 0.0,
+  WriteFloatTiff(path, map.height, map.MetricPixelUm(),
                  fmt::format("{}: height above the substrate in {}, pixel {:.9g} {}", map.title,
-                             map.unit == "µm" ? "um" : map.unit, map.pixel_um,
-                             map.unit == "µm" ? "um" : map.unit));
+                             map.AsciiUnit(), map.pixel_um, map.AsciiUnit()));
 }
 
 }  // namespace semfield

@@ -20,6 +20,11 @@ struct HeightMap {
   // images; "scene units") that the heights and the pixel are in instead.
   std::string unit = "µm";
 
+  bool InUm() const { return unit == "µm"; }
+  std::string AsciiUnit() const { return InUm() ? "um" : unit; }  // for TIFF and PNG text
+  // µm per pixel where the scale is known (scale bars, metric resolutions); 0 otherwise.
+  double MetricPixelUm() const { return InUm() ? pixel_um : 0.0; }
+
   int Width() const { return static_cast<int>(height.cols()); }
   int Height() const { return static_cast<int>(height.rows()); }
 };

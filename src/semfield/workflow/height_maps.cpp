@@ -50,8 +50,8 @@ HeightMapSummary WriteHeightMaps(const ResultFolder& result, const HeightMapOpti
   WriteHeightTiff(summary.tiff, map);
   WriteColourMap(summary.picture, map.height,
                  fmt::format("height map, view {} ({}x{} px of {:.4g} {})", stem, map.Width(),
-                             map.Height(), map.pixel_um, map.unit == "µm" ? "um" : map.unit),
-                 "height (" + map.unit + ")", map.unit == "µm" ? map.pixel_um : 0.0);
+                             map.Height(), map.pixel_um, map.AsciiUnit()),
+                 "height (" + map.unit + ")", map.MetricPixelUm());
   summary.width = map.Width();
   summary.height = map.Height();
   summary.pixel_um = map.pixel_um;
