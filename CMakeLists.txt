@@ -41,7 +41,7 @@ include(SemfieldDependencies)
 # it, and no others: semfield_add_module gives each module an include folder of links to
 # exactly those (build/module_include/<module>), so that an upward include fails to compile,
 # and refuses a dependency on a later module (tests/layering probes it).
-set(SEMFIELD_MODULE_ORDER core io plot acquisition field physics geometry render mesh sim train baseline coarse eval measure
+set(SEMFIELD_MODULE_ORDER core io plot field physics geometry render mesh sim train baseline coarse acquisition eval measure
                           pipeline report workflow)
 add_subdirectory(src/semfield)
 add_subdirectory(apps/semfield)

@@ -283,8 +283,9 @@ CoarseOptions CoarseOptionsFrom(const py::dict& settings) {
 ImportOptions ImportOptionsFor(const std::string& detector, const std::vector<double>& azimuths,
                                const std::string& projection, const std::string& views_csv,
                                const std::string& specimen_class, const std::string& name,
-                               bool pixel_units) {
+                               bool pixel_units, const std::string& tilt) {
   ImportOptions options;
+  if (!tilt.empty()) SetTilts(tilt, options);
   if (!detector.empty()) options.detector = ParseEnum<DetectorType>(detector);
   options.segment_azimuths_deg = azimuths;
   options.projection = ParseEnum<Projection>(projection);
@@ -405,9 +406,9 @@ PYBIND11_MODULE(_semfield, m) {
       [](const fs::path& folder, const fs::path& output, const std::string& detector,
          const std::vector<double>& azimuths, const std::string& projection,
          const std::string& views_csv, const std::string& specimen_class, const std::string& name,
-         bool pixel_units, bool overwrite) {
+         bool pixel_units, const std::string& tilt, bool overwrite) {
         ImportOptions options = ImportOptionsFor(detector, azimuths, projection, views_csv,
-                                                 specimen_class, name, pixel_units);
+                                                 specimen_class, name, pixel_units, tilt);
         options.overwrite = overwrite;
         ImportSummary summary;
         {
@@ -427,13 +428,14 @@ PYBIND11_MODULE(_semfield, m) {
         py::list files;
         for (const ImportedFile& f : summary.files)
           files.append(py::dict(py::arg("path") = f.path, py::arg("vendor") = f.vendor,
-                                py::arg("view") = f.view));
+                                py::arg("view") = f.view, py::arg("tilt_deg") = f.tilt_deg,
+                                py::arg("tilt_estimated") = f.tilt_estimated));
         d["files"] = files;
         return d;
       },
       py::arg("folder"), py::arg("output"), py::arg("detector"), py::arg("azimuths"),
       py::arg("projection"), py::arg("views_csv"), py::arg("specimen_class"), py::arg("name"),
-      py::arg("pixel_units"), py::arg("overwrite"));
+      py::arg("pixel_units"), py::arg("tilt"), py::arg("overwrite"));
 
   m.def(
       "coarse",
@@ -486,8 +488,7 @@ PYBIND11_MODULE(_semfield, m) {
         RunOptions options;
         options.coarse = CoarseOptionsFrom(coarse);
         options.import = ImportOptionsFor(detector, azimuths, projection, views_csv, specimen_class,
-                                          name, pixel_units);
-        if (!tilt.empty()) options.import.tilts_deg = ParseTiltSeries(tilt);
+                                          name, pixel_units, tilt);
         options.overrides = overrides;
         options.config = config;
         options.overwrite = overwrite;

@@ -12,7 +12,7 @@ namespace semfield::cli {
 
 ImportOptions ToImportOptions(const ImportArgs& args) {
   ImportOptions options;
-  if (!args.tilt.empty()) options.tilts_deg = ParseTiltSeries(args.tilt);
+  if (!args.tilt.empty()) SetTilts(args.tilt, options);
   if (!args.detector.empty()) options.detector = ParseEnum<DetectorType>(args.detector);
   options.projection = ParseEnum<Projection>(args.projection);
   options.segment_azimuths_deg = args.azimuths;
@@ -56,7 +56,8 @@ void AddImportOptions(CLI::App* cmd, ImportArgs& args) {
                   "nominal ones");
   cmd->add_option("--tilt", args.tilt,
                   "Stage tilts of the views in file-name order, FIRST:STEP:LAST or a comma list "
-                  "(degrees), over the metadata (views.csv's tilt_deg wins)");
+                  "(degrees), over the metadata (views.csv's tilt_deg wins); or 'estimate': "
+                  "those no file records, from the images (a series in ascending order)");
 }
 
 namespace {

@@ -160,15 +160,18 @@ def import_tiffs(
     name: str = "",
     overwrite: bool = False,
     pixel_units: bool = False,
+    tilt: Optional[str] = None,
 ) -> dict:
     """A microscope's TIFFs (ZEISS, Thermo Fisher/FEI, TESCAN, Hitachi, JEOL metadata;
     ``views.csv`` for what is missing) to a dataset with nominal cameras, as
     ``semfield import`` does (docs/import.md); returns what was read and assumed.
-    ``pixel_units``: no pixel size needed, lengths in pixels of the images (``--pixel-units``)."""
+    ``pixel_units``: no pixel size needed, lengths in pixels of the images (``--pixel-units``).
+    ``tilt``: the tilts of views whose files record none, "FIRST:STEP:LAST" or "a,b,c" in
+    file-name order, or "estimate" to estimate them from the images (``--tilt``)."""
     return _semfield.import_tiffs(
         os.fspath(folder), os.fspath(output), detector or "", [float(a) for a in azimuths],
         projection, os.fspath(views_csv) if views_csv is not None else "", specimen_class or "",
-        name, bool(pixel_units), bool(overwrite))
+        name, bool(pixel_units), tilt or "", bool(overwrite))
 
 
 def coarse(
@@ -290,7 +293,7 @@ def run(
     **keywords: Any,
 ) -> dict:
     """A microscope's files to a mesh, as ``semfield run`` does: import (``output/import``;
-    the keywords of :func:`import_tiffs`, and ``tilt`` as "FIRST:STEP:LAST" or "a,b,c"),
+    the keywords of :func:`import_tiffs`),
     coarse geometry (``output/dataset``; ``coarse``: the keywords of :func:`coarse` as a
     mapping, e.g. {"downsample": 1}), reconstruction (``output/reconstruction``, the
     settings as for :func:`reconstruct`) and its report. The same call again continues where

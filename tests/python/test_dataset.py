@@ -97,3 +97,20 @@ def test_exports_without_metadata_are_imported_with_their_views_csv(tmp_path):
     assert any("pixels" in a for a in summary["assumptions"])
     assert "scene_unit: px" in (tmp_path / "unscaled" / "scene.yaml").read_text()
     assert semfield.read_dataset(tmp_path / "unscaled").views[0].camera.K[0, 0] == 1
+
+
+def test_tilts_no_file_records_are_estimated_from_the_images(tmp_path):
+    tilts = [-9, -6, -3, 0, 3, 6, 9]
+    semfield.simulate(tmp_path / "sim", "pollen", size=(256, 192), bse=False, export="png",
+                      views=",".join(f"x:{t}" if t else "none:0" for t in tilts))
+    table = tmp_path / "sim" / "export" / "views.csv"
+    table.write_text("".join(",".join(line.split(",")[:1] + line.split(",")[2:]) + "\n"
+                             for line in table.read_text().splitlines()))
+    with pytest.raises(semfield.InputError, match="tilt estimate"):
+        semfield.import_tiffs(tmp_path / "sim" / "export", tmp_path / "refused")
+    summary = semfield.import_tiffs(tmp_path / "sim" / "export", tmp_path / "imported",
+                                    tilt="estimate")
+    estimated = [f["tilt_deg"] for f in sorted(summary["files"], key=lambda f: f["view"])]
+    assert all(f["tilt_estimated"] for f in summary["files"])
+    assert np.allclose(estimated, tilts, atol=0.5), estimated  # the truth's mean is 0
+    assert any(a.startswith("tilt estimate") for a in summary["assumptions"])

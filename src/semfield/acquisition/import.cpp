@@ -197,6 +197,7 @@ struct LoadedFile {
   std::optional<double> working_distance_um;
   std::string group;  // the view it belongs to
   bool tilt_from_option = false;
+  bool tilt_estimated = false;    // none recorded: estimated from the images
   bool view_from_table = false;   // views.csv's view column put it in its view
   std::optional<double> seconds;  // acquisition time
 };
@@ -286,9 +287,12 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
                            f.info.from_table.end();
   if (f.tilt_from_option) m.tilt_deg.reset();  // unused: not checked
   CheckPlausible(path, m, f.info.from_table);
-  if (!m.tilt_deg && options.tilts_deg.empty())
-    ThrowFileError(path, "no stage tilt in the metadata; give the tilt series (tilt), or " +
-                             SuggestedLine(path, "tilt_deg", "10"));
+  f.tilt_estimated = options.estimate_tilts && !m.tilt_deg;
+  if (!m.tilt_deg && options.tilts_deg.empty() && !options.estimate_tilts)
+    ThrowFileError(path,
+                   "no stage tilt in the metadata; give the tilt series (tilt), estimate it from "
+                   "the images (tilt estimate), or " +
+                       SuggestedLine(path, "tilt_deg", "10"));
   if (!m.rotation_deg) {
     m.rotation_deg = 0;
     assumptions.push_back(path.filename().string() + ": no stage rotation; 0° assumed");
@@ -349,7 +353,7 @@ LoadedFile LoadFile(const fs::path& path, const std::map<std::string, TableRow>&
     f.group = fmt::format("view {} of views.csv", TableCount(*row, "view", table_path, 1, 100000));
     f.info.from_table.push_back("view");
     f.view_from_table = true;
-  } else if (f.tilt_from_option) {
+  } else if (f.tilt_from_option || f.tilt_estimated) {
     f.group = "files " + NameWithoutChannel(path);
   } else {
     // To the 0.001° the stage reports; −0 and +0 are one position.
@@ -518,6 +522,93 @@ void UseDepthMaps(const fs::path& folder, const std::vector<MatchedCamera>& came
   }
 }
 
+// The tilts of the views whose files record none, from the images (ImportOptions::
+// estimate_tilts); the views with a recorded tilt set the estimate's zero and sign. Their
+// files and cameras take the estimated tilts.
+ImportedTilts EstimateViewTilts(const std::vector<std::string>& order,
+                                std::map<std::string, std::vector<LoadedFile*>>& groups,
+                                Projection projection, const LoadedFile& first, Dataset& dataset,
+                                std::vector<std::string>& assumptions) {
+  const int n = static_cast<int>(order.size());
+  std::vector<int> anchors, unknown;
+  for (int v = 0; v < n; ++v) {
+    const LoadedFile& lead = *groups[order[v]].front();
+    if (std::abs(lead.rotation - groups[order[0]].front()->rotation) > 1e-3)
+      ThrowFileError(
+          lead.info.path,
+          fmt::format("is at stage rotation {}°, {} at {}°: tilts are estimated for "
+                      "a series at one rotation (give the tilts of the others in "
+                      "views.csv)",
+                      lead.rotation, groups[order[0]].front()->info.path.filename().string(),
+                      groups[order[0]].front()->rotation));
+    (lead.tilt_estimated ? unknown : anchors).push_back(v);
+  }
+  ImportedTilts out;
+  if (unknown.empty()) {
+    assumptions.push_back("tilt estimate: every file records its tilt; none estimated");
+    return out;
+  }
+  out.estimate = EstimateTilts(dataset, {});
+  const std::vector<double>& e = out.estimate.tilts_deg;
+  out.anchors = static_cast<int>(anchors.size());
+  // tilt = sign·e + zero, by least squares on the anchors; the sign by the better fit when
+  // two anchors differ (else the file order's: ascending).
+  double sign = 1, zero = 0;
+  if (!anchors.empty()) {
+    double best = std::numeric_limits<double>::infinity();
+    double spread = 0;
+    for (const int v : anchors)
+      spread = std::max(spread, std::abs(groups[order[v]].front()->tilt -
+                                         groups[order[anchors[0]]].front()->tilt));
+    for (const double s : spread > 0.5 ? std::vector<double>{1, -1} : std::vector<double>{1}) {
+      double mean = 0;
+      for (const int v : anchors) mean += groups[order[v]].front()->tilt - s * e[v];
+      mean /= static_cast<double>(anchors.size());
+      double sum = 0;
+      for (const int v : anchors) {
+        const double r = groups[order[v]].front()->tilt - s * e[v] - mean;
+        sum += r * r;
+      }
+      if (sum < best) {
+        best = sum;
+        sign = s;
+        zero = mean;
+      }
+    }
+    out.anchor_rms_deg = std::sqrt(best / static_cast<double>(anchors.size()));
+  }
+  for (const int v : unknown) {
+    const double tilt = sign * e[v] + zero;
+    const LoadedFile& lead = *groups[order[v]].front();
+    if (!(std::abs(tilt) <= 90))
+      ThrowFileError(lead.info.path,
+                     fmt::format("its tilt estimated from the images is {:.1f}°, beyond ±90°: "
+                                 "the recorded tilts of the other views and the estimate disagree",
+                                 tilt));
+    for (LoadedFile* f : groups[order[v]]) f->tilt = tilt;
+    dataset.views[v].camera =
+        StageCamera(projection, tilt, lead.rotation, first.pixel, first.image.width,
+                    first.image.height, lead.working_distance_um.value_or(0));
+  }
+  assumptions.push_back(fmt::format(
+      "tilt estimate: the tilts of {} views from the images ({} tracks, {:.2f} px), {}",
+      unknown.size(), out.estimate.tracks, out.estimate.rms_px,
+      anchors.empty() ? std::string("their zero at their mean, increasing in file-name order "
+                                    "(the images cannot tell either)")
+      : anchors.size() == 1 || sign > 0
+          ? fmt::format("their zero from the {} views whose files record a tilt ({:.2f}° off)",
+                        anchors.size(), out.anchor_rms_deg)
+          : fmt::format("their zero and sign from the {} views whose files record a tilt "
+                        "({:.2f}° off)",
+                        anchors.size(), out.anchor_rms_deg)));
+  if (out.estimate.axis_spread_px > 1)
+    assumptions.push_back(fmt::format(
+        "tilt estimate: the tracks move along the image x axis too ({:.1f} px): is the tilt "
+        "axis not the image x axis, or the scan distorted?",
+        out.estimate.axis_spread_px));
+  return out;
+}
+
 }  // namespace
 
 bool IsImportInput(const fs::path& path) {
@@ -556,11 +647,25 @@ std::vector<double> ParseTiltSeries(const std::string& text) {
   return series;
 }
 
+void SetTilts(const std::string& text, ImportOptions& options) {
+  if (text == "estimate") {
+    options.estimate_tilts = true;
+    options.tilts_deg.clear();
+  } else {
+    options.tilts_deg = ParseTiltSeries(text);
+    options.estimate_tilts = false;
+  }
+}
+
 void ImportOptions::Check() const {
   if (crop_bottom && *crop_bottom < 0) ThrowSettingError("crop_bottom", "must be >= 0 rows");
   for (const double tilt : tilts_deg)
     if (!(std::abs(tilt) <= 90))
       ThrowSettingError("tilt", fmt::format("holds {}°, not a stage tilt within ±90°", tilt));
+  if (estimate_tilts && !tilts_deg.empty())
+    ThrowSettingError("tilt", "is estimated or given, not both");
+  if (estimate_tilts && projection == Projection::kPinhole)
+    ThrowSettingError("tilt", "can be estimated for orthographic views only, not pinhole ones");
   if (colmap_model && metashape_cameras)
     throw InputError("colmap and metashape exclude each other (one source of cameras)");
   if (metashape_depth && !metashape_cameras)
@@ -594,6 +699,17 @@ nlohmann::json ImportSummary::ToJson() const {
   report["image_size"] = {width, height};
   report["bse_8bit_map"] = {{"lo", bse_lo}, {"hi", bse_hi}};
   report["se_8bit_map"] = {{"lo", se_lo}, {"hi", se_hi}};
+  if (tilts) {
+    const TiltEstimate& e = tilts->estimate;
+    report["tilt_estimate"] = {{"tracks", e.tracks},
+                               {"observations", e.observations},
+                               {"outliers", e.outliers},
+                               {"rms_px", e.rms_px},
+                               {"axis_spread_px", e.axis_spread_px},
+                               {"converged", e.converged},
+                               {"anchors", tilts->anchors},
+                               {"anchor_rms_deg", tilts->anchor_rms_deg}};
+  }
   report["assumptions"] = nlohmann::json::array();
   for (const std::string& a : assumptions) report["assumptions"].push_back(AsUtf8(a));
   for (const ImportedFile& f : files) {
@@ -612,6 +728,7 @@ nlohmann::json ImportSummary::ToJson() const {
         {"bits", f.bits},
         {"detector", AsUtf8(m.detector)},
         {"acquired", AsUtf8(m.acquired)}};
+    if (f.tilt_estimated) entry["tilt_estimated"] = true;
     if (m.working_distance_mm) entry["working_distance_mm"] = *m.working_distance_mm;
     if (m.voltage_kv) entry["voltage_kv"] = *m.voltage_kv;
     if (m.magnification) entry["magnification"] = *m.magnification;
@@ -812,6 +929,10 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
     dataset.views.push_back(std::move(view));
   }
 
+  if (options.estimate_tilts)
+    summary.tilts =
+        EstimateViewTilts(order, groups, options.projection, first, dataset, summary.assumptions);
+
   if (options.colmap_model)
     UseCalibratedCameras(ReadColmapModel(*options.colmap_model),
                          *options.colmap_model / "images.txt", order, groups, dataset, summary);
@@ -840,6 +961,7 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
     ImportedFile& info = summary.files.emplace_back(f.info);
     info.tilt_deg = f.tilt;
     info.rotation_deg = f.rotation;
+    info.tilt_estimated = f.tilt_estimated;
     info.pixel_size_um = options.pixel_units ? 0.0 : f.pixel;  // 0: unknown
     info.bits = f.image.bits;
   }

@@ -21,6 +21,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "semfield/acquisition/vendor_metadata.h"
+#include "semfield/coarse/tilt_estimation.h"
 #include "semfield/core/camera.h"
 #include "semfield/io/dataset.h"
 #include "semfield/io/manifest.h"
@@ -36,6 +37,12 @@ struct ImportOptions {
   // of their file names; such files form a view by their name without the channel token
   // ("a_Q1_07.tif", "a_Q2_07.tif"). Its length must be their number of views.
   std::vector<double> tilts_deg;
+  // Instead, the stage tilts of the views whose files record none (in neither the metadata
+  // nor views.csv) estimated from the images (coarse/tilt_estimation.h): orthographic views of
+  // one stage rotation, three or more, in file-name order of ascending tilt. Views whose files
+  // record a tilt set the estimate's zero (and, two or more, its sign); without any, the tilts
+  // have mean 0°.
+  bool estimate_tilts = false;
   // views.csv: per-file values that override or supply the metadata (docs/import.md); unset:
   // FOLDER/views.csv when it exists.
   std::optional<std::filesystem::path> views_csv;
@@ -75,7 +82,15 @@ struct ImportedFile {
   int cropped_rows = 0;
   // As imported (the metadata's, or views.csv's where it gives them).
   double tilt_deg = 0, rotation_deg = 0, pixel_size_um = 0;  // pixel size 0: unknown (pixel_units)
+  bool tilt_estimated = false;  // from the images (ImportOptions::estimate_tilts)
   int bits = 8;
+};
+
+// How the tilts were estimated (ImportOptions::estimate_tilts).
+struct ImportedTilts {
+  TiltEstimate estimate;      // in its own gauge
+  int anchors = 0;            // views whose files record a tilt: the zero (and sign) from them
+  double anchor_rms_deg = 0;  // their tilts against the estimate's, after zero and sign
 };
 
 struct ImportSummary {
@@ -87,6 +102,7 @@ struct ImportSummary {
   bool se_images = false;
   bool bse_images = true;     // false: an SE-only acquisition (no file is a BSE segment)
   bool coarse_depth = false;  // the views have coarse depth (--metashape-depth, --coarse-mesh)
+  std::optional<ImportedTilts> tilts;  // when estimated from the images
   std::vector<ImportedFile> files;
   std::vector<std::string> assumptions;  // what was not in the files and was assumed
   // The 8-bit maps: 8-bit = round(255 · (value − lo) / (hi − lo)).
@@ -114,6 +130,8 @@ bool IsImportInput(const std::filesystem::path& path);
 // A tilt series as its user writes it: "-18:1:18" (first, step, last) or "-10,0,10", in
 // degrees; InputError naming the setting `tilt` for anything else.
 std::vector<double> ParseTiltSeries(const std::string& text);
+// The setting `tilt`: "estimate" (estimate_tilts) or a tilt series (tilts_deg).
+void SetTilts(const std::string& text, ImportOptions& options);
 
 // The camera of a view at this stage tilt and rotation (degrees), for an image of
 // width × height pixels of pixel_um; `working_distance_um` places a pinhole's centre.

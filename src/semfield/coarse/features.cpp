@@ -113,6 +113,8 @@ double AxisAngleDeg(const Camera& a, const Camera& b) {
 void FeatureOptions::Check(std::string_view prefix) const {
   const std::string p(prefix);
   if (max_features < 50) ThrowSettingError(p + "max_features", "must be >= 50");
+  if (!(contrast_threshold > 0 && contrast_threshold < 1))
+    ThrowSettingError(p + "contrast_threshold", "must be in (0, 1)");
   if (!(ratio > 0 && ratio < 1)) ThrowSettingError(p + "ratio", "must be in (0, 1)");
   if (!(max_pair_angle_deg >= 0 && max_pair_angle_deg < 90))
     ThrowSettingError(p + "max_pair_angle_deg", "must be in [0, 90)");
@@ -219,6 +221,17 @@ double TrackReprojectionError(const Dataset& dataset, const Track& track) {
 }
 
 FeatureTracks MatchFeatureTracks(const Dataset& dataset, const FeatureOptions& options) {
+  FeatureTracks out =
+      MatchTracks(dataset, options, NeighbourPairs(dataset, options.max_pair_angle_deg));
+  std::erase_if(out.tracks, [&](Track& track) {
+    track.point = TriangulateTrack(dataset, track);
+    return !track.point.allFinite();
+  });
+  return out;
+}
+
+FeatureTracks MatchTracks(const Dataset& dataset, const FeatureOptions& options,
+                          const std::vector<std::pair<int, int>>& pairs) {
   options.Check("features.");
   const int n = static_cast<int>(dataset.views.size());
   std::vector<ViewFeatures> features(n);
@@ -230,12 +243,10 @@ FeatureTracks MatchFeatureTracks(const Dataset& dataset, const FeatureOptions& o
     if (image.empty()) continue;
     cv::Mat bytes;
     image.convertTo(bytes, CV_8U, 255);
-    cv::Ptr<cv::SIFT> sift = cv::SIFT::create(options.max_features);
+    cv::Ptr<cv::SIFT> sift = cv::SIFT::create(options.max_features, 3, options.contrast_threshold);
     sift->detectAndCompute(bytes, cv::noArray(), features[v].keypoints, features[v].descriptors);
     out.keypoints[v] = static_cast<int>(features[v].keypoints.size());
   }
-  const std::vector<std::pair<int, int>> pairs =
-      NeighbourPairs(dataset, options.max_pair_angle_deg);
   std::vector<std::vector<cv::DMatch>> verified(pairs.size());
   out.pairs.resize(pairs.size());
 #pragma omp parallel for schedule(dynamic, 1)
@@ -284,8 +295,6 @@ FeatureTracks MatchFeatureTracks(const Dataset& dataset, const FeatureOptions& o
       track.observations.push_back({v, Eigen::Vector2d(pt.x + 0.5, pt.y + 0.5)});
     }
     if (!consistent || track.observations.size() < 2) continue;
-    track.point = TriangulateTrack(dataset, track);
-    if (!track.point.allFinite()) continue;
     out.tracks.push_back(std::move(track));
   }
   return out;

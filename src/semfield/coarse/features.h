@@ -17,7 +17,10 @@
 namespace semfield {
 
 struct FeatureOptions {
-  int max_features = 6000;           // per view, the strongest SIFT keypoints
+  int max_features = 6000;  // per view, the strongest SIFT keypoints
+  // SIFT's threshold on a keypoint's contrast (Lowe's 0.04, for images in [0, 1]); lower finds
+  // keypoints in the faint texture of smooth specimens, and more false ones.
+  double contrast_threshold = 0.04;
   double ratio = 0.8;                // Lowe's ratio test
   double max_pair_angle_deg = 0;     // views matched when their axes differ by less; 0: 2.1 steps
   double ransac_threshold_px = 2.0;  // distance to the epipolar line
@@ -69,6 +72,11 @@ double AffineEpipolarDistance(const Eigen::Matrix<double, 5, 1>& f, const Eigen:
                               const Eigen::Vector2d& second);
 
 FeatureTracks MatchFeatureTracks(const Dataset& dataset, const FeatureOptions& options);
+
+// The same over the given pairs of views, the tracks not triangulated (their points zero): for
+// views whose cameras are not known yet.
+FeatureTracks MatchTracks(const Dataset& dataset, const FeatureOptions& options,
+                          const std::vector<std::pair<int, int>>& pairs);
 
 // Least-squares intersection of the observations' pixel rays (orthographic or pinhole).
 Eigen::Vector3d TriangulateTrack(const Dataset& dataset, const Track& track);

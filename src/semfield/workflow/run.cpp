@@ -97,6 +97,7 @@ nlohmann::json RunInputs(const fs::path& files_folder, const RunOptions& options
         {"overrides", options.overrides}}}};
   // Recorded only when set, so that the records of runs from before it still match.
   if (i.pixel_units) inputs["import"]["pixel_units"] = true;
+  if (i.estimate_tilts) inputs["import"]["tilt"] = "estimate";
   return inputs;
 }
 
