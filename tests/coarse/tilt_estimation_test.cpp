@@ -1,6 +1,7 @@
 #include "semfield/coarse/tilt_estimation.h"
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <numeric>
 #include <sstream>
@@ -174,6 +175,23 @@ TEST(TiltEstimation, ImportEstimatesTheTiltsNoFileRecords) {
   EXPECT_LT(anchored.tilts->anchor_rms_deg, 0.2);
   for (const ImportedFile& f : anchored.files)
     EXPECT_NEAR(f.tilt_deg, truth[truth.size() - f.view], 0.25) << f.path;
+
+  // Recorded tilts the images contradict (the first and last views' at ±18°, not ±12°).
+  std::string table;
+  {
+    std::ifstream in(dir / "reversed" / "views.csv");
+    table.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  for (const auto& [from, to] : {std::pair{",12,", ",18,"}, std::pair{",-12,", ",-18,"}})
+    for (std::size_t at = table.find(from); at != std::string::npos; at = table.find(from))
+      table.replace(at, std::strlen(from), to);
+  std::ofstream(dir / "reversed" / "views.csv") << table;
+  try {
+    ImportAcquisition(dir / "reversed", options, dir / "contradicted");
+    ADD_FAILURE() << "contradicting tilts accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("differ by"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -29,6 +29,9 @@ namespace fs = std::filesystem;
 
 // The files beside an image that may hold its metadata (TESCAN, Hitachi, JEOL).
 constexpr const char* kSidecarExtensions[] = {".hdr", ".txt"};
+// How far the tilts estimated from the images may stray from those files record (rms, °):
+// a stage's reading is good to a few tenths of a degree.
+constexpr double kMaxAnchorRmsDeg = 1.0;
 
 // views.csv: a header naming the columns, then one line per file. `file` is required; the
 // other columns supply or override the metadata.
@@ -525,29 +528,43 @@ void UseDepthMaps(const fs::path& folder, const std::vector<MatchedCamera>& came
 // The tilts of the views whose files record none, from the images (ImportOptions::
 // estimate_tilts); the views with a recorded tilt set the estimate's zero and sign. Their
 // files and cameras take the estimated tilts.
-ImportedTilts EstimateViewTilts(const std::vector<std::string>& order,
-                                std::map<std::string, std::vector<LoadedFile*>>& groups,
-                                Projection projection, const LoadedFile& first, Dataset& dataset,
-                                std::vector<std::string>& assumptions) {
+std::optional<ImportedTilts> EstimateViewTilts(
+    const std::vector<std::string>& order, std::map<std::string, std::vector<LoadedFile*>>& groups,
+    Projection projection, const LoadedFile& first, Dataset& dataset,
+    std::vector<std::string>& assumptions) {
   const int n = static_cast<int>(order.size());
+  // A view is an anchor when one of its files records its tilt (views.csv's view column may
+  // put such a file with others that do not): its files take that tilt.
   std::vector<int> anchors, unknown;
   for (int v = 0; v < n; ++v) {
+    const LoadedFile* recorded = nullptr;
+    for (const LoadedFile* f : groups[order[v]])
+      if (!f->tilt_estimated && !recorded) recorded = f;
+    if (recorded)
+      for (LoadedFile* f : groups[order[v]])
+        if (f->tilt_estimated) {
+          f->tilt = recorded->tilt;
+          f->tilt_estimated = false;
+        }
+    (recorded ? anchors : unknown).push_back(v);
+  }
+  if (unknown.empty()) {
+    assumptions.push_back("tilt estimate: every view records its tilt; none estimated");
+    return std::nullopt;
+  }
+  // Every view enters the estimate, the anchors too: one series, at one rotation.
+  const LoadedFile& lead0 = *groups[order[0]].front();
+  for (int v = 1; v < n; ++v) {
     const LoadedFile& lead = *groups[order[v]].front();
-    if (std::abs(lead.rotation - groups[order[0]].front()->rotation) > 1e-3)
+    if (std::abs(lead.rotation - lead0.rotation) > 1e-3)
       ThrowFileError(
           lead.info.path,
           fmt::format("is at stage rotation {}°, {} at {}°: tilts are estimated for "
-                      "a series at one rotation (give the tilts of the others in "
-                      "views.csv)",
-                      lead.rotation, groups[order[0]].front()->info.path.filename().string(),
-                      groups[order[0]].front()->rotation));
-    (lead.tilt_estimated ? unknown : anchors).push_back(v);
+                      "a series at one rotation; import each rotation's files apart, "
+                      "or give every tilt",
+                      lead.rotation, lead0.info.path.filename().string(), lead0.rotation));
   }
   ImportedTilts out;
-  if (unknown.empty()) {
-    assumptions.push_back("tilt estimate: every file records its tilt; none estimated");
-    return out;
-  }
   out.estimate = EstimateTilts(dataset, {});
   const std::vector<double>& e = out.estimate.tilts_deg;
   out.anchors = static_cast<int>(anchors.size());
@@ -576,6 +593,13 @@ ImportedTilts EstimateViewTilts(const std::vector<std::string>& order,
       }
     }
     out.anchor_rms_deg = std::sqrt(best / static_cast<double>(anchors.size()));
+    // The estimate's steps must be the recorded ones where both are known.
+    if (spread > 0.5 && out.anchor_rms_deg > kMaxAnchorRmsDeg)
+      ThrowFileError(groups[order[anchors[0]]].front()->info.path,
+                     fmt::format("the tilts the files of {} views record and those estimated from "
+                                 "the images differ by {:.2f}° rms (beyond {}°): give every tilt, "
+                                 "or none",
+                                 anchors.size(), out.anchor_rms_deg, kMaxAnchorRmsDeg));
   }
   for (const int v : unknown) {
     const double tilt = sign * e[v] + zero;
@@ -595,9 +619,9 @@ ImportedTilts EstimateViewTilts(const std::vector<std::string>& order,
       unknown.size(), out.estimate.tracks, out.estimate.rms_px,
       anchors.empty() ? std::string("their zero at their mean, increasing in file-name order "
                                     "(the images cannot tell either)")
-      : anchors.size() == 1 || sign > 0
-          ? fmt::format("their zero from the {} views whose files record a tilt ({:.2f}° off)",
-                        anchors.size(), out.anchor_rms_deg)
+      : anchors.size() == 1
+          ? std::string("their zero from the view whose files record a tilt, increasing in "
+                        "file-name order")
           : fmt::format("their zero and sign from the {} views whose files record a tilt "
                         "({:.2f}° off)",
                         anchors.size(), out.anchor_rms_deg)));

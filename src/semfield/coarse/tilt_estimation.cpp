@@ -76,8 +76,7 @@ std::vector<double> WindowSteps(const Rows& rows, int first, int count, int min_
     const double limit = std::max(3 * Median(errors), 0.5);
     for (std::size_t i = 0; i < seen.size(); ++i)
       if (errors[i] <= limit) kept.push_back(seen[i]);
-    // Three rows leave rank 2 no redundancy to judge a track by.
-    if (count > 3 && kept.size() < seen.size() && round < 4) {
+    if (kept.size() < seen.size() && round < 4) {
       seen = std::move(kept);
       continue;
     }
@@ -140,9 +139,11 @@ double FitStructure(const Rows& rows, const std::vector<double>& angle, double s
         A += w[i] * direction[views[i]] * direction[views[i]].transpose();
         b += w[i] * direction[views[i]] * rows[t][views[i]];
       }
-      fixed[t] = A.determinant() > 1e-12;
+      // Whether the views fix the track is a matter of their angles, not of its weights:
+      // decided once, so that every candidate range is scored on the same tracks.
+      if (pass == 0) fixed[t] = A.determinant() > 1e-12;
       if (!fixed[t]) continue;
-      inverse[t] = A.inverse();
+      inverse[t] = (A + 1e-12 * Eigen::Matrix2d::Identity()).inverse();
       // S = C − Σ Bᵀ A⁻¹ B, rhs = e − Σ Bᵀ A⁻¹ b, B's column k = w_k d_k.
       const Eigen::Vector2d Ab = inverse[t] * b;
       for (std::size_t i = 0; i < views.size(); ++i) {
@@ -232,12 +233,14 @@ TiltEstimate EstimateTilts(const Dataset& dataset, const TiltEstimationOptions& 
   // The steps' ratios from the widest window with enough tracks at each start, chained by
   // their overlaps (each window's scale from the steps it shares with those before it).
   std::vector<std::vector<double>> steps(n - 1);
-  bool flat = false;
+  std::vector<char> flat(n - 1, 0);  // a window over the step was found without relief
   const auto step = [&](int k) { return steps[k].empty() ? 0.0 : Median(steps[k]); };
   for (int first = 0; first + 3 <= n; ++first)
     for (int count = std::min(options.window, n - first); count >= 3; --count) {
+      bool no_relief = false;
       const std::vector<double> window =
-          WindowSteps(rows, first, count, options.min_window_tracks, flat);
+          WindowSteps(rows, first, count, options.min_window_tracks, no_relief);
+      for (int k = 0; k + 1 < count && no_relief; ++k) flat[first + k] = 1;
       if (window.empty()) continue;
       double known = 0, same = 0;
       bool any = false;
@@ -262,9 +265,10 @@ TiltEstimate EstimateTilts(const Dataset& dataset, const TiltEstimationOptions& 
           "cannot estimate the tilt between views {} and {}: {} (and check the files' order: a "
           "series in file-name order is assumed)",
           dataset.views[k].index, dataset.views[k + 1].index,
-          flat ? "the tracks of the views around them show no relief beyond their noise (a flat "
-                 "specimen's images differ by foreshortening alone); give the tilts"
-               : fmt::format("no 3 views around them share {} tracks", options.min_window_tracks)));
+          flat[k]
+              ? "the tracks of the views around them show no relief beyond their noise (a flat "
+                "specimen's images differ by foreshortening alone); give the tilts"
+              : fmt::format("no 3 views around them share {} tracks", options.min_window_tracks)));
     shape[k + 1] = shape[k] + step(k);
   }
   if (!(shape.back() > 0))
@@ -287,6 +291,11 @@ TiltEstimate EstimateTilts(const Dataset& dataset, const TiltEstimationOptions& 
     costs[i] = cost(grid[i]);
   }
   const int best = static_cast<int>(std::min_element(costs.begin(), costs.end()) - costs.begin());
+  if (best == 0 || best == kGrid - 1)
+    throw InputError(fmt::format(
+        "the tracks fit best a tilt range at the end of those searched ({}°; 0.5°…150°): no tilt "
+        "series explains them (a flat or repetitive specimen?); give the tilts",
+        grid[best]));
   double lo = grid[std::max(best - 1, 0)], hi = grid[std::min(best + 1, kGrid - 1)];
   const double golden = (std::sqrt(5.0) - 1) / 2;
   double a = hi - golden * (hi - lo), b = lo + golden * (hi - lo);
@@ -355,6 +364,15 @@ TiltEstimate EstimateTilts(const Dataset& dataset, const TiltEstimationOptions& 
         out.outliers += static_cast<int>(std::count(used[t].begin(), used[t].end(), 1));
         std::fill(used[t].begin(), used[t].end(), 0);
       }
+  }
+
+  for (int k = 0; k < n; ++k) {
+    int observations = 0;
+    for (std::size_t t = 0; t < tracks.size(); ++t) observations += used[t][k];
+    if (observations < options.min_window_tracks)
+      throw InputError(fmt::format(
+          "view {}: {} of its tracks fit the tilt series (of {} needed): give the tilts",
+          dataset.views[k].index, observations, options.min_window_tracks));
   }
 
   // The adjustment must keep the series the windows saw: ascending, each step within a factor

@@ -6,12 +6,13 @@
 // view (up to the drift) and its image y is the projection of its (y, z) onto the direction of
 // the view's tilt: v_k = cos φ_k·Y + sin φ_k·Z + c_k, in pixels. The measurement matrix of the
 // tracks seen in a few consecutive views therefore has rank 2 (Tomasi & Kanade 1992, in one
-// image coordinate); its factorisation gives the directions up to a 2×2 matrix, which the
-// unit length of every view's direction fixes up to a rotation and a reflection (the metric
-// upgrade; three views at least: Ullman's theorem; two orthographic views leave the angle
-// between them free, the bas-relief ambiguity). Windows of consecutive views give the steps
-// between neighbours; a bundle adjustment over every track and view (Ceres, Huber) then
-// refines angles, offsets and points together (Cauchy loss).
+// image coordinate). To first order in the angles its rows lie on a line, at positions that
+// are an affine image of the angles: windows of consecutive views give the ratios of the steps
+// between them, even where the angles are not fixed (two orthographic views leave their angle
+// free, the bas-relief ambiguity; three fix it, through the second order: Ullman's theorem).
+// The one scale left, the series' range, is searched for the structure that fits the tracks
+// best (robust least squares, the points eliminated); a bundle adjustment over every track
+// and view (Ceres, Cauchy loss) then refines angles, offsets and points together.
 //
 // What images cannot tell: the tilts' zero (a rotation of the whole scene about the tilt
 // axis) and their sign (the reflection: tilts negated, relief inverted). The estimate's gauge:
@@ -52,8 +53,10 @@ struct TiltEstimate {
   bool converged = false;
 };
 
-// InputError for fewer than three views, pinhole views, views without images, or views the
-// tracks do not link (naming the pair of views).
+// InputError for fewer than three views, pinhole views, views without images, views the
+// tracks do not link or whose tracks show no relief (naming the pair of views), a best range
+// at the end of those searched, a view left with too few tracks, and an adjustment that
+// leaves the windows' series.
 TiltEstimate EstimateTilts(const Dataset& dataset, const TiltEstimationOptions& options);
 
 }  // namespace semfield
