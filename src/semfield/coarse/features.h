@@ -18,9 +18,12 @@ namespace semfield {
 
 struct FeatureOptions {
   int max_features = 6000;  // per view, the strongest SIFT keypoints
-  // SIFT's threshold on a keypoint's contrast (Lowe's 0.04, for images in [0, 1]); lower finds
-  // keypoints in the faint texture of smooth specimens, and more false ones.
-  double contrast_threshold = 0.04;
+  // SIFT's threshold on a keypoint's contrast, for images in [0, 1]. Lowe's 0.04 (OpenCV's
+  // default) misses the faint texture of smooth specimens in SE images: 0.01 gives them 5–10
+  // times the tracks and links every view of small images that 0.04 left apart (bench/README.md
+  // "Coarse geometry: SIFT contrast"); the epipolar test and the robust adjustments take the
+  // extra false matches.
+  double contrast_threshold = 0.01;
   double ratio = 0.8;                // Lowe's ratio test
   double max_pair_angle_deg = 0;     // views matched when their axes differ by less; 0: 2.1 steps
   double ransac_threshold_px = 2.0;  // distance to the epipolar line

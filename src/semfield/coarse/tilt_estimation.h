@@ -27,10 +27,7 @@
 namespace semfield {
 
 struct TiltEstimationOptions {
-  // SIFT down to a contrast of 0.01: the smooth specimens' faint texture gives 5–10 times the
-  // tracks of Lowe's 0.04 (bench/README.md "Tilts from the images"), and the robust loss
-  // copes with the false ones.
-  FeatureOptions features = {.contrast_threshold = 0.01};
+  FeatureOptions features;
   int neighbours = 2;  // each view matched with the next this many views
   int window = 9;      // views per factorisation window (fewer where tracks are too few; ≥ 3)
   int min_window_tracks = 12;  // tracks seen in every view of a window
