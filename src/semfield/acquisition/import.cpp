@@ -570,20 +570,20 @@ std::optional<ImportedTilts> EstimateViewTilts(
   out.anchors = static_cast<int>(anchors.size());
   // tilt = sign·e + zero, by least squares on the anchors; the sign by the better fit when
   // two anchors differ (else the file order's: ascending).
+  const auto recorded_tilt = [&](int v) { return groups[order[v]].front()->tilt; };
   double sign = 1, zero = 0;
   if (!anchors.empty()) {
     double best = std::numeric_limits<double>::infinity();
     double spread = 0;
     for (const int v : anchors)
-      spread = std::max(spread, std::abs(groups[order[v]].front()->tilt -
-                                         groups[order[anchors[0]]].front()->tilt));
+      spread = std::max(spread, std::abs(recorded_tilt(v) - recorded_tilt(anchors[0])));
     for (const double s : spread > 0.5 ? std::vector<double>{1, -1} : std::vector<double>{1}) {
       double mean = 0;
-      for (const int v : anchors) mean += groups[order[v]].front()->tilt - s * e[v];
+      for (const int v : anchors) mean += recorded_tilt(v) - s * e[v];
       mean /= static_cast<double>(anchors.size());
       double sum = 0;
       for (const int v : anchors) {
-        const double r = groups[order[v]].front()->tilt - s * e[v] - mean;
+        const double r = recorded_tilt(v) - s * e[v] - mean;
         sum += r * r;
       }
       if (sum < best) {

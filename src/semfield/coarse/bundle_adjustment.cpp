@@ -87,12 +87,6 @@ std::vector<double> ReprojectionErrors(const Dataset& dataset, const std::vector
   return errors;
 }
 
-double Rms(const std::vector<double>& errors) {
-  double sum = 0;
-  for (double e : errors) sum += e * e;
-  return errors.empty() ? 0 : std::sqrt(sum / errors.size());
-}
-
 std::vector<int> UsedPerView(int view_count, const std::vector<Track>& tracks,
                              const std::vector<std::vector<char>>& used) {
   std::vector<int> count(view_count, 0);

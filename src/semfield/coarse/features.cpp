@@ -223,10 +223,8 @@ double TrackReprojectionError(const Dataset& dataset, const Track& track) {
 FeatureTracks MatchFeatureTracks(const Dataset& dataset, const FeatureOptions& options) {
   FeatureTracks out =
       MatchTracks(dataset, options, NeighbourPairs(dataset, options.max_pair_angle_deg));
-  std::erase_if(out.tracks, [&](Track& track) {
-    track.point = TriangulateTrack(dataset, track);
-    return !track.point.allFinite();
-  });
+  for (Track& track : out.tracks) track.point = TriangulateTrack(dataset, track);
+  std::erase_if(out.tracks, [](const Track& track) { return !track.point.allFinite(); });
   return out;
 }
 

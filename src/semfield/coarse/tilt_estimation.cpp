@@ -182,6 +182,199 @@ double FitStructure(const Rows& rows, const std::vector<double>& angle, double s
   return cost;
 }
 
+// A track's image y predicted for view k, less the observed one.
+double RowResidual(double angle, double offset, const std::array<double, 2>& point,
+                   double observed) {
+  return std::cos(angle) * point[0] + std::sin(angle) * point[1] + offset - observed;
+}
+
+// The views' angles up to their scale, from 0 to 1: the steps' ratios from the widest window
+// with enough tracks at each start, chained by their overlaps (each window's scale from the
+// steps it shares with those before it).
+std::vector<double> StepShape(const Rows& rows, const Dataset& dataset,
+                              const TiltEstimationOptions& options) {
+  const int n = static_cast<int>(dataset.views.size());
+  std::vector<std::vector<double>> steps(n - 1);
+  std::vector<char> flat(n - 1, 0);  // a window over the step was found without relief
+  const auto step = [&](int k) { return steps[k].empty() ? 0.0 : Median(steps[k]); };
+  bool started = false;  // some step is known
+  for (int first = 0; first + 3 <= n; ++first)
+    for (int count = std::min(options.window, n - first); count >= 3; --count) {
+      bool no_relief = false;
+      const std::vector<double> window =
+          WindowSteps(rows, first, count, options.min_window_tracks, no_relief);
+      for (int k = 0; k + 1 < count && no_relief; ++k) flat[first + k] = 1;
+      if (window.empty()) continue;
+      double known = 0, same = 0;
+      for (int k = 0; k + 1 < count; ++k)
+        if (!steps[first + k].empty()) {
+          known += step(first + k);
+          same += window[k];
+        }
+      if (started && !(std::abs(same) > 0)) break;  // not linked to the steps so far
+      const double scale = started ? known / same : 1.0;
+      for (int k = 0; k + 1 < count; ++k) steps[first + k].push_back(scale * window[k]);
+      started = true;
+      break;
+    }
+  std::vector<double> shape(n, 0.0);
+  for (int k = 0; k + 1 < n; ++k) {
+    if (steps[k].empty())
+      throw InputError(fmt::format(
+          "cannot estimate the tilt between views {} and {}: {} (and check the files' order: a "
+          "series in file-name order is assumed)",
+          dataset.views[k].index, dataset.views[k + 1].index,
+          flat[k]
+              ? "the tracks of the views around them show no relief beyond their noise (a flat "
+                "specimen's images differ by foreshortening alone); give the tilts"
+              : fmt::format("no 3 views around them share {} tracks", options.min_window_tracks)));
+    shape[k + 1] = shape[k] + step(k);
+  }
+  if (!(shape.back() > 0))
+    throw InputError("the tracks fit no tilt series: are the views in file-name order?");
+  for (double& s : shape) s /= shape.back();
+  return shape;
+}
+
+// The angles (radians, from 0) of the range whose structure fits the tracks best: the scale,
+// the one thing only the second order fixes, searched over 0.5°…150° (a geometric grid, then
+// golden section).
+std::vector<double> SearchRange(const Rows& rows, const std::vector<double>& shape,
+                                double loss_px) {
+  const int n = static_cast<int>(shape.size());
+  std::vector<double> angle(n), offset;
+  std::vector<std::array<double, 2>> point;
+  std::vector<char> fixed;
+  const auto cost = [&](double range_deg) {
+    for (int k = 0; k < n; ++k) angle[k] = shape[k] * range_deg / kDeg;
+    return FitStructure(rows, angle, loss_px, 8, offset, point, fixed);
+  };
+  constexpr int kGrid = 48;
+  std::vector<double> grid(kGrid), costs(kGrid);
+  for (int i = 0; i < kGrid; ++i) {
+    grid[i] = 0.5 * std::pow(300.0, i / (kGrid - 1.0));
+    costs[i] = cost(grid[i]);
+  }
+  const int best = static_cast<int>(std::min_element(costs.begin(), costs.end()) - costs.begin());
+  if (best == 0 || best == kGrid - 1)
+    throw InputError(fmt::format(
+        "the tracks fit best a tilt range at the end of those searched ({}°; 0.5°…150°): no tilt "
+        "series explains them (a flat or repetitive specimen?); give the tilts",
+        grid[best]));
+  double lo = grid[best - 1], hi = grid[best + 1];
+  const double golden = (std::sqrt(5.0) - 1) / 2;
+  double a = hi - golden * (hi - lo), b = lo + golden * (hi - lo);
+  double fa = cost(a), fb = cost(b);
+  for (int it = 0; it < 30; ++it) {
+    if (fa < fb) {
+      hi = b;
+      b = a;
+      fb = fa;
+      a = hi - golden * (hi - lo);
+      fa = cost(a);
+    } else {
+      lo = a;
+      a = b;
+      fa = fb;
+      b = lo + golden * (hi - lo);
+      fb = cost(b);
+    }
+  }
+  for (int k = 0; k < n; ++k) angle[k] = shape[k] * 0.5 * (lo + hi) / kDeg;
+  return angle;
+}
+
+// The bundle adjustment of angles, offsets and points over the `used` observations (Ceres,
+// Cauchy loss), twice: observations off by more than outlier_px after the first are dropped.
+void AdjustSeries(const Rows& rows, const TiltEstimationOptions& options,
+                  std::vector<double>& angle, std::vector<double>& offset,
+                  std::vector<std::array<double, 2>>& point, std::vector<std::vector<char>>& used,
+                  TiltEstimate& out) {
+  const int n = static_cast<int>(angle.size());
+  const int reference = n / 2;
+  for (int round = 0; round < 2; ++round) {
+    ceres::Problem problem;
+    std::vector<char> in_problem(n, 0);
+    for (std::size_t t = 0; t < rows.size(); ++t)
+      for (int k = 0; k < n; ++k) {
+        if (!used[t][k]) continue;
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<ImageRow, 1, 1, 1, 2>(new ImageRow(rows[t][k])),
+            new ceres::CauchyLoss(options.loss_px), &angle[k], &offset[k], point[t].data());
+        in_problem[k] = 1;
+      }
+    // The gauge: the scene's rotation about the tilt axis (one angle held) and its shift in
+    // (Y, Z) (two offsets held, of views at different angles).
+    if (in_problem[reference]) problem.SetParameterBlockConstant(&angle[reference]);
+    for (const int k : {0, n - 1})
+      if (in_problem[k]) problem.SetParameterBlockConstant(&offset[k]);
+    ceres::Solver::Options solver;
+    solver.linear_solver_type = ceres::SPARSE_SCHUR;
+    solver.max_num_iterations = options.max_iterations;
+    solver.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    out.converged = summary.termination_type == ceres::CONVERGENCE;
+    if (round == 1) break;
+    for (std::size_t t = 0; t < rows.size(); ++t)
+      for (int k = 0; k < n; ++k)
+        if (used[t][k] &&
+            std::abs(RowResidual(angle[k], offset[k], point[t], rows[t][k])) > options.outlier_px) {
+          used[t][k] = 0;
+          ++out.outliers;
+        }
+    // A track left with one observation fixes nothing.
+    for (std::size_t t = 0; t < rows.size(); ++t)
+      if (std::count(used[t].begin(), used[t].end(), 1) < 2) {
+        out.outliers += static_cast<int>(std::count(used[t].begin(), used[t].end(), 1));
+        std::fill(used[t].begin(), used[t].end(), 0);
+      }
+  }
+}
+
+// The residuals of the adjusted series into `out`: image y against the model; image x
+// against each track's mean x after the views' drifts (alternating medians).
+void MeasureResiduals(const Rows& rows, const Rows& columns, const std::vector<double>& angle,
+                      const std::vector<double>& offset,
+                      const std::vector<std::array<double, 2>>& point,
+                      const std::vector<std::vector<char>>& used, TiltEstimate& out) {
+  const int n = static_cast<int>(angle.size());
+  std::vector<double> drift(n, 0.0), mean_x(rows.size(), 0.0);
+  for (int pass = 0; pass < 5; ++pass) {
+    for (std::size_t t = 0; t < rows.size(); ++t) {
+      double sum = 0;
+      int count = 0;
+      for (int k = 0; k < n; ++k)
+        if (used[t][k]) {
+          sum += columns[t][k] - drift[k];
+          ++count;
+        }
+      mean_x[t] = count ? sum / count : 0;
+    }
+    std::vector<std::vector<double>> shift(n);
+    for (std::size_t t = 0; t < rows.size(); ++t)
+      for (int k = 0; k < n; ++k)
+        if (used[t][k]) shift[k].push_back(columns[t][k] - mean_x[t]);
+    for (int k = 0; k < n; ++k)
+      if (!shift[k].empty()) drift[k] = Median(shift[k]);
+  }
+  std::vector<double> row_errors, column_errors;
+  for (std::size_t t = 0; t < rows.size(); ++t) {
+    bool any = false;
+    for (int k = 0; k < n; ++k) {
+      if (!used[t][k]) continue;
+      any = true;
+      ++out.observations;
+      row_errors.push_back(RowResidual(angle[k], offset[k], point[t], rows[t][k]));
+      // Robust: a wrong match the image-y test let through is far off in x alone.
+      column_errors.push_back(std::abs(columns[t][k] - drift[k] - mean_x[t]));
+    }
+    out.tracks += any;
+  }
+  out.rms_px = Rms(row_errors);
+  out.axis_spread_px = 1.4826 * Median(column_errors);
+}
+
 }  // namespace
 
 void TiltEstimationOptions::Check(std::string_view prefix) const {
@@ -217,158 +410,36 @@ TiltEstimate EstimateTilts(const Dataset& dataset, const TiltEstimationOptions& 
   const FeatureTracks matched = MatchTracks(dataset, options.features, pairs);
   // A track seen twice fits any angles exactly (two rows, two unknowns besides the offsets):
   // only tracks of three views or more say anything of the tilts.
-  std::vector<Track> tracks;
-  for (const Track& track : matched.tracks)
-    if (track.observations.size() >= 3) tracks.push_back(track);
-
   const double unseen = std::numeric_limits<double>::quiet_NaN();
-  Rows rows(tracks.size(), std::vector<double>(n, unseen));
-  Rows columns = rows;
-  for (std::size_t t = 0; t < tracks.size(); ++t)
-    for (const Observation& o : tracks[t].observations) {
-      rows[t][o.view] = o.pixel.y();
-      columns[t][o.view] = o.pixel.x();
+  Rows rows, columns;
+  for (const Track& track : matched.tracks) {
+    if (track.observations.size() < 3) continue;
+    rows.emplace_back(n, unseen);
+    columns.emplace_back(n, unseen);
+    for (const Observation& o : track.observations) {
+      rows.back()[o.view] = o.pixel.y();
+      columns.back()[o.view] = o.pixel.x();
     }
-
-  // The steps' ratios from the widest window with enough tracks at each start, chained by
-  // their overlaps (each window's scale from the steps it shares with those before it).
-  std::vector<std::vector<double>> steps(n - 1);
-  std::vector<char> flat(n - 1, 0);  // a window over the step was found without relief
-  const auto step = [&](int k) { return steps[k].empty() ? 0.0 : Median(steps[k]); };
-  for (int first = 0; first + 3 <= n; ++first)
-    for (int count = std::min(options.window, n - first); count >= 3; --count) {
-      bool no_relief = false;
-      const std::vector<double> window =
-          WindowSteps(rows, first, count, options.min_window_tracks, no_relief);
-      for (int k = 0; k + 1 < count && no_relief; ++k) flat[first + k] = 1;
-      if (window.empty()) continue;
-      double known = 0, same = 0;
-      bool any = false;
-      for (int k = 0; k + 1 < count; ++k) {
-        if (!steps[first + k].empty()) {
-          known += step(first + k);
-          same += window[k];
-        }
-        any |= !steps[first + k].empty();
-      }
-      bool started = false;
-      for (const auto& s : steps) started |= !s.empty();
-      if (started && !(any && std::abs(same) > 0)) break;  // not linked to the steps so far
-      const double scale = started ? known / same : 1.0;
-      for (int k = 0; k + 1 < count; ++k) steps[first + k].push_back(scale * window[k]);
-      break;
-    }
-  std::vector<double> shape(n, 0.0);  // the angles up to their scale, 0 to 1
-  for (int k = 0; k + 1 < n; ++k) {
-    if (steps[k].empty())
-      throw InputError(fmt::format(
-          "cannot estimate the tilt between views {} and {}: {} (and check the files' order: a "
-          "series in file-name order is assumed)",
-          dataset.views[k].index, dataset.views[k + 1].index,
-          flat[k]
-              ? "the tracks of the views around them show no relief beyond their noise (a flat "
-                "specimen's images differ by foreshortening alone); give the tilts"
-              : fmt::format("no 3 views around them share {} tracks", options.min_window_tracks)));
-    shape[k + 1] = shape[k] + step(k);
   }
-  if (!(shape.back() > 0))
-    throw InputError("the tracks fit no tilt series: are the views in file-name order?");
-  for (double& s : shape) s /= shape.back();
 
-  // The scale, the one thing only the second order fixes: the range of tilts whose structure
-  // fits the tracks best, searched over 0.5°…150° (a geometric grid, then golden section).
-  std::vector<double> angle(n), offset;
+  const std::vector<double> shape = StepShape(rows, dataset, options);
+  std::vector<double> angle = SearchRange(rows, shape, options.loss_px), offset;
   std::vector<std::array<double, 2>> point;
   std::vector<char> fixed;
-  const auto cost = [&](double range_deg) {
-    for (int k = 0; k < n; ++k) angle[k] = shape[k] * range_deg / kDeg;
-    return FitStructure(rows, angle, options.loss_px, 8, offset, point, fixed);
-  };
-  constexpr int kGrid = 48;
-  std::vector<double> grid(kGrid), costs(kGrid);
-  for (int i = 0; i < kGrid; ++i) {
-    grid[i] = 0.5 * std::pow(300.0, i / (kGrid - 1.0));
-    costs[i] = cost(grid[i]);
-  }
-  const int best = static_cast<int>(std::min_element(costs.begin(), costs.end()) - costs.begin());
-  if (best == 0 || best == kGrid - 1)
-    throw InputError(fmt::format(
-        "the tracks fit best a tilt range at the end of those searched ({}°; 0.5°…150°): no tilt "
-        "series explains them (a flat or repetitive specimen?); give the tilts",
-        grid[best]));
-  double lo = grid[std::max(best - 1, 0)], hi = grid[std::min(best + 1, kGrid - 1)];
-  const double golden = (std::sqrt(5.0) - 1) / 2;
-  double a = hi - golden * (hi - lo), b = lo + golden * (hi - lo);
-  double fa = cost(a), fb = cost(b);
-  for (int it = 0; it < 30; ++it) {
-    if (fa < fb) {
-      hi = b;
-      b = a;
-      fb = fa;
-      a = hi - golden * (hi - lo);
-      fa = cost(a);
-    } else {
-      lo = a;
-      a = b;
-      fa = fb;
-      b = lo + golden * (hi - lo);
-      fb = cost(b);
-    }
-  }
-  cost(0.5 * (lo + hi));
   FitStructure(rows, angle, options.loss_px, 30, offset, point, fixed);
 
   TiltEstimate out;
-  std::vector<std::vector<char>> used(tracks.size());
-  for (std::size_t t = 0; t < tracks.size(); ++t) {
+  std::vector<std::vector<char>> used(rows.size());
+  for (std::size_t t = 0; t < rows.size(); ++t) {
     used[t].assign(n, 0);
     if (!fixed[t]) continue;
     for (int k = 0; k < n; ++k) used[t][k] = std::isfinite(rows[t][k]);
   }
-  const int reference = n / 2;
-  for (int round = 0; round < 2; ++round) {
-    ceres::Problem problem;
-    std::vector<char> in_problem(n, 0);
-    for (std::size_t t = 0; t < tracks.size(); ++t)
-      for (int k = 0; k < n; ++k) {
-        if (!used[t][k]) continue;
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<ImageRow, 1, 1, 1, 2>(new ImageRow(rows[t][k])),
-            new ceres::CauchyLoss(options.loss_px), &angle[k], &offset[k], point[t].data());
-        in_problem[k] = 1;
-      }
-    // The gauge: the scene's rotation about the tilt axis (one angle held) and its shift in
-    // (Y, Z) (two offsets held, of views at different angles).
-    if (in_problem[reference]) problem.SetParameterBlockConstant(&angle[reference]);
-    for (const int k : {0, n - 1})
-      if (in_problem[k]) problem.SetParameterBlockConstant(&offset[k]);
-    ceres::Solver::Options solver;
-    solver.linear_solver_type = ceres::SPARSE_SCHUR;
-    solver.max_num_iterations = options.max_iterations;
-    solver.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver, &problem, &summary);
-    out.converged = summary.termination_type == ceres::CONVERGENCE;
-    if (round == 1) break;
-    for (std::size_t t = 0; t < tracks.size(); ++t)
-      for (int k = 0; k < n; ++k)
-        if (used[t][k] &&
-            std::abs(std::cos(angle[k]) * point[t][0] + std::sin(angle[k]) * point[t][1] +
-                     offset[k] - rows[t][k]) > options.outlier_px) {
-          used[t][k] = 0;
-          ++out.outliers;
-        }
-    // A track left with one observation fixes nothing.
-    for (std::size_t t = 0; t < tracks.size(); ++t)
-      if (std::count(used[t].begin(), used[t].end(), 1) < 2) {
-        out.outliers += static_cast<int>(std::count(used[t].begin(), used[t].end(), 1));
-        std::fill(used[t].begin(), used[t].end(), 0);
-      }
-  }
+  AdjustSeries(rows, options, angle, offset, point, used, out);
 
   for (int k = 0; k < n; ++k) {
     int observations = 0;
-    for (std::size_t t = 0; t < tracks.size(); ++t) observations += used[t][k];
+    for (std::size_t t = 0; t < rows.size(); ++t) observations += used[t][k];
     if (observations < options.min_window_tracks)
       throw InputError(fmt::format(
           "view {}: {} of its tracks fit the tilt series (of {} needed): give the tilts",
@@ -389,55 +460,11 @@ TiltEstimate EstimateTilts(const Dataset& dataset, const TiltEstimationOptions& 
           "tilts",
           dataset.views[k].index, dataset.views[k + 1].index, found * kDeg, expected * kDeg));
   }
+  MeasureResiduals(rows, columns, angle, offset, point, used, out);
 
-  // Residuals: image y against the adjusted model; image x against each track's mean x after
-  // the views' drifts (alternating medians).
-  std::vector<double> row_errors, column_errors;
-  std::vector<double> drift(n, 0.0), mean_x(tracks.size(), 0.0);
-  for (int pass = 0; pass < 5; ++pass) {
-    for (std::size_t t = 0; t < tracks.size(); ++t) {
-      double sum = 0;
-      int count = 0;
-      for (int k = 0; k < n; ++k)
-        if (used[t][k]) {
-          sum += columns[t][k] - drift[k];
-          ++count;
-        }
-      mean_x[t] = count ? sum / count : 0;
-    }
-    std::vector<std::vector<double>> shift(n);
-    for (std::size_t t = 0; t < tracks.size(); ++t)
-      for (int k = 0; k < n; ++k)
-        if (used[t][k]) shift[k].push_back(columns[t][k] - mean_x[t]);
-    for (int k = 0; k < n; ++k)
-      if (!shift[k].empty()) drift[k] = Median(shift[k]);
-  }
-  for (std::size_t t = 0; t < tracks.size(); ++t) {
-    bool any = false;
-    for (int k = 0; k < n; ++k) {
-      if (!used[t][k]) continue;
-      any = true;
-      ++out.observations;
-      row_errors.push_back(std::cos(angle[k]) * point[t][0] + std::sin(angle[k]) * point[t][1] +
-                           offset[k] - rows[t][k]);
-      column_errors.push_back(columns[t][k] - drift[k] - mean_x[t]);
-    }
-    out.tracks += any;
-  }
-  const auto rms = [](const std::vector<double>& e) {
-    double sum = 0;
-    for (const double x : e) sum += x * x;
-    return e.empty() ? 0.0 : std::sqrt(sum / e.size());
-  };
-  out.rms_px = rms(row_errors);
-  // Robust: a wrong match the image-y test let through is far off in x alone.
-  for (double& e : column_errors) e = std::abs(e);
-  out.axis_spread_px = 1.4826 * Median(column_errors);
-
-  // The gauge of the estimate: mean zero, increasing with the index.
-  const double sign = angle.back() >= angle.front() ? 1.0 : -1.0;
+  // The gauge of the estimate: mean zero (the check above made it ascending).
   const double mean = std::accumulate(angle.begin(), angle.end(), 0.0) / n;
-  for (int k = 0; k < n; ++k) out.tilts_deg.push_back(sign * (angle[k] - mean) * kDeg);
+  for (int k = 0; k < n; ++k) out.tilts_deg.push_back((angle[k] - mean) * kDeg);
   return out;
 }
 

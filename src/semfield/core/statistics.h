@@ -1,6 +1,7 @@
 #pragma once
-// Order statistics of samples, taken by value (partially sorted in the copy).
+// Order statistics of samples, taken by value (partially sorted in the copy), and their RMS.
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -18,6 +19,13 @@ inline double Percentile(std::vector<double> values, double fraction) {
   const auto k = static_cast<std::size_t>(fraction * static_cast<double>(values.size() - 1));
   std::nth_element(values.begin(), values.begin() + k, values.end());
   return values[k];
+}
+
+// The root mean square of the values; 0 for no values.
+inline double Rms(const std::vector<double>& values) {
+  double sum = 0;
+  for (const double v : values) sum += v * v;
+  return values.empty() ? 0 : std::sqrt(sum / static_cast<double>(values.size()));
 }
 
 }  // namespace semfield
