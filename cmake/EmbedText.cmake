@@ -1,6 +1,7 @@
 # cmake -DINPUT=FILE -DOUTPUT=FILE.cpp -DSYMBOL=NAME -P EmbedText.cmake: FILE's text as
 # `extern const char semfield::NAME[]`, a raw string literal (the report inlines the bundled
-# viewer script this way, so the program carries it and needs no file beside it at run time).
+# viewer script this way, and `semfield batch` writes its workflow's files from such copies,
+# so the program carries them and needs no file beside it at run time).
 file(READ "${INPUT}" text)
 set(delimiter "semfield_js")
 string(FIND "${text}" ")${delimiter}\"" clash)

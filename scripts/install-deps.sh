@@ -11,6 +11,7 @@ packages=(
   gwyddion  # the tests open the height maps with Gwyddion itself
   chromium  # the report page's browser test (headless)
   pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib  # the Python package
+  snakemake slurm-wlm munge  # semfield batch's workflow; the test's single-node Slurm cluster
 )
 # Node.js and npm bundle the report's 3D viewer (three.js, web/package.json); Debian's own
 # unless the machine has them already.

@@ -18,7 +18,7 @@ add_library(semfield_test_support STATIC support/temp_dir.cpp support/small_terr
 target_include_directories(semfield_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(semfield_test_support PUBLIC semfield GTest::gtest)
 
-set(SEMFIELD_TEST_MODULES layering core io plot acquisition field physics geometry sim render train mesh baseline coarse eval measure pipeline report workflow apps python)
+set(SEMFIELD_TEST_MODULES layering core io plot acquisition field physics geometry sim render train mesh baseline coarse eval measure pipeline report workflow apps python batch)
 foreach(module IN LISTS SEMFIELD_TEST_MODULES)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
@@ -22,6 +24,7 @@ struct EstimateArgs {
   std::vector<std::string> overrides;
   int calibration_steps = 20;
   bool json = false;
+  bool memory_only = false;
 };
 
 // "1:02:03".
@@ -32,19 +35,54 @@ std::string Clock(double seconds) {
   return text;
 }
 
+nlohmann::json MemoryItems(const MemoryEstimate& memory) {
+  nlohmann::json items = nlohmann::json::array();
+  for (const MemoryEstimate::Item& item : memory.items())
+    items.push_back({{"setting", item.setting}, {"what", item.what}, {"bytes", item.bytes}});
+  return items;
+}
+
+void PrintMemory(const MemoryEstimate& memory) {
+  std::printf("memory, at most (the estimate `semfield reconstruct` checks): %s\n",
+              GiB(memory.TotalBytes()).c_str());
+  for (const MemoryEstimate::Item& item : memory.items())
+    if (item.bytes >= 1 << 20)
+      std::printf("  %10s  %-28s %s\n", GiB(item.bytes).c_str(),
+                  item.setting.empty() ? "(the dataset)" : item.setting.c_str(), item.what.c_str());
+}
+
 int RunEstimate(const EstimateArgs& args) {
+  // JSON alone on stdout, for scripts: the log (a dataset's warnings) goes to stderr.
+  if (args.json) spdlog::set_default_logger(spdlog::stderr_color_mt("estimate"));
   const Dataset dataset = ReadDataset(args.dataset);
   const ReconstructionOptions options =
       ReconstructionSettings(dataset, args.config, args.overrides);
+  if (args.memory_only && args.json && !dataset.HasBse()) {
+    // What a batch asks: an SE-only series has no NFH-SEM reconstruction to estimate.
+    std::printf("%s\n", nlohmann::json{{"memory_bytes", nullptr},
+                                       {"reason", "an SE-only acquisition: no NFH-SEM"}}
+                            .dump(2)
+                            .c_str());
+    return 0;
+  }
+  if (args.memory_only) {
+    const MemoryEstimate memory = EstimateReconstructionMemory(options, dataset);
+    if (args.json) {
+      std::printf("%s\n", nlohmann::json{{"memory_bytes", memory.TotalBytes()},
+                                         {"memory_items", MemoryItems(memory)}}
+                              .dump(2)
+                              .c_str());
+    } else {
+      PrintMemory(memory);
+    }
+    return 0;
+  }
   const ReconstructionEstimate e = EstimateReconstruction(options, dataset, args.calibration_steps);
   const double total = e.setup_seconds + e.TrainingSeconds();
   const int threads = omp_get_max_threads();
   if (args.json) {
-    nlohmann::json items = nlohmann::json::array();
-    for (const MemoryEstimate::Item& item : e.memory.items())
-      items.push_back({{"setting", item.setting}, {"what", item.what}, {"bytes", item.bytes}});
     std::printf("%s\n", nlohmann::json{{"memory_bytes", e.memory.TotalBytes()},
-                                       {"memory_items", items},
+                                       {"memory_items", MemoryItems(e.memory)},
                                        {"setup_seconds", e.setup_seconds},
                                        {"seconds_per_step", e.seconds_per_step},
                                        {"measured_steps", e.measured_steps},
@@ -57,12 +95,7 @@ int RunEstimate(const EstimateArgs& args) {
                             .c_str());
     return 0;
   }
-  std::printf("memory, at most (the estimate `semfield reconstruct` checks): %s\n",
-              GiB(e.memory.TotalBytes()).c_str());
-  for (const MemoryEstimate::Item& item : e.memory.items())
-    if (item.bytes >= 1 << 20)
-      std::printf("  %10s  %-28s %s\n", GiB(item.bytes).c_str(),
-                  item.setting.empty() ? "(the dataset)" : item.setting.c_str(), item.what.c_str());
+  PrintMemory(e.memory);
   std::printf(
       "time on this machine (%d threads): %s = setup %.1f s + %d steps × %.3f s "
       "(measured over %d steps), then the mesh and the view maps, not timed here (a tenth "
@@ -88,6 +121,9 @@ Command AddEstimateCommand(CLI::App& app) {
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   cmd->add_flag("--json", args->json, "Print the estimate as JSON");
+  cmd->add_flag("--memory-only", args->memory_only,
+                "The memory alone, from the sizes (no training step is timed, nothing large is "
+                "allocated): what a batch job asks for");
   cmd->add_option("overrides", args->overrides,
                   "Settings as key=value, e.g. train.steps=500 render.target_samples=65536");
   return {cmd, [args] { return RunEstimate(*args); }};

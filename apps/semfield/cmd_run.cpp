@@ -33,6 +33,10 @@ int RunAll(RunArgs& args) {
                  summary.reconstruction->BriefReport());
     return 128 + log.signal();
   }
+  if (args.options.until != RunStage::kReconstruct) {
+    spdlog::info("run done up to the {} stage in {}", ToString(args.options.until), args.output);
+    return 0;
+  }
   if (summary.reconstruction) spdlog::info("{}", summary.reconstruction->BriefReport());
   if (summary.photometric) spdlog::info("one view: {}", summary.photometric->BriefReport());
   if (summary.se_stereo) spdlog::info("SE only: {}", summary.se_stereo->BriefReport());
@@ -58,6 +62,11 @@ Command AddRunCommand(CLI::App& app) {
   CLI::App* photometric = cmd->add_option_group(
       "One view", "A single view of a segmented detector: photometric stereo's settings");
   AddPhotometricOptions(photometric, args->options.photometric, args->options.calibration);
+  cmd->add_option_function<std::string>(
+         "--until", [args](const std::string& v) { args->options.until = ParseEnum<RunStage>(v); },
+         "Last stage to run: import, coarse or reconstruct (the default); the same command "
+         "without it continues")
+      ->type_name("STAGE");
   cmd->add_option("--config", args->config, "YAML file of reconstruction settings");
   cmd->add_option("overrides", args->options.overrides,
                   "Reconstruction settings as key=value, e.g. train.steps=500");

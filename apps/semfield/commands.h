@@ -33,6 +33,7 @@ Command AddHeightMapCommand(CLI::App& app);
 Command AddReportCommand(CLI::App& app);
 Command AddMeasureCommand(CLI::App& app);
 Command AddEstimateCommand(CLI::App& app);
+Command AddBatchCommand(CLI::App& app);
 
 // A nesting index as typed after `option`: a length ≥ 0 (0: no filter), or "auto" (absent:
 // the standard's default). InputError naming the option otherwise.

@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
       semfield::cli::AddRunCommand(app),         semfield::cli::AddProfileCommand(app),
       semfield::cli::AddExtractCommand(app),     semfield::cli::AddHeightMapCommand(app),
       semfield::cli::AddReportCommand(app),      semfield::cli::AddMeasureCommand(app),
-      semfield::cli::AddEstimateCommand(app),
+      semfield::cli::AddEstimateCommand(app),    semfield::cli::AddBatchCommand(app),
   };
   try {
     app.parse(argc, argv);

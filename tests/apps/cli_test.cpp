@@ -142,9 +142,18 @@ TEST(Cli, RunGoesFromVendorTiffsToAMeshAndResumes) {
                           " --downsample 1 train.steps=4 field.log2_table_size=12 "
                           "render.target_samples=4096 occupancy.resolution=32 "
                           "extract.resolution=64 output.view_map_stride=4";
+  // Up to the coarse stage (what a batch job does before it asks for the reconstruction's
+  // memory), then the same command continues from there.
+  const testing::CliResult coarse = RunSemfield(run + " --until coarse");
+  ASSERT_EQ(coarse.status, 0) << coarse.output;
+  EXPECT_NE(coarse.output.find("run done up to the coarse stage"), std::string::npos)
+      << coarse.output;
+  EXPECT_EQ(nlohmann::json::parse(testing::Slurp(dir / "out" / "stages.json"))["stages"].size(),
+            2u);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "reconstruction"));
   const testing::CliResult first = RunSemfield(run);
   ASSERT_EQ(first.status, 0) << first.output;
-  EXPECT_NE(first.output.find("stage 2/3 coarse"), std::string::npos) << first.output;
+  EXPECT_NE(first.output.find("stage 2/3 coarse: done"), std::string::npos) << first.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "reconstruction" / "mesh.ply"));
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "dataset" / "coarse" / "coarse.json"));
   const nlohmann::json record = nlohmann::json::parse(testing::Slurp(dir / "out" / "stages.json"));
@@ -493,6 +502,14 @@ TEST_F(CliReconstruct, EstimateGivesTheRunsMemoryAndATimedStep) {
   const double gib = estimate["memory_bytes"].get<double>() / (1024.0 * 1024 * 1024);
   EXPECT_NE(run.output.find(fmt::format("memory: an estimated {:.2f} GiB", gib)), std::string::npos)
       << run.output;
+  // The memory alone (a batch's request), the same bytes without timing a step.
+  const testing::CliResult memory =
+      RunSemfield("estimate " + Data() + kSmall + " --memory-only --json");
+  ASSERT_EQ(memory.status, 0) << memory.output;
+  const nlohmann::json memory_only =
+      nlohmann::json::parse(memory.output.substr(memory.output.find('{')));
+  EXPECT_EQ(memory_only["memory_bytes"], estimate["memory_bytes"]);
+  EXPECT_FALSE(memory_only.contains("seconds_per_step"));
   const testing::CliResult text =
       RunSemfield("estimate " + Data() + kSmall + " --calibration-steps 1");
   ASSERT_EQ(text.status, 0) << text.output;

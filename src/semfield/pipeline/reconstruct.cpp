@@ -225,6 +225,11 @@ std::string ReconstructionSummary::BriefReport() const {
 MemoryEstimate EstimateReconstructionMemory(const ReconstructionOptions& options,
                                             const Dataset& dataset) {
   options.Check();
+  if (!dataset.HasBse())
+    ThrowFileError(dataset.root,
+                   "has no BSE segment images (an SE-only acquisition): NFH-SEM's photometric "
+                   "refinement needs them. Its surface is the SE images' stereo: `semfield run` "
+                   "makes it a result, as does `semfield baseline tsdf` on the coarse dataset");
   MemoryEstimate estimate = EstimateTrainingMemory(options.training, dataset);
   estimate.Add(EstimateExtractionMemory(options.extract, "extract."));
   estimate.Add(EstimateViewMapMemory(options.training, dataset, options.view_map_stride));
@@ -257,11 +262,6 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
                                   const fs::path& output, ReconstructionObserver* observer) {
   const Stopwatch start;
   options.Check();
-  if (!dataset.HasBse())
-    ThrowFileError(dataset.root,
-                   "has no BSE segment images (an SE-only acquisition): NFH-SEM's photometric "
-                   "refinement needs them. Its surface is the SE images' stereo: `semfield run` "
-                   "makes it a result, as does `semfield baseline tsdf` on the coarse dataset");
   const MemoryEstimate memory = EstimateReconstructionMemory(options, dataset);
   const std::int64_t available = AvailableMemoryBytes();
   memory.CheckFits(available, "this reconstruction");

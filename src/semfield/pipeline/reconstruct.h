@@ -46,7 +46,8 @@ struct ReconstructionOptions {
 
 // What a reconstruction with these options will take of memory at most: training, the
 // extraction and the view maps (Reconstruct refuses one that does not fit what is available,
-// naming the setting that takes most, before it writes anything).
+// naming the setting that takes most, before it writes anything). InputError for a dataset
+// without BSE segments, which NFH-SEM does not reconstruct.
 MemoryEstimate EstimateReconstructionMemory(const ReconstructionOptions& options,
                                             const Dataset& dataset);
 

@@ -165,7 +165,8 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
   summary.dataset = output / kDatasetFolder;
   summary.result = output / kResultFolder;
   nlohmann::json record;
-  if (fs::exists(record_path) && !options.overwrite) {
+  bool fresh = options.overwrite || !fs::exists(record_path);
+  if (!fresh) {
     try {
       std::ifstream in(record_path);
       record = nlohmann::json::parse(in);
@@ -204,25 +205,35 @@ RunSummary Run(const fs::path& files_folder, const fs::path& output, const RunOp
         WriteTextAtomically(record_path, record.dump(2) + "\n");
       }
     }
-    if (record.at("inputs") != inputs)
+    if (record.at("inputs") == inputs) {
+      summary.continued = true;
+    } else if (record.at("stages").empty()) {
+      // Nothing of it to continue (an import that failed on a damaged file, say): a batch
+      // reruns the specimen once the file is mended.
+      spdlog::info("run: the earlier run in {} finished no stage ({}): starting afresh",
+                   output.string(), FirstDifference(record.at("inputs"), inputs));
+      fresh = true;
+    } else {
       ThrowFileError(record_path,
                      "records a run of other files or settings (" +
                          FirstDifference(record.at("inputs"), inputs) +
                          "): run again with the same ones to continue it, or start afresh with "
                          "overwrite");
-    summary.continued = true;
-  } else {
+    }
+  }
+  if (fresh) {
     // A run of an earlier version recorded its stages in run.json: starting afresh over it
     // would remove its checkpoints without a word.
     if (!options.overwrite && fs::exists(output / kEarlierRecordFile))
       ThrowFileError(output / kEarlierRecordFile,
                      "is the record of a run by an earlier version of semfield, which this one "
                      "cannot continue: start afresh with overwrite (which removes its outputs)");
-    folder.StartFresh(outputs, options.overwrite);
+    folder.StartFresh(outputs, options.overwrite || fs::exists(record_path));
     record = {{"format", kRecordFormat}, {"inputs", inputs}, {"stages", nlohmann::json::object()}};
     WriteTextAtomically(record_path, record.dump(2) + "\n");
   }
   for (const RunStage stage : {RunStage::kImport, RunStage::kCoarse, RunStage::kReconstruct}) {
+    if (static_cast<int>(stage) > static_cast<int>(options.until)) break;
     const std::string name(ToString(stage));
     if (record["stages"].contains(name)) {
       if (observer) observer->OnStage(stage, record["stages"][name]["seconds"].get<double>());

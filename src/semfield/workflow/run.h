@@ -23,6 +23,15 @@
 
 namespace semfield {
 
+enum class RunStage { kImport, kCoarse, kReconstruct };
+template <>
+struct EnumNames<RunStage> {
+  static constexpr std::string_view kWhat = "run stage";
+  static constexpr EnumName<RunStage> kNames[] = {{RunStage::kImport, "import"},
+                                                  {RunStage::kCoarse, "coarse"},
+                                                  {RunStage::kReconstruct, "reconstruct"}};
+};
+
 struct RunOptions {
   ImportOptions import;  // its coarse_depth is not used: the run makes its own
   CoarseOptions coarse;
@@ -36,17 +45,11 @@ struct RunOptions {
   // run of other files or settings there is refused, naming what differs.
   bool overwrite = false;
   bool report = true;  // the reconstruction's report at the end
+  // The last stage this call runs: a batch stops after the coarse stage to estimate the
+  // reconstruction's memory (`semfield estimate`) before it asks the cluster for it.
+  RunStage until = RunStage::kReconstruct;
 
   void Check() const;  // InputError naming the setting
-};
-
-enum class RunStage { kImport, kCoarse, kReconstruct };
-template <>
-struct EnumNames<RunStage> {
-  static constexpr std::string_view kWhat = "run stage";
-  static constexpr EnumName<RunStage> kNames[] = {{RunStage::kImport, "import"},
-                                                  {RunStage::kCoarse, "coarse"},
-                                                  {RunStage::kReconstruct, "reconstruct"}};
 };
 
 // The reconstruction's progress and stops, and each stage as it starts or is found done.
@@ -63,7 +66,7 @@ struct RunSummary {
   std::optional<ReconstructionSummary> reconstruction;  // when this call reconstructed
   std::optional<BaselineSummary> photometric;           // a single view, when this call ran it
   std::optional<BaselineSummary> se_stereo;             // SE only, when this call made it
-  bool finished = false;  // every stage done (false: the reconstruction was stopped)
+  bool finished = false;  // every stage up to `until` done (false: the reconstruction was stopped)
   std::filesystem::path import_folder, dataset, result;  // OUT/import, dataset, reconstruction
   std::optional<std::filesystem::path> report;           // the report's page, when written
 };
