@@ -23,8 +23,9 @@ STAGE_WORDS = {"prepare": "import and coarse geometry", "run": "reconstruction",
 ATTEMPT_MARKER = "=== semfield batch: job started"
 
 COLUMNS = ["specimen", "status", "failed_stage", "reason", "seconds", "import_s", "coarse_s",
-           "reconstruct_s", "memory_estimate_mb", "triangles", "final_loss", "Sa_um", "Sq_um",
-           "Sz_um", "chamfer_um", "normal_error_deg", "fscore", "E_BSE", "report", "picture"]
+           "reconstruct_s", "memory_estimate_mb", "triangles", "final_loss", "diverging",
+           "Sa_um", "Sq_um", "Sz_um", "chamfer_um", "normal_error_deg", "fscore", "E_BSE",
+           "report", "picture"]
 
 
 def run_command(semfield, specimen, name):
@@ -139,6 +140,8 @@ def _figures(name):
         "memory_estimate_mb": math.ceil(memory / 2**20) if memory else None,
         "triangles": (record.get("mesh") or {}).get("triangles"),
         "final_loss": final_loss,
+        # The trainer's own finding: the depth loss ran away once the BSE term settled in.
+        "diverging": (record.get("depth_loss") or {}).get("diverging"),
         "Sa_um": _parameter(measurement, "Sa"),
         "Sq_um": _parameter(measurement, "Sq"),
         "Sz_um": _parameter(measurement, "Sz"),

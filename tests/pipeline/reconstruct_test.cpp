@@ -104,6 +104,36 @@ TEST_F(ReconstructCall, ReportsProgressAndResumesAStoppedRunToTheSameResult) {
   EXPECT_NE(d.BriefReport().find("none in this run"), std::string::npos) << d.BriefReport();
 }
 
+// The depth loss's drift since the BSE term entered is measured over a resumed run as over an
+// uninterrupted one (the earlier steps read back from loss_history.csv) and recorded.
+TEST_F(ReconstructCall, TheDepthLossDriftSurvivesAResume) {
+  ReconstructionOptions o = Small();
+  o.training.steps = 420;
+  o.training.bse_start_step = 100;
+  o.training.shadow_mask_start_step = 150;
+  o.log_every = 50;
+  const ReconstructionSummary a = Reconstruct(o, *dataset_, dir_->path() / "drift_straight");
+  ASSERT_TRUE(a.depth_drift);
+  EXPECT_EQ(a.depth_drift->before_step, 99);
+  EXPECT_EQ(a.depth_drift->settled_step, 299);
+  EXPECT_EQ(a.depth_drift->step, 419);
+  EXPECT_GT(a.depth_drift->settled, 0);
+  const std::string record = Slurp(dir_->path() / "drift_straight" / "run.json");
+  EXPECT_NE(record.find("\"depth_loss\""), std::string::npos) << record;
+  EXPECT_NE(record.find("\"settled_step\": 299"), std::string::npos) << record;
+
+  const fs::path resumed = dir_->path() / "drift_resumed";
+  Recorder stopper(350);
+  EXPECT_EQ(Reconstruct(o, *dataset_, resumed, &stopper).end_step, 350);
+  o.resume = true;
+  const ReconstructionSummary c = Reconstruct(o, *dataset_, resumed);
+  ASSERT_TRUE(c.depth_drift);
+  EXPECT_EQ(c.depth_drift->step, 419);
+  EXPECT_NEAR(c.depth_drift->settled, a.depth_drift->settled, 1e-5 * a.depth_drift->settled);
+  EXPECT_NEAR(c.depth_drift->now, a.depth_drift->now, 1e-5 * a.depth_drift->now);
+  EXPECT_EQ(c.depth_drift->Diverging(), a.depth_drift->Diverging());
+}
+
 // Range errors name the setting as a user sets it (docs/reconstruction.md), whichever
 // options struct holds it.
 TEST_F(ReconstructCall, BadSettingsNameTheirKeys) {

@@ -32,14 +32,23 @@ void Train(const ReconstructionOptions& options, Trainer& trainer, const ResultF
            LossHistory& history, ReconstructionObserver* observer, ReconstructionSummary& summary) {
   const Stopwatch start;
   const int total = options.training.steps;
+  DepthLossWatch watch(options.training.bse_start_step);
+  if (summary.start_step > 0) watch.AddHistory(ReadLossHistory(output.loss_history()));
+  bool warned = false;
   while (!trainer.Done()) {
     const StepStats s = trainer.Step();
     summary.samples += s.samples;
     summary.training_phases += s.phases;
     summary.last_step = s;
     history.Append(s);
+    watch.Add(s.step, s.depth, s.bse);
     const int done = trainer.step() - summary.start_step;
     if (trainer.step() % options.log_every == 0 || trainer.Done()) {
+      if (const auto drift = watch.Drift(); drift && drift->Diverging() && !warned) {
+        spdlog::warn("diverging: {}: the BSE term is pulling the surface off the coarse depth",
+                     drift->Describe());
+        warned = true;
+      }
       history.Flush();
       const double elapsed = start.Seconds();
       if (observer)
@@ -61,6 +70,13 @@ void Train(const ReconstructionOptions& options, Trainer& trainer, const ResultF
   }
   summary.end_step = trainer.step();
   summary.training_seconds = start.Seconds();
+  summary.depth_drift = watch.Drift();
+  if (summary.depth_drift && summary.depth_drift->Diverging() &&
+      summary.termination == ReconstructionSummary::Termination::kFinished)
+    spdlog::warn(
+        "the training ended diverging: {}. The mesh may be an envelope around the specimen; "
+        "run.json records it (depth_loss)",
+        summary.depth_drift->Describe());
 }
 
 // The zero level set inside `box` (training coordinates; the training box by default), in
@@ -216,10 +232,16 @@ std::string ReconstructionSummary::BriefReport() const {
         "{} steps (none in this run: the checkpoint was complete), {:.0f} s in all; "
         "mesh of {} triangles",
         end_step, seconds, triangles);
+  const std::string diverging =
+      depth_drift && depth_drift->Diverging()
+          ? fmt::format("; DIVERGING: the depth loss ×{:.1f} since step {}",
+                        depth_drift->now / depth_drift->settled, depth_drift->settled_step)
+          : "";
   return fmt::format(
       "{} steps ({} in this run) in {:.0f} s of training, {:.0f} s in all; final loss {:.4f}; "
-      "mesh of {} triangles",
-      end_step, end_step - start_step, training_seconds, seconds, last_step.loss, triangles);
+      "mesh of {} triangles{}",
+      end_step, end_step - start_step, training_seconds, seconds, last_step.loss, triangles,
+      diverging);
 }
 
 MemoryEstimate EstimateReconstructionMemory(const ReconstructionOptions& options,

@@ -15,6 +15,7 @@
 #include "semfield/geometry/ray_caster.h"
 #include "semfield/io/dataset.h"
 #include "semfield/mesh/extract.h"
+#include "semfield/pipeline/depth_drift.h"
 #include "semfield/pipeline/result_folder.h"
 #include "semfield/train/model.h"
 #include "semfield/train/trainer.h"
@@ -103,6 +104,9 @@ struct ReconstructionSummary {
   double setup_seconds = 0;    // the model and its training views, up to the first step
   StepPhases training_phases;  // this run's steps, summed
   StepStats last_step;
+  // The depth loss since the BSE term entered (none for a run too short to tell): a run
+  // whose depth loss doubled is diverging, which the log and run.json say.
+  std::optional<DepthLossDrift> depth_drift;
   // Filled when the run finished (not when stopped):
   std::size_t triangles = 0;
   std::size_t triangles_extracted = 0;  // before unseen components were dropped

@@ -142,15 +142,27 @@ std::string RunTable(const nlohmann::json& run) {
                                       run["start_step"].get<int>() > 0
                                   ? fmt::format(" (resumed at {})", run["start_step"].get<int>())
                                   : "";
-  return fmt::format(
-      "<table><tr><th>steps</th><th>samples per second</th><th>training</th><th>extraction</th>"
-      "<th>view maps</th><th>total</th><th>triangles</th></tr>\n"
-      "<tr><td>{}{}</td><td>{}</td><td>{} s</td><td>{} s</td><td>{} s</td><td>{} s</td>"
-      "<td>{}</td></tr></table>\n",
-      number(run, "steps", "{:.0f}"), resumed, number(run, "samples_per_second", "{:.3g}"),
-      number(seconds, "training", "{:.0f}"), number(seconds, "extraction", "{:.0f}"),
-      number(seconds, "view_maps", "{:.0f}"), number(seconds, "total", "{:.0f}"),
-      number(mesh, "triangles", "{:.0f}"));
+  std::string diverging;
+  if (const nlohmann::json d = run.value("depth_loss", nlohmann::json());
+      d.is_object() && d.value("diverging", false))
+    diverging = fmt::format(
+        "<p class=\"notes\">Diverging: the depth loss went from {:.4g} at step {} (the BSE term "
+        "settled in) to {:.4g} at step {}, while the BSE loss went from {:.4g} to {:.4g}. The BSE "
+        "term pulled the surface off the coarse depth: the mesh may be an envelope around the "
+        "specimen.</p>\n",
+        d.value("settled", 0.0), d.value("settled_step", 0), d.value("now", 0.0),
+        d.value("step", 0), d.value("bse_entered", 0.0), d.value("bse_now", 0.0));
+  return diverging +
+         fmt::format(
+             "<table><tr><th>steps</th><th>samples per "
+             "second</th><th>training</th><th>extraction</th>"
+             "<th>view maps</th><th>total</th><th>triangles</th></tr>\n"
+             "<tr><td>{}{}</td><td>{}</td><td>{} s</td><td>{} s</td><td>{} s</td><td>{} s</td>"
+             "<td>{}</td></tr></table>\n",
+             number(run, "steps", "{:.0f}"), resumed, number(run, "samples_per_second", "{:.3g}"),
+             number(seconds, "training", "{:.0f}"), number(seconds, "extraction", "{:.0f}"),
+             number(seconds, "view_maps", "{:.0f}"), number(seconds, "total", "{:.0f}"),
+             number(mesh, "triangles", "{:.0f}"));
 }
 
 constexpr char kStyle[] = R"(
