@@ -3,6 +3,7 @@ it asks for, and the summary over all specimens (summary.csv, index.html), writt
 success and on failure alike. Standard library only: Snakemake's Python runs it."""
 import csv
 import html
+import io
 import json
 import math
 import os
@@ -155,11 +156,15 @@ def _figures(name):
     }
 
 
-def write_specimen_record(name, specimen, path):
-    record = {"specimen": name, "status": "done", "failed_stage": None, "reason": None,
+def _record(name, specimen, status, failed_stage=None, reason=None):
+    record = {"specimen": name, "status": status, "failed_stage": failed_stage, "reason": reason,
               "files": specimen["files"]}
     record.update(_figures(name))
-    _write_atomically(path, json.dumps(record, indent=2) + "\n")
+    return record
+
+
+def write_specimen_record(name, specimen, path):
+    _write_atomically(path, json.dumps(_record(name, specimen, "done"), indent=2) + "\n")
 
 
 def _specimen_status(name, specimen):
@@ -168,8 +173,6 @@ def _specimen_status(name, specimen):
     record = _read_json(os.path.join(name, "summary.json"))
     if record is not None:
         return record
-    record = {"specimen": name, "status": "not run", "failed_stage": None, "reason": None,
-              "files": specimen["files"]}
     for stage, done, log in STAGES:
         if stage == "evaluate" and not specimen.get("truth"):
             continue
@@ -179,12 +182,10 @@ def _specimen_status(name, specimen):
         slurm_outputs = os.path.isdir(folder) and any(
             e.startswith("slurm-" + stage + "-") for e in os.listdir(folder))
         if os.path.exists(log.format(s=name)) or slurm_outputs:
-            record["status"] = "failed"
-            record["failed_stage"] = STAGE_WORDS[stage]
-            record["reason"] = _failure_reason(log.format(s=name))
+            return _record(name, specimen, "failed", STAGE_WORDS[stage],
+                           _failure_reason(log.format(s=name)))
         break
-    record.update(_figures(name))
-    return record
+    return _record(name, specimen, "not run")
 
 
 def _cell(value):
@@ -206,13 +207,12 @@ def write_summary(specimens, csv_path, html_path):
     """summary.csv (one row per specimen, COLUMNS) and index.html (the same with each
     specimen's picture and a link to its report)."""
     records = [_specimen_status(name, specimens[name]) for name in specimens]
-    partial = csv_path + ".partial"
-    with open(partial, "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(COLUMNS)
-        for r in records:
-            writer.writerow([_cell(r.get(c)) for c in COLUMNS])
-    os.replace(partial, csv_path)
+    table = io.StringIO(newline="")
+    writer = csv.writer(table)
+    writer.writerow(COLUMNS)
+    for r in records:
+        writer.writerow([_cell(r.get(c)) for c in COLUMNS])
+    _write_atomically(csv_path, table.getvalue())
 
     done = sum(r["status"] == "done" for r in records)
     failed = sum(r["status"] == "failed" for r in records)

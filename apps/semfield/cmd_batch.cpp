@@ -63,6 +63,8 @@ Command AddBatchCommand(CLI::App& app) {
                   "A reconstruction job asks for `semfield estimate` times this")
       ->capture_default_str();
   cmd->add_flag("-n,--dry-run", o.dry_run, "Say what would run; run nothing");
+  cmd->add_flag("--overwrite", o.overwrite,
+                "Into a folder that holds another command's outputs (removes them)");
   cmd->add_option("--program", o.program, "The semfield every job runs (default: this one)");
   CLI::App* slurm = cmd->add_option_group("Slurm", "Submit every job to Slurm (sbatch)");
   slurm->add_flag("--slurm", args->slurm, "Run the jobs on Slurm, not here");

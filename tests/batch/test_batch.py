@@ -118,6 +118,15 @@ def test_a_table_is_checked_before_any_job_runs(acquisitions, tmp_path):
         out = semfield("batch", table, "-o", tmp_path / "out", check=False)
         assert out.returncode == 2, (text, out.stdout, out.stderr)
         assert message in out.stderr, (text, out.stderr)
+    # Another command's folder (here a copy of a simulation's manifest) is not the batch's.
+    other = tmp_path / "other"
+    other.mkdir()
+    shutil.copy(acquisitions / "terrace" / "outputs.json", other)
+    table = tmp_path / "table.csv"
+    table.write_text("specimen,files\nx,{}\n".format(files))
+    out = semfield("batch", table, "-o", other, check=False)
+    assert out.returncode == 2 and "holds the outputs of `semfield simulate`" in out.stderr, out
+    assert not (other / "config.json").exists()
     # A folder of folders: one specimen per folder; a dry run runs nothing.
     folders = tmp_path / "folders"
     for name in ("a", "b"):

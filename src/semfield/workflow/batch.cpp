@@ -1,8 +1,6 @@
 #include "semfield/workflow/batch.h"
 
-#include <fcntl.h>
 #include <spawn.h>
-#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -26,6 +24,7 @@
 #include "semfield/core/memory_budget.h"
 #include "semfield/core/text.h"
 #include "semfield/io/atomic_file.h"
+#include "semfield/io/output_folder.h"
 #include "semfield/pipeline/reconstruct.h"
 #include "semfield/pipeline/settings.h"
 
@@ -44,7 +43,7 @@ namespace {
 
 // Names OUT keeps for itself beside the specimens' folders.
 const std::set<std::string> kReservedNames = {"logs",        "workflow",   "config.json",
-                                              "summary.csv", "index.html", ".snakemake"};
+                                              "summary.csv", "index.html", "outputs.json"};
 
 void CheckName(const std::string& name, const std::string& where) {
   const bool fit =
@@ -85,7 +84,8 @@ void ReadSettings(std::string_view cell, const fs::path& base, BatchSpecimen& sp
         if (!word.starts_with("--") || word.size() < 3)
           throw InputError("'" + word +
                            "' is no `semfield run` option (write them as --name=value or --flag)");
-        const std::string name = word.substr(0, word.find('='));
+        const auto eq = word.find('=');
+        const std::string name = word.substr(0, eq);
         if (name == "--overwrite" || name == "--until" || name == "--output")
           throw InputError("'" + word +
                            "' is the batch's to set: each specimen's run folder is its own, "
@@ -95,7 +95,6 @@ void ReadSettings(std::string_view cell, const fs::path& base, BatchSpecimen& sp
         static const std::set<std::string> kPathOptions = {
             "--views",     "--config",          "--calibration", "--colmap",
             "--metashape", "--metashape-depth", "--coarse-mesh"};
-        const auto eq = word.find('=');
         if (kPathOptions.contains(name) && eq != std::string::npos && eq + 1 < word.size())
           specimen.options.push_back(name + "=" + Resolve(base, word.substr(eq + 1)).string());
         else
@@ -282,8 +281,9 @@ std::string SbatchCommand(const SlurmSubmission& slurm) {
       "sbatch --parsable --requeue --job-name=semfield-{rule}-{wildcards.specimen} "
       "--cpus-per-task={threads} --mem={resources.mem_mb} --time={resources.runtime} "
       "--output=logs/{wildcards.specimen}/slurm-{rule}-%j.out --open-mode=append";
-  if (!slurm.partition.empty()) command += " --partition=" + Literal(Quoted(slurm.partition));
-  if (!slurm.account.empty()) command += " --account=" + Literal(Quoted(slurm.account));
+  // BatchOptions::Check keeps spaces, quotes and braces out of these two.
+  if (!slurm.partition.empty()) command += " --partition=" + slurm.partition;
+  if (!slurm.account.empty()) command += " --account=" + slurm.account;
   for (const std::string& option : slurm.sbatch) command += " " + Literal(Quoted(option));
   return command;
 }
@@ -342,19 +342,18 @@ BatchSummary RunBatch(const fs::path& table, const fs::path& output, const Batch
   if (options.slurm && FindOnPath("sbatch").empty())
     throw InputError("sbatch is not on PATH: --slurm submits the jobs with Slurm's sbatch");
 
-  // One batch at a time in a folder: its jobs read config.json and workflow/ until they end.
+  // The folder contract of every command (docs/reliability.md): one batch at a time, its jobs
+  // reading config.json and workflow/ until they end; another command's folder only with
+  // overwrite. A later batch continues the folder and records the specimens the table added.
+  OutputFolder folder(out, "batch");
+  std::vector<std::string> outputs = {"config.json", "workflow",    "logs",
+                                      ".snakemake",  "summary.csv", "index.html"};
+  for (const BatchSpecimen& s : specimens) outputs.push_back(s.name);
+  if (folder.previous_command() == "batch")
+    folder.Record(outputs);
+  else
+    folder.StartFresh(outputs, options.overwrite);
   fs::create_directories(out / "workflow");
-  const fs::path lock_path = out / ".batch.lock";
-  const int lock = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock < 0) ThrowFileError(lock_path, std::string("cannot be opened: ") + std::strerror(errno));
-  if (flock(lock, LOCK_EX | LOCK_NB) != 0) {
-    close(lock);
-    ThrowFileError(out, "another semfield batch is running in this folder");
-  }
-  struct Unlock {
-    int fd;
-    ~Unlock() { close(fd); }
-  } unlock{lock};
   WriteTextAtomically(out / "workflow" / "Snakefile", kBatchSnakefile);
   WriteTextAtomically(out / "workflow" / "batch.py", kBatchScript);
   WriteTextAtomically(out / "workflow" / "slurm_status.py", kBatchSlurmStatus);

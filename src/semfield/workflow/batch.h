@@ -45,8 +45,9 @@ struct BatchOptions {
   double memory_margin = 1.1;            // a reconstruction job asks for its estimate times this
   std::optional<SlurmSubmission> slurm;  // none: run on this machine
   bool dry_run = false;                  // Snakemake's: say what would run, run nothing
-  std::vector<std::string> snakemake;    // more Snakemake arguments, passed as they are
-  std::filesystem::path program;         // the semfield every job runs; empty: this one
+  bool overwrite = false;  // into another command's folder: its outputs are removed first
+  std::vector<std::string> snakemake;  // more Snakemake arguments, passed as they are
+  std::filesystem::path program;       // the semfield every job runs; empty: this one
 
   void Check() const;  // InputError naming the setting
 };
@@ -62,7 +63,8 @@ struct BatchSummary {
 // in OUT. The same call again continues: Snakemake runs what failed or is missing, and each
 // reconstruction resumes its checkpoint. One specimen failing does not stop the others; the
 // summary says where and why it failed. InputError naming the file or setting for what
-// ReadBatchTable refuses, an OUT inside a specimen's files, or no snakemake on PATH.
+// ReadBatchTable refuses, an OUT inside a specimen's files or holding another command's
+// outputs (unless `overwrite`), another batch running there, or no snakemake on PATH.
 BatchSummary RunBatch(const std::filesystem::path& table, const std::filesystem::path& output,
                       const BatchOptions& options);
 
