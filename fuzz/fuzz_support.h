@@ -15,17 +15,23 @@ namespace semfield::fuzz {
 
 inline void LimitMemory() { setenv("SEMFIELD_MEMORY_LIMIT", "256M", 1); }
 
-// A folder of this process's own, removed at exit.
+// A folder of this process's own, removed at exit. The handler is registered once the path
+// is built: exit runs handlers and static destructors in reverse order of registration, so
+// one registered while the path was still being built would find it destroyed (the folders
+// were left in /tmp).
 inline const std::filesystem::path& Scratch() {
   static const std::filesystem::path folder = [] {
     auto p = std::filesystem::temp_directory_path() / ("semfield-fuzz-" + std::to_string(getpid()));
     std::filesystem::create_directories(p);
-    std::atexit([] {
-      std::error_code ignored;
-      std::filesystem::remove_all(Scratch(), ignored);
-    });
     return p;
   }();
+  static const bool removed_at_exit = [] {
+    return std::atexit([] {
+             std::error_code ignored;
+             std::filesystem::remove_all(folder, ignored);
+           }) == 0;
+  }();
+  (void)removed_at_exit;
   return folder;
 }
 

@@ -53,7 +53,8 @@ Command AddSimulateCommand(CLI::App& app) {
     cmd->add_option(name, value, help)->capture_default_str();
   };
   auto* source = cmd->add_option("--specimen", args->specimen,
-                                 "Procedural specimen: terrace, woodpile, pollen, sic, indent");
+                                 "Procedural specimen: terrace, woodpile, pollen, sic, indent, "
+                                 "knot, mushroom, bridge, wall, plate");
   cmd->add_option("--mesh", args->mesh, "Specimen mesh file (.obj, .stl, .ply)")->excludes(source);
   option("--mesh-unit", args->options.mesh_unit, "Unit of the mesh file: nm, um, mm, m");
   option("--mesh-scale", args->options.mesh_scale, "Extra scale applied to the mesh");

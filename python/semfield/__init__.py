@@ -134,11 +134,11 @@ def simulate(
     bse: bool = True,
     views: Optional[str] = None,
 ) -> dict:
-    """Simulates a procedural specimen (terrace, woodpile, pollen, sic, indent) with ground
-    truth into ``output`` (SPEC §9), as ``semfield simulate`` does; returns the views written
-    and the pixel size in µm. ``views`` ("x:-5,x:5", "none:0") replaces the tilt plan;
-    ``bse=False`` writes an SE-only acquisition. ``tiff`` ("zeiss", "fei", "tescan",
-    "hitachi", "jeol", with ``single_axis_stage=True`` or views about x) also writes the
+    """Simulates a procedural specimen (terrace, woodpile, pollen, sic, indent, knot,
+    mushroom, bridge, wall, plate) with ground truth into ``output`` (SPEC §9), as
+    ``semfield simulate`` does; returns the views written and the pixel size in µm.
+    ``views`` ("x:-5,x:5", "none:0") replaces the tilt plan; ``bse=False`` writes an
+    SE-only acquisition. ``tiff`` ("zeiss", "fei", "tescan", "hitachi", "jeol", with ``single_axis_stage=True`` or views about x) also writes the
     acquisition as that microscope's files into ``output/tiff``, for :func:`import_tiffs`;
     ``export`` ("png", "jpeg", "bmp", likewise) writes it as exports without metadata, with
     the views.csv that gives their tilts and pixel size, into ``output/export``."""

@@ -190,7 +190,7 @@ TEST(SettingsTable, ThePresetSetsTheReferenceRowsAndLaterKeysWin) {
       ++rows;
       if (key != "solid.prior") EXPECT_EQ(row.get(), *row.reference) << key;
     }
-  EXPECT_EQ(rows, 14);
+  EXPECT_EQ(rows, 15);
 }
 
 TEST(SettingsTable, AnUnknownKeyListsTheValidOnes) {

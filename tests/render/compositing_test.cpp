@@ -108,6 +108,52 @@ TEST(Compositing, SharpPlaneGivesItsDepthNormalAndFullOpacity) {
   EXPECT_NEAR(c.Normal().z(), 1.0, 1e-9);
 }
 
+// How far the composite depth follows a plane that moves (the SDF shifted by ε everywhere, so
+// the surface moves by ε along the normal): ∂D̂/∂ε = Σ_k ∂D̂/∂f_k, over 200 places of the
+// crossing between two samples, for s·Δ = sΔ. Its mean is 1 at any s (the depth is unbiased),
+// but the sharper s, the fewer rays carry it, each the more: the grip L_depth has on the
+// surface turns into a few large pulls (training_options.h, depth_max_s_times_step).
+struct DepthFollowing {
+  double mean = 0;
+  double carrying = 0;  // share of the places where the ray follows by more than a quarter
+};
+
+DepthFollowing FollowPlane(double s_times_step) {
+  const double step = 0.05, s = s_times_step / step;
+  const Vec3 dir(0, 0, -1);
+  const int places = 200;
+  DepthFollowing out;
+  for (int p = 0; p < places; ++p) {
+    const double hit = 1.0 + step * (p + 0.5) / places;
+    std::vector<double> sdf, grad, t, steps;
+    for (double x = 0.5 * step; x < 2.0; x += step) {
+      t.push_back(x);
+      steps.push_back(step);
+      sdf.push_back(hit - x);
+      grad.insert(grad.end(), {0, 0, 1});
+    }
+    const RaySamplesView<double> view{sdf.data(), grad.data(), t.data(), steps.data(),
+                                      static_cast<int>(sdf.size())};
+    std::vector<double> d_sdf(sdf.size()), d_grad(grad.size());
+    double d_s = 0;
+    CompositeRayBackward<double>(view, dir, {s, 1.0}, 1.0, Vec3::Zero(), 0.0, d_sdf.data(),
+                                 d_grad.data(), &d_s);
+    double follow = 0;
+    for (double d : d_sdf) follow += d;
+    out.mean += follow / places;
+    out.carrying += (follow > 0.25) / static_cast<double>(places);
+  }
+  return out;
+}
+
+TEST(Compositing, ASharpDensityFollowsItsSurfaceOnFewRays) {
+  for (const double s_times_step : {4.0, 10.0, 60.0})
+    EXPECT_NEAR(FollowPlane(s_times_step).mean, 1.0, 0.01) << "s·Δ = " << s_times_step;
+  EXPECT_GT(FollowPlane(4).carrying, 0.99);
+  EXPECT_GT(FollowPlane(10).carrying, 0.7);
+  EXPECT_LT(FollowPlane(60).carrying, 0.2);
+}
+
 TEST(Compositing, FloatAndDoubleAgree) {
   std::mt19937 rng(3);
   const RandomRay ray = MakeRay(rng, 40);

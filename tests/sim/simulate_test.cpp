@@ -275,10 +275,15 @@ TEST(Specimens, AreClosedManifoldsOfTheAdvertisedSizeOnTheSubstrate) {
     ProceduralSpecimen kind;
     double lo, hi;  // µm, largest horizontal extent at scale 1
   };
-  for (const Expected& e : {Expected{ProceduralSpecimen::kTerrace, 59, 61},
-                            Expected{ProceduralSpecimen::kWoodpile, 47, 49},
-                            Expected{ProceduralSpecimen::kPollen, 40, 48},
-                            Expected{ProceduralSpecimen::kSiC, 35, 60}}) {
+  for (const Expected& e :
+       {Expected{ProceduralSpecimen::kTerrace, 59, 61},
+        Expected{ProceduralSpecimen::kWoodpile, 47, 49},
+        Expected{ProceduralSpecimen::kPollen, 40, 48}, Expected{ProceduralSpecimen::kSiC, 35, 60},
+        Expected{ProceduralSpecimen::kKnot, 49, 53},
+        Expected{ProceduralSpecimen::kMushroom, 27.5, 28.5},
+        Expected{ProceduralSpecimen::kBridge, 37.9, 38.1},
+        Expected{ProceduralSpecimen::kWall, 35.9, 36.1},
+        Expected{ProceduralSpecimen::kPlate, 43.9, 44.1}}) {
     SpecimenOptions options;
     options.sphere_subdivisions = 5;
     options.azimuth_segments = 128;

@@ -243,6 +243,41 @@ TEST_F(SmallTerrace, TheMarchStepIsHeldToPixelFootprints) {
 
 // A step whose rays meet no occupied cell (an empty grid, as a corrupt checkpoint's fuzzed
 // occupancy had it) trains on nothing and stays finite, without a logic_error.
+// L_depth composited at its bound (loss.depth_max_s_times_step / Δ) while the learned s is
+// sharper: the field's step is the one a field at that s takes, depth alone training (the
+// other terms do not depend on s; every cell occupied and rays through the solid, so that
+// both march the same samples).
+TEST_F(SmallTerrace, TheDepthTermAtItsBoundIsTheDepthOfAFieldThatSharp) {
+  const Dataset dataset = ReadDataset(dir_->path());
+  TrainingOptions options = SmallOptions(4);
+  options.weights = LossWeights::For(SpecimenClass::kTPL);
+  options.weights->bse = options.weights->reg = 0;
+  options.occupancy.threshold = 0;
+  options.occupancy.stop_transmittance = 0;
+  options.s_learning_rate = 0;
+  const double step = Model(dataset, options).march_step();
+  const double bound = options.depth_max_s_times_step / step;
+  auto field_after_a_step = [&](double s, double bound_times_step) {
+    options.initial_variance = std::log(s) / 10;
+    options.depth_max_s_times_step = bound_times_step;
+    Model model(dataset, options);
+    Trainer trainer(model, options);
+    trainer.Step();
+    trainer.Step();
+    return Probe(model);
+  };
+  const std::vector<float> bounded = field_after_a_step(3 * bound, 20);
+  const std::vector<float> that_sharp = field_after_a_step(bound, 0);
+  const std::vector<float> sharper = field_after_a_step(3 * bound, 0);
+  double same = 0, apart = 0;
+  for (std::size_t i = 0; i < bounded.size(); ++i) {
+    same = std::max(same, static_cast<double>(std::abs(bounded[i] - that_sharp[i])));
+    apart = std::max(apart, static_cast<double>(std::abs(sharper[i] - that_sharp[i])));
+  }
+  EXPECT_LT(same, 1e-5) << "largest difference in f at 1000 points";
+  EXPECT_GT(apart, 100 * same + 1e-5);
+}
+
 TEST_F(SmallTerrace, AStepWithoutSamplesIsFinite) {
   const Dataset dataset = ReadDataset(dir_->path());
   const TrainingOptions options = SmallOptions(4);

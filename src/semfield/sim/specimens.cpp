@@ -305,12 +305,106 @@ TriangleMesh Indent(const SpecimenOptions& o) {
   return mesh;
 }
 
+// A trefoil knot of a tube (radius 3.5 µm) lying on the substrate, ~50 µm across: its
+// strands cross over each other with 2.7 µm of air between them, so every crossing hides an
+// underside and a gap that only some views see into.
+TriangleMesh Knot(const SpecimenOptions& o) {
+  const double s = o.scale, a = 8 * s, h = 8 * s, radius = 3.5 * s;
+  const int along = 960, around = 48;
+  auto centre = [&](double t) {
+    return Eigen::Vector3d(a * (std::sin(t) + 2 * std::sin(2 * t)),
+                           a * (std::cos(t) - 2 * std::cos(2 * t)), -h * std::sin(3 * t));
+  };
+  TriangleMesh mesh;
+  for (int i = 0; i < along; ++i) {
+    const double t = 2 * kPi * i / along, dt = 1e-4;
+    const Eigen::Vector3d c = centre(t);
+    const Eigen::Vector3d tangent = (centre(t + dt) - centre(t - dt)).normalized();
+    // The tangent stays within 45° of the horizontal, so this frame is smooth and closes.
+    const Eigen::Vector3d normal = tangent.cross(Eigen::Vector3d::UnitZ()).normalized();
+    const Eigen::Vector3d binormal = tangent.cross(normal);
+    for (int j = 0; j < around; ++j) {
+      const double phi = 2 * kPi * j / around;
+      mesh.vertices.push_back(c + radius * (std::cos(phi) * normal + std::sin(phi) * binormal));
+    }
+  }
+  for (int i = 0; i < along; ++i)
+    for (int j = 0; j < around; ++j) {
+      const int i1 = (i + 1) % along, j1 = (j + 1) % around;
+      mesh.triangles.emplace_back(i * around + j, i1 * around + j, i1 * around + j1);
+      mesh.triangles.emplace_back(i * around + j, i1 * around + j1, i * around + j1);
+    }
+  OrientOutward(mesh);
+  const double lift = h + radius - kEmbedding;  // the lowest strands rest on the substrate
+  for (Eigen::Vector3d& v : mesh.vertices) v.z() += lift;
+  return mesh;
+}
+
+// A mushroom: a stem (radius 4 µm, 10 µm tall) under a domed cap 28 µm across with a flat
+// underside, an overhang that no view from above sees.
+TriangleMesh Mushroom(const SpecimenOptions& o) {
+  const double s = o.scale, stem = 4 * s, neck = 10 * s, cap = 14 * s, rim = 1 * s;
+  const double dome = 6 * s;
+  std::vector<Eigen::Vector2d> profile{
+      {0, -kEmbedding}, {stem, -kEmbedding}, {stem, neck}, {cap, neck}};
+  const int samples = 48;
+  for (int k = 0; k < samples; ++k) {
+    const double a = 0.5 * kPi * k / samples;
+    profile.emplace_back(cap * std::cos(a), neck + rim + dome * std::sin(a));
+  }
+  profile.emplace_back(0, neck + rim + dome);
+  return Revolve(profile, o.azimuth_segments);
+}
+
+// A bridge: a deck (38 × 10 × 3 µm) on two piers 12 µm tall, with 22 µm of open span under
+// it.
+TriangleMesh Bridge(const SpecimenOptions& o) {
+  const double s = o.scale;
+  TriangleMesh mesh;
+  for (double side : {-1.0, 1.0})
+    AppendBox(mesh, {side * 15 * s - 4 * s, -5 * s, -kEmbedding},
+              {side * 15 * s + 4 * s, 5 * s, 12.2 * s});
+  AppendBox(mesh, {-19 * s, -5 * s, 12 * s}, {19 * s, 5 * s, 15 * s});
+  return mesh;
+}
+
+// A thin wall: two 1.2 µm walls, 14 µm tall, meeting in an L (36 and 24 µm long).
+TriangleMesh Wall(const SpecimenOptions& o) {
+  const double s = o.scale, half = 0.6 * s, height = 14 * s;
+  TriangleMesh mesh;
+  AppendBox(mesh, {-18 * s, -half, -kEmbedding}, {18 * s, half, height});
+  AppendBox(mesh, {-18 * s, -half + 0.2 * s, -kEmbedding}, {-18 * s + 2 * half, 24 * s, height});
+  return mesh;
+}
+
+// A plate (44 × 44 × 2 µm) on four legs 9 µm above the substrate, with a 14 µm square hole
+// through its middle: the substrate seen through the hole, the plate's underside seen by none.
+TriangleMesh Plate(const SpecimenOptions& o) {
+  const double s = o.scale, outer = 22 * s, hole = 7 * s, overlap = 0.2 * s;
+  const double z0 = 9 * s, z1 = 11 * s;
+  TriangleMesh mesh;
+  for (double x : {-1.0, 1.0})
+    for (double y : {-1.0, 1.0})
+      AppendBox(mesh, {x * 17 * s - 2.5 * s, y * 17 * s - 2.5 * s, -kEmbedding},
+                {x * 17 * s + 2.5 * s, y * 17 * s + 2.5 * s, z0 + overlap});
+  AppendBox(mesh, {-outer, -outer, z0}, {-hole, outer, z1});
+  AppendBox(mesh, {hole, -outer, z0}, {outer, outer, z1});
+  AppendBox(mesh, {-hole - overlap, -outer, z0}, {hole + overlap, -hole, z1});
+  AppendBox(mesh, {-hole - overlap, hole, z0}, {hole + overlap, outer, z1});
+  return mesh;
+}
+
 }  // namespace
 
 SpecimenClass ClassOf(ProceduralSpecimen specimen) {
   switch (specimen) {
     case ProceduralSpecimen::kTerrace:
     case ProceduralSpecimen::kWoodpile:
+    case ProceduralSpecimen::kKnot:
+    case ProceduralSpecimen::kMushroom:
+    case ProceduralSpecimen::kBridge:
+    case ProceduralSpecimen::kWall:
+    case ProceduralSpecimen::kPlate:
       return SpecimenClass::kTPL;
     case ProceduralSpecimen::kPollen:
       return SpecimenClass::kPollen;
@@ -344,6 +438,16 @@ TriangleMesh MakeSpecimen(ProceduralSpecimen specimen, const SpecimenOptions& op
       return SiliconCarbide(options);
     case ProceduralSpecimen::kIndent:
       return Indent(options);
+    case ProceduralSpecimen::kKnot:
+      return Knot(options);
+    case ProceduralSpecimen::kMushroom:
+      return Mushroom(options);
+    case ProceduralSpecimen::kBridge:
+      return Bridge(options);
+    case ProceduralSpecimen::kWall:
+      return Wall(options);
+    case ProceduralSpecimen::kPlate:
+      return Plate(options);
   }
   throw std::logic_error("unknown ProceduralSpecimen");
 }

@@ -23,17 +23,23 @@ enum class ProceduralSpecimen {
   // with 20° sides, ~80 µm: every face within the BSE model's range (θ < 60°), no shadows;
   // what single-view photometric stereo must get right, a pit as well as a rise.
   kIndent,
+  // Shapes that test thin, interlaced and overhanging structure (prints, TPL defaults):
+  kKnot,      // a trefoil knot of a 3.5 µm tube, strands crossing over each other, ~50 µm
+  kMushroom,  // a domed cap 28 µm across on a thin stem: an overhang no view sees under
+  kBridge,    // a deck on two piers with an open span under it
+  kWall,      // two walls 1.2 µm thin, 14 µm tall, in an L
+  kPlate,     // a plate on four legs with a square hole through it
 };
 
 template <>
 struct EnumNames<ProceduralSpecimen> {
   static constexpr std::string_view kWhat = "specimen";
   static constexpr EnumName<ProceduralSpecimen> kNames[] = {
-      {ProceduralSpecimen::kTerrace, "terrace"},
-      {ProceduralSpecimen::kWoodpile, "woodpile"},
-      {ProceduralSpecimen::kPollen, "pollen"},
-      {ProceduralSpecimen::kSiC, "sic"},
-      {ProceduralSpecimen::kIndent, "indent"}};
+      {ProceduralSpecimen::kTerrace, "terrace"},   {ProceduralSpecimen::kWoodpile, "woodpile"},
+      {ProceduralSpecimen::kPollen, "pollen"},     {ProceduralSpecimen::kSiC, "sic"},
+      {ProceduralSpecimen::kIndent, "indent"},     {ProceduralSpecimen::kKnot, "knot"},
+      {ProceduralSpecimen::kMushroom, "mushroom"}, {ProceduralSpecimen::kBridge, "bridge"},
+      {ProceduralSpecimen::kWall, "wall"},         {ProceduralSpecimen::kPlate, "plate"}};
 };
 SpecimenClass ClassOf(ProceduralSpecimen specimen);  // picks the loss defaults (SPEC §7)
 

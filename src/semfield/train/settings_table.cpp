@@ -55,6 +55,8 @@ void AddTrainingSettings(SettingsTable& r, TrainingOptions& t, LossWeights& w) {
   r.Flag("loss.depth_mean_over_sampled_rays", t.depth_mean_over_sampled_rays,
          {.reference = "true"});
   r.Choice("loss.depth_confidence", t.depth_confidence, {.before_recorded = "coarse"});
+  r.Number("loss.depth_max_s_times_step", t.depth_max_s_times_step,
+           {.before_recorded = "0", .reference = "0"});
   r.Flag("train.bse_lr_restart", t.bse_lr_restart, {.reference = "true"});
   r.Flag("loss.shadow_mask_signed_d", t.shadow_mask_signed_d, {.reference = "true"});
   r.Flag("train.decay_all_groups", t.decay_all_groups, {.reference = "true"});

@@ -265,16 +265,26 @@ void Trainer::Render(RayBatch& rays, RenderedBatch& out, StepPhases& phases) {
   model_.field().ForwardForTraining(points, N, out.sdf.data(), out.gradient.data(), field_batch_);
   phases.field += clock.Lap();
   const int R = rays.size();
-  const NeusSettings neus = model_.neus();
+  const NeusSettings neus = model_.neus(), depth_neus = DepthNeus();
+  const bool depth_apart = depth_neus.s != neus.s;
   out.depth.resize(R);
   out.normal.resize(R);
 #pragma omp parallel for schedule(dynamic, 16)
   for (int r = 0; r < R; ++r) {
-    const auto c = CompositeRay<float>(out.Ray(r), rays.rays[r].direction.cast<float>(), neus);
-    out.depth[r] = c.depth;
+    const Eigen::Vector3f direction = rays.rays[r].direction.cast<float>();
+    const auto c = CompositeRay<float>(out.Ray(r), direction, neus);
+    out.depth[r] =
+        depth_apart ? CompositeRay<float>(out.Ray(r), direction, depth_neus).depth : c.depth;
     out.normal[r] = c.Normal().cast<double>();
   }
   phases.losses += clock.Lap();
+}
+
+NeusSettings Trainer::DepthNeus() const {
+  NeusSettings neus = model_.neus();
+  if (options_.depth_max_s_times_step > 0)
+    neus.s = std::min(neus.s, options_.depth_max_s_times_step / model_.march_step());
+  return neus;
 }
 
 Trainer::LossGradients Trainer::ComputeLosses(const RayBatch& rays, const RenderedBatch& rendered,
@@ -365,19 +375,34 @@ void Trainer::Backward(const RayBatch& rays, RenderedBatch& rendered, const Loss
   Stopwatch clock;
   const int R = rays.size();
   const std::size_t N = rendered.sdf.size();
-  const NeusSettings neus = model_.neus();
+  const NeusSettings neus = model_.neus(), depth_neus = DepthNeus();
+  const bool depth_apart = depth_neus.s != neus.s;
   std::vector<float> d_sdf(N), d_grad(3 * N);
   double d_s = 0;
 #pragma omp parallel for schedule(dynamic, 16) reduction(+ : d_s)
   for (int r = 0; r < R; ++r) {
     const std::int64_t b = rendered.samples.ray_begin[r];
+    const Eigen::Vector3f direction = rays.rays[r].direction.cast<float>();
     const Eigen::Vector3f dn(losses.normal[3 * r], losses.normal[3 * r + 1],
                              losses.normal[3 * r + 2]);
     double ray_ds = 0;
-    CompositeRayBackward<float>(rendered.Ray(r), rays.rays[r].direction.cast<float>(), neus,
-                                losses.depth[r], dn, 0.0f, d_sdf.data() + b, d_grad.data() + 3 * b,
-                                &ray_ds);
+    CompositeRayBackward<float>(rendered.Ray(r), direction, neus,
+                                depth_apart ? 0.0f : losses.depth[r], dn, 0.0f, d_sdf.data() + b,
+                                d_grad.data() + 3 * b, &ray_ds);
     d_s += ray_ds;
+    if (depth_apart && losses.depth[r] != 0) {
+      // L_depth's own pass, at its bounded s (a constant there: s learns from L_BSE alone).
+      const int n = rendered.Ray(r).count;
+      thread_local std::vector<float> sdf_part, grad_part;
+      sdf_part.resize(n);
+      grad_part.resize(3 * static_cast<std::size_t>(n));
+      double unused = 0;
+      CompositeRayBackward<float>(rendered.Ray(r), direction, depth_neus, losses.depth[r],
+                                  Eigen::Vector3f::Zero(), 0.0f, sdf_part.data(), grad_part.data(),
+                                  &unused);
+      for (int k = 0; k < n; ++k) d_sdf[b + k] += sdf_part[k];
+      for (int k = 0; k < 3 * n; ++k) d_grad[3 * b + k] += grad_part[k];
+    }
   }
   for (std::size_t i = 0; i < N; ++i) d_sdf[i] += losses.sdf_direct[i];
   for (std::size_t i = 0; i < 3 * N; ++i) d_grad[i] += losses.grad_direct[i];

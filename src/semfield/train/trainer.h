@@ -88,6 +88,8 @@ class Trainer {
   struct RenderedBatch;
   struct LossGradients;
 
+  // NeuS's settings for L_depth's compositing: s no sharper than depth_max_s_times_step / Δ.
+  NeusSettings DepthNeus() const;
   void UpdateOccupancy();
   RayBatch SampleRays() const;
   void Render(RayBatch& rays, RenderedBatch& rendered, StepPhases& phases);

@@ -52,6 +52,8 @@ void TrainingOptions::Check() const {
     ThrowSettingError("train.", "s_learning_rate", "must be in [0, 1]");
   if (!(bse_learning_rate >= 0 && bse_learning_rate <= 1))
     ThrowSettingError("train.", "bse_learning_rate", "must be in [0, 1]");
+  if (!(depth_max_s_times_step >= 0 && depth_max_s_times_step <= 1e6))
+    ThrowSettingError("loss.", "depth_max_s_times_step", "must be in [0, 1e6] (0: no bound)");
   if (!(initial_variance >= -10 && initial_variance <= 10))
     ThrowSettingError("neus.", "initial_variance", "must be in [-10, 10]");
   if (!(training_half_extent >= 1e-6 && training_half_extent <= 1e6))

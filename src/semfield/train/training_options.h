@@ -67,6 +67,17 @@ struct TrainingOptions {
   int shadow_mask_start_step = 2000;
   double initial_variance = 0.3;  // s = exp(10·v), v starts here (s = 20)
   double s_learning_rate = 0.001;
+  // L_depth composites its rays with s no sharper than this over the march step Δ (s then
+  // learns from L_BSE alone); 0: with the learned s (SPEC, the reference). Once the logistic
+  // density is narrower than a step, L_depth's pull on the surface, unbiased on average, falls
+  // on the few rays with a sample within ~3/s of the crossing (a fifth of them at s·Δ = 60:
+  // the compositing test), a few large pulls against L_BSE's smooth one; and L_depth itself
+  // drives s up. On the single-axis tube knot (256×192) s went 63 → 1254 (s·Δ = 59), the
+  // depth loss ×2.9 and the mesh 0.8 µm outside the truth all round; at s·Δ ≤ 20 s stays at
+  // the bound, the depth loss flat and the Chamfer 0.602 → 0.411 µm (10: 0.448, the two-series
+  // run's 0.379 → 0.452; docs/reconstruction.md "A run that runs away from its coarse depth").
+  // The built-in specimens end at s·Δ ≈ 6–7, below it.
+  double depth_max_s_times_step = 20.0;
   double bse_learning_rate = 0.01;  // from bse_start_step; 0 before
   bool lazy_adam = true;            // AdamOptions::lazy_rows
   // Choices of the public reference implementation, each behind a setting (`preset=reference`
