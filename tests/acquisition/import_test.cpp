@@ -94,10 +94,13 @@ TEST(Import, VendorTiffsRoundTrip) {
         const Dataset imported = ReadDataset(dir / "dataset");
         EXPECT_FALSE(imported.HasCoarseDepth());
         ExpectSameCameras(truth, imported);
-        // BSE: [0, max] → [0, 255], the dark level kept.
+        // BSE: [0, max] → [0, 255], the dark level kept; the manifest says by how much, for a
+        // truth's Φ̄ and ψ̄ (the 16-bit files hold the 8-bit values × 257).
         int lo = 0, hi = 0;
         for (const View& view : truth.views)
           for (const ByteImage& s : view.segments) hi = std::max<int>(hi, s.maxCoeff());
+        ASSERT_TRUE(imported.manifest.bse_intensity_scale);
+        EXPECT_NEAR(*imported.manifest.bse_intensity_scale, 255.0 / hi, 1e-12);
         for (std::size_t v = 0; v < truth.views.size(); ++v)
           for (std::size_t q = 0; q < truth.views[v].segments.size(); ++q) {
             const ByteImage& a = truth.views[v].segments[q];

@@ -24,6 +24,7 @@ TEST(Manifest, RoundTrip) {
   m.truth = "truth";
   m.scene_box = SceneBox{{-1, -2, -3}, {1, 2, 0.1}};
   m.detector_guess = DetectorGuess{{0.3, 0.31, 0.29}, {0.2, 0.21, 0.19}, {0.1, 0.11, 0.09}};
+  m.bse_intensity_scale = 1.1751152073732718;
   WriteManifest(dir / "scene.yaml", m);
   const Manifest r = ReadManifest(dir / "scene.yaml");
   EXPECT_EQ(r.name, m.name);
@@ -39,6 +40,7 @@ TEST(Manifest, RoundTrip) {
   EXPECT_EQ(r.detector_guess->c, m.detector_guess->c);
   EXPECT_EQ(r.detector_guess->d, m.detector_guess->d);
   EXPECT_EQ(r.detector_guess->e, m.detector_guess->e);
+  EXPECT_EQ(r.bse_intensity_scale, m.bse_intensity_scale);
 }
 
 TEST(Manifest, JsonIsAccepted) {
@@ -100,6 +102,7 @@ TEST(Manifest, BadValuesNameTheKey) {
       Error("detector_guess: {c: [0.5, 0.5, 0.5, 0.5], d: [0, 0, 0, 0]}\n").find("detector_guess"),
       std::string::npos);
   EXPECT_NE(Error("specimen_class: rock\n").find("TPL, pollen, SiC, other"), std::string::npos);
+  EXPECT_NE(Error("bse_intensity_scale: 0\n").find("bse_intensity_scale"), std::string::npos);
 }
 
 // The "billion laughs": nine levels of aliases to nine aliases each expand to 9^9 nodes from

@@ -891,6 +891,9 @@ ImportSummary ImportAcquisition(const fs::path& folder, const ImportOptions& opt
   }
   if (first.working_distance_um)
     dataset.manifest.working_distance_mm = *first.working_distance_um / 1e3;
+  if (std::any_of(bse_images.begin(), bse_images.end(),
+                  [](const TiffImage* image) { return image->bits == 16; }))
+    dataset.manifest.bse_intensity_scale = 65535.0 / (bse_range.second - bse_range.first);
   dataset.manifest.detector = detector;
   dataset.manifest.segment_azimuths_deg = options.segment_azimuths_deg.empty()
                                               ? DefaultSegmentAzimuthsDeg(detector)

@@ -48,6 +48,8 @@ void Manifest::Check() const {
     ThrowSettingError("segment_azimuths_sigma_deg", "needs one value per segment azimuth");
   for (double s : segment_azimuths_sigma_deg)
     if (!(s >= 0)) ThrowSettingError("segment_azimuths_sigma_deg", "must be finite and >= 0");
+  if (bse_intensity_scale && !(*bse_intensity_scale > 0 && std::isfinite(*bse_intensity_scale)))
+    ThrowSettingError("bse_intensity_scale", "must be a finite positive factor");
   if (detector_guess) {
     const std::pair<const char*, const std::vector<double>*> parts[] = {
         {"detector_guess.c", &detector_guess->c},
@@ -94,6 +96,7 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
                                               "segment_azimuths_source",
                                               "segment_azimuths_sigma_deg",
                                               "detector_guess",
+                                              "bse_intensity_scale",
                                               "specimen_class",
                                               "se_images",
                                               "truth",
@@ -151,6 +154,9 @@ Manifest FromYaml(const YAML::Node& root, const std::string& what) {
         m.segment_azimuths_sigma_deg = root["segment_azimuths_sigma_deg"].as<std::vector<double>>();
       });
     }
+    if (root["bse_intensity_scale"])
+      key_error("bse_intensity_scale",
+                [&] { m.bse_intensity_scale = root["bse_intensity_scale"].as<double>(); });
     if (const YAML::Node guess = root["detector_guess"]) {
       key_error("detector_guess", [&] {
         if (!guess.IsMap() || !guess["c"] || !guess["d"] || !guess["e"] || guess.size() != 3)
@@ -217,6 +223,8 @@ void WriteManifest(const std::filesystem::path& path, const Manifest& m) {
     out << YAML::Key << "e" << YAML::Value << YAML::Flow << m.detector_guess->e;
     out << YAML::EndMap;
   }
+  if (m.bse_intensity_scale)
+    out << YAML::Key << "bse_intensity_scale" << YAML::Value << *m.bse_intensity_scale;
   out << YAML::Key << "specimen_class" << YAML::Value << std::string(ToString(m.specimen));
   out << YAML::Key << "se_images" << YAML::Value << m.se_images;
   if (m.truth) out << YAML::Key << "truth" << YAML::Value << *m.truth;

@@ -72,6 +72,11 @@ struct Manifest {
   AzimuthSource segment_azimuths_source = AzimuthSource::kDefault;
   std::vector<double> segment_azimuths_sigma_deg;  // standard errors of an estimate
   std::optional<DetectorGuess> detector_guess;     // scene.yaml's detector_guess: {c, d, e}
+  // The factor from the acquisition's own BSE intensity (a fraction of its files' full range)
+  // to the images' [0, 1]: the import's stretch of 16-bit segments to 8 bits, 65535 over the
+  // brightest value. A simulated truth's Φ̄ and ψ̄ are in the acquisition's intensity, so
+  // `semfield eval` scales them by this before comparing (E_BSE, S_shadow). Unset: 1.
+  std::optional<double> bse_intensity_scale;
   SpecimenClass specimen = SpecimenClass::kOther;
   bool se_images = false;             // SE/NNN.png present
   std::optional<std::string> truth;   // folder with ground truth, relative to the dataset

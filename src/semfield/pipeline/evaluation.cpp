@@ -248,11 +248,17 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
   summary.samples_per_surface = options.samples;
   summary.fscore_threshold_um = args.surface.fscore_threshold;
   // A result without a learned detector model or shadow maps (a baseline of SPEC §11, a
-  // reconstruction run without view maps) has no E_BSE or S_shadow.
+  // reconstruction run without view maps) has no E_BSE or S_shadow. The truth's Φ̄ and ψ̄ are
+  // in the acquisition's intensity, the result's in its own dataset's: one imported from
+  // 16-bit files is stretched (Manifest::bse_intensity_scale).
+  const double intensity_scale =
+      opened ? opened->dataset().manifest.bse_intensity_scale.value_or(1.0) : 1.0;
   if (fs::exists(result.bse_parameters())) {
     const BseForwardModel model(dataset.manifest.segment_azimuths_deg);
-    summary.e_bse = BseModelError(model, ReadBseParameters(truth->bse_parameters()),
-                                  ReadBseParameters(result.bse_parameters()));
+    BseParameters truth_phi = ReadBseParameters(truth->bse_parameters());
+    for (std::vector<double>* gains : {&truth_phi.c, &truth_phi.d, &truth_phi.e})
+      for (double& g : *gains) g *= intensity_scale;
+    summary.e_bse = BseModelError(model, truth_phi, ReadBseParameters(result.bse_parameters()));
   }
   // A photometric result claims the surface of its view: judged there as a height map.
   const nlohmann::json baseline = ReadJsonOrNull(result.baseline_record());
@@ -276,6 +282,7 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
     for (const View& view : dataset.views) {
       if (!view.HasBse()) continue;
       true_maps.push_back(ShadowMaps(truth->view_maps(view.index)));
+      for (FloatImage& map : true_maps.back()) map *= static_cast<float>(intensity_scale);
       estimated.push_back(ShadowMaps(result.view_maps(view.index)));
       if (estimated.back().front().rows() != true_maps.back().front().rows())
         ThrowFileError(result.view_maps(view.index),
