@@ -76,7 +76,7 @@ struct TrainingOptions {
   // depth loss ×2.9 and the mesh 0.8 µm outside the truth all round; at s·Δ ≤ 20 s stays at
   // the bound, the depth loss flat and the Chamfer 0.602 → 0.411 µm (10: 0.448, the two-series
   // run's 0.379 → 0.452; docs/reconstruction.md "A run that runs away from its coarse depth").
-  // The built-in specimens end at s·Δ ≈ 6–7, below it.
+  // The terrace, pollen and SiC end below it (s·Δ 3–8), the woodpile at it, all unchanged.
   double depth_max_s_times_step = 20.0;
   double bse_learning_rate = 0.01;  // from bse_start_step; 0 before
   bool lazy_adam = true;            // AdamOptions::lazy_rows
