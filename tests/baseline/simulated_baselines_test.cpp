@@ -1,5 +1,7 @@
 // Closed loop on a small simulated dataset (SPEC §9): both baselines against the truth,
 // scored as `semfield eval` scores a reconstruction (SPEC §10).
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -87,6 +89,37 @@ TEST_F(SimulatedTerrace, TsdfOfTheCoarseDepthIsAsGoodAsTheCoarseGeometry) {
   EXPECT_LT(m.normal_error_mean_deg, coarse_.normal_error_mean_deg + 3);
   // Outward: most of a terrace on its substrate faces up.
   EXPECT_GT(UpwardArea(mesh), 0.5);
+}
+
+// The coarse mesh the depth maps were rendered from lies on them: where its vertices are
+// seen, their offset to the coarse depth (coarse_offset_um) is the depth's change within a
+// pixel, nearly nothing on the flat substrate and the terrace's top.
+TEST_F(SimulatedTerrace, TheCoarseMeshLiesOnTheCoarseDepth) {
+  const KeptSurface coarse = KeepSurface(ReadMesh(dir_->path() / "truth" / "coarse_mesh.ply"),
+                                         *dataset_, SurfaceKeep::kAll);
+  std::vector<float> offsets;
+  for (std::size_t i = 0; i < coarse.mesh.vertices.size(); ++i)
+    if (coarse.support.supported[i] && std::isfinite(coarse.coarse_offset_um[i]))
+      offsets.push_back(std::abs(coarse.coarse_offset_um[i]));
+  ASSERT_GT(offsets.size(), coarse.support.SupportedVertices() / 2);
+  std::sort(offsets.begin(), offsets.end());
+  const double pixel = dataset_->views.front().camera.PixelSizeX();
+  std::printf("coarse mesh against its depth: median %.4f, 90th percentile %.4f µm (pixel %.3f)\n",
+              offsets[offsets.size() / 2], offsets[offsets.size() * 9 / 10], pixel);
+  EXPECT_LT(offsets[offsets.size() / 2], 0.1 * pixel);
+  EXPECT_LT(offsets[offsets.size() * 9 / 10], pixel);
+  // Shifted by 1 µm along the untilted view's beam (down), the mesh lies 1 µm behind it there.
+  TriangleMesh lowered = coarse.mesh;
+  for (Eigen::Vector3d& v : lowered.vertices) v.z() -= 1;
+  const KeptSurface below = KeepSurface(std::move(lowered), *dataset_, SurfaceKeep::kAll);
+  std::vector<float> shifted;
+  for (std::size_t i = 0; i < below.mesh.vertices.size(); ++i)
+    if (below.support.incidence_deg[i] >= 0 && below.support.incidence_deg[i] < 5 &&
+        std::isfinite(below.coarse_offset_um[i]))
+      shifted.push_back(below.coarse_offset_um[i]);
+  ASSERT_GT(shifted.size(), 100u);
+  std::nth_element(shifted.begin(), shifted.begin() + shifted.size() / 2, shifted.end());
+  EXPECT_NEAR(shifted[shifted.size() / 2], 1.0, 0.05);
 }
 
 TEST_F(SimulatedTerrace, PhotometricStereoOfTheTopViewGivesAFacingHeightField) {

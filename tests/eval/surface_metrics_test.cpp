@@ -168,5 +168,38 @@ TEST(SurfaceMetrics, RegionOfInterestLeavesTheSubstrateOut) {
   EXPECT_NEAR(m.chamfer, 0.05, 0.008);
 }
 
+// A reconstruction that is the truth plus a sheet 1 unit below the substrate's level (what a
+// prior builds in space no view sees): the supported part alone scores as the truth does,
+// the sheet's accuracy is its distance, and the areas are the parts' own.
+TEST(SupportSplit, ScoresTheSupportedPartAsAMeshOfItsOwn) {
+  const TriangleMesh truth = SphereOnSubstrate();
+  TriangleMesh sheet = Plane(0.5, 0);
+  for (Eigen::Vector3d& v : sheet.vertices) v += Eigen::Vector3d(1.3, 1.3, 1.0);
+  const TriangleMesh reconstruction = Joined(truth, sheet);
+  std::vector<std::uint8_t> supported(reconstruction.triangles.size(), 1);
+  supported[supported.size() - 1] = supported[supported.size() - 2] = 0;
+  SurfaceMetricOptions options;
+  options.samples = 50000;
+  options.region = SceneBox{Eigen::Vector3d(-2, -2, -0.5), Eigen::Vector3d(2, 2, 2.5)};
+  const SupportSplit split = CompareSupportedSurfaces(reconstruction, supported, truth, options);
+  ASSERT_TRUE(split.supported);
+  const SurfaceMetrics self = CompareSurfaces(truth, truth, options);  // the sampling's spacing
+  EXPECT_NEAR(split.supported->chamfer, self.chamfer, 0.1 * self.chamfer);
+  EXPECT_GT(split.supported->fscore, 0.99);
+  const SurfaceMetrics whole = CompareSurfaces(reconstruction, truth, options);
+  EXPECT_GT(whole.accuracy, 2 * split.supported->accuracy);
+  ASSERT_TRUE(split.unsupported_accuracy);
+  // A point (x, y, 1) of the sheet lies min(1, √(x² + y²) − 1) from the truth (the substrate
+  // or the sphere): 0.8026 on average over [0.8, 1.8]² (a 2000² grid of that expression).
+  EXPECT_NEAR(*split.unsupported_accuracy, 0.8026, 0.01);
+  EXPECT_NEAR(split.unsupported_area, 1.0, 1e-9);
+  EXPECT_NEAR(split.supported_area, 16 + 4 * std::numbers::pi, 0.05);
+  // All supported: no unsupported part to score.
+  const SupportSplit all = CompareSupportedSurfaces(
+      truth, std::vector<std::uint8_t>(truth.triangles.size(), 1), truth, options);
+  EXPECT_FALSE(all.unsupported_accuracy);
+  EXPECT_EQ(all.unsupported_area, 0);
+}
+
 }  // namespace
 }  // namespace semfield

@@ -1,1 +1,1 @@
-semfield_add_test(geometry_test SOURCES segment_shadows_test.cpp)
+semfield_add_test(geometry_test SOURCES segment_shadows_test.cpp surface_support_test.cpp)

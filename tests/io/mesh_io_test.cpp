@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -10,6 +11,8 @@
 
 namespace semfield {
 namespace {
+
+using testing::Slurp;
 
 TriangleMesh Tetrahedron() {
   TriangleMesh mesh;
@@ -44,6 +47,34 @@ TEST(MeshIo, PlyAndObjRoundTrip) {
       EXPECT_TRUE(back.vertices[v].isApprox(mesh.vertices[v], 1e-8)) << name;
   }
   EXPECT_EQ(ReadMesh(dir / "t.ply").vertices[3], mesh.vertices[3]);  // binary: exact
+}
+
+// Vertex properties (the reconstruction's support) travel in PLY files as float32 columns
+// after x, y, z and read back by name; readers that want only the geometry skip them.
+TEST(MeshIo, PlyVertexPropertiesRoundTrip) {
+  testing::TempDir dir;
+  const TriangleMesh mesh = Tetrahedron();
+  const std::vector<VertexProperty> properties{{"support", {0, 3, 37, 1}},
+                                               {"incidence_deg", {-1, 12.5f, 59.75f, 0}}};
+  WriteMesh(dir / "t.ply", mesh, properties);
+  std::vector<VertexProperty> back;
+  const TriangleMesh geometry = ReadMesh(dir / "t.ply", &back);
+  EXPECT_EQ(geometry.vertices, mesh.vertices);
+  EXPECT_EQ(geometry.triangles, mesh.triangles);
+  ASSERT_EQ(back.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(back[k].name, properties[k].name);
+    EXPECT_EQ(back[k].values, properties[k].values);
+  }
+  EXPECT_EQ(ReadMesh(dir / "t.ply").vertices, mesh.vertices);
+  EXPECT_NE(Slurp(dir / "t.ply").find("property float incidence_deg\n"), std::string::npos);
+  // OBJ and STL have no place for them: written without.
+  WriteMesh(dir / "t.obj", mesh, properties);
+  EXPECT_EQ(ReadMesh(dir / "t.obj", &back).triangles, mesh.triangles);
+  EXPECT_TRUE(back.empty());
+  EXPECT_THROW(WriteMesh(dir / "t.ply", mesh, {{"support", {1, 2}}}), std::invalid_argument);
+  EXPECT_THROW(WriteMesh(dir / "t.ply", mesh, {{"two words", {1, 2, 3, 4}}}),
+               std::invalid_argument);
 }
 
 // STL keeps float32 corners and each triangle's own copies of them: reading joins the copies

@@ -92,5 +92,21 @@ TEST(KeepComponents, KeepsTheComponentsOfTheGivenTriangles) {
   EXPECT_TRUE(KeepComponents(mesh, {}).Empty());
 }
 
+// Keeping marked triangles keeps them in order with only their vertices, and says where each
+// kept vertex came from.
+TEST(KeepTriangles, KeepsTheMarkedTrianglesAndMapsTheirVertices) {
+  TriangleMesh mesh;
+  mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {2, 2, 2}};
+  mesh.triangles = {{0, 1, 2}, {1, 3, 2}, {2, 3, 4}};
+  std::vector<int> from;
+  const TriangleMesh kept = KeepTriangles(mesh, {0, 1, 0}, &from);
+  ASSERT_EQ(kept.triangles.size(), 1u);
+  EXPECT_EQ(from, (std::vector<int>{1, 3, 2}));
+  EXPECT_EQ(kept.triangles[0], Eigen::Vector3i(0, 1, 2));
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(kept.vertices[k], mesh.vertices[from[k]]);
+  EXPECT_TRUE(KeepTriangles(mesh, {0, 0, 0}).Empty());
+  EXPECT_THROW(KeepTriangles(mesh, {1, 1}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace semfield

@@ -1,5 +1,8 @@
 #include "semfield/pipeline/reconstruct.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "semfield/core/error.h"
@@ -102,6 +105,54 @@ TEST_F(ReconstructCall, ReportsProgressAndResumesAStoppedRunToTheSameResult) {
   EXPECT_EQ(Slurp(resumed / "mesh.ply"), Slurp(straight / "mesh.ply"));
   EXPECT_EQ(d.BriefReport().find("final loss"), std::string::npos) << d.BriefReport();
   EXPECT_NE(d.BriefReport().find("none in this run"), std::string::npos) << d.BriefReport();
+}
+
+// mesh.ply marks every vertex with its support by the views; extract.keep=supported writes
+// only the triangles they support (not the substrate's underside, which none sees).
+TEST_F(ReconstructCall, TheMeshSaysWhatTheViewsSupportAndKeepsOnlyThatIfAsked) {
+  const fs::path all = dir_->path() / "keep_all";
+  const ReconstructionSummary a = Reconstruct(Small(), *dataset_, all);
+  std::vector<VertexProperty> properties;
+  const TriangleMesh mesh = ReadMesh(all / "mesh.ply", &properties);
+  ASSERT_EQ(properties.size(), 4u);
+  EXPECT_EQ(properties[0].name, "support");
+  EXPECT_EQ(properties[1].name, "incidence_deg");
+  EXPECT_EQ(properties[2].name, "supported");
+  EXPECT_EQ(properties[3].name, "coarse_offset_um");
+  const auto views = static_cast<float>(dataset_->views.size());
+  std::size_t supported = 0;
+  std::vector<float> offsets;
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const float count = properties[0].values[i], incidence = properties[1].values[i];
+    ASSERT_TRUE(count >= 0 && count <= views) << count;
+    ASSERT_TRUE(incidence == -1 || (incidence >= 0 && incidence < 90)) << incidence;
+    if (count > 0) ASSERT_LT(incidence, 60);
+    ASSERT_EQ(properties[2].values[i], count >= 1 ? 1.0f : 0.0f);
+    supported += count >= 1;
+    // The coarse depth's offset is read in the view that sees the vertex best: none without.
+    if (incidence == -1) ASSERT_TRUE(std::isnan(properties[3].values[i]));
+    if (count >= 1) offsets.push_back(std::abs(properties[3].values[i]));
+  }
+  // Seen, a vertex has the coarse depth of its pixel (the simulated one covers the views).
+  const auto finite =
+      std::count_if(offsets.begin(), offsets.end(), [](float o) { return std::isfinite(o); });
+  EXPECT_GT(finite, 0.9 * offsets.size());
+  EXPECT_GT(supported, mesh.vertices.size() / 4);
+  EXPECT_LT(supported, mesh.vertices.size());
+  std::vector<VertexProperty> um_properties;
+  ReadMesh(all / "mesh_um.ply", &um_properties);
+  EXPECT_EQ(um_properties[0].values, properties[0].values);
+
+  ReconstructionOptions o = Small();
+  o.keep = SurfaceKeep::kSupported;
+  const ReconstructionSummary b = Reconstruct(o, *dataset_, dir_->path() / "keep_supported");
+  const TriangleMesh kept = ReadMesh(dir_->path() / "keep_supported" / "mesh.ply", &properties);
+  EXPECT_EQ(kept.triangles.size(), b.triangles);
+  EXPECT_LT(b.triangles, a.triangles);
+  EXPECT_GT(b.triangles, a.triangles / 4);
+  for (const Eigen::Vector3i& t : kept.triangles)
+    ASSERT_GE(properties[2].values[t[0]] + properties[2].values[t[1]] + properties[2].values[t[2]],
+              2.0f);
 }
 
 // The depth loss's drift since the BSE term entered is measured over a resumed run as over an

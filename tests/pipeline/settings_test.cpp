@@ -193,6 +193,22 @@ TEST(SettingsTable, ThePresetSetsTheReferenceRowsAndLaterKeysWin) {
   EXPECT_EQ(rows, 15);
 }
 
+TEST(SettingsTable, WhatTheMeshKeepsIsAChoiceOfTwo) {
+  ReconstructionOptions options = Defaults();
+  EXPECT_EQ(options.keep, SurfaceKeep::kAll);
+  ApplyOverride(options, "extract.keep=supported");
+  EXPECT_EQ(options.keep, SurfaceKeep::kSupported);
+  EXPECT_NE(DumpConfig(options).find("extract.keep: supported\n"), std::string::npos);
+  try {
+    ApplyOverride(options, "extract.keep=some");
+    FAIL() << "extract.keep=some was accepted";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("'extract.keep'"), std::string::npos) << message;
+    EXPECT_NE(message.find("supported"), std::string::npos) << message;
+  }
+}
+
 TEST(SettingsTable, AnUnknownKeyListsTheValidOnes) {
   ReconstructionOptions options = Defaults();
   try {

@@ -121,6 +121,9 @@ TEST(Report, DrawsEveryFigureAndEmbedsTheMeshInMicrometres) {
   testing::TempDir dir;
   WriteResult(dir.path(), true, true);
   WriteText(dir / "metrics.json", R"({"reconstruction": {"chamfer": 0.1234, "fscore": 0.9},
+                                      "support": {"supported": {"chamfer": 0.0567},
+                                                  "supported_area_um2": 75,
+                                                  "unsupported_area_um2": 25},
                                       "E_BSE": 0.01, "S_shadow": 0.8})");
   WriteText(dir / "tsdf" / "metrics.json", R"({"reconstruction": {"chamfer": 0.4321}})");
   WriteText(dir / "tsdf" / "baseline.json", R"({"method": "tsdf"})");
@@ -142,6 +145,10 @@ TEST(Report, DrawsEveryFigureAndEmbedsTheMeshInMicrometres) {
   // The metrics of this result and of the compared one, as semfield eval wrote them.
   EXPECT_NE(page.find("<td>this reconstruction</td><td>0.1234</td>"), std::string::npos);
   EXPECT_NE(page.find("<td>tsdf (tsdf)</td><td>0.4321</td>"), std::string::npos);
+  EXPECT_NE(page.find("<td>this reconstruction: the part the views support (75 % of the "
+                      "area)</td><td>0.0567</td>"),
+            std::string::npos);
+  EXPECT_EQ(page.find("<td>tsdf (tsdf): the part"), std::string::npos);  // no support block
   EXPECT_NE(page.find("<td>Q4</td><td>25.0</td><td>0.5000</td>"), std::string::npos);  // Φ̂
   // Self-contained: the figures inline, the viewer script inline.
   EXPECT_NE(page.find("src=\"data:image/png;base64,"), std::string::npos);

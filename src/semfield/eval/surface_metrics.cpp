@@ -5,6 +5,7 @@
 #include <memory>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -12,6 +13,7 @@
 #include "semfield/core/error.h"
 #include "semfield/eval/point_tree.h"
 #include "semfield/eval/visibility.h"
+#include "semfield/mesh/mesh_ops.h"
 
 namespace semfield {
 namespace {
@@ -205,6 +207,36 @@ SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const Triangl
   std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
   m.normal_error_median_deg = angles[angles.size() / 2];
   return m;
+}
+
+SupportSplit CompareSupportedSurfaces(const TriangleMesh& reconstruction,
+                                      const std::vector<std::uint8_t>& supported,
+                                      const TriangleMesh& truth,
+                                      const SurfaceMetricOptions& options) {
+  if (supported.size() != reconstruction.triangles.size())
+    throw std::invalid_argument("CompareSupportedSurfaces: one flag per triangle expected");
+  SurfaceMetricOptions part = options;
+  if (!part.region) part.region = RegionOfInterest(truth);
+  SupportSplit split;
+  for (const bool is_supported : {true, false}) {
+    std::vector<std::uint8_t> flags(supported.size());
+    for (std::size_t t = 0; t < flags.size(); ++t) flags[t] = (supported[t] != 0) == is_supported;
+    const TriangleMesh mesh = KeepTriangles(reconstruction, flags);
+    double area = 0;
+    for (const Eigen::Vector3i& t : mesh.triangles) {
+      const Eigen::Vector3d &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]],
+                            &c = mesh.vertices[t[2]];
+      if (part.region->Contains((a + b + c) / 3)) area += 0.5 * (b - a).cross(c - a).norm();
+    }
+    (is_supported ? split.supported_area : split.unsupported_area) = area;
+    if (area == 0) continue;
+    const SurfaceMetrics m = CompareSurfaces(mesh, truth, part);
+    if (is_supported)
+      split.supported = m;
+    else
+      split.unsupported_accuracy = m.accuracy;
+  }
+  return split;
 }
 
 }  // namespace semfield

@@ -66,4 +66,18 @@ MemoryEstimate EstimateSurfaceMetricMemory(const SurfaceMetricOptions& options);
 SurfaceMetrics CompareSurfaces(const TriangleMesh& reconstruction, const TriangleMesh& truth,
                                const SurfaceMetricOptions& options = {});
 
+// A reconstruction split by what the views support (a flag per triangle; surface_support.h):
+// the supported triangles compared with the truth as a mesh of their own (what
+// extract.keep=supported writes), the others by their accuracy alone (their completeness
+// says nothing). Areas are of the triangles whose centroid lies in the region of interest.
+struct SupportSplit {
+  std::optional<SurfaceMetrics> supported;     // none without a supported triangle in the region
+  std::optional<double> unsupported_accuracy;  // none without an unsupported one
+  double supported_area = 0, unsupported_area = 0;
+};
+SupportSplit CompareSupportedSurfaces(const TriangleMesh& reconstruction,
+                                      const std::vector<std::uint8_t>& supported,
+                                      const TriangleMesh& truth,
+                                      const SurfaceMetricOptions& options = {});
+
 }  // namespace semfield

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <unordered_map>
 
 #include <Eigen/Geometry>
@@ -238,7 +239,7 @@ class PlyReader {
   const fs::path& path_;
 };
 
-TriangleMesh ReadPly(const fs::path& path) {
+TriangleMesh ReadPly(const fs::path& path, std::vector<VertexProperty>* properties) {
   const std::vector<std::byte> bytes = ReadFileBytes(path);
   const std::string text = Text(bytes);
   const size_t header_end = text.find("end_header");
@@ -300,6 +301,20 @@ TriangleMesh ReadPly(const fs::path& path) {
     // Each item takes at least a byte per property: a count beyond the file is corrupt (and
     // an element without properties holds nothing to read, however many items it declares).
     if (element.properties.empty()) continue;
+    // The vertex element's other scalar properties, when asked for.
+    std::vector<int> column(element.properties.size(), -1);
+    if (is_vertex && properties) {
+      properties->clear();
+      for (size_t k = 0; k < element.properties.size(); ++k) {
+        const PlyProperty& property = element.properties[k];
+        if (property.is_list || static_cast<int>(k) == xyz[0] || static_cast<int>(k) == xyz[1] ||
+            static_cast<int>(k) == xyz[2])
+          continue;
+        column[k] = static_cast<int>(properties->size());
+        properties->push_back({property.name, {}});
+        properties->back().values.reserve(element.count);
+      }
+    }
     if (element.count > static_cast<std::int64_t>(bytes.size() - offset))
       ThrowFileError(path, "PLY element '" + element.name + "' declares " +
                                std::to_string(element.count) +
@@ -312,6 +327,7 @@ TriangleMesh ReadPly(const fs::path& path) {
           const double value = reader.Read(property.type);
           for (int a = 0; a < 3; ++a)
             if (static_cast<int>(k) == xyz[a]) v[a] = value;
+          if (column[k] >= 0) (*properties)[column[k]].values.push_back(static_cast<float>(value));
           continue;
         }
         const double count = reader.Read(property.count_type);
@@ -330,19 +346,28 @@ TriangleMesh ReadPly(const fs::path& path) {
   return mesh;
 }
 
-std::vector<std::byte> PlyBytes(const TriangleMesh& mesh) {
+std::vector<std::byte> PlyBytes(const TriangleMesh& mesh,
+                                const std::vector<VertexProperty>& properties) {
   std::ostringstream header;
   header << "ply\nformat binary_little_endian 1.0\ncomment semfield\nelement vertex "
-         << mesh.vertices.size()
-         << "\nproperty double x\nproperty double y\nproperty double z\nelement face "
-         << mesh.triangles.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
+         << mesh.vertices.size() << "\nproperty double x\nproperty double y\nproperty double z\n";
+  for (const VertexProperty& property : properties)
+    header << "property float " << property.name << "\n";
+  header << "element face " << mesh.triangles.size()
+         << "\nproperty list uchar int vertex_indices\nend_header\n";
   const std::string h = header.str();
-  std::vector<std::byte> bytes(h.size() + mesh.vertices.size() * 24 + mesh.triangles.size() * 13);
+  const std::size_t vertex_bytes = 24 + 4 * properties.size();
+  std::vector<std::byte> bytes(h.size() + mesh.vertices.size() * vertex_bytes +
+                               mesh.triangles.size() * 13);
   std::memcpy(bytes.data(), h.data(), h.size());
   std::byte* p = bytes.data() + h.size();
-  for (const Eigen::Vector3d& v : mesh.vertices) {
-    std::memcpy(p, v.data(), 24);
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    std::memcpy(p, mesh.vertices[i].data(), 24);
     p += 24;
+    for (const VertexProperty& property : properties) {
+      std::memcpy(p, &property.values[i], 4);
+      p += 4;
+    }
   }
   for (const Eigen::Vector3i& t : mesh.triangles) {
     *p++ = std::byte{3};
@@ -425,25 +450,32 @@ void RequireManifoldEdges(const TriangleMesh& mesh, const std::string& what) {
   }
 }
 
-TriangleMesh ReadMesh(const fs::path& path) {
+TriangleMesh ReadMesh(const fs::path& path, std::vector<VertexProperty>* properties) {
   const std::string extension = Lower(path.extension().string());
   TriangleMesh mesh;
+  if (properties) properties->clear();
   if (extension == ".obj")
     mesh = ReadObj(path);
   else if (extension == ".stl")
     mesh = ReadStl(path);
   else if (extension == ".ply")
-    mesh = ReadPly(path);
+    mesh = ReadPly(path, properties);
   else
     ThrowFileError(path, "unknown mesh format '" + extension + "' (valid: .obj, .stl, .ply)");
   CheckMesh(mesh, path.string());
   return mesh;
 }
 
-void WriteMesh(const fs::path& path, const TriangleMesh& mesh) {
+void WriteMesh(const fs::path& path, const TriangleMesh& mesh,
+               const std::vector<VertexProperty>& properties) {
+  for (const VertexProperty& property : properties)
+    if (property.values.size() != mesh.vertices.size() || property.name.empty() ||
+        property.name.find_first_of(" \t\n") != std::string::npos)
+      throw std::invalid_argument("WriteMesh: vertex property '" + property.name +
+                                  "' needs a one-word name and a value per vertex");
   const std::string extension = Lower(path.extension().string());
   if (extension == ".ply") {
-    WriteFileAtomically(path, PlyBytes(mesh));
+    WriteFileAtomically(path, PlyBytes(mesh, properties));
   } else if (extension == ".obj") {
     WriteTextAtomically(path, ObjText(mesh));
   } else if (extension == ".stl") {

@@ -5,19 +5,31 @@
 // triangles are joined at bit-identical vertices so that the mesh's connectivity can be checked.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "semfield/core/triangle_mesh.h"
 
 namespace semfield {
 
+// A per-vertex scalar (the reconstruction's `support`, `incidence_deg`, ...): a float32
+// vertex property of PLY files, which MeshLab and CloudCompare show as scalar fields.
+struct VertexProperty {
+  std::string name;
+  std::vector<float> values;  // one per vertex
+};
+
 // Format from the extension (.obj, .stl, .ply, any case). Every problem is an InputError
 // naming the file: unknown extension, unreadable or truncated file, malformed lines or
 // headers, vertex indices out of range, non-finite coordinates, no triangles.
-TriangleMesh ReadMesh(const std::filesystem::path& path);
+// `properties` (if given) receives a PLY file's scalar vertex properties other than x, y, z.
+TriangleMesh ReadMesh(const std::filesystem::path& path,
+                      std::vector<VertexProperty>* properties = nullptr);
 
-// .ply (binary little-endian, float64 vertices), .obj or .stl (binary, float32), written
-// atomically.
-void WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh);
+// .ply (binary little-endian, float64 vertices, then `properties` as float32), .obj or .stl
+// (binary, float32; they have no place for properties), written atomically.
+// std::invalid_argument for a property without a value per vertex or a one-word name.
+void WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh,
+               const std::vector<VertexProperty>& properties = {});
 
 // The checks ReadMesh applies, for meshes from elsewhere; `what` names the mesh in the
 // message. Throws InputError.

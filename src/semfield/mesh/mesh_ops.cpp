@@ -65,16 +65,27 @@ TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& tr
   }
   if (kept) *kept = static_cast<int>(std::count(keep.begin(), keep.end(), 1));
   if (total) *total = count;
+  std::vector<std::uint8_t> marked(mesh.triangles.size());
+  for (std::size_t i = 0; i < marked.size(); ++i) marked[i] = keep[labels[i]];
+  return KeepTriangles(mesh, marked);
+}
+
+TriangleMesh KeepTriangles(const TriangleMesh& mesh, const std::vector<std::uint8_t>& keep,
+                           std::vector<int>* vertex_map) {
+  if (keep.size() != mesh.triangles.size())
+    throw std::invalid_argument("KeepTriangles: one flag per triangle expected");
   TriangleMesh out;
   std::vector<int> new_index(mesh.vertices.size(), -1);
+  if (vertex_map) vertex_map->clear();
   for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
-    if (!keep[labels[i]]) continue;
+    if (!keep[i]) continue;
     Eigen::Vector3i t = mesh.triangles[i];
     for (int k = 0; k < 3; ++k) {
       int& v = new_index[t[k]];
       if (v < 0) {
         v = static_cast<int>(out.vertices.size());
         out.vertices.push_back(mesh.vertices[t[k]]);
+        if (vertex_map) vertex_map->push_back(t[k]);
       }
       t[k] = v;
     }

@@ -1,5 +1,6 @@
 #pragma once
 // Small geometric utilities on triangle meshes.
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -21,6 +22,10 @@ std::vector<int> TriangleComponents(const TriangleMesh& mesh, int* count = nullp
 // `kept` and `total` (optional) receive the number of components kept and in all.
 TriangleMesh KeepComponents(const TriangleMesh& mesh, const std::vector<int>& triangles,
                             int* kept = nullptr, int* total = nullptr);
+// The triangles that `keep` (one per triangle) marks, with only the vertices they use, in
+// their order; `vertex_map` (if given) receives, per vertex of the result, its index in `mesh`.
+TriangleMesh KeepTriangles(const TriangleMesh& mesh, const std::vector<std::uint8_t>& keep,
+                           std::vector<int>* vertex_map = nullptr);
 
 // Vertex clustering (Rossignac and Borrel): the vertices inside each cube of side `cell` of a
 // grid merged into their mean, triangles that collapse dropped, as are repeats of a triangle.

@@ -107,6 +107,10 @@ std::string EvaluationSummary::BriefReport() const {
                   reconstruction.normal_error_median_deg, reconstruction.fscore);
   line += e_bse ? fmt::format(", E_BSE {:.4f}", *e_bse) : ", E_BSE n/a";
   line += s_shadow ? fmt::format(", S_shadow {:.2f}", *s_shadow) : ", S_shadow n/a";
+  const double area = support.supported_area_um2 + support.unsupported_area_um2;
+  if (support.supported && area > 0)
+    line += fmt::format("; supported part ({:.0f} % of the area): Chamfer {:.4f} µm",
+                        100 * support.supported_area_um2 / area, support.supported->chamfer);
   if (view_surface) {
     const ViewSurfaceMetrics& m = view_surface->metrics;
     line += fmt::format(
@@ -153,7 +157,19 @@ nlohmann::json EvaluationSummary::ToJson() const {
                   "99th less 1st percentile of the heights; height RMS after their median "
                   "offset"}};
   }
+  nlohmann::json support_json = {
+      {"supported", support.supported ? SurfaceJson(*support.supported) : nlohmann::json()},
+      {"supported_area_um2", support.supported_area_um2},
+      {"unsupported_area_um2", support.unsupported_area_um2},
+      {"unsupported_accuracy", OptionalJson(support.unsupported_accuracy_um)},
+      {"definition",
+       fmt::format("a vertex is supported when at least {} of the dataset's views see it first "
+                   "along their rays with incidence below {}°, a triangle when two of its "
+                   "corners are; the supported triangles are scored as a mesh of their own, the "
+                   "others by their accuracy; areas inside the region of interest",
+                   support.options.min_views, support.options.max_incidence_deg)}};
   return {{"reconstruction", SurfaceJson(reconstruction)},
+          {"support", support_json},
           {"view_surface", view_json},
           {"alignment", alignment_json},
           {"definitions",
@@ -214,11 +230,21 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
   const fs::path truth_mesh_path = truth->mesh();
   const TriangleMesh truth_mesh = ReadMesh(truth_mesh_path);
   TriangleMesh reconstruction = ReadMesh(result.path() / args.mesh);
+  SurfaceSupport support;
   SurfaceMetricOptions options = args.surface;
   for (const View& view : dataset.views) options.truth_views.push_back(view.camera);
   options.fscore_threshold /= um;  // the option is in µm, the meshes in scene units
   if (args.region_um) options.region = SceneBox{args.region_um->lo / um, args.region_um->hi / um};
   EvaluationSummary summary;
+  // Support is a matter of the views the result was made from, in its own frame: found
+  // before an alignment moves it.
+  {
+    std::vector<Camera> cameras;
+    for (const View& view : (opened ? opened->dataset() : dataset).views)
+      cameras.push_back(view.camera);
+    summary.support.options = SupportOptions{};
+    support = ComputeSurfaceSupport(reconstruction, cameras, summary.support.options);
+  }
   if (args.align) {
     RigidTransform from_cameras;
     const Alignment alignment =
@@ -243,6 +269,21 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
   summary.region = surface.region;
   surface.chamfer *= um, surface.accuracy *= um, surface.completeness *= um;
   summary.reconstruction = surface;
+  {
+    SurfaceMetricOptions part = options;
+    part.region = surface.region;
+    SupportSplit split = CompareSupportedSurfaces(
+        reconstruction, SupportedTriangles(reconstruction, support), truth_mesh, part);
+    if (split.supported) {
+      SurfaceMetrics& m = *split.supported;
+      m.chamfer *= um, m.accuracy *= um, m.completeness *= um;
+    }
+    summary.support.supported = split.supported;
+    if (split.unsupported_accuracy)
+      summary.support.unsupported_accuracy_um = *split.unsupported_accuracy * um;
+    summary.support.supported_area_um2 = split.supported_area * um * um;
+    summary.support.unsupported_area_um2 = split.unsupported_area * um * um;
+  }
   summary.truth_mesh = truth_mesh_path;
   summary.truth_views = static_cast<int>(options.truth_views.size());
   summary.samples_per_surface = options.samples;

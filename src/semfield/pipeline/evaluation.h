@@ -12,6 +12,7 @@
 #include "semfield/eval/rigid_alignment.h"
 #include "semfield/eval/surface_metrics.h"
 #include "semfield/eval/view_metrics.h"
+#include "semfield/geometry/surface_support.h"
 #include "semfield/pipeline/result_folder.h"
 
 namespace semfield {
@@ -48,6 +49,17 @@ struct EvaluationSummary {
     ViewSurfaceMetrics metrics;
   };
   std::optional<ViewReport> view_surface;
+  // The result's surface split by its support from the views of the dataset it was made
+  // from (ComputeSurfaceSupport): the supported triangles scored against the truth as a mesh
+  // of their own (what `extract.keep=supported` writes), the rest by its accuracy; areas
+  // inside the region of interest.
+  struct SupportReport {
+    std::optional<SurfaceMetrics> supported;        // none if no triangle is supported
+    std::optional<double> unsupported_accuracy_um;  // none if every triangle is
+    double supported_area_um2 = 0, unsupported_area_um2 = 0;
+    SupportOptions options;
+  };
+  SupportReport support;
   // What was measured how: the truth mesh, its samples, the threshold and region.
   std::filesystem::path truth_mesh;
   int truth_views = 0;
@@ -57,7 +69,7 @@ struct EvaluationSummary {
 
   std::string BriefReport() const;  // one line: Chamfer, normal error, F-score, E_BSE, S_shadow
   nlohmann::json ToJson() const;    // "reconstruction", "E_BSE", "S_shadow", "alignment",
-                                    // "definitions", "summary"
+                                    // "support", "definitions", "summary"
 };
 
 // metrics.json (EvaluationSummary::ToJson), written atomically.

@@ -103,6 +103,19 @@ TriangleMesh ExtractMesh(const ReconstructionOptions& options, const Model& mode
   return mesh;
 }
 
+void LogSupport(const KeptSurface& kept, SurfaceKeep keep) {
+  const SurfaceSupport& s = kept.support;
+  const double area = s.supported_area + s.unsupported_area;
+  if (keep == SurfaceKeep::kSupported)
+    spdlog::info("kept the surface the views support: {} triangles, {:.4g} scene units²",
+                 kept.mesh.triangles.size(), s.supported_area);
+  else
+    spdlog::info(
+        "the views support {:.1f} % of the surface ({} of {} vertices seen first within the BSE "
+        "range); mesh.ply marks each vertex (support, incidence_deg, supported)",
+        area > 0 ? 100 * s.supported_area / area : 0.0, s.SupportedVertices(), s.views.size());
+}
+
 // The training box, within `region` (scene units) if given.
 SceneBox TrainingRegion(const TrainingScene& scene, const std::optional<SceneBox>& region) {
   SceneBox box = scene.training_box;
@@ -348,9 +361,12 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
   std::optional<RayCaster> surface;
   if (options.view_map_stride > 0) surface.emplace(mesh, false);
   TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
-  WriteMeshes(mesh, dataset.manifest.um_per_unit, output);
+  const KeptSurface kept = KeepSurface(std::move(mesh), dataset, options.keep);
+  LogSupport(kept, options.keep);
+  summary.triangles = kept.mesh.triangles.size();
+  WriteMeshes(kept.mesh, dataset.manifest.um_per_unit, output, SupportProperties(kept));
   spdlog::info("mesh: {} triangles; field evaluated at {} fine points of {} ({:.1f} %)",
-               mesh.triangles.size(), summary.extraction.fine_points,
+               kept.mesh.triangles.size(), summary.extraction.fine_points,
                summary.extraction.dense_points,
                100.0 * summary.extraction.fine_points / summary.extraction.dense_points);
   WriteBseOutputs(*model, result);
@@ -365,9 +381,9 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
   return summary;
 }
 
-TriangleMesh ExtractFromCheckpoint(const ResultFolder& result, const ReconstructionOptions& options,
-                                   const std::optional<SceneBox>& region,
-                                   ReconstructionSummary* summary) {
+KeptSurface ExtractFromCheckpoint(const ResultFolder& result, const ReconstructionOptions& options,
+                                  const std::optional<SceneBox>& region,
+                                  ReconstructionSummary* summary) {
   options.Check();
   EstimateExtractionMemory(options.extract, "extract.")
       .CheckFits(AvailableMemoryBytes(), "this extraction");
@@ -381,7 +397,10 @@ TriangleMesh ExtractFromCheckpoint(const ResultFolder& result, const Reconstruct
   s.total_steps = options.training.steps;
   TriangleMesh mesh = ExtractMesh(options, *model, s, &box);
   TransformVertices(mesh, 1.0 / scene.frame.scale, scene.frame.centre);
-  return mesh;
+  KeptSurface kept = KeepSurface(std::move(mesh), result.dataset(), options.keep);
+  LogSupport(kept, options.keep);
+  s.triangles = kept.mesh.triangles.size();
+  return kept;
 }
 
 std::unique_ptr<TrainedModel> TrainedModel::Load(const fs::path& output) {

@@ -13,9 +13,11 @@
 
 #include "semfield/core/memory_budget.h"
 #include "semfield/geometry/ray_caster.h"
+#include "semfield/geometry/surface_support.h"
 #include "semfield/io/dataset.h"
 #include "semfield/mesh/extract.h"
 #include "semfield/pipeline/depth_drift.h"
+#include "semfield/pipeline/reconstruction_outputs.h"
 #include "semfield/pipeline/result_folder.h"
 #include "semfield/train/model.h"
 #include "semfield/train/trainer.h"
@@ -35,6 +37,9 @@ struct ReconstructionOptions {
   // pixel of every view meets them nowhere first): surfaces the field forms inside the solid,
   // where rays end and nothing trains it, and the underside of the substrate.
   bool drop_unseen = true;
+  // What the mesh files keep (surface_support.h): all of it, each vertex marked with its
+  // support by the views, or only what the views support.
+  SurfaceKeep keep = SurfaceKeep::kAll;
   // The output folder (docs/reliability.md): a fresh run refuses a folder that holds a
   // checkpoint; `resume` continues from its newest complete checkpoint (same settings);
   // `overwrite` first removes every output an earlier run recorded there. Neither is a
@@ -124,12 +129,13 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Da
 
 // The surface of the newest complete checkpoint of an opened result again, without training:
 // at another extract.resolution, or only inside `region` (scene units), components no view
-// sees dropped as `drop_unseen` says. `options` are the result's settings
+// sees dropped as `drop_unseen` says, kept as `keep` says with its support (scene units).
+// `options` are the result's settings
 // (ResultFolder::ReadSettings) with the extraction's changed; InputError naming what differs
 // from the checkpoint's. In scene units.
-TriangleMesh ExtractFromCheckpoint(const ResultFolder& result, const ReconstructionOptions& options,
-                                   const std::optional<SceneBox>& region = std::nullopt,
-                                   ReconstructionSummary* summary = nullptr);
+KeptSurface ExtractFromCheckpoint(const ResultFolder& result, const ReconstructionOptions& options,
+                                  const std::optional<SceneBox>& region = std::nullopt,
+                                  ReconstructionSummary* summary = nullptr);
 
 // A result folder's trained model again, for looking into it (the Python package's
 // semfield.Model): the result opened (ResultFolder::Open: refused if its dataset has

@@ -140,8 +140,45 @@ LossHistoryTable ReadLossHistory(const fs::path& path) {
   return table;
 }
 
+KeptSurface KeepSurface(TriangleMesh mesh, const Dataset& dataset, SurfaceKeep keep) {
+  std::vector<Camera> cameras;
+  for (const View& view : dataset.views) cameras.push_back(view.camera);
+  KeptSurface kept{.mesh = std::move(mesh), .support = {}};
+  kept.support = ComputeSurfaceSupport(kept.mesh, cameras);
+  if (keep == SurfaceKeep::kSupported) {
+    std::vector<int> vertex_map;
+    kept.mesh = KeepTriangles(kept.mesh, SupportedTriangles(kept.mesh, kept.support), &vertex_map);
+    kept.support = PickVertices(kept.support, vertex_map, kept.mesh);
+  }
+  const double um = dataset.manifest.um_per_unit.value_or(1.0);
+  kept.coarse_offset_um.assign(kept.mesh.vertices.size(), NAN);
+  for (std::size_t i = 0; i < kept.mesh.vertices.size(); ++i) {
+    const int best = kept.support.best_view[i];
+    if (best < 0 || !dataset.views[best].HasDepth()) continue;
+    const View& view = dataset.views[best];
+    const Eigen::Vector3d uvz = view.camera.Project(kept.mesh.vertices[i]);
+    const int col = static_cast<int>(std::floor(uvz.x())),
+              row = static_cast<int>(std::floor(uvz.y()));
+    if (row < 0 || col < 0 || row >= view.depth.rows() || col >= view.depth.cols()) continue;
+    const float depth = view.depth(row, col);
+    if (std::isfinite(depth)) kept.coarse_offset_um[i] = static_cast<float>((uvz.z() - depth) * um);
+  }
+  return kept;
+}
+
+std::vector<VertexProperty> SupportProperties(const KeptSurface& surface) {
+  const SurfaceSupport& support = surface.support;
+  std::vector<VertexProperty> properties{{"support", {}},
+                                         {"incidence_deg", support.incidence_deg},
+                                         {"supported", {}},
+                                         {"coarse_offset_um", surface.coarse_offset_um}};
+  for (int views : support.views) properties[0].values.push_back(static_cast<float>(views));
+  for (std::uint8_t s : support.supported) properties[2].values.push_back(s);
+  return properties;
+}
+
 void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
-                 const fs::path& folder) {
+                 const fs::path& folder, const std::vector<VertexProperty>& properties) {
   std::vector<std::pair<fs::path, const TriangleMesh*>> files;
   TriangleMesh um;
   if (um_per_unit) {
@@ -152,7 +189,7 @@ void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
     files.emplace_back(folder / name, name.starts_with("mesh_um") ? &um : &mesh);
   // A file per thread: formatting the OBJs' numbers takes most of the time.
   ParallelForEach(static_cast<std::int64_t>(files.size()),
-                  [&](std::int64_t i) { WriteMesh(files[i].first, *files[i].second); });
+                  [&](std::int64_t i) { WriteMesh(files[i].first, *files[i].second, properties); });
 }
 
 void WriteBseOutputs(const Model& model, const ResultFolder& result) {

@@ -10,6 +10,9 @@
 #include <vector>
 
 #include "semfield/core/triangle_mesh.h"
+#include "semfield/geometry/surface_support.h"
+#include "semfield/io/dataset.h"
+#include "semfield/io/mesh_io.h"
 #include "semfield/pipeline/result_folder.h"
 #include "semfield/train/model.h"
 #include "semfield/train/trainer.h"
@@ -40,10 +43,29 @@ struct LossHistoryTable {
 };
 LossHistoryTable ReadLossHistory(const std::filesystem::path& path);
 
+// A surface (scene units) as the mesh files keep it (extract.keep): its support by the
+// dataset's views, and with SurfaceKeep::kSupported only its supported triangles.
+struct KeptSurface {
+  TriangleMesh mesh;
+  SurfaceSupport support;
+  // Per vertex: its depth in its best view (SurfaceSupport::best_view) less the coarse depth
+  // of that pixel, in µm (scene units without a µm scale), positive behind the coarse
+  // surface: how far the field moved off its start there. NaN where no view sees the vertex
+  // or that view has no coarse depth there.
+  std::vector<float> coarse_offset_um;
+};
+KeptSurface KeepSurface(TriangleMesh mesh, const Dataset& dataset, SurfaceKeep keep);
+// The support as PLY vertex properties: `support` (views that see the vertex first within the
+// BSE model's range), `incidence_deg` (the best of any view that sees it first; −1: none),
+// `supported` (1 or 0) and `coarse_offset_um`.
+std::vector<VertexProperty> SupportProperties(const KeptSurface& surface);
+
 // ResultFolder::MeshFiles: mesh.ply and mesh.obj in scene units; mesh_um.ply, mesh_um.obj and
 // mesh_um.stl when µm per scene unit is known (MeshLab, ParaView, CAD and printing tools).
+// The PLY files carry `properties` (SupportProperties) per vertex.
 void WriteMeshes(const TriangleMesh& mesh, std::optional<double> um_per_unit,
-                 const std::filesystem::path& folder);
+                 const std::filesystem::path& folder,
+                 const std::vector<VertexProperty>& properties = {});
 
 // bse_parameters.json (Φ̂ and the segment azimuths) and bse_curves.csv (F_i(θ, φ_i; Φ̂) for
 // θ = 0…59°).

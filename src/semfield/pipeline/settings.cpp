@@ -22,6 +22,7 @@ void AddReconstructionSettings(SettingsTable& r, ReconstructionOptions& c) {
   r.Number("extract.margin", c.extract.margin, kNotInCheckpoint);
   r.Number("extract.band", c.extract.band, kNotInCheckpoint);
   r.Flag("extract.drop_unseen", c.drop_unseen, {.in_checkpoint = false, .reference = "false"});
+  r.Choice("extract.keep", c.keep, kNotInCheckpoint);
   r.Number("output.view_map_stride", c.view_map_stride, kNotInCheckpoint);
 }
 

@@ -79,17 +79,28 @@ std::string MetricsTable(const nlohmann::json& metrics) {
       "<table><tr><th></th><th>Chamfer (µm)</th><th>accuracy (µm)</th><th>completeness "
       "(µm)</th><th>F-score</th><th>normal error, mean / median (°)</th><th>E<sub>BSE</sub></th>"
       "<th>S<sub>shadow</sub></th></tr>\n";
-  for (const nlohmann::json& entry : metrics) {
-    const nlohmann::json& m = entry["metrics"];
-    const nlohmann::json& r = m.contains("reconstruction") ? m["reconstruction"] : nlohmann::json();
+  auto row = [&](const std::string& name, const nlohmann::json& r, const nlohmann::json& m) {
     html += fmt::format(
         "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} / {}</td><td>{}</td>"
         "<td>{}</td></tr>\n",
-        Escape(entry["name"].get<std::string>()), Number(r, "chamfer", "{:.4f}"),
-        Number(r, "accuracy", "{:.4f}"), Number(r, "completeness", "{:.4f}"),
-        Number(r, "fscore", "{:.3f}"), Number(r, "normal_error_mean_deg", "{:.2f}"),
+        Escape(name), Number(r, "chamfer", "{:.4f}"), Number(r, "accuracy", "{:.4f}"),
+        Number(r, "completeness", "{:.4f}"), Number(r, "fscore", "{:.3f}"),
+        Number(r, "normal_error_mean_deg", "{:.2f}"),
         Number(r, "normal_error_median_deg", "{:.2f}"), Number(m, "E_BSE", "{:.4f}"),
         Number(m, "S_shadow", "{:.2f}"));
+  };
+  for (const nlohmann::json& entry : metrics) {
+    const nlohmann::json& m = entry["metrics"];
+    const std::string name = entry["name"].get<std::string>();
+    row(name, m.contains("reconstruction") ? m["reconstruction"] : nlohmann::json(), m);
+    // The part the views support (docs/outputs.md), as `semfield eval` scored it.
+    const nlohmann::json support = m.value("support", nlohmann::json());
+    if (!support.is_object() || !support.value("supported", nlohmann::json()).is_object()) continue;
+    const double supported = support.value("supported_area_um2", 0.0),
+                 area = supported + support.value("unsupported_area_um2", 0.0);
+    row(fmt::format("{}: the part the views support ({:.0f} % of the area)", name,
+                    area > 0 ? 100 * supported / area : 0.0),
+        support["supported"], nlohmann::json());
   }
   return html + "</table>\n";
 }

@@ -222,7 +222,8 @@ BaselineSummary RunBaseline(const fs::path& dataset_path, const fs::path& output
   OutputFolder folder(output, "baseline");
   const ResultFolder result(folder.StartStaged(ResultFolder::BaselineOutputs(), options.overwrite));
   result.WriteDatasetRecord(dataset);
-  WriteMeshes(mesh, dataset.manifest.um_per_unit, result.path());
+  const KeptSurface kept = KeepSurface(std::move(mesh), dataset, SurfaceKeep::kAll);
+  WriteMeshes(kept.mesh, dataset.manifest.um_per_unit, result.path(), SupportProperties(kept));
   summary.seconds_writing = writing.Seconds();
   summary.seconds = clock.Seconds();
   WriteTextAtomically(result.baseline_record(), summary.ToJson().dump(2) + "\n");

@@ -51,12 +51,13 @@ ExtractAgainSummary ExtractAgain(const fs::path& result_path, const ExtractAgain
                      "the result it reads");
   CheckOutputOutside(summary.output, dataset.root, DatasetEntries(), "the result's dataset");
   ReconstructionSummary extraction;
-  const TriangleMesh mesh = ExtractFromCheckpoint(result, settings, region, &extraction);
+  const KeptSurface kept = ExtractFromCheckpoint(result, settings, region, &extraction);
+  const TriangleMesh& mesh = kept.mesh;
   OutputFolder folder(summary.output, "extract");
   // The default folder is extract's by its name (an earlier version wrote it without a
   // manifest).
   const fs::path staging = folder.StartStaged(files, options.overwrite || options.output.empty());
-  WriteMeshes(mesh, dataset.manifest.um_per_unit, staging);
+  WriteMeshes(mesh, dataset.manifest.um_per_unit, staging, SupportProperties(kept));
   folder.Commit();
   summary.step = extraction.end_step;
   summary.triangles = mesh.triangles.size();
