@@ -39,14 +39,7 @@ double HiddenAzimuthFraction(double centre_deg, double width_deg) {
 TEST(Shadows, WallHidesTheFacingSegment) {
   const double gap = 0.02;  // µm between the point and the wall
   TriangleMesh wall;
-  {
-    const Eigen::Vector3d lo(gap, -500, -0.1), hi(gap + 2, 500, 500);
-    for (int c = 0; c < 8; ++c)
-      wall.vertices.emplace_back(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(),
-                                 c & 4 ? hi.z() : lo.z());
-    wall.triangles = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
-                      {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
-  }
+  AppendBox(wall, {gap, -500, -0.1}, {gap + 2, 500, 500});
   const RayCaster scene(wall, true);
   const DetectorGeometry detector;
   const Eigen::Matrix3d R = UntiltedRotation();
@@ -74,26 +67,7 @@ TEST(Shadows, WallHidesTheFacingSegment) {
 // A woodpile-like comb: bars on the substrate, every pixel between them partly shadowed.
 TriangleMesh Comb() {
   TriangleMesh bars;
-  for (int b = 0; b < 6; ++b) {
-    const Eigen::Vector3d lo(-20, -15 + 5 * b, -0.1), hi(20, -13 + 5 * b, 3);
-    const int base = static_cast<int>(bars.vertices.size());
-    for (int c = 0; c < 8; ++c)
-      bars.vertices.emplace_back(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(),
-                                 c & 4 ? hi.z() : lo.z());
-    for (const Eigen::Vector3i& t : std::vector<Eigen::Vector3i>{{0, 2, 3},
-                                                                 {0, 3, 1},
-                                                                 {4, 5, 7},
-                                                                 {4, 7, 6},
-                                                                 {0, 1, 5},
-                                                                 {0, 5, 4},
-                                                                 {2, 6, 7},
-                                                                 {2, 7, 3},
-                                                                 {0, 4, 6},
-                                                                 {0, 6, 2},
-                                                                 {1, 3, 7},
-                                                                 {1, 7, 5}})
-      bars.triangles.push_back(t + Eigen::Vector3i::Constant(base));
-  }
+  for (int b = 0; b < 6; ++b) AppendBox(bars, {-20, -15 + 5.0 * b, -0.1}, {20, -13 + 5.0 * b, 3});
   return bars;
 }
 

@@ -103,21 +103,7 @@ TEST(SurfaceSupport, GroundUnderAnOverhangIsNotSupported) {
       mesh.triangles.emplace_back(a, a + n + 1, a + 1);
     }
   const int base = static_cast<int>(mesh.vertices.size());
-  for (int c = 0; c < 8; ++c)
-    mesh.vertices.emplace_back(c & 1 ? 10 : -10, c & 2 ? 10 : -10, c & 4 ? 10 : 8);
-  for (const Eigen::Vector3i& t : {Eigen::Vector3i{0, 2, 3},
-                                   {0, 3, 1},
-                                   {4, 5, 7},
-                                   {4, 7, 6},
-                                   {0, 1, 5},
-                                   {0, 5, 4},
-                                   {2, 6, 7},
-                                   {2, 7, 3},
-                                   {0, 4, 6},
-                                   {0, 6, 2},
-                                   {1, 3, 7},
-                                   {1, 7, 5}})
-    mesh.triangles.push_back(t + Eigen::Vector3i::Constant(base));
+  AppendBox(mesh, {-10, -10, 8}, {10, 10, 10});
   const std::vector<Camera> views = Views(StagePlanOptions{});
   ASSERT_EQ(views.size(), 37u);
   const SurfaceSupport support = ComputeSurfaceSupport(mesh, views);

@@ -89,13 +89,7 @@ Adjacency BuildAdjacency(const TriangleMesh& mesh) {
 // the fused mesh's shape without its voxel-scale noise.
 std::vector<Eigen::Vector3d> SmoothedNormals(const TriangleMesh& mesh, const Adjacency& adjacency,
                                              int smoothing) {
-  std::vector<Eigen::Vector3d> normals(mesh.vertices.size(), Eigen::Vector3d::Zero());
-  for (const Eigen::Vector3i& t : mesh.triangles) {
-    const Eigen::Vector3d area = (mesh.vertices[t[1]] - mesh.vertices[t[0]])
-                                     .cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
-    for (int k = 0; k < 3; ++k) normals[t[k]] += area;
-  }
-  for (Eigen::Vector3d& n : normals) n.normalize();
+  std::vector<Eigen::Vector3d> normals = VertexNormals(mesh);
   for (int round = 0; round < smoothing; ++round) {
     std::vector<Eigen::Vector3d> next(normals.size());
 #pragma omp parallel for schedule(static)

@@ -180,8 +180,7 @@ PoseRefinement RefinePoses(Dataset& dataset, std::vector<Track>& tracks,
     }
   }
 
-  std::vector<Camera> nominal;
-  for (const View& v : dataset.views) nominal.push_back(v.camera);
+  std::vector<Camera> nominal = dataset.Cameras();
   std::vector<std::array<double, 3>> rotation(n, {0, 0, 0});
   std::vector<std::array<double, 2>> drift(n, {0, 0});
   std::vector<std::array<double, 3>> points(tracks.size());

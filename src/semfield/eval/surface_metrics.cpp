@@ -224,9 +224,9 @@ SupportSplit CompareSupportedSurfaces(const TriangleMesh& reconstruction,
     const TriangleMesh mesh = KeepTriangles(reconstruction, flags);
     double area = 0;
     for (const Eigen::Vector3i& t : mesh.triangles) {
-      const Eigen::Vector3d &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]],
-                            &c = mesh.vertices[t[2]];
-      if (part.region->Contains((a + b + c) / 3)) area += 0.5 * (b - a).cross(c - a).norm();
+      const Eigen::Vector3d centroid =
+          (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3;
+      if (part.region->Contains(centroid)) area += TriangleArea(mesh, t);
     }
     (is_supported ? split.supported_area : split.unsupported_area) = area;
     if (area == 0) continue;

@@ -10,19 +10,6 @@
 namespace semfield {
 namespace {
 
-// Area-weighted vertex normals (unit; zero for a vertex without area around it).
-std::vector<Eigen::Vector3d> VertexNormals(const TriangleMesh& mesh) {
-  std::vector<Eigen::Vector3d> normals(mesh.vertices.size(), Eigen::Vector3d::Zero());
-  for (const Eigen::Vector3i& t : mesh.triangles) {
-    const Eigen::Vector3d n = (mesh.vertices[t[1]] - mesh.vertices[t[0]])
-                                  .cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
-    for (int k = 0; k < 3; ++k) normals[t[k]] += n;
-  }
-  for (Eigen::Vector3d& n : normals)
-    if (n.squaredNorm() > 0) n.normalize();
-  return normals;
-}
-
 double MedianEdge(const TriangleMesh& mesh) {
   std::vector<double> edges;
   edges.reserve(mesh.triangles.size());
@@ -31,12 +18,6 @@ double MedianEdge(const TriangleMesh& mesh) {
   if (edges.empty()) return 0;
   std::nth_element(edges.begin(), edges.begin() + edges.size() / 2, edges.end());
   return edges[edges.size() / 2];
-}
-
-double TriangleArea(const TriangleMesh& mesh, const Eigen::Vector3i& t) {
-  return 0.5 * (mesh.vertices[t[1]] - mesh.vertices[t[0]])
-                   .cross(mesh.vertices[t[2]] - mesh.vertices[t[0]])
-                   .norm();
 }
 
 void AddAreas(const TriangleMesh& mesh, SurfaceSupport& support) {

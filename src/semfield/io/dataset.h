@@ -53,6 +53,11 @@ struct Dataset {
       if (v.HasDepth()) return true;
     return false;
   }
+  std::vector<Camera> Cameras() const {  // of the views, in their order
+    std::vector<Camera> cameras;
+    for (const View& v : views) cameras.push_back(v.camera);
+    return cameras;
+  }
   int Width() const { return views.empty() ? 0 : views.front().camera.width(); }
   int Height() const { return views.empty() ? 0 : views.front().camera.height(); }
 };

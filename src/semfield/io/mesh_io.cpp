@@ -301,6 +301,10 @@ TriangleMesh ReadPly(const fs::path& path, std::vector<VertexProperty>* properti
     // Each item takes at least a byte per property: a count beyond the file is corrupt (and
     // an element without properties holds nothing to read, however many items it declares).
     if (element.properties.empty()) continue;
+    if (element.count > static_cast<std::int64_t>(bytes.size() - offset))
+      ThrowFileError(path, "PLY element '" + element.name + "' declares " +
+                               std::to_string(element.count) +
+                               " items, more than the file holds (truncated or corrupt)");
     // The vertex element's other scalar properties, when asked for.
     std::vector<int> column(element.properties.size(), -1);
     if (is_vertex && properties) {
@@ -315,10 +319,6 @@ TriangleMesh ReadPly(const fs::path& path, std::vector<VertexProperty>* properti
         properties->back().values.reserve(element.count);
       }
     }
-    if (element.count > static_cast<std::int64_t>(bytes.size() - offset))
-      ThrowFileError(path, "PLY element '" + element.name + "' declares " +
-                               std::to_string(element.count) +
-                               " items, more than the file holds (truncated or corrupt)");
     for (std::int64_t i = 0; i < element.count; ++i) {
       Eigen::Vector3d v = Eigen::Vector3d::Zero();
       for (size_t k = 0; k < element.properties.size(); ++k) {

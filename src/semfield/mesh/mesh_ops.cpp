@@ -15,10 +15,7 @@ namespace semfield {
 
 double SurfaceArea(const TriangleMesh& mesh) {
   double area = 0;
-  for (const Eigen::Vector3i& t : mesh.triangles) {
-    const Eigen::Vector3d& a = mesh.vertices[t[0]];
-    area += 0.5 * (mesh.vertices[t[1]] - a).cross(mesh.vertices[t[2]] - a).norm();
-  }
+  for (const Eigen::Vector3i& t : mesh.triangles) area += TriangleArea(mesh, t);
   return area;
 }
 

@@ -64,15 +64,14 @@ Alignment AlignToTruth(const Dataset& source, const Dataset& truth, const Triang
   for (Eigen::Vector3d& v : mesh.vertices) v *= scale;
   RigidTransform initial;
   if (source.views.size() == truth.views.size()) {
-    std::vector<Camera> from, to;
+    std::vector<Camera> from;
     for (const View& v : source.views) {
       const Camera& c = v.camera;
       Eigen::Matrix3d K = c.K();
       if (c.projection() == Projection::kOrthographic) K.topRows(2).leftCols(2) /= scale;
       from.emplace_back(c.projection(), K, c.R(), c.t() * scale, c.width(), c.height());
     }
-    for (const View& v : truth.views) to.push_back(v.camera);
-    initial = TransformBetweenCameras(from, to);
+    initial = TransformBetweenCameras(from, truth.Cameras());
   } else {
     spdlog::warn("align: {} views against the truth's {}: ICP starts from the identity",
                  source.views.size(), truth.views.size());
@@ -230,21 +229,15 @@ EvaluationSummary EvaluateResult(const fs::path& result_path, const fs::path& tr
   const fs::path truth_mesh_path = truth->mesh();
   const TriangleMesh truth_mesh = ReadMesh(truth_mesh_path);
   TriangleMesh reconstruction = ReadMesh(result.path() / args.mesh);
-  SurfaceSupport support;
-  SurfaceMetricOptions options = args.surface;
-  for (const View& view : dataset.views) options.truth_views.push_back(view.camera);
-  options.fscore_threshold /= um;  // the option is in µm, the meshes in scene units
-  if (args.region_um) options.region = SceneBox{args.region_um->lo / um, args.region_um->hi / um};
-  EvaluationSummary summary;
   // Support is a matter of the views the result was made from, in its own frame: found
   // before an alignment moves it.
-  {
-    std::vector<Camera> cameras;
-    for (const View& view : (opened ? opened->dataset() : dataset).views)
-      cameras.push_back(view.camera);
-    summary.support.options = SupportOptions{};
-    support = ComputeSurfaceSupport(reconstruction, cameras, summary.support.options);
-  }
+  EvaluationSummary summary;
+  const SurfaceSupport support = ComputeSurfaceSupport(
+      reconstruction, (opened ? opened->dataset() : dataset).Cameras(), summary.support.options);
+  SurfaceMetricOptions options = args.surface;
+  options.truth_views = dataset.Cameras();
+  options.fscore_threshold /= um;  // the option is in µm, the meshes in scene units
+  if (args.region_um) options.region = SceneBox{args.region_um->lo / um, args.region_um->hi / um};
   if (args.align) {
     RigidTransform from_cameras;
     const Alignment alignment =

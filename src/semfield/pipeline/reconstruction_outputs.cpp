@@ -141,10 +141,8 @@ LossHistoryTable ReadLossHistory(const fs::path& path) {
 }
 
 KeptSurface KeepSurface(TriangleMesh mesh, const Dataset& dataset, SurfaceKeep keep) {
-  std::vector<Camera> cameras;
-  for (const View& view : dataset.views) cameras.push_back(view.camera);
   KeptSurface kept{.mesh = std::move(mesh), .support = {}};
-  kept.support = ComputeSurfaceSupport(kept.mesh, cameras);
+  kept.support = ComputeSurfaceSupport(kept.mesh, dataset.Cameras());
   if (keep == SurfaceKeep::kSupported) {
     std::vector<int> vertex_map;
     kept.mesh = KeepTriangles(kept.mesh, SupportedTriangles(kept.mesh, kept.support), &vertex_map);

@@ -18,20 +18,6 @@ constexpr double kPi = std::numbers::pi;
 // Parts start this far below the substrate plane, so no face coincides with it (µm).
 constexpr double kEmbedding = 0.1;
 
-void AppendBox(TriangleMesh& mesh, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  const int base = static_cast<int>(mesh.vertices.size());
-  for (int c = 0; c < 8; ++c)
-    mesh.vertices.emplace_back(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(),
-                               c & 4 ? hi.z() : lo.z());
-  // Corner bits: 1 = +x, 2 = +y, 4 = +z; each face counter-clockwise seen from outside.
-  static const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                                  {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& f : faces) {
-    mesh.triangles.emplace_back(base + f[0], base + f[1], base + f[2]);
-    mesh.triangles.emplace_back(base + f[0], base + f[2], base + f[3]);
-  }
-}
-
 // Flips every triangle if the closed surface encloses negative volume.
 void OrientOutward(TriangleMesh& mesh) {
   double volume = 0;
